@@ -1,0 +1,32 @@
+//! Runs the kernel's phases on a rayon thread pool. The kernel splits each
+//! phase into tasks over disjoint ranges and sums in a fixed order, so any
+//! pool size gives the same bits.
+
+use rayon::prelude::*;
+use shatter_kernel::Executor;
+
+/// An [`Executor`] over a dedicated rayon pool.
+pub struct Rayon {
+    pool: rayon::ThreadPool,
+}
+
+impl Rayon {
+    /// A pool of `threads` threads (0: one per core).
+    pub fn new(threads: usize) -> Result<Self, rayon::ThreadPoolBuildError> {
+        Ok(Self { pool: rayon::ThreadPoolBuilder::new().num_threads(threads).build()? })
+    }
+}
+
+impl Executor for Rayon {
+    fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F) {
+        if tasks.len() <= 1 {
+            tasks.iter_mut().for_each(f);
+        } else {
+            self.pool.install(|| tasks.par_iter_mut().for_each(f));
+        }
+    }
+}

@@ -1,0 +1,112 @@
+//! A kernel state with its stepper and model, owned by the host: the unit
+//! that impacts, calibration and benchmarks drive.
+
+use shatter_kernel::sets::{BeamArena, BeamInit, ParticleArena, ParticleInit};
+use shatter_kernel::{BeamSet, Capacity, Executor, KernelError, Model, ParticleSet, State, StepReport, Stepper};
+
+use crate::storage::VecStorage;
+
+/// Model, state and stepper of one run.
+pub struct Simulation {
+    /// The parameters.
+    pub model: Model,
+    /// Particles, beams, clock and energy ledger.
+    pub state: State<VecStorage>,
+    /// Phase order and scratch.
+    pub stepper: Stepper<VecStorage>,
+}
+
+impl Simulation {
+    /// A simulation of `particles` joined by `beams`, with default
+    /// capacities ([`Capacity::for_sets`]).
+    pub fn new(model: Model, particles: &[ParticleInit], beams: &[BeamInit]) -> Result<Self, KernelError> {
+        Self::with_capacity(model, particles, beams, Capacity::for_sets(particles.len(), beams.len()))
+    }
+
+    /// A simulation with explicit capacities.
+    pub fn with_capacity(
+        model: Model,
+        particles: &[ParticleInit],
+        beams: &[BeamInit],
+        cap: Capacity,
+    ) -> Result<Self, KernelError> {
+        model.validate()?;
+        let mut ps = ParticleSet::new(ParticleArena::<VecStorage>::allocate(particles.len()), model.dt)?;
+        for p in particles {
+            ps.push(*p)?;
+        }
+        let mut bs = BeamSet::new(BeamArena::<VecStorage>::allocate(beams.len()))?;
+        for b in beams {
+            bs.push(*b)?;
+        }
+        Ok(Self { model, state: State::new(ps, bs), stepper: Stepper::allocate(cap) })
+    }
+
+    /// One step.
+    pub fn step<E: Executor>(&mut self, exec: &E) -> Result<StepReport, KernelError> {
+        self.stepper.step(&self.model, &mut self.state, exec)
+    }
+
+    /// `n` steps; the last report (or the priming report for `n` = 0).
+    pub fn run<E: Executor>(&mut self, n: u64, exec: &E) -> Result<StepReport, KernelError> {
+        let mut last = self.stepper.prime(&self.model, &mut self.state, exec)?;
+        for _ in 0..n {
+            last = self.step(exec)?;
+            self.stepper.events_mut().clear();
+        }
+        Ok(last)
+    }
+
+    /// A 64-bit FNV-1a hash of the complete dynamic state (all Nordsieck
+    /// vectors, beam order and broken flags, clock): equal hashes mean
+    /// bit-identical runs.
+    pub fn state_hash(&self) -> u64 {
+        state_hash(&self.state)
+    }
+}
+
+/// See [`Simulation::state_hash`].
+pub fn state_hash(state: &State<VecStorage>) -> u64 {
+    let mut h = Fnv::default();
+    let p = state.particles.arena();
+    let n = state.particles.len();
+    for k in 0..6 {
+        for v in &p.x[k][..n] {
+            h.f64s(v.as_slice());
+        }
+        for q in &p.q[k][..n] {
+            h.f64s(q.coords.as_slice());
+        }
+    }
+    let b = state.beams.arena();
+    let nb = state.beams.len();
+    for k in 0..nb {
+        h.bytes(&b.id[k].to_le_bytes());
+        h.bytes(&[b.broken[k]]);
+    }
+    h.bytes(&state.clock.step.to_le_bytes());
+    h.f64s(&[state.clock.time]);
+    h.0
+}
+
+struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 ^= x as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn f64s(&mut self, v: &[f64]) {
+        for x in v {
+            self.bytes(&x.to_bits().to_le_bytes());
+        }
+    }
+}

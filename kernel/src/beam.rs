@@ -1,0 +1,136 @@
+//! The co-rotational 3D Euler-Bernoulli beam (MODEL.md §3): elongation,
+//! shear and bending in two planes, and torsion, valid for arbitrary rigid
+//! rotations.
+//!
+//! Each end stores the i-to-j bond direction `b` and a perpendicular twist
+//! reference `c` in its particle's body frame. The end bending rotations are
+//! measured relative to the current chord, so a rigid motion of the pair
+//! produces no force; the shear force follows from moment balance, so
+//! action-reaction and the pair's torque balance T_i + T_j + d x F_j = 0 hold
+//! exactly.
+
+use crate::math::{Quat, Vec3, angle_from_sin_cos, rotate, rotate_minimal};
+use crate::params::{BeamParams, ShearForm};
+
+/// Section stiffnesses of a beam.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamStiffness {
+    /// Axial stiffness E_b A [N].
+    pub ea: f64,
+    /// Bending stiffness E_b I [N m^2].
+    pub ei: f64,
+    /// Torsional stiffness G_b J [N m^2].
+    pub gj: f64,
+    /// Factor on the moment-balance shear force [-] (1, or 1/2 to mimic the
+    /// printed Eq. 3).
+    pub shear_factor: f64,
+}
+
+impl BeamStiffness {
+    /// Stiffnesses of the beams described by `p`, including its
+    /// `stiffness_scale`.
+    pub fn from_params(p: &BeamParams) -> Self {
+        let s = p.stiffness_scale;
+        Self {
+            ea: s * p.youngs_modulus * p.area(),
+            ei: s * p.youngs_modulus * p.second_moment(),
+            gj: s * p.shear_modulus * p.polar_moment(),
+            shear_factor: match p.shear {
+                ShearForm::EulerBernoulli => 1.0,
+                ShearForm::HalvedAsPrinted => 0.5,
+            },
+        }
+    }
+}
+
+/// The reference state of one beam, as the force law needs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamFrame {
+    /// Rest length l0 [m].
+    pub l0: f64,
+    /// Bond direction in i's body frame [-].
+    pub b_i: Vec3,
+    /// Bond direction in j's body frame [-].
+    pub b_j: Vec3,
+    /// Twist reference in i's body frame [-].
+    pub c_i: Vec3,
+    /// Twist reference in j's body frame [-].
+    pub c_j: Vec3,
+}
+
+/// Forces, torques, energy and deformation measures of one beam.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamResponse {
+    /// Force on particle j [N]; the force on i is its negative.
+    pub f_j: Vec3,
+    /// Torque on particle i (lab frame) [N m].
+    pub t_i: Vec3,
+    /// Torque on particle j (lab frame) [N m].
+    pub t_j: Vec3,
+    /// Elastic energy U [J].
+    pub energy: f64,
+    /// Axial strain eps = (L - l0)/l0 [-].
+    pub strain: f64,
+    /// End bending angle |theta_i| [rad].
+    pub angle_i: f64,
+    /// End bending angle |theta_j| [rad].
+    pub angle_j: f64,
+    /// Twist psi of j relative to i about the chord [rad].
+    pub twist: f64,
+}
+
+/// Evaluates the beam between particles at `x_i`, `x_j` [m] with unit
+/// orientations `q_i`, `q_j`.
+#[inline(always)]
+pub fn respond(x_i: &Vec3, x_j: &Vec3, q_i: &Quat, q_j: &Quat, f: &BeamFrame, k: &BeamStiffness) -> BeamResponse {
+    let d = x_j - x_i;
+    let len = d.norm();
+    let n = d / len;
+    let inv_l0 = 1.0 / f.l0;
+
+    // End bending rotations relative to the chord: theta_k = rotvec(n -> m_k).
+    let m_i = rotate(q_i, &f.b_i);
+    let m_j = rotate(q_j, &f.b_j);
+    let (w_i, s_i, cos_i) = cross_sin_cos(&n, &m_i);
+    let (w_j, s_j, cos_j) = cross_sin_cos(&n, &m_j);
+    let angle_i = angle_from_sin_cos(s_i, cos_i);
+    let angle_j = angle_from_sin_cos(s_j, cos_j);
+    let theta_i = if s_i < 1e-14 { Vec3::zeros() } else { w_i * (angle_i / s_i) };
+    let theta_j = if s_j < 1e-14 { Vec3::zeros() } else { w_j * (angle_j / s_j) };
+
+    // Twist: undo each end's bending with the minimal rotation m_k -> n
+    // (axis m_k x n = -w_k), then compare the twist references about n.
+    let u_i = rotate_minimal(&-w_i, cos_i, &rotate(q_i, &f.c_i));
+    let u_j = rotate_minimal(&-w_j, cos_j, &rotate(q_j, &f.c_j));
+    let twist = libm::atan2(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
+
+    let ka = k.ea * inv_l0;
+    let kb = k.ei * inv_l0;
+    let kt = k.gj * inv_l0;
+    let stretch = len - f.l0;
+    let tb_i = -kb * (4.0 * theta_i + 2.0 * theta_j);
+    let tb_j = -kb * (2.0 * theta_i + 4.0 * theta_j);
+    let f_axial = -ka * stretch * n;
+    let f_shear = (k.shear_factor / len) * n.cross(&(tb_i + tb_j));
+    let tt_j = -kt * twist * n;
+
+    let energy = 0.5 * ka * stretch * stretch
+        + 2.0 * kb * (theta_i.norm_squared() + theta_i.dot(&theta_j) + theta_j.norm_squared())
+        + 0.5 * kt * twist * twist;
+    BeamResponse {
+        f_j: f_axial + f_shear,
+        t_i: tb_i - tt_j,
+        t_j: tb_j + tt_j,
+        energy,
+        strain: stretch * inv_l0,
+        angle_i,
+        angle_j,
+        twist,
+    }
+}
+
+#[inline(always)]
+fn cross_sin_cos(a: &Vec3, b: &Vec3) -> (Vec3, f64, f64) {
+    let w = a.cross(b);
+    (w, w.norm(), a.dot(b))
+}

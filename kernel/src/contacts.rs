@@ -1,0 +1,151 @@
+//! Particle-particle contacts: detection through the [`crate::grid`] and the
+//! kinematics of a pair for the Hertz law of [`crate::hertz`].
+//!
+//! Contacts act between all overlapping pairs, bonded or not (§5.4, A7). A
+//! bonded pair's initial overlap xi0 (stored with its beam, kept after the
+//! beam breaks) is subtracted for the whole run, so the reference state is
+//! force-free. With the history-free Haff-Werner friction the contact list
+//! is rebuilt every step and holds no state.
+
+use crate::grid::Grid;
+use crate::hertz::{self, ContactKinematics};
+use crate::math::Vec3;
+use crate::params::Damping;
+
+/// The bonded pairs with a positive initial overlap, as a per-particle
+/// table: pairs (i, j), i < j, listed under i.
+pub struct OverlapTable<'a> {
+    /// `start[i]..start[i + 1]` indexes i's entries.
+    pub start: &'a [u32],
+    /// The partner j > i.
+    pub partner: &'a [u32],
+    /// The pair's initial overlap xi0 [m].
+    pub xi0: &'a [f64],
+}
+
+impl OverlapTable<'_> {
+    /// The initial overlap of pair (i, j), i < j, or 0 [m].
+    #[inline(always)]
+    pub fn get(&self, i: usize, j: u32) -> f64 {
+        let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
+        for k in a..b {
+            if self.partner[k] == j {
+                return self.xi0[k];
+            }
+        }
+        0.0
+    }
+}
+
+/// The contacts found by [`detect`], in a caller's buffers.
+pub struct ContactList<'a> {
+    /// First particle (i < j).
+    pub i: &'a mut [u32],
+    /// Second particle.
+    pub j: &'a mut [u32],
+    /// Initial overlap to subtract [m].
+    pub xi0: &'a mut [f64],
+}
+
+/// Finds every pair i < j whose overlap exceeds its initial overlap, in
+/// order of i. Returns the number found, or `Err(needed)` if it exceeds the
+/// buffers (the count it would have needed).
+pub fn detect(
+    positions: &[Vec3],
+    radii: &[f64],
+    grid: &Grid<'_>,
+    bonded: &OverlapTable<'_>,
+    out: &mut ContactList<'_>,
+) -> Result<usize, usize> {
+    let cap = out.i.len();
+    let mut n = 0;
+    let mut buckets = [0u32; 27];
+    for (i, (x, &r)) in positions.iter().zip(radii).enumerate() {
+        let nb = grid.neighbour_buckets(x, &mut buckets);
+        for &b in &buckets[..nb] {
+            for &j in grid.bucket_members(b) {
+                if (j as usize) <= i {
+                    continue;
+                }
+                let reach = r + radii[j as usize];
+                let d2 = (positions[j as usize] - x).norm_squared();
+                if d2 >= reach * reach {
+                    continue;
+                }
+                let xi0 = bonded.get(i, j);
+                if xi0 > 0.0 && reach - libm::sqrt(d2) <= xi0 {
+                    continue;
+                }
+                if n < cap {
+                    out.i[n] = i as u32;
+                    out.j[n] = j;
+                    out.xi0[n] = xi0;
+                }
+                n += 1;
+            }
+        }
+    }
+    if n > cap { Err(n) } else { Ok(n) }
+}
+
+/// The state of one particle as a contact sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct Body {
+    /// Centre [m].
+    pub x: Vec3,
+    /// Velocity [m/s].
+    pub v: Vec3,
+    /// Angular velocity (lab) [rad/s].
+    pub omega: Vec3,
+    /// Radius [m].
+    pub r: f64,
+    /// Mass [kg].
+    pub m: f64,
+}
+
+/// Forces, torques, energy and dissipation of one contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairResponse {
+    /// Force on j [N] (on i: its negative).
+    pub f_j: Vec3,
+    /// Torque on i [N m].
+    pub t_i: Vec3,
+    /// Torque on j [N m].
+    pub t_j: Vec3,
+    /// Elastic energy [J].
+    pub energy: f64,
+    /// Dissipated power [W].
+    pub power: f64,
+}
+
+/// The contact between `a` (i) and `b` (j) with initial overlap `xi0` [m],
+/// effective modulus `e_star` [Pa] and friction `mu` [-]. Zero when the
+/// pair no longer overlaps beyond xi0.
+#[inline(always)]
+pub fn respond(a: &Body, b: &Body, xi0: f64, e_star: f64, mu: f64, damping: &Damping) -> PairResponse {
+    let d = b.x - a.x;
+    let dist = d.norm();
+    let overlap = a.r + b.r - dist - xi0;
+    if overlap <= 0.0 || dist <= 0.0 {
+        return PairResponse { f_j: Vec3::zeros(), t_i: Vec3::zeros(), t_j: Vec3::zeros(), energy: 0.0, power: 0.0 };
+    }
+    let n = d / dist;
+    let dv = b.v - a.v;
+    let vc = dv + b.omega.cross(&(n * -b.r)) - a.omega.cross(&(n * a.r));
+    let c = ContactKinematics {
+        overlap,
+        overlap_rate: -dv.dot(&n),
+        tangential_velocity: vc - n * vc.dot(&n),
+        r_eff: a.r * b.r / (a.r + b.r),
+        m_eff: a.m * b.m / (a.m + b.m),
+        e_star,
+    };
+    let h = hertz::respond(&c, mu, damping);
+    PairResponse {
+        f_j: n * h.normal + h.tangential,
+        t_i: (n * a.r).cross(&-h.tangential),
+        t_j: (n * -b.r).cross(&h.tangential),
+        energy: h.energy,
+        power: h.power,
+    }
+}

@@ -1,0 +1,85 @@
+//! The contact-detection grid: a spatial hash of cubic cells (edge at least
+//! the largest particle diameter), built by a counting sort in O(N) per step
+//! without allocation. Hashing the cell coordinates into a fixed table keeps
+//! the grid bounded however far fragments fly; collisions only add candidate
+//! pairs, which the distance test rejects.
+
+use crate::math::Vec3;
+
+/// Cell coordinates of a point for cell edge `h` [m]. Non-finite input maps
+/// to a valid (if meaningless) cell: `as` saturates.
+#[inline(always)]
+pub fn cell_of(x: &Vec3, inv_h: f64) -> [i64; 3] {
+    [libm::floor(x.x * inv_h) as i64, libm::floor(x.y * inv_h) as i64, libm::floor(x.z * inv_h) as i64]
+}
+
+/// The table bucket of a cell (`mask` = table size - 1, a power of two).
+#[inline(always)]
+pub fn bucket(c: [i64; 3], mask: u64) -> u32 {
+    let h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+    ((h ^ (h >> 29)) & mask) as u32
+}
+
+/// A built grid, borrowed from the stepper's scratch.
+pub struct Grid<'a> {
+    /// 1/h [1/m].
+    pub inv_h: f64,
+    /// Table size - 1.
+    pub mask: u64,
+    /// After [`build`]: `start[b]` is the end of bucket b (its begin is
+    /// `start[b - 1]`, or 0 for b = 0).
+    pub start: &'a [u32],
+    /// Particle indices grouped by bucket, ascending within each bucket.
+    pub sorted: &'a [u32],
+}
+
+/// Sorts `positions` into the buckets of a table of `start.len() - 1` (a
+/// power of two) buckets; `key` and `sorted` have one entry per particle.
+pub fn build(positions: &[Vec3], inv_h: f64, key: &mut [u32], start: &mut [u32], sorted: &mut [u32]) {
+    let mask = (start.len() - 1) as u64 - 1;
+    start.fill(0);
+    for (k, x) in key.iter_mut().zip(positions) {
+        *k = bucket(cell_of(x, inv_h), mask);
+        start[*k as usize + 1] += 1;
+    }
+    for b in 0..start.len() - 1 {
+        start[b + 1] += start[b];
+    }
+    for (i, &k) in key.iter().enumerate() {
+        let s = &mut start[k as usize];
+        sorted[*s as usize] = i as u32;
+        *s += 1;
+    }
+}
+
+impl Grid<'_> {
+    /// The particles in bucket `b`.
+    #[inline(always)]
+    pub fn bucket_members(&self, b: u32) -> &[u32] {
+        let b = b as usize;
+        let begin = if b == 0 { 0 } else { self.start[b - 1] as usize };
+        &self.sorted[begin..self.start[b] as usize]
+    }
+
+    /// The distinct buckets of the 27 cells around `x` (hash collisions
+    /// merged, so no candidate is visited twice); returns how many.
+    #[inline(always)]
+    pub fn neighbour_buckets(&self, x: &Vec3, out: &mut [u32; 27]) -> usize {
+        let c = cell_of(x, self.inv_h);
+        let mut n = 0;
+        for dx in -1..=1i64 {
+            for dy in -1..=1i64 {
+                for dz in -1..=1i64 {
+                    let b = bucket([c[0].wrapping_add(dx), c[1].wrapping_add(dy), c[2].wrapping_add(dz)], self.mask);
+                    if !out[..n].contains(&b) {
+                        out[n] = b;
+                        n += 1;
+                    }
+                }
+            }
+        }
+        n
+    }
+}

@@ -1,0 +1,55 @@
+//! # shatter-kernel
+//!
+//! The allocation-free heart of shatter: a 3D bonded-sphere Discrete Element
+//! Method for brittle fragmentation after Wittel, Carmona, Kun & Herrmann
+//! (Int. J. Fract. 2008). The model is specified in `shared/MODEL.md`; every
+//! section number in these docs refers to it.
+//!
+//! * `#![no_std]`, no `alloc`: all state lives in *sets* over arenas that the
+//!   caller preallocates ([`Storage`]); the [`Stepper`] owns only scratch.
+//! * One force law per module: [`beam`] (co-rotational Euler-Bernoulli beam,
+//!   §3), [`breaking`] (Eq. 5, §4), [`weibull`] (thresholds, Eq. 6),
+//!   [`hertz`] (viscoelastic Hertz contact with Coulomb-capped friction, §5),
+//!   [`plate`] (the rigid target, §5.4), [`field`] (the central field and global
+//!   damping used while preparing specimens, §8), [`gear`] (the 6-value Gear
+//!   predictor-corrector with quaternions, §6).
+//! * Errors are values ([`KernelError`]): a full arena, a bad parameter or a
+//!   non-finite state never panics.
+//! * Parallel without std: the step runs in phases over index ranges through
+//!   an [`Executor`] that the host supplies; every reduction runs in a fixed
+//!   order, so results are bit-identical for any thread count.
+//!
+//! SI units throughout: metres, kilograms, seconds, newtons, pascals, joules.
+#![no_std]
+#![warn(missing_docs)]
+
+pub mod beam;
+pub mod breaking;
+pub mod contacts;
+pub mod energy;
+mod error;
+pub mod events;
+pub mod exec;
+pub mod field;
+pub mod gear;
+pub mod grid;
+pub mod hertz;
+pub mod math;
+pub mod params;
+pub mod plate;
+pub mod sets;
+pub mod state;
+pub mod stepper;
+pub mod storage;
+pub mod weibull;
+
+pub use energy::EnergyLedger;
+pub use error::KernelError;
+pub use events::{BreakEvent, BreakMode, EventBuffer};
+pub use exec::{Executor, Serial};
+pub use math::{Quat, Vec3};
+pub use params::Model;
+pub use sets::{BeamSet, ParticleSet};
+pub use state::State;
+pub use stepper::{Capacity, StepReport, Stepper};
+pub use storage::{Allocate, Borrowed, Storage};

@@ -1,0 +1,91 @@
+//! Small geometric helpers shared by the force laws: rotation vectors between
+//! unit vectors and the minimal rotation that takes one onto another (§3.1).
+
+/// A lab- or body-frame vector (m, m/s, N, N m, … as documented at each use).
+pub type Vec3 = nalgebra::Vector3<f64>;
+/// A quaternion (Hamilton convention, `w + xi + yj + zk`); unit ones are
+/// orientations with lab vector = R(q) body vector.
+pub type Quat = nalgebra::Quaternion<f64>;
+
+/// Rotates `v` by the unit quaternion `q` (lab = R(q) body).
+#[inline(always)]
+pub fn rotate(q: &Quat, v: &Vec3) -> Vec3 {
+    // v + 2 w (u x v) + 2 u x (u x v), u = vector part: 2 cross products.
+    let u = q.imag();
+    let t = 2.0 * u.cross(v);
+    v + q.w * t + u.cross(&t)
+}
+
+/// Rotates `v` by the inverse of the unit quaternion `q` (body = R(q)^T lab).
+#[inline(always)]
+pub fn rotate_inv(q: &Quat, v: &Vec3) -> Vec3 {
+    let u = -q.imag();
+    let t = 2.0 * u.cross(v);
+    v + q.w * t + u.cross(&t)
+}
+
+/// The angle atan2(s, c) for s >= 0, with a short series where s/c is small
+/// (the common case of beam angles ~1e-3 rad), exact to rounding.
+#[inline(always)]
+pub fn angle_from_sin_cos(s: f64, c: f64) -> f64 {
+    if c > 0.0 && s < 0.03 * c {
+        // atan(t), t = s/c < 0.03: the first omitted term is below 5e-17 t.
+        let t = s / c;
+        let t2 = t * t;
+        t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0)))))
+    } else {
+        libm::atan2(s, c)
+    }
+}
+
+/// The rotation vector (axis times angle, rad) of the minimal rotation taking
+/// the unit vector `a` onto the unit vector `b`; zero if they are parallel.
+#[inline(always)]
+pub fn rotvec(a: &Vec3, b: &Vec3) -> Vec3 {
+    let w = a.cross(b);
+    let s = w.norm();
+    if s < 1e-14 {
+        return Vec3::zeros();
+    }
+    let angle = angle_from_sin_cos(s, a.dot(b));
+    w * (angle / s)
+}
+
+/// Applies the minimal rotation taking unit `a` onto unit `b` to `v`, given
+/// `w = a x b` and `c = a . b` (Rodrigues' formula without trigonometry).
+/// Returns `v` unchanged when `a` and `b` are antiparallel (undefined).
+#[inline(always)]
+pub fn rotate_minimal(w: &Vec3, c: f64, v: &Vec3) -> Vec3 {
+    let one_plus_c = 1.0 + c;
+    if one_plus_c < 1e-12 {
+        return *v;
+    }
+    let wv = w.cross(v);
+    v + wv + w.cross(&wv) / one_plus_c
+}
+
+/// A unit vector perpendicular to the unit vector `n`, chosen
+/// deterministically (crossed with the axis along which `n` is smallest).
+pub fn perpendicular(n: &Vec3) -> Vec3 {
+    let a = n.abs();
+    let e = if a.x <= a.y && a.x <= a.z {
+        Vec3::x()
+    } else if a.y <= a.z {
+        Vec3::y()
+    } else {
+        Vec3::z()
+    };
+    let t = n.cross(&e);
+    t / t.norm()
+}
+
+/// `q` divided by its norm (identity for a zero quaternion).
+#[inline(always)]
+pub fn normalized(q: &Quat) -> Quat {
+    let n2 = q.coords.norm_squared();
+    if n2 > 0.0 {
+        *q * (1.0 / libm::sqrt(n2))
+    } else {
+        Quat::identity()
+    }
+}

@@ -1,0 +1,365 @@
+//! The model's parameters (Table 1 of [W08], SI units) and the switches for
+//! every open reading of MODEL.md §11. Defaults follow the recommendations.
+
+use crate::KernelError;
+use crate::math::Vec3;
+
+/// Beam (bond) material and cross-section, §3.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamParams {
+    /// Young's modulus of the beams E_b [Pa].
+    pub youngs_modulus: f64,
+    /// Shear modulus of the beams G_b [Pa] (A3: default E_b = G_b).
+    pub shear_modulus: f64,
+    /// Beam diameter D_b [m]: A = pi D^2/4, I = pi D^4/64, J = pi D^4/32.
+    pub diameter: f64,
+    /// Shear-force reading of Eq. 3 (A1).
+    pub shear: ShearForm,
+    /// Scale on both moduli [-]: 1 in production; ramped from ~0 to 1 while a
+    /// specimen is stiffened (§8 step 4).
+    pub stiffness_scale: f64,
+}
+
+/// How the transverse (shear) force of a bent beam is formed (A1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShearForm {
+    /// Euler-Bernoulli, from moment balance: F = n x (T_i + T_j)/L (default;
+    /// action-reaction and torque balance exact).
+    EulerBernoulli,
+    /// Half the Euler-Bernoulli force, as [W08] Eq. 3 prints it. Violates the
+    /// torque balance; provided only to mimic the print.
+    HalvedAsPrinted,
+}
+
+impl Default for BeamParams {
+    fn default() -> Self {
+        Self {
+            youngs_modulus: 6.0e9,
+            shear_modulus: 6.0e9,
+            diameter: 5.0e-4,
+            shear: ShearForm::EulerBernoulli,
+            stiffness_scale: 1.0,
+        }
+    }
+}
+
+impl BeamParams {
+    /// Cross-section area A [m^2].
+    pub fn area(&self) -> f64 {
+        core::f64::consts::PI * self.diameter * self.diameter / 4.0
+    }
+    /// Second moment of area I [m^4].
+    pub fn second_moment(&self) -> f64 {
+        core::f64::consts::PI * libm::pow(self.diameter, 4.0) / 64.0
+    }
+    /// Polar moment J [m^4].
+    pub fn polar_moment(&self) -> f64 {
+        2.0 * self.second_moment()
+    }
+}
+
+/// How the strain enters the breaking rule, Eq. 5 (A5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StrainRule {
+    /// Only tension breaks: eps_+ = max(eps, 0) (default).
+    TensionOnly,
+    /// The literal squared rule: compression breaks as well.
+    Squared,
+}
+
+/// Which angle enters the breaking rule, Eq. 5 (A2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AngleRule {
+    /// The larger end bending angle max(|theta_i|, |theta_j|) (default).
+    EndBending,
+    /// sqrt(|theta_k|^2 + (psi/2)^2): bending plus half the twist.
+    BendingAndTwist,
+}
+
+/// Breaking of beams, §4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BreakingParams {
+    /// Whether beams break at all (off for elastic calibration).
+    pub enabled: bool,
+    /// Strain term of Eq. 5.
+    pub strain_rule: StrainRule,
+    /// Angle term of Eq. 5.
+    pub angle_rule: AngleRule,
+}
+
+impl Default for BreakingParams {
+    fn default() -> Self {
+        Self { enabled: true, strain_rule: StrainRule::TensionOnly, angle_rule: AngleRule::EndBending }
+    }
+}
+
+/// The reading of the damping constants gamma_n, gamma_t of Table 1 (A6, §5.3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Damping {
+    /// (a) Rates per unit reduced mass: F_n^diss = gamma_n m_eff xi_dot,
+    /// tangential coefficient gamma_t m_eff (default, gamma_n = 0.25 1/s,
+    /// gamma_t = 0.05 1/s: practically undamped and frictionless).
+    Rate {
+        /// Normal rate [1/s].
+        gamma_n: f64,
+        /// Tangential rate [1/s].
+        gamma_t: f64,
+    },
+    /// (b) Dimensionless damping ratios: F^diss = 2 zeta sqrt(m_eff k_n(xi)) xi_dot
+    /// with k_n = 2 E* sqrt(R_eff xi); the tangential coefficient likewise.
+    Ratio {
+        /// Normal damping ratio [-].
+        zeta_n: f64,
+        /// Tangential damping ratio [-].
+        zeta_t: f64,
+    },
+    /// (c) Brilliantov et al. viscoelastic Hertz: F = (4/3) E* sqrt(R_eff)
+    /// (xi^1.5 + 1.5 A sqrt(xi) xi_dot); tangential as a rate.
+    Viscoelastic {
+        /// Material time constant A [s].
+        a: f64,
+        /// Tangential rate [1/s].
+        gamma_t: f64,
+    },
+}
+
+/// The prefactor of Hertz's law between two particles (A8).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HertzPrefactor {
+    /// Standard Hertz: 1/E* = (1 - nu_i^2)/E_i + (1 - nu_j^2)/E_j (default).
+    Standard,
+    /// [W08] Eq. 1 as printed: E* = E_p/(1 - nu_p^2), twice the standard
+    /// value for two equal spheres.
+    Literal,
+}
+
+/// Particle-particle contacts, §5.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactParams {
+    /// Particle Young's modulus E_p [Pa].
+    pub youngs_modulus: f64,
+    /// Particle Poisson ratio nu_p [-] (A9: 0.2).
+    pub poisson_ratio: f64,
+    /// Coulomb friction coefficient mu [-].
+    pub friction: f64,
+    /// Reading of the damping constants.
+    pub damping: Damping,
+    /// Hertz prefactor between particles.
+    pub prefactor: HertzPrefactor,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        Self {
+            youngs_modulus: 3.0e9,
+            poisson_ratio: 0.2,
+            friction: 1.0,
+            damping: Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 },
+            prefactor: HertzPrefactor::Standard,
+        }
+    }
+}
+
+impl ContactParams {
+    /// The effective modulus E* between two particles [Pa].
+    pub fn pair_modulus(&self) -> f64 {
+        let e = self.youngs_modulus / (1.0 - self.poisson_ratio * self.poisson_ratio);
+        match self.prefactor {
+            HertzPrefactor::Standard => 0.5 * e,
+            HertzPrefactor::Literal => e,
+        }
+    }
+}
+
+/// The rigid, immovable target plate z = `height` with normal +z (§5.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlateParams {
+    /// Height of the plate surface z_w [m].
+    pub height: f64,
+    /// Plate Young's modulus E_w [Pa].
+    pub youngs_modulus: f64,
+    /// Plate Poisson ratio nu_w [-] (A9: 0.25).
+    pub poisson_ratio: f64,
+}
+
+impl Default for PlateParams {
+    fn default() -> Self {
+        Self { height: 0.0, youngs_modulus: 7.0e10, poisson_ratio: 0.25 }
+    }
+}
+
+/// The central field and global damping used to compact and relax a
+/// specimen (§8); off in impacts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FieldParams {
+    /// Centre of attraction [m].
+    pub center: Vec3,
+    /// The attraction.
+    pub attraction: Attraction,
+    /// Global viscous damping rate gamma_g [1/s]: F = -gamma_g m v and
+    /// T = -gamma_g I omega.
+    pub damping: f64,
+}
+
+/// A central attraction towards [`FieldParams::center`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Attraction {
+    /// No field.
+    None,
+    /// Constant acceleration g_c towards the centre [m/s^2].
+    Constant(f64),
+    /// Harmonic: acceleration -k (x - c), k [1/s^2].
+    Harmonic(f64),
+}
+
+impl Default for FieldParams {
+    fn default() -> Self {
+        Self { center: Vec3::zeros(), attraction: Attraction::None, damping: 0.0 }
+    }
+}
+
+/// How a group of particles moves. Group 0 is always free; groups 1.. have a
+/// prescribed velocity along the flagged axes (calibration boundaries).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroupMotion {
+    /// Prescribed velocity [m/s] (used only along the flagged axes).
+    pub velocity: Vec3,
+    /// Which of x, y, z are prescribed.
+    pub axes: [bool; 3],
+    /// Whether the orientation is held fixed.
+    pub fix_rotation: bool,
+}
+
+impl GroupMotion {
+    /// A free group.
+    pub const FREE: Self = Self { velocity: Vec3::new(0.0, 0.0, 0.0), axes: [false; 3], fix_rotation: false };
+    /// A group clamped in place (position and orientation).
+    pub const FIXED: Self = Self { velocity: Vec3::new(0.0, 0.0, 0.0), axes: [true; 3], fix_rotation: true };
+}
+
+/// Number of motion groups (group ids 0..GROUPS).
+pub const GROUPS: usize = 8;
+
+/// Everything the step needs besides the state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Model {
+    /// Time step dt [s].
+    pub dt: f64,
+    /// Beams.
+    pub beam: BeamParams,
+    /// Breaking.
+    pub breaking: BreakingParams,
+    /// Contacts.
+    pub contact: ContactParams,
+    /// The plate, if any.
+    pub plate: Option<PlateParams>,
+    /// Central field and global damping.
+    pub field: FieldParams,
+    /// Motion of groups 1..GROUPS (entry 0 is ignored: group 0 is free).
+    pub groups: [GroupMotion; GROUPS],
+    /// Gear corrector coefficient c0 [-] (A14: 3/16 for velocity-dependent
+    /// forces; 3/20 for purely positional ones).
+    pub gear_c0: f64,
+    /// Contact search cell size as a multiple of the largest diameter [-]
+    /// (>= 1).
+    pub cell_factor: f64,
+}
+
+impl Default for Model {
+    fn default() -> Self {
+        Self {
+            dt: 1.0e-8,
+            beam: BeamParams::default(),
+            breaking: BreakingParams::default(),
+            contact: ContactParams::default(),
+            plate: Some(PlateParams::default()),
+            field: FieldParams::default(),
+            groups: [GroupMotion::FREE; GROUPS],
+            gear_c0: 3.0 / 16.0,
+            cell_factor: 1.0,
+        }
+    }
+}
+
+fn positive(name: &'static str, value: f64) -> Result<(), KernelError> {
+    if value.is_finite() && value > 0.0 { Ok(()) } else { Err(KernelError::BadParameter { name, value }) }
+}
+
+fn non_negative(name: &'static str, value: f64) -> Result<(), KernelError> {
+    if value.is_finite() && value >= 0.0 { Ok(()) } else { Err(KernelError::BadParameter { name, value }) }
+}
+
+fn poisson(name: &'static str, value: f64) -> Result<(), KernelError> {
+    if value.is_finite() && value > -1.0 && value < 0.5 {
+        Ok(())
+    } else {
+        Err(KernelError::BadParameter { name, value })
+    }
+}
+
+impl Model {
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<(), KernelError> {
+        positive("dt", self.dt)?;
+        positive("beam.youngs_modulus", self.beam.youngs_modulus)?;
+        positive("beam.shear_modulus", self.beam.shear_modulus)?;
+        positive("beam.diameter", self.beam.diameter)?;
+        non_negative("beam.stiffness_scale", self.beam.stiffness_scale)?;
+        positive("contact.youngs_modulus", self.contact.youngs_modulus)?;
+        poisson("contact.poisson_ratio", self.contact.poisson_ratio)?;
+        non_negative("contact.friction", self.contact.friction)?;
+        match self.contact.damping {
+            Damping::Rate { gamma_n, gamma_t } => {
+                non_negative("contact.damping.gamma_n", gamma_n)?;
+                non_negative("contact.damping.gamma_t", gamma_t)?;
+            }
+            Damping::Ratio { zeta_n, zeta_t } => {
+                non_negative("contact.damping.zeta_n", zeta_n)?;
+                non_negative("contact.damping.zeta_t", zeta_t)?;
+            }
+            Damping::Viscoelastic { a, gamma_t } => {
+                non_negative("contact.damping.a", a)?;
+                non_negative("contact.damping.gamma_t", gamma_t)?;
+            }
+        }
+        if let Some(p) = &self.plate {
+            if !p.height.is_finite() {
+                return Err(KernelError::BadParameter { name: "plate.height", value: p.height });
+            }
+            positive("plate.youngs_modulus", p.youngs_modulus)?;
+            poisson("plate.poisson_ratio", p.poisson_ratio)?;
+        }
+        for (name, v) in [("field.center.x", self.field.center.x), ("field.center.y", self.field.center.y), ("field.center.z", self.field.center.z)] {
+            if !v.is_finite() {
+                return Err(KernelError::BadParameter { name, value: v });
+            }
+        }
+        non_negative("field.damping", self.field.damping)?;
+        match self.field.attraction {
+            Attraction::None => {}
+            Attraction::Constant(g) => non_negative("field.attraction", g)?,
+            Attraction::Harmonic(k) => non_negative("field.attraction", k)?,
+        }
+        for g in &self.groups {
+            for c in g.velocity.iter() {
+                if !c.is_finite() {
+                    return Err(KernelError::BadParameter { name: "groups.velocity", value: *c });
+                }
+            }
+        }
+        if !(self.gear_c0 > 0.0 && self.gear_c0 < 1.0) {
+            return Err(KernelError::BadParameter { name: "gear_c0", value: self.gear_c0 });
+        }
+        if !(self.cell_factor.is_finite() && self.cell_factor >= 1.0) {
+            return Err(KernelError::BadParameter { name: "cell_factor", value: self.cell_factor });
+        }
+        Ok(())
+    }
+
+    /// The effective modulus E* between a particle and the plate [Pa].
+    pub fn plate_modulus(&self, plate: &PlateParams) -> f64 {
+        let c = &self.contact;
+        1.0 / ((1.0 - c.poisson_ratio * c.poisson_ratio) / c.youngs_modulus
+            + (1.0 - plate.poisson_ratio * plate.poisson_ratio) / plate.youngs_modulus)
+    }
+}

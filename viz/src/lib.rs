@@ -1,0 +1,1 @@
+//! Streams shatter runs to Rerun.
