@@ -14,6 +14,7 @@ pub struct Simulation {
     pub state: State<VecStorage>,
     /// Phase order and scratch.
     pub stepper: Stepper<VecStorage>,
+    last: Option<StepReport>,
 }
 
 impl Simulation {
@@ -39,22 +40,33 @@ impl Simulation {
         for b in beams {
             bs.push(*b)?;
         }
-        Ok(Self { model, state: State::new(ps, bs), stepper: Stepper::allocate(cap) })
+        Ok(Self { model, state: State::new(ps, bs), stepper: Stepper::allocate(cap), last: None })
     }
 
     /// One step.
     pub fn step<E: Executor>(&mut self, exec: &E) -> Result<StepReport, KernelError> {
-        self.stepper.step(&self.model, &mut self.state, exec)
+        let r = self.stepper.step(&self.model, &mut self.state, exec)?;
+        self.last = Some(r);
+        Ok(r)
     }
 
-    /// `n` steps; the last report (or the priming report for `n` = 0).
+    /// The report of the last step or priming, if any.
+    pub fn last_report(&self) -> Option<&StepReport> {
+        self.last.as_ref()
+    }
+
+    /// `n` more steps (priming first if the state needs it), discarding
+    /// break events; the last report (the priming report if `n` = 0 and the
+    /// state needed priming, else that of the last step taken).
     pub fn run<E: Executor>(&mut self, n: u64, exec: &E) -> Result<StepReport, KernelError> {
-        let mut last = self.stepper.prime(&self.model, &mut self.state, exec)?;
+        if !self.state.particles.is_primed() || self.last.is_none() {
+            self.last = Some(self.stepper.prime(&self.model, &mut self.state, exec)?);
+        }
         for _ in 0..n {
-            last = self.step(exec)?;
+            self.step(exec)?;
             self.stepper.events_mut().clear();
         }
-        Ok(last)
+        Ok(self.last.expect("primed above"))
     }
 
     /// A 64-bit FNV-1a hash of the complete dynamic state (all Nordsieck

@@ -218,8 +218,10 @@ impl Default for FieldParams {
     }
 }
 
-/// How a group of particles moves. Group 0 is always free; groups 1.. have a
-/// prescribed velocity along the flagged axes (calibration boundaries).
+/// How a group of particles moves and what external load it carries.
+/// Group 0 is always free and unloaded; groups 1.. may have a prescribed
+/// velocity along the flagged axes (calibration boundaries) and a constant
+/// load on each of their particles.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GroupMotion {
     /// Prescribed velocity [m/s] (used only along the flagged axes).
@@ -228,13 +230,23 @@ pub struct GroupMotion {
     pub axes: [bool; 3],
     /// Whether the orientation is held fixed.
     pub fix_rotation: bool,
+    /// External force on each particle of the group [N].
+    pub force: Vec3,
+    /// External torque on each particle of the group [N m].
+    pub torque: Vec3,
 }
 
+const ZERO: Vec3 = Vec3::new(0.0, 0.0, 0.0);
+
 impl GroupMotion {
-    /// A free group.
-    pub const FREE: Self = Self { velocity: Vec3::new(0.0, 0.0, 0.0), axes: [false; 3], fix_rotation: false };
+    /// A free, unloaded group.
+    pub const FREE: Self = Self { velocity: ZERO, axes: [false; 3], fix_rotation: false, force: ZERO, torque: ZERO };
     /// A group clamped in place (position and orientation).
-    pub const FIXED: Self = Self { velocity: Vec3::new(0.0, 0.0, 0.0), axes: [true; 3], fix_rotation: true };
+    pub const FIXED: Self = Self { velocity: ZERO, axes: [true; 3], fix_rotation: true, force: ZERO, torque: ZERO };
+    /// A free group loaded by `force` [N] and `torque` [N m] per particle.
+    pub const fn loaded(force: Vec3, torque: Vec3) -> Self {
+        Self { velocity: ZERO, axes: [false; 3], fix_rotation: false, force, torque }
+    }
 }
 
 /// Number of motion groups (group ids 0..GROUPS).
@@ -341,7 +353,7 @@ impl Model {
             Attraction::Harmonic(k) => non_negative("field.attraction", k)?,
         }
         for g in &self.groups {
-            for c in g.velocity.iter() {
+            for c in g.velocity.iter().chain(g.force.iter()).chain(g.torque.iter()) {
                 if !c.is_finite() {
                     return Err(KernelError::BadParameter { name: "groups.velocity", value: *c });
                 }

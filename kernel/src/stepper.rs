@@ -126,6 +126,34 @@ pub struct Scratch<S: Storage> {
     pub g_start: S::Buf<u32>,
     /// Particles sorted by bucket.
     pub g_sorted: S::Buf<u32>,
+    /// State saved while priming probes one step ahead.
+    pub save: S::Buf<Saved>,
+}
+
+/// What priming saves of a particle while it probes the forces one step
+/// ahead (to start the Gear vector with the third derivative, not zero).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Saved {
+    /// r_0, r_1 of the position [m].
+    pub x: [Vec3; 2],
+    /// q_0..q_4 of the orientation [-].
+    pub q: [Quat; 5],
+    /// Force and torque at the primed state [N], [N m].
+    pub load: [Vec3; 2],
+    /// Corrector difference of the probe step for position [m] ...
+    pub dx: Vec3,
+    /// ... and for the quaternion [-].
+    pub dq: Quat,
+}
+
+impl Saved {
+    const ZERO: Self = Self {
+        x: [Vec3::new(0.0, 0.0, 0.0); 2],
+        q: [Quat::new(0.0, 0.0, 0.0, 0.0); 5],
+        load: [Vec3::new(0.0, 0.0, 0.0); 2],
+        dx: Vec3::new(0.0, 0.0, 0.0),
+        dq: Quat::new(0.0, 0.0, 0.0, 0.0),
+    };
 }
 
 const T_KE_T: usize = 0;
@@ -170,6 +198,7 @@ impl<S: Allocate> Scratch<S> {
             g_key: S::filled(n, 0),
             g_start: S::filled(h + 1, 0),
             g_sorted: S::filled(n, 0),
+            save: S::filled(n, Saved::ZERO),
         }
     }
 }
@@ -208,6 +237,7 @@ impl<S: Storage> Scratch<S> {
             ("scratch.c_e", c, self.c_e.as_ref().len()),
             ("scratch.g_key", n, self.g_key.as_ref().len()),
             ("scratch.g_sorted", n, self.g_sorted.as_ref().len()),
+            ("scratch.save", n, self.save.as_ref().len()),
         ] {
             check_len(what, expected, found)?;
         }
@@ -257,6 +287,8 @@ impl<S: Allocate> Stepper<S> {
 enum Mode {
     /// Evaluate at the current state and derive the higher derivatives.
     Prime,
+    /// Evaluate one predicted step ahead without changing the state.
+    Probe,
     /// A full predictor-corrector step.
     Step,
 }
@@ -301,16 +333,69 @@ impl<S: Storage> Stepper<S> {
     /// Derives the Gear derivatives from the current forces (done
     /// automatically by the first step after any outside change of the
     /// state) and fills the energy ledger.
+    ///
+    /// MODEL.md §6 starts with r_2 from the forces and r_3..r_5 = 0; that
+    /// start leaves an energy error of about (w dt)^2/6 in every mode that
+    /// is loaded at the start (4e-4 for the axial beam mode at dt = 1e-8 s).
+    /// Priming therefore also probes one step ahead and sets r_3 from the
+    /// change of the force (r_3 += delta/3, delta the corrector difference
+    /// of the probe step), which removes that error; the state itself is
+    /// restored bit for bit.
     pub fn prime<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E) -> Result<StepReport, KernelError> {
         self.prepare(model, state)?;
-        self.run(model, state, exec, Mode::Prime)
+        self.prime_prepared(model, state, exec)
+    }
+
+    fn prime_prepared<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E) -> Result<StepReport, KernelError> {
+        let report = self.run(model, state, exec, Mode::Prime)?;
+        self.probe(model, state, exec)?;
+        Ok(report)
+    }
+
+    /// The look-ahead of [`Self::prime`].
+    fn probe<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E) -> Result<(), KernelError> {
+        let n = state.particles.len();
+        {
+            let a = &state.particles.arena;
+            let s = &mut self.s;
+            for (i, sv) in s.save.as_mut()[..n].iter_mut().enumerate() {
+                sv.x = [a.x[0].as_ref()[i], a.x[1].as_ref()[i]];
+                sv.q = core::array::from_fn(|d| a.q[d].as_ref()[i]);
+                sv.load = [s.force.as_ref()[i], s.torque.as_ref()[i]];
+            }
+        }
+        let contacts = self.contacts;
+        self.predict(model, state, exec, Mode::Step);
+        let detected = self.detect(model, state);
+        if detected.is_ok() {
+            self.beam_forces(model, state, exec, Mode::Probe);
+            self.contact_forces(model, state, exec);
+            self.gather_correct(model, state, exec, Mode::Probe, exec.threads());
+        }
+        let a = &mut state.particles.arena;
+        let s = &mut self.s;
+        for (i, sv) in s.save.as_ref()[..n].iter().enumerate() {
+            a.x[0].as_mut()[i] = sv.x[0];
+            a.x[1].as_mut()[i] = sv.x[1];
+            for d in 0..5 {
+                a.q[d].as_mut()[i] = sv.q[d];
+            }
+            s.force.as_mut()[i] = sv.load[0];
+            s.torque.as_mut()[i] = sv.load[1];
+            if detected.is_ok() {
+                a.x[3].as_mut()[i] += sv.dx * (1.0 / 3.0);
+                a.q[3].as_mut()[i] += sv.dq * (1.0 / 3.0);
+            }
+        }
+        self.contacts = contacts;
+        detected
     }
 
     /// Advances the state by one time step `model.dt`.
     pub fn step<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E) -> Result<StepReport, KernelError> {
         self.prepare(model, state)?;
         if !state.particles.primed {
-            self.run(model, state, exec, Mode::Prime)?;
+            self.prime_prepared(model, state, exec)?;
         }
         self.run(model, state, exec, Mode::Step)
     }
@@ -539,13 +624,14 @@ impl<S: Storage> Stepper<S> {
     }
 
     /// Phase 3; returns the number of beams that broke.
-    fn beam_forces<E: Executor>(&mut self, model: &Model, state: &State<S>, exec: &E, mode: Mode) -> usize {
+    fn beam_forces<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode) -> usize {
         struct Task<'a> {
             start: usize,
             f: &'a mut [Vec3],
             t: &'a mut [[Vec3; 2]],
             u: &'a mut [f64],
             state: &'a mut [u8],
+            last_u: &'a mut [f64],
             breaks: usize,
         }
         let live = state.beams.live();
@@ -555,12 +641,21 @@ impl<S: Storage> Stepper<S> {
         let mut ts = Splitter::new(&mut s.b_t.as_mut()[..live]);
         let mut us = Splitter::new(&mut s.b_u.as_mut()[..live]);
         let mut ss = Splitter::new(&mut s.b_state.as_mut()[..live]);
+        let b = &mut state.beams.arena;
+        let mut ls = Splitter::new(&mut b.energy.as_mut()[..live]);
         let mut tasks: heapless::Vec<Task<'_>, MAX_TASKS> = heapless::Vec::new();
         for t in 0..count {
             let len = size.min(live - t * size);
-            let _ = tasks.push(Task { start: t * size, f: fs.take(len), t: ts.take(len), u: us.take(len), state: ss.take(len), breaks: 0 });
+            let _ = tasks.push(Task {
+                start: t * size,
+                f: fs.take(len),
+                t: ts.take(len),
+                u: us.take(len),
+                state: ss.take(len),
+                last_u: ls.take(len),
+                breaks: 0,
+            });
         }
-        let b = &state.beams.arena;
         let (bi, bj, l0) = (b.i.as_ref(), b.j.as_ref(), b.l0.as_ref());
         let (b_i, b_j, c_i, c_j) = (b.b_i.as_ref(), b.b_j.as_ref(), b.c_i.as_ref(), b.c_j.as_ref());
         let (eps_th, theta_th, broken) = (b.eps_th.as_ref(), b.theta_th.as_ref(), b.broken.as_ref());
@@ -569,6 +664,7 @@ impl<S: Storage> Stepper<S> {
         let k = BeamStiffness::from_params(&model.beam);
         let breaking = model.breaking;
         let can_break = breaking.enabled && mode == Mode::Step;
+        let record = mode != Mode::Probe;
         exec.run(&mut tasks, &|t: &mut Task<'_>| {
             for o in 0..t.f.len() {
                 let m = t.start + o;
@@ -593,11 +689,18 @@ impl<S: Storage> Stepper<S> {
                         t.f[o] = r.f_j;
                         t.t[o] = [r.t_i, r.t_j];
                         t.state[o] = 0;
+                        if record {
+                            t.last_u[o] = r.energy;
+                        }
                     }
                     Some(bm) => {
                         t.f[o] = Vec3::zeros();
                         t.t[o] = [Vec3::zeros(); 2];
                         t.state[o] = bm as u8;
+                        // The force acted at the last evaluation, not at this
+                        // one: release the trapezoidal mean of the two energies.
+                        t.u[o] = 0.5 * (t.last_u[o] + r.energy);
+                        t.last_u[o] = 0.0;
                         t.breaks += 1;
                     }
                 }
@@ -684,11 +787,13 @@ impl<S: Storage> Stepper<S> {
             force: &'a mut [Vec3],
             torque: &'a mut [Vec3],
             terms: &'a mut [[f64; 8]],
+            save: &'a mut [Saved],
             bad: Option<usize>,
         }
         let n = state.particles.len();
         let (count, size) = chunking(n, threads);
-        let Scratch { qn, omega, vel, force, torque, terms, binc_start, binc, cinc_start, cinc, b_f, b_t, c_f, c_t, .. } = &mut self.s;
+        let Scratch { qn, omega, vel, force, torque, terms, binc_start, binc, cinc_start, cinc, b_f, b_t, c_f, c_t, save, .. } =
+            &mut self.s;
         let a = &mut state.particles.arena;
         let (radius, mass, inertia, group) = (a.radius.as_ref(), a.mass.as_ref(), a.inertia.as_ref(), a.group.as_ref());
         let mut xs = a.x.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
@@ -696,6 +801,7 @@ impl<S: Storage> Stepper<S> {
         let mut fs = Splitter::new(&mut force.as_mut()[..n]);
         let mut ts = Splitter::new(&mut torque.as_mut()[..n]);
         let mut es = Splitter::new(&mut terms.as_mut()[..n]);
+        let mut ss = Splitter::new(&mut save.as_mut()[..n]);
         let mut tasks: heapless::Vec<Task<'_>, MAX_TASKS> = heapless::Vec::new();
         for t in 0..count {
             let len = size.min(n - t * size);
@@ -706,6 +812,7 @@ impl<S: Storage> Stepper<S> {
                 force: fs.take(len),
                 torque: ts.take(len),
                 terms: es.take(len),
+                save: ss.take(len),
                 bad: None,
             });
         }
@@ -753,11 +860,13 @@ impl<S: Storage> Stepper<S> {
                     term[T_U_FIELD] = r.potential;
                     term[T_P_GLOBAL] = r.power;
                 }
+                let g = group[i] as usize;
+                let motion = if g == 0 { &GroupMotion::FREE } else { &groups[g] };
+                f += motion.force;
+                tq += motion.torque;
                 t.force[o] = f;
                 t.torque[o] = tq;
 
-                let g = group[i] as usize;
-                let motion = if g == 0 { &GroupMotion::FREE } else { &groups[g] };
                 let m = mass[i];
                 let ip = inertia[i];
 
@@ -768,6 +877,15 @@ impl<S: Storage> Stepper<S> {
                     Mode::Step => {
                         let delta = acc * (0.5 * dt * dt) - x[2];
                         gear::correct(&mut x, delta, c0)
+                    }
+                    Mode::Probe => {
+                        let mut delta = acc * (0.5 * dt * dt) - x[2];
+                        for (axis, &fixed) in motion.axes.iter().enumerate() {
+                            if fixed {
+                                delta[axis] = 0.0;
+                            }
+                        }
+                        t.save[o].dx = delta;
                     }
                     Mode::Prime => {
                         x[2] = acc * (0.5 * dt * dt);
@@ -780,7 +898,7 @@ impl<S: Storage> Stepper<S> {
                 for (axis, &fixed) in motion.axes.iter().enumerate() {
                     if fixed {
                         let v = motion.velocity[axis];
-                        if mode == Mode::Step {
+                        if mode != Mode::Prime {
                             // The predictor moved it by exactly v dt; undo the correction.
                             x[0][axis] = t.x[0][o][axis];
                         }
@@ -795,6 +913,7 @@ impl<S: Storage> Stepper<S> {
 
                 // Rotation: q'' = 1/2 q (x) (-2 |q'|^2, R^T T / I).
                 let mut q: [Quat; 6] = core::array::from_fn(|d| t.q[d][o]);
+                t.save[o].dq = Quat::new(0.0, 0.0, 0.0, 0.0);
                 if !motion.fix_rotation {
                     let qu = qn[i];
                     let qd = q[1] * (1.0 / dt);
@@ -808,6 +927,7 @@ impl<S: Storage> Stepper<S> {
                             let along = q[0].coords.dot(&q[1].coords);
                             q[1] -= q[0] * along;
                         }
+                        Mode::Probe => t.save[o].dq = qdd * (0.5 * dt * dt) - q[2],
                         Mode::Prime => {
                             // Exact Taylor derivatives of a free rotation,
                             // r_k = dt^k/k! (omega/2)^k q, with r_2 from the torque.
@@ -832,6 +952,9 @@ impl<S: Storage> Stepper<S> {
                     t.bad = Some(i);
                 }
                 t.terms[o] = term;
+                if mode == Mode::Probe {
+                    continue;
+                }
                 for d in 0..6 {
                     t.x[d][o] = x[d];
                     t.q[d][o] = q[d];

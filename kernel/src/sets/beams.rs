@@ -29,6 +29,10 @@ pub struct BeamArena<S: Storage> {
     pub xi0: S::Buf<f64>,
     /// 1 once broken.
     pub broken: S::Buf<u8>,
+    /// Elastic energy at the last force evaluation [J]: a breaking beam
+    /// releases the mean of this and its energy at breaking, the amount
+    /// consistent with the integrator's work over the step.
+    pub energy: S::Buf<f64>,
 }
 
 impl<S: Allocate> BeamArena<S> {
@@ -47,6 +51,7 @@ impl<S: Allocate> BeamArena<S> {
             theta_th: S::filled(capacity, 0.0),
             xi0: S::filled(capacity, 0.0),
             broken: S::filled(capacity, 0),
+            energy: S::filled(capacity, 0.0),
         }
     }
 }
@@ -69,6 +74,7 @@ impl<S: Storage> BeamArena<S> {
         check_len("beams.theta_th", n, self.theta_th.as_ref().len())?;
         check_len("beams.xi0", n, self.xi0.as_ref().len())?;
         check_len("beams.broken", n, self.broken.as_ref().len())?;
+        check_len("beams.energy", n, self.energy.as_ref().len())?;
         Ok(n)
     }
 
@@ -85,6 +91,7 @@ impl<S: Storage> BeamArena<S> {
         self.theta_th.as_mut().swap(a, b);
         self.xi0.as_mut().swap(a, b);
         self.broken.as_mut().swap(a, b);
+        self.energy.as_mut().swap(a, b);
     }
 }
 
@@ -268,6 +275,7 @@ impl<S: Storage> BeamSet<S> {
         a.theta_th.as_mut()[k] = b.theta_th;
         a.xi0.as_mut()[k] = r.xi0;
         a.broken.as_mut()[k] = 0;
+        a.energy.as_mut()[k] = 0.0;
         self.len += 1;
         self.live += 1;
         self.generation += 1;
