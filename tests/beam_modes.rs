@@ -29,7 +29,14 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 fn axial_strain_pulls_j_back_with_ea_eps() {
     let f = frame_along(Vec3::x());
     let eps = 1e-3;
-    let r = beam::respond(&Vec3::zeros(), &Vec3::new(L0 * (1.0 + eps), 0.0, 0.0), &Quat::identity(), &Quat::identity(), &f, &stiffness());
+    let r = beam::respond(
+        &Vec3::zeros(),
+        &Vec3::new(L0 * (1.0 + eps), 0.0, 0.0),
+        &Quat::identity(),
+        &Quat::identity(),
+        &f,
+        &stiffness(),
+    );
     assert!(close(r.f_j.norm(), 1.178, 1e-3), "|F| = {}", r.f_j.norm());
     assert!(r.f_j.x < 0.0, "tension must pull j toward i");
     assert!(r.f_j.y.abs() + r.f_j.z.abs() < 1e-12);
@@ -41,7 +48,7 @@ fn axial_strain_pulls_j_back_with_ea_eps() {
 fn rigid_rotation_by_170_degrees_gives_no_force() {
     let mut rng = BeamStream::new(7, 0);
     for _ in 0..50 {
-        let n = random_rotation(&mut rng) * Quat::from_imag(Vec3::x()) ;
+        let n = random_rotation(&mut rng) * Quat::from_imag(Vec3::x());
         let dir = n.imag().normalize();
         let q_i = random_rotation(&mut rng);
         let q_j = random_rotation(&mut rng);
@@ -87,7 +94,14 @@ fn pure_bending_gives_opposite_end_moments_and_no_shear() {
 fn pure_torsion_gives_gj_psi_over_l0_and_no_force() {
     let f = frame_along(Vec3::x());
     let psi = 1e-3;
-    let r = beam::respond(&Vec3::zeros(), &Vec3::new(L0, 0.0, 0.0), &Quat::identity(), &rot(Vec3::x(), psi), &f, &stiffness());
+    let r = beam::respond(
+        &Vec3::zeros(),
+        &Vec3::new(L0, 0.0, 0.0),
+        &Quat::identity(),
+        &rot(Vec3::x(), psi),
+        &f,
+        &stiffness(),
+    );
     assert!(close(r.twist, psi, 1e-9));
     assert!(close(r.t_j.norm(), stiffness().gj * psi / L0, 1e-9));
     assert!(close(r.t_j.norm(), 7.36e-5, 2e-3));

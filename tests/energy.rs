@@ -55,7 +55,8 @@ fn vibrating_pair(mode: &Mode, amp: f64, dt: f64) -> (Simulation, f64) {
     let m = sim.state.particles.mass(0);
     let ip = sim.state.particles.inertia(0);
     let b = BeamParams::default();
-    let (ea, ei, gj) = (b.youngs_modulus * b.area(), b.youngs_modulus * b.second_moment(), b.shear_modulus * b.polar_moment());
+    let (ea, ei, gj) =
+        (b.youngs_modulus * b.area(), b.youngs_modulus * b.second_moment(), b.shear_modulus * b.polar_moment());
     let ps = &mut sim.state.particles;
     let w = match mode {
         Mode::Axial => {
@@ -137,7 +138,8 @@ fn undamped_cluster_decays_no_faster_than_the_top_mode() {
     let mut rng = BeamStream::new(11, 0);
     for p in &mut ps {
         p.velocity = Vec3::new(uniform(&mut rng) - 0.5, uniform(&mut rng) - 0.5, uniform(&mut rng) - 0.5) * 0.02;
-        p.angular_velocity = Vec3::new(uniform(&mut rng) - 0.5, uniform(&mut rng) - 0.5, uniform(&mut rng) - 0.5) * 100.0;
+        p.angular_velocity =
+            Vec3::new(uniform(&mut rng) - 0.5, uniform(&mut rng) - 0.5, uniform(&mut rng) - 0.5) * 100.0;
     }
     let mut sim = Simulation::new(shatter_suite::elastic_model(1e-8), &ps, &bs).unwrap();
     let e0 = sim.run(0, &Serial).unwrap().energy.total();

@@ -3,10 +3,10 @@
 //! rotation with the Taylor start).
 
 use shatter_host::simulation::Simulation;
+use shatter_kernel::Serial;
 use shatter_kernel::gear;
 use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::params::{GroupMotion, Model};
-use shatter_kernel::Serial;
 use shatter_suite::{RADIUS, elastic_model, sphere};
 
 /// One period of x'' = -w^2 x (w = 1) from the exact initial derivatives;
@@ -102,7 +102,8 @@ fn free_rotation_stays_on_the_exact_orientation() {
 #[test]
 fn prescribed_velocity_moves_exactly() {
     let mut model = elastic_model(1e-8);
-    model.groups[2] = GroupMotion { velocity: Vec3::new(0.5, 0.0, 0.0), axes: [true, false, false], ..GroupMotion::FREE };
+    model.groups[2] =
+        GroupMotion { velocity: Vec3::new(0.5, 0.0, 0.0), axes: [true, false, false], ..GroupMotion::FREE };
     model.groups[2].force = Vec3::new(1.0, 0.0, 1e-6);
     let mut sim = single(model, Vec3::zeros(), 2);
     sim.run(1000, &Serial).unwrap();

@@ -2,9 +2,9 @@
 //! the plate, elastic and viscoelastic.
 
 use shatter_host::simulation::Simulation;
+use shatter_kernel::Serial;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::{Damping, Model, PlateParams};
-use shatter_kernel::Serial;
 use shatter_suite::{RADIUS, elastic_model, sphere};
 
 struct Collision {

@@ -4,6 +4,7 @@
 //! the kernel's arenas ([`storage`]), threads ([`parallel`]), and, in later
 //! modules, specimen generation, impacts, sweeps and analysis.
 
+pub mod delaunay;
 pub mod parallel;
 pub mod simulation;
 pub mod storage;

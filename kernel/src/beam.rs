@@ -15,13 +15,13 @@ use crate::params::{BeamParams, ShearForm};
 /// Section stiffnesses of a beam.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamStiffness {
-    /// Axial stiffness E_b A [N].
+    /// Axial stiffness E_b A \[N\].
     pub ea: f64,
-    /// Bending stiffness E_b I [N m^2].
+    /// Bending stiffness E_b I \[N m^2\].
     pub ei: f64,
-    /// Torsional stiffness G_b J [N m^2].
+    /// Torsional stiffness G_b J \[N m^2\].
     pub gj: f64,
-    /// Factor on the moment-balance shear force [-] (1, or 1/2 to mimic the
+    /// Factor on the moment-balance shear force \[-\] (1, or 1/2 to mimic the
     /// printed Eq. 3).
     pub shear_factor: f64,
 }
@@ -46,40 +46,40 @@ impl BeamStiffness {
 /// The reference state of one beam, as the force law needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamFrame {
-    /// Rest length l0 [m].
+    /// Rest length l0 \[m\].
     pub l0: f64,
-    /// Bond direction in i's body frame [-].
+    /// Bond direction in i's body frame \[-\].
     pub b_i: Vec3,
-    /// Bond direction in j's body frame [-].
+    /// Bond direction in j's body frame \[-\].
     pub b_j: Vec3,
-    /// Twist reference in i's body frame [-].
+    /// Twist reference in i's body frame \[-\].
     pub c_i: Vec3,
-    /// Twist reference in j's body frame [-].
+    /// Twist reference in j's body frame \[-\].
     pub c_j: Vec3,
 }
 
 /// Forces, torques, energy and deformation measures of one beam.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamResponse {
-    /// Force on particle j [N]; the force on i is its negative.
+    /// Force on particle j \[N\]; the force on i is its negative.
     pub f_j: Vec3,
-    /// Torque on particle i (lab frame) [N m].
+    /// Torque on particle i (lab frame) \[N m\].
     pub t_i: Vec3,
-    /// Torque on particle j (lab frame) [N m].
+    /// Torque on particle j (lab frame) \[N m\].
     pub t_j: Vec3,
-    /// Elastic energy U [J].
+    /// Elastic energy U \[J\].
     pub energy: f64,
-    /// Axial strain eps = (L - l0)/l0 [-].
+    /// Axial strain eps = (L - l0)/l0 \[-\].
     pub strain: f64,
-    /// End bending angle |theta_i| [rad].
+    /// End bending angle |theta_i| \[rad\].
     pub angle_i: f64,
-    /// End bending angle |theta_j| [rad].
+    /// End bending angle |theta_j| \[rad\].
     pub angle_j: f64,
-    /// Twist psi of j relative to i about the chord [rad].
+    /// Twist psi of j relative to i about the chord \[rad\].
     pub twist: f64,
 }
 
-/// Evaluates the beam between particles at `x_i`, `x_j` [m] with unit
+/// Evaluates the beam between particles at `x_i`, `x_j` \[m\] with unit
 /// orientations `q_i`, `q_j`.
 #[inline(always)]
 pub fn respond(x_i: &Vec3, x_j: &Vec3, q_i: &Quat, q_j: &Quat, f: &BeamFrame, k: &BeamStiffness) -> BeamResponse {

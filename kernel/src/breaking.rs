@@ -1,4 +1,4 @@
-//! The breaking rule, [W08] Eq. 5 (MODEL.md §4):
+//! The breaking rule, \[W08\] Eq. 5 (MODEL.md §4):
 //! (eps/eps_th)^2 + max(|theta_i|, |theta_j|)/theta_th >= 1 breaks a beam,
 //! irreversibly. By default only tension enters (eps_+ = max(eps, 0), A5)
 //! and the angle is the larger end bending angle (A2).
@@ -6,9 +6,9 @@
 use crate::events::BreakMode;
 use crate::params::{AngleRule, BreakingParams, StrainRule};
 
-/// Whether a beam with strain `strain` [-], end bending angles `angle_i`,
-/// `angle_j` [rad] and twist `twist` [rad] breaks under thresholds `eps_th`
-/// [-] and `theta_th` [rad], and by which term.
+/// Whether a beam with strain `strain` \[-\], end bending angles `angle_i`,
+/// `angle_j` \[rad\] and twist `twist` \[rad\] breaks under thresholds `eps_th`
+/// \[-\] and `theta_th` \[rad\], and by which term.
 #[inline(always)]
 pub fn check(
     strain: f64,

@@ -15,16 +15,16 @@ use crate::params::Damping;
 /// The bonded pairs with a positive initial overlap, as a per-particle
 /// table: pairs (i, j), i < j, listed under i.
 pub struct OverlapTable<'a> {
-    /// `start[i]..start[i + 1]` indexes i's entries.
+    /// `start\[i\]..start\[i + 1\]` indexes i's entries.
     pub start: &'a [u32],
     /// The partner j > i.
     pub partner: &'a [u32],
-    /// The pair's initial overlap xi0 [m].
+    /// The pair's initial overlap xi0 \[m\].
     pub xi0: &'a [f64],
 }
 
 impl OverlapTable<'_> {
-    /// The initial overlap of pair (i, j), i < j, or 0 [m].
+    /// The initial overlap of pair (i, j), i < j, or 0 \[m\].
     #[inline(always)]
     pub fn get(&self, i: usize, j: u32) -> f64 {
         let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
@@ -43,7 +43,7 @@ pub struct ContactList<'a> {
     pub i: &'a mut [u32],
     /// Second particle.
     pub j: &'a mut [u32],
-    /// Initial overlap to subtract [m].
+    /// Initial overlap to subtract \[m\].
     pub xi0: &'a mut [f64],
 }
 
@@ -91,35 +91,35 @@ pub fn detect(
 /// The state of one particle as a contact sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct Body {
-    /// Centre [m].
+    /// Centre \[m\].
     pub x: Vec3,
-    /// Velocity [m/s].
+    /// Velocity \[m/s\].
     pub v: Vec3,
-    /// Angular velocity (lab) [rad/s].
+    /// Angular velocity (lab) \[rad/s\].
     pub omega: Vec3,
-    /// Radius [m].
+    /// Radius \[m\].
     pub r: f64,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub m: f64,
 }
 
 /// Forces, torques, energy and dissipation of one contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairResponse {
-    /// Force on j [N] (on i: its negative).
+    /// Force on j \[N\] (on i: its negative).
     pub f_j: Vec3,
-    /// Torque on i [N m].
+    /// Torque on i \[N m\].
     pub t_i: Vec3,
-    /// Torque on j [N m].
+    /// Torque on j \[N m\].
     pub t_j: Vec3,
-    /// Elastic energy [J].
+    /// Elastic energy \[J\].
     pub energy: f64,
-    /// Dissipated power [W].
+    /// Dissipated power \[W\].
     pub power: f64,
 }
 
-/// The contact between `a` (i) and `b` (j) with initial overlap `xi0` [m],
-/// effective modulus `e_star` [Pa] and friction `mu` [-]. Zero when the
+/// The contact between `a` (i) and `b` (j) with initial overlap `xi0` \[m\],
+/// effective modulus `e_star` \[Pa\] and friction `mu` \[-\]. Zero when the
 /// pair no longer overlaps beyond xi0.
 #[inline(always)]
 pub fn respond(a: &Body, b: &Body, xi0: f64, e_star: f64, mu: f64, damping: &Damping) -> PairResponse {

@@ -34,13 +34,13 @@ pub struct BreakEvent {
     pub beam: u32,
     /// The step in which it broke (the step counter after the step).
     pub step: u64,
-    /// Simulated time at the end of that step [s].
+    /// Simulated time at the end of that step \[s\].
     pub time: f64,
-    /// Midpoint of the beam's ends when it broke [m].
+    /// Midpoint of the beam's ends when it broke \[m\].
     pub midpoint: Vec3,
     /// What broke it.
     pub mode: BreakMode,
-    /// Elastic energy the beam held when it broke [J].
+    /// Elastic energy the beam held when it broke \[J\].
     pub energy: f64,
 }
 
@@ -78,6 +78,11 @@ impl<S: Storage> EventBuffer<S> {
     /// Empties the buffer (after the host has read it).
     pub fn clear(&mut self) {
         self.len = 0;
+    }
+
+    /// Most events the buffer holds.
+    pub fn capacity(&self) -> usize {
+        self.buf.as_ref().len()
     }
 
     /// Number of events held.

@@ -7,18 +7,18 @@ use crate::params::{Attraction, FieldParams};
 /// The field's action on one particle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FieldResponse {
-    /// Force [N].
+    /// Force \[N\].
     pub force: Vec3,
-    /// Torque [N m].
+    /// Torque \[N m\].
     pub torque: Vec3,
-    /// Potential energy in the attraction [J].
+    /// Potential energy in the attraction \[J\].
     pub potential: f64,
-    /// Power dissipated by the global damping [W].
+    /// Power dissipated by the global damping \[W\].
     pub power: f64,
 }
 
-/// The field on a particle at `x` [m] with velocity `v` [m/s], angular
-/// velocity `omega` [rad/s], mass `m` [kg] and inertia `inertia` [kg m^2].
+/// The field on a particle at `x` \[m\] with velocity `v` \[m/s\], angular
+/// velocity `omega` \[rad/s\], mass `m` \[kg\] and inertia `inertia` \[kg m^2\].
 #[inline(always)]
 pub fn respond(p: &FieldParams, x: &Vec3, v: &Vec3, omega: &Vec3, m: f64, inertia: f64) -> FieldResponse {
     let r = x - p.center;

@@ -6,7 +6,7 @@
 
 use crate::math::Vec3;
 
-/// Cell coordinates of a point for cell edge `h` [m]. Non-finite input maps
+/// Cell coordinates of a point for cell edge `h` \[m\]. Non-finite input maps
 /// to a valid (if meaningless) cell: `as` saturates.
 #[inline(always)]
 pub fn cell_of(x: &Vec3, inv_h: f64) -> [i64; 3] {
@@ -24,12 +24,12 @@ pub fn bucket(c: [i64; 3], mask: u64) -> u32 {
 
 /// A built grid, borrowed from the stepper's scratch.
 pub struct Grid<'a> {
-    /// 1/h [1/m].
+    /// 1/h \[1/m\].
     pub inv_h: f64,
     /// Table size - 1.
     pub mask: u64,
-    /// After [`build`]: `start[b]` is the end of bucket b (its begin is
-    /// `start[b - 1]`, or 0 for b = 0).
+    /// After [`build`]: `start\[b\]` is the end of bucket b (its begin is
+    /// `start\[b - 1\]`, or 0 for b = 0).
     pub start: &'a [u32],
     /// Particle indices grouped by bucket, ascending within each bucket.
     pub sorted: &'a [u32],

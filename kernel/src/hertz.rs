@@ -14,34 +14,34 @@ use crate::params::Damping;
 /// The kinematics of one contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactKinematics {
-    /// Overlap xi > 0 [m] (the initial overlap of a bonded pair removed).
+    /// Overlap xi > 0 \[m\] (the initial overlap of a bonded pair removed).
     pub overlap: f64,
-    /// Overlap rate xi_dot = -(v_j - v_i).n [m/s] (positive when approaching).
+    /// Overlap rate xi_dot = -(v_j - v_i).n \[m/s\] (positive when approaching).
     pub overlap_rate: f64,
-    /// Tangential velocity of j relative to i at the contact point [m/s].
+    /// Tangential velocity of j relative to i at the contact point \[m/s\].
     pub tangential_velocity: Vec3,
-    /// Effective radius R_eff [m].
+    /// Effective radius R_eff \[m\].
     pub r_eff: f64,
-    /// Effective mass m_eff [kg].
+    /// Effective mass m_eff \[kg\].
     pub m_eff: f64,
-    /// Effective modulus E* [Pa].
+    /// Effective modulus E* \[Pa\].
     pub e_star: f64,
 }
 
 /// The contact's forces, energy and dissipation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactResponse {
-    /// Repulsive normal force magnitude F_n >= 0 [N], along n on j.
+    /// Repulsive normal force magnitude F_n >= 0 \[N\], along n on j.
     pub normal: f64,
-    /// Tangential force on j [N] (on i: its negative).
+    /// Tangential force on j \[N\] (on i: its negative).
     pub tangential: Vec3,
-    /// Hertz elastic energy (8/15) E* sqrt(R_eff) xi^(5/2) [J].
+    /// Hertz elastic energy (8/15) E* sqrt(R_eff) xi^(5/2) \[J\].
     pub energy: f64,
-    /// Power dissipated by damping and friction [W] (>= 0).
+    /// Power dissipated by damping and friction \[W\] (>= 0).
     pub power: f64,
 }
 
-/// Evaluates a contact with friction coefficient `mu` [-].
+/// Evaluates a contact with friction coefficient `mu` \[-\].
 #[inline(always)]
 pub fn respond(c: &ContactKinematics, mu: f64, damping: &Damping) -> ContactResponse {
     let k_h = 4.0 / 3.0 * c.e_star * libm::sqrt(c.r_eff);

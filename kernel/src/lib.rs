@@ -5,7 +5,7 @@
 //! (Int. J. Fract. 2008). The model is specified in `shared/MODEL.md`; every
 //! section number in these docs refers to it.
 //!
-//! * `#![no_std]`, no `alloc`: all state lives in *sets* over arenas that the
+//! * `#!\[no_std\]`, no `alloc`: all state lives in *sets* over arenas that the
 //!   caller preallocates ([`Storage`]); the [`Stepper`] owns only scratch.
 //! * One force law per module: [`beam`] (co-rotational Euler-Bernoulli beam,
 //!   §3), [`breaking`] (Eq. 5, §4), [`weibull`] (thresholds, Eq. 6),

@@ -83,9 +83,5 @@ pub fn perpendicular(n: &Vec3) -> Vec3 {
 #[inline(always)]
 pub fn normalized(q: &Quat) -> Quat {
     let n2 = q.coords.norm_squared();
-    if n2 > 0.0 {
-        *q * (1.0 / libm::sqrt(n2))
-    } else {
-        Quat::identity()
-    }
+    if n2 > 0.0 { *q * (1.0 / libm::sqrt(n2)) } else { Quat::identity() }
 }

@@ -1,4 +1,4 @@
-//! The model's parameters (Table 1 of [W08], SI units) and the switches for
+//! The model's parameters (Table 1 of \[W08\], SI units) and the switches for
 //! every open reading of MODEL.md §11. Defaults follow the recommendations.
 
 use crate::KernelError;
@@ -7,15 +7,15 @@ use crate::math::Vec3;
 /// Beam (bond) material and cross-section, §3.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamParams {
-    /// Young's modulus of the beams E_b [Pa].
+    /// Young's modulus of the beams E_b \[Pa\].
     pub youngs_modulus: f64,
-    /// Shear modulus of the beams G_b [Pa] (A3: default E_b = G_b).
+    /// Shear modulus of the beams G_b \[Pa\] (A3: default E_b = G_b).
     pub shear_modulus: f64,
-    /// Beam diameter D_b [m]: A = pi D^2/4, I = pi D^4/64, J = pi D^4/32.
+    /// Beam diameter D_b \[m\]: A = pi D^2/4, I = pi D^4/64, J = pi D^4/32.
     pub diameter: f64,
     /// Shear-force reading of Eq. 3 (A1).
     pub shear: ShearForm,
-    /// Scale on both moduli [-]: 1 in production; ramped from ~0 to 1 while a
+    /// Scale on both moduli \[-\]: 1 in production; ramped from ~0 to 1 while a
     /// specimen is stiffened (§8 step 4).
     pub stiffness_scale: f64,
 }
@@ -26,7 +26,7 @@ pub enum ShearForm {
     /// Euler-Bernoulli, from moment balance: F = n x (T_i + T_j)/L (default;
     /// action-reaction and torque balance exact).
     EulerBernoulli,
-    /// Half the Euler-Bernoulli force, as [W08] Eq. 3 prints it. Violates the
+    /// Half the Euler-Bernoulli force, as \[W08\] Eq. 3 prints it. Violates the
     /// torque balance; provided only to mimic the print.
     HalvedAsPrinted,
 }
@@ -44,15 +44,15 @@ impl Default for BeamParams {
 }
 
 impl BeamParams {
-    /// Cross-section area A [m^2].
+    /// Cross-section area A \[m^2\].
     pub fn area(&self) -> f64 {
         core::f64::consts::PI * self.diameter * self.diameter / 4.0
     }
-    /// Second moment of area I [m^4].
+    /// Second moment of area I \[m^4\].
     pub fn second_moment(&self) -> f64 {
         core::f64::consts::PI * libm::pow(self.diameter, 4.0) / 64.0
     }
-    /// Polar moment J [m^4].
+    /// Polar moment J \[m^4\].
     pub fn polar_moment(&self) -> f64 {
         2.0 * self.second_moment()
     }
@@ -100,25 +100,25 @@ pub enum Damping {
     /// tangential coefficient gamma_t m_eff (default, gamma_n = 0.25 1/s,
     /// gamma_t = 0.05 1/s: practically undamped and frictionless).
     Rate {
-        /// Normal rate [1/s].
+        /// Normal rate \[1/s\].
         gamma_n: f64,
-        /// Tangential rate [1/s].
+        /// Tangential rate \[1/s\].
         gamma_t: f64,
     },
     /// (b) Dimensionless damping ratios: F^diss = 2 zeta sqrt(m_eff k_n(xi)) xi_dot
     /// with k_n = 2 E* sqrt(R_eff xi); the tangential coefficient likewise.
     Ratio {
-        /// Normal damping ratio [-].
+        /// Normal damping ratio \[-\].
         zeta_n: f64,
-        /// Tangential damping ratio [-].
+        /// Tangential damping ratio \[-\].
         zeta_t: f64,
     },
     /// (c) Brilliantov et al. viscoelastic Hertz: F = (4/3) E* sqrt(R_eff)
     /// (xi^1.5 + 1.5 A sqrt(xi) xi_dot); tangential as a rate.
     Viscoelastic {
-        /// Material time constant A [s].
+        /// Material time constant A \[s\].
         a: f64,
-        /// Tangential rate [1/s].
+        /// Tangential rate \[1/s\].
         gamma_t: f64,
     },
 }
@@ -128,7 +128,7 @@ pub enum Damping {
 pub enum HertzPrefactor {
     /// Standard Hertz: 1/E* = (1 - nu_i^2)/E_i + (1 - nu_j^2)/E_j (default).
     Standard,
-    /// [W08] Eq. 1 as printed: E* = E_p/(1 - nu_p^2), twice the standard
+    /// \[W08\] Eq. 1 as printed: E* = E_p/(1 - nu_p^2), twice the standard
     /// value for two equal spheres.
     Literal,
 }
@@ -136,11 +136,11 @@ pub enum HertzPrefactor {
 /// Particle-particle contacts, §5.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactParams {
-    /// Particle Young's modulus E_p [Pa].
+    /// Particle Young's modulus E_p \[Pa\].
     pub youngs_modulus: f64,
-    /// Particle Poisson ratio nu_p [-] (A9: 0.2).
+    /// Particle Poisson ratio nu_p \[-\] (A9: 0.2).
     pub poisson_ratio: f64,
-    /// Coulomb friction coefficient mu [-].
+    /// Coulomb friction coefficient mu \[-\].
     pub friction: f64,
     /// Reading of the damping constants.
     pub damping: Damping,
@@ -161,7 +161,7 @@ impl Default for ContactParams {
 }
 
 impl ContactParams {
-    /// The effective modulus E* between two particles [Pa].
+    /// The effective modulus E* between two particles \[Pa\].
     pub fn pair_modulus(&self) -> f64 {
         let e = self.youngs_modulus / (1.0 - self.poisson_ratio * self.poisson_ratio);
         match self.prefactor {
@@ -174,11 +174,11 @@ impl ContactParams {
 /// The rigid, immovable target plate z = `height` with normal +z (§5.4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlateParams {
-    /// Height of the plate surface z_w [m].
+    /// Height of the plate surface z_w \[m\].
     pub height: f64,
-    /// Plate Young's modulus E_w [Pa].
+    /// Plate Young's modulus E_w \[Pa\].
     pub youngs_modulus: f64,
-    /// Plate Poisson ratio nu_w [-] (A9: 0.25).
+    /// Plate Poisson ratio nu_w \[-\] (A9: 0.25).
     pub poisson_ratio: f64,
 }
 
@@ -192,11 +192,11 @@ impl Default for PlateParams {
 /// specimen (§8); off in impacts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FieldParams {
-    /// Centre of attraction [m].
+    /// Centre of attraction \[m\].
     pub center: Vec3,
     /// The attraction.
     pub attraction: Attraction,
-    /// Global viscous damping rate gamma_g [1/s]: F = -gamma_g m v and
+    /// Global viscous damping rate gamma_g \[1/s\]: F = -gamma_g m v and
     /// T = -gamma_g I omega.
     pub damping: f64,
 }
@@ -206,9 +206,9 @@ pub struct FieldParams {
 pub enum Attraction {
     /// No field.
     None,
-    /// Constant acceleration g_c towards the centre [m/s^2].
+    /// Constant acceleration g_c towards the centre \[m/s^2\].
     Constant(f64),
-    /// Harmonic: acceleration -k (x - c), k [1/s^2].
+    /// Harmonic: acceleration -k (x - c), k \[1/s^2\].
     Harmonic(f64),
 }
 
@@ -224,15 +224,15 @@ impl Default for FieldParams {
 /// load on each of their particles.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GroupMotion {
-    /// Prescribed velocity [m/s] (used only along the flagged axes).
+    /// Prescribed velocity \[m/s\] (used only along the flagged axes).
     pub velocity: Vec3,
     /// Which of x, y, z are prescribed.
     pub axes: [bool; 3],
     /// Whether the orientation is held fixed.
     pub fix_rotation: bool,
-    /// External force on each particle of the group [N].
+    /// External force on each particle of the group \[N\].
     pub force: Vec3,
-    /// External torque on each particle of the group [N m].
+    /// External torque on each particle of the group \[N m\].
     pub torque: Vec3,
 }
 
@@ -243,7 +243,7 @@ impl GroupMotion {
     pub const FREE: Self = Self { velocity: ZERO, axes: [false; 3], fix_rotation: false, force: ZERO, torque: ZERO };
     /// A group clamped in place (position and orientation).
     pub const FIXED: Self = Self { velocity: ZERO, axes: [true; 3], fix_rotation: true, force: ZERO, torque: ZERO };
-    /// A free group loaded by `force` [N] and `torque` [N m] per particle.
+    /// A free group loaded by `force` \[N\] and `torque` \[N m\] per particle.
     pub const fn loaded(force: Vec3, torque: Vec3) -> Self {
         Self { velocity: ZERO, axes: [false; 3], fix_rotation: false, force, torque }
     }
@@ -255,7 +255,7 @@ pub const GROUPS: usize = 8;
 /// Everything the step needs besides the state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
-    /// Time step dt [s].
+    /// Time step dt \[s\].
     pub dt: f64,
     /// Beams.
     pub beam: BeamParams,
@@ -269,10 +269,10 @@ pub struct Model {
     pub field: FieldParams,
     /// Motion of groups 1..GROUPS (entry 0 is ignored: group 0 is free).
     pub groups: [GroupMotion; GROUPS],
-    /// Gear corrector coefficient c0 [-] (A14: 3/16 for velocity-dependent
+    /// Gear corrector coefficient c0 \[-\] (A14: 3/16 for velocity-dependent
     /// forces; 3/20 for purely positional ones).
     pub gear_c0: f64,
-    /// Contact search cell size as a multiple of the largest diameter [-]
+    /// Contact search cell size as a multiple of the largest diameter \[-\]
     /// (>= 1).
     pub cell_factor: f64,
 }
@@ -341,7 +341,11 @@ impl Model {
             positive("plate.youngs_modulus", p.youngs_modulus)?;
             poisson("plate.poisson_ratio", p.poisson_ratio)?;
         }
-        for (name, v) in [("field.center.x", self.field.center.x), ("field.center.y", self.field.center.y), ("field.center.z", self.field.center.z)] {
+        for (name, v) in [
+            ("field.center.x", self.field.center.x),
+            ("field.center.y", self.field.center.y),
+            ("field.center.z", self.field.center.z),
+        ] {
             if !v.is_finite() {
                 return Err(KernelError::BadParameter { name, value: v });
             }
@@ -368,7 +372,7 @@ impl Model {
         Ok(())
     }
 
-    /// The effective modulus E* between a particle and the plate [Pa].
+    /// The effective modulus E* between a particle and the plate \[Pa\].
     pub fn plate_modulus(&self, plate: &PlateParams) -> f64 {
         let c = &self.contact;
         1.0 / ((1.0 - c.poisson_ratio * c.poisson_ratio) / c.youngs_modulus

@@ -9,19 +9,19 @@ use crate::params::Damping;
 /// Force, torque, energy and dissipation of one particle on the plate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlateResponse {
-    /// Force on the particle [N].
+    /// Force on the particle \[N\].
     pub force: Vec3,
-    /// Torque on the particle [N m].
+    /// Torque on the particle \[N m\].
     pub torque: Vec3,
-    /// Elastic energy [J].
+    /// Elastic energy \[J\].
     pub energy: f64,
-    /// Dissipated power [W].
+    /// Dissipated power \[W\].
     pub power: f64,
 }
 
-/// The plate's action on a particle at `x` [m] moving with `v` [m/s] and
-/// spinning with `omega` [rad/s], radius `r` [m], mass `m` [kg], against the
-/// plate at height `z_w` [m] with effective modulus `e_star` [Pa]. `None`
+/// The plate's action on a particle at `x` \[m\] moving with `v` \[m/s\] and
+/// spinning with `omega` \[rad/s\], radius `r` \[m\], mass `m` \[kg\], against the
+/// plate at height `z_w` \[m\] with effective modulus `e_star` \[Pa\]. `None`
 /// when the particle does not touch the plate.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]

@@ -10,7 +10,7 @@ use crate::storage::Storage;
 pub struct Clock {
     /// Steps taken.
     pub step: u64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time: f64,
 }
 

@@ -22,6 +22,7 @@
 //! range and every sum is formed afterwards in index order, the result does
 //! not depend on the executor or the number of threads.
 
+use crate::KernelError;
 use crate::beam::{self, BeamFrame, BeamStiffness};
 use crate::breaking;
 use crate::contacts::{self, Body, ContactList, OverlapTable};
@@ -36,7 +37,6 @@ use crate::params::{GroupMotion, Model};
 use crate::plate;
 use crate::state::State;
 use crate::storage::{Allocate, Splitter, Storage};
-use crate::KernelError;
 
 /// Sizes of the stepper's scratch arenas.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,23 +74,23 @@ impl Capacity {
 pub struct Scratch<S: Storage> {
     /// Unit orientation of the predicted state.
     pub qn: S::Buf<Quat>,
-    /// Lab angular velocity of the predicted state [rad/s].
+    /// Lab angular velocity of the predicted state \[rad/s\].
     pub omega: S::Buf<Vec3>,
-    /// Velocity of the predicted state [m/s].
+    /// Velocity of the predicted state \[m/s\].
     pub vel: S::Buf<Vec3>,
-    /// Total force at the last evaluation [N].
+    /// Total force at the last evaluation \[N\].
     pub force: S::Buf<Vec3>,
-    /// Total torque at the last evaluation [N m].
+    /// Total torque at the last evaluation \[N m\].
     pub torque: S::Buf<Vec3>,
     /// Per-particle energy and power terms: translational and rotational
-    /// kinetic [J], plate and field energy [J], plate, global-damping and
-    /// boundary power [W], plate normal force [N].
+    /// kinetic \[J\], plate and field energy \[J\], plate, global-damping and
+    /// boundary power \[W\], plate normal force \[N\].
     pub terms: S::Buf<[f64; 8]>,
-    /// Beam incidence: `binc_start[p]..binc_start[p + 1]` in `binc`.
+    /// Beam incidence: `binc_start\[p\]..binc_start\[p + 1\]` in `binc`.
     pub binc_start: S::Buf<u32>,
     /// Beam incidence entries: beam position * 2 + end (0 = i, 1 = j).
     pub binc: S::Buf<u32>,
-    /// Contact incidence: `cinc_start[p]..cinc_start[p + 1]` in `cinc`.
+    /// Contact incidence: `cinc_start\[p\]..cinc_start\[p + 1\]` in `cinc`.
     pub cinc_start: S::Buf<u32>,
     /// Contact incidence entries: contact * 2 + side.
     pub cinc: S::Buf<u32>,
@@ -98,13 +98,13 @@ pub struct Scratch<S: Storage> {
     pub ov_start: S::Buf<u32>,
     /// Bonded-overlap partner.
     pub ov_partner: S::Buf<u32>,
-    /// Bonded-overlap xi0 [m].
+    /// Bonded-overlap xi0 \[m\].
     pub ov_xi0: S::Buf<f64>,
-    /// Force on j of each live beam [N].
+    /// Force on j of each live beam \[N\].
     pub b_f: S::Buf<Vec3>,
-    /// Torques on i and j of each live beam [N m].
+    /// Torques on i and j of each live beam \[N m\].
     pub b_t: S::Buf<[Vec3; 2]>,
-    /// Elastic energy of each live beam [J].
+    /// Elastic energy of each live beam \[J\].
     pub b_u: S::Buf<f64>,
     /// 0, or the [`BreakMode`] of a beam that broke in this step.
     pub b_state: S::Buf<u8>,
@@ -112,13 +112,13 @@ pub struct Scratch<S: Storage> {
     pub c_i: S::Buf<u32>,
     /// Second particle of each contact.
     pub c_j: S::Buf<u32>,
-    /// Initial overlap of each contact [m].
+    /// Initial overlap of each contact \[m\].
     pub c_xi0: S::Buf<f64>,
-    /// Force on j of each contact [N].
+    /// Force on j of each contact \[N\].
     pub c_f: S::Buf<Vec3>,
-    /// Torques on i and j of each contact [N m].
+    /// Torques on i and j of each contact \[N m\].
     pub c_t: S::Buf<[Vec3; 2]>,
-    /// Energy [J] and dissipated power [W] of each contact.
+    /// Energy \[J\] and dissipated power \[W\] of each contact.
     pub c_e: S::Buf<[f64; 2]>,
     /// Grid bucket of each particle.
     pub g_key: S::Buf<u32>,
@@ -134,15 +134,15 @@ pub struct Scratch<S: Storage> {
 /// ahead (to start the Gear vector with the third derivative, not zero).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Saved {
-    /// r_0, r_1 of the position [m].
+    /// r_0, r_1 of the position \[m\].
     pub x: [Vec3; 2],
-    /// q_0..q_4 of the orientation [-].
+    /// q_0..q_4 of the orientation \[-\].
     pub q: [Quat; 5],
-    /// Force and torque at the primed state [N], [N m].
+    /// Force and torque at the primed state \[N\], \[N m\].
     pub load: [Vec3; 2],
-    /// Corrector difference of the probe step for position [m] ...
+    /// Corrector difference of the probe step for position \[m\] ...
     pub dx: Vec3,
-    /// ... and for the quaternion [-].
+    /// ... and for the quaternion \[-\].
     pub dq: Quat,
 }
 
@@ -250,7 +250,7 @@ impl<S: Storage> Scratch<S> {
 pub struct StepReport {
     /// The step counter after the step.
     pub step: u64,
-    /// Simulated time after the step [s].
+    /// Simulated time after the step \[s\].
     pub time: f64,
     /// Beams broken in this step.
     pub broken: usize,
@@ -258,7 +258,7 @@ pub struct StepReport {
     pub contacts: usize,
     /// Particles touching the plate.
     pub plate_contacts: usize,
-    /// Total normal force on the plate [N].
+    /// Total normal force on the plate \[N\].
     pub plate_force: f64,
     /// Break events that did not fit the event buffer (the beams broke all
     /// the same); always 0 when the buffer holds one slot per beam.
@@ -296,7 +296,7 @@ enum Mode {
 impl<S: Storage> Stepper<S> {
     /// A stepper over caller-provided scratch and event buffer.
     pub fn new(scratch: Scratch<S>, events: EventBuffer<S>) -> Result<Self, KernelError> {
-        let cap = scratch.capacity(events.as_slice().len().max(0))?;
+        let cap = scratch.capacity(events.capacity())?;
         Ok(Self { cap, s: scratch, events, contacts: 0, beams_seen: None })
     }
 
@@ -315,12 +315,12 @@ impl<S: Storage> Stepper<S> {
         &mut self.events
     }
 
-    /// Total force on each particle at the last force evaluation [N].
+    /// Total force on each particle at the last force evaluation \[N\].
     pub fn forces(&self) -> &[Vec3] {
         self.s.force.as_ref()
     }
 
-    /// Total torque on each particle at the last force evaluation [N m].
+    /// Total torque on each particle at the last force evaluation \[N m\].
     pub fn torques(&self) -> &[Vec3] {
         self.s.torque.as_ref()
     }
@@ -341,12 +341,22 @@ impl<S: Storage> Stepper<S> {
     /// change of the force (r_3 += delta/3, delta the corrector difference
     /// of the probe step), which removes that error; the state itself is
     /// restored bit for bit.
-    pub fn prime<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E) -> Result<StepReport, KernelError> {
+    pub fn prime<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &mut State<S>,
+        exec: &E,
+    ) -> Result<StepReport, KernelError> {
         self.prepare(model, state)?;
         self.prime_prepared(model, state, exec)
     }
 
-    fn prime_prepared<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E) -> Result<StepReport, KernelError> {
+    fn prime_prepared<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &mut State<S>,
+        exec: &E,
+    ) -> Result<StepReport, KernelError> {
         let report = self.run(model, state, exec, Mode::Prime)?;
         self.probe(model, state, exec)?;
         Ok(report)
@@ -392,7 +402,12 @@ impl<S: Storage> Stepper<S> {
     }
 
     /// Advances the state by one time step `model.dt`.
-    pub fn step<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E) -> Result<StepReport, KernelError> {
+    pub fn step<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &mut State<S>,
+        exec: &E,
+    ) -> Result<StepReport, KernelError> {
         self.prepare(model, state)?;
         if !state.particles.primed {
             self.prime_prepared(model, state, exec)?;
@@ -485,7 +500,13 @@ impl<S: Storage> Stepper<S> {
         Ok(())
     }
 
-    fn run<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode) -> Result<StepReport, KernelError> {
+    fn run<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &mut State<S>,
+        exec: &E,
+        mode: Mode,
+    ) -> Result<StepReport, KernelError> {
         let n = state.particles.len();
         let threads = exec.threads();
         self.predict(model, state, exec, mode);
@@ -591,7 +612,11 @@ impl<S: Storage> Stepper<S> {
             start: s.g_start.as_ref(),
             sorted: &s.g_sorted.as_ref()[..n],
         };
-        let table = OverlapTable { start: &s.ov_start.as_ref()[..n + 1], partner: s.ov_partner.as_ref(), xi0: s.ov_xi0.as_ref() };
+        let table = OverlapTable {
+            start: &s.ov_start.as_ref()[..n + 1],
+            partner: s.ov_partner.as_ref(),
+            xi0: s.ov_xi0.as_ref(),
+        };
         let mut list = ContactList { i: s.c_i.as_mut(), j: s.c_j.as_mut(), xi0: s.c_xi0.as_mut() };
         let found = contacts::detect(positions, radii, &g, &table, &mut list)
             .map_err(|_| KernelError::CapacityExceeded { what: "contacts", capacity: self.cap.contacts })?;
@@ -739,7 +764,8 @@ impl<S: Storage> Stepper<S> {
         exec.run(&mut tasks, &|t: &mut Task<'_>| {
             for o in 0..t.f.len() {
                 let c = t.start + o;
-                let resp = contacts::respond(&body(ci[c] as usize), &body(cj[c] as usize), cxi0[c], e_star, mu, &damping);
+                let resp =
+                    contacts::respond(&body(ci[c] as usize), &body(cj[c] as usize), cxi0[c], e_star, mu, &damping);
                 t.f[o] = resp.f_j;
                 t.t[o] = [resp.t_i, resp.t_j];
                 t.e[o] = [resp.energy, resp.power];
@@ -747,7 +773,7 @@ impl<S: Storage> Stepper<S> {
         });
     }
 
-    /// Phase 5: (beams broken, energy released [J], events lost).
+    /// Phase 5: (beams broken, energy released \[J\], events lost).
     fn apply_breaks(&mut self, state: &mut State<S>) -> (usize, f64, usize) {
         let live = state.beams.live();
         let step = state.clock.step + 1;
@@ -779,7 +805,14 @@ impl<S: Storage> Stepper<S> {
     }
 
     /// Phase 6; returns the first particle with a non-finite state.
-    fn gather_correct<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode, threads: usize) -> Option<usize> {
+    fn gather_correct<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &mut State<S>,
+        exec: &E,
+        mode: Mode,
+        threads: usize,
+    ) -> Option<usize> {
         struct Task<'a> {
             start: usize,
             x: [&'a mut [Vec3]; 6],
@@ -792,8 +825,24 @@ impl<S: Storage> Stepper<S> {
         }
         let n = state.particles.len();
         let (count, size) = chunking(n, threads);
-        let Scratch { qn, omega, vel, force, torque, terms, binc_start, binc, cinc_start, cinc, b_f, b_t, c_f, c_t, save, .. } =
-            &mut self.s;
+        let Scratch {
+            qn,
+            omega,
+            vel,
+            force,
+            torque,
+            terms,
+            binc_start,
+            binc,
+            cinc_start,
+            cinc,
+            b_f,
+            b_t,
+            c_f,
+            c_t,
+            save,
+            ..
+        } = &mut self.s;
         let a = &mut state.particles.arena;
         let (radius, mass, inertia, group) = (a.radius.as_ref(), a.mass.as_ref(), a.inertia.as_ref(), a.group.as_ref());
         let mut xs = a.x.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
@@ -834,24 +883,33 @@ impl<S: Storage> Stepper<S> {
                 let mut tq = Vec3::zeros();
                 for &e in &binc[binc_start[i] as usize..binc_start[i + 1] as usize] {
                     let (k, end) = ((e >> 1) as usize, (e & 1) as usize);
-                    if end == 1 { f += b_f[k] } else { f -= b_f[k] }
+                    if end == 1 {
+                        f += b_f[k]
+                    } else {
+                        f -= b_f[k]
+                    }
                     tq += b_t[k][end];
                 }
                 for &e in &cinc[cinc_start[i] as usize..cinc_start[i + 1] as usize] {
                     let (c, side) = ((e >> 1) as usize, (e & 1) as usize);
-                    if side == 1 { f += c_f[c] } else { f -= c_f[c] }
+                    if side == 1 {
+                        f += c_f[c]
+                    } else {
+                        f -= c_f[c]
+                    }
                     tq += c_t[c][side];
                 }
                 let x0 = t.x[0][o];
                 let mut term = [0.0; 8];
-                if let Some((z_w, e_star)) = plate {
-                    if let Some(p) = plate::respond(&x0, &vel[i], &omega[i], radius[i], mass[i], z_w, e_star, mu, &damping) {
-                        f += p.force;
-                        tq += p.torque;
-                        term[T_U_PLATE] = p.energy;
-                        term[T_P_PLATE] = p.power;
-                        term[T_F_PLATE] = p.force.z;
-                    }
+                if let Some((z_w, e_star)) = plate
+                    && let Some(p) =
+                        plate::respond(&x0, &vel[i], &omega[i], radius[i], mass[i], z_w, e_star, mu, &damping)
+                {
+                    f += p.force;
+                    tq += p.torque;
+                    term[T_U_PLATE] = p.energy;
+                    term[T_P_PLATE] = p.power;
+                    term[T_F_PLATE] = p.force.z;
                 }
                 if field_on {
                     let r = field::respond(&model.field, &x0, &vel[i], &omega[i], mass[i], inertia[i]);
@@ -948,7 +1006,11 @@ impl<S: Storage> Stepper<S> {
                 let w = 2.0 * ((q[1] * (1.0 / dt)) * normalized(&q[0]).conjugate()).imag();
                 term[T_KE_T] = 0.5 * m * v.norm_squared();
                 term[T_KE_R] = 0.5 * ip * w.norm_squared();
-                if t.bad.is_none() && !(x[0].iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite()) && w.iter().all(|c| c.is_finite())) {
+                if t.bad.is_none()
+                    && !(x[0].iter().all(|c| c.is_finite())
+                        && v.iter().all(|c| c.is_finite())
+                        && w.iter().all(|c| c.is_finite()))
+                {
                     t.bad = Some(i);
                 }
                 t.terms[o] = term;

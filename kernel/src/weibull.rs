@@ -11,11 +11,11 @@ use rand_core::{Infallible, TryRng};
 /// Shape and scales of the threshold distributions.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WeibullParams {
-    /// Strain scale eps_0 [-].
+    /// Strain scale eps_0 \[-\].
     pub eps_0: f64,
-    /// Bending-angle scale theta_0 [rad].
+    /// Bending-angle scale theta_0 \[rad\].
     pub theta_0: f64,
-    /// Shape k [-] (A4: 0.3 as printed).
+    /// Shape k \[-\] (A4: 0.3 as printed).
     pub shape: f64,
 }
 
@@ -40,7 +40,7 @@ pub fn uniform<R: rand_core::Rng>(rng: &mut R) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// Draws (eps_th [-], theta_th [rad]) from `rng`. A draw of exactly zero is
+/// Draws (eps_th \[-\], theta_th \[rad\]) from `rng`. A draw of exactly zero is
 /// moved to the smallest positive threshold so every beam can hold a
 /// reference state.
 pub fn draw<R: rand_core::Rng>(rng: &mut R, p: &WeibullParams) -> (f64, f64) {

@@ -1,7 +1,7 @@
 use super::check_len;
+use crate::KernelError;
 use crate::math::{Quat, Vec3, perpendicular, rotate_inv};
 use crate::storage::{Allocate, Storage};
-use crate::KernelError;
 
 /// The buffers of a [`BeamSet`], all of one length (the capacity).
 pub struct BeamArena<S: Storage> {
@@ -11,25 +11,25 @@ pub struct BeamArena<S: Storage> {
     pub j: S::Buf<u32>,
     /// Stable beam id (its index at creation), kept through compaction.
     pub id: S::Buf<u32>,
-    /// Rest length l0 [m].
+    /// Rest length l0 \[m\].
     pub l0: S::Buf<f64>,
-    /// Bond direction in i's body frame, b_i = R_i^T n0 [-].
+    /// Bond direction in i's body frame, b_i = R_i^T n0 \[-\].
     pub b_i: S::Buf<Vec3>,
-    /// Bond direction in j's body frame, b_j = R_j^T n0 [-].
+    /// Bond direction in j's body frame, b_j = R_j^T n0 \[-\].
     pub b_j: S::Buf<Vec3>,
-    /// Twist reference in i's body frame, c_i = R_i^T t0 [-].
+    /// Twist reference in i's body frame, c_i = R_i^T t0 \[-\].
     pub c_i: S::Buf<Vec3>,
-    /// Twist reference in j's body frame, c_j = R_j^T t0 [-].
+    /// Twist reference in j's body frame, c_j = R_j^T t0 \[-\].
     pub c_j: S::Buf<Vec3>,
-    /// Weibull strain threshold eps_th [-].
+    /// Weibull strain threshold eps_th \[-\].
     pub eps_th: S::Buf<f64>,
-    /// Weibull bending-angle threshold theta_th [rad].
+    /// Weibull bending-angle threshold theta_th \[rad\].
     pub theta_th: S::Buf<f64>,
-    /// Initial overlap xi0 = max(0, R_i + R_j - l0) [m] (§5.4).
+    /// Initial overlap xi0 = max(0, R_i + R_j - l0) \[m\] (§5.4).
     pub xi0: S::Buf<f64>,
     /// 1 once broken.
     pub broken: S::Buf<u8>,
-    /// Elastic energy at the last force evaluation [J]: a breaking beam
+    /// Elastic energy at the last force evaluation \[J\]: a breaking beam
     /// releases the mean of this and its energy at breaking, the amount
     /// consistent with the integrator's work over the step.
     pub energy: S::Buf<f64>,
@@ -98,17 +98,17 @@ impl<S: Storage> BeamArena<S> {
 /// The reference (stress-free) state of a beam, §3.1 and §5.4.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamReference {
-    /// Rest length [m].
+    /// Rest length \[m\].
     pub l0: f64,
-    /// Bond direction in i's body frame [-].
+    /// Bond direction in i's body frame \[-\].
     pub b_i: Vec3,
-    /// Bond direction in j's body frame [-].
+    /// Bond direction in j's body frame \[-\].
     pub b_j: Vec3,
-    /// Twist reference in i's body frame [-].
+    /// Twist reference in i's body frame \[-\].
     pub c_i: Vec3,
-    /// Twist reference in j's body frame [-].
+    /// Twist reference in j's body frame \[-\].
     pub c_j: Vec3,
-    /// Initial overlap [m].
+    /// Initial overlap \[m\].
     pub xi0: f64,
 }
 
@@ -116,7 +116,7 @@ impl BeamReference {
     /// The reference state that makes the current configuration stress-free:
     /// l0 = |x_j - x_i|, n0 = (x_j - x_i)/l0 and a perpendicular t0 stored in
     /// each particle's body frame, xi0 = max(0, r_i + r_j - l0).
-    /// Positions [m], unit orientations, radii [m].
+    /// Positions \[m\], unit orientations, radii \[m\].
     pub fn from_state(x_i: Vec3, x_j: Vec3, q_i: Quat, q_j: Quat, r_i: f64, r_j: f64) -> Self {
         let d = x_j - x_i;
         let l0 = d.norm();
@@ -142,9 +142,9 @@ pub struct BeamInit {
     pub j: u32,
     /// Reference state.
     pub reference: BeamReference,
-    /// Strain threshold [-].
+    /// Strain threshold \[-\].
     pub eps_th: f64,
-    /// Bending-angle threshold [rad].
+    /// Bending-angle threshold \[rad\].
     pub theta_th: f64,
 }
 
@@ -297,12 +297,12 @@ impl<S: Storage> BeamSet<S> {
         self.arena.broken.as_ref()[k] != 0
     }
 
-    /// Rest length of the beam at position `k` [m].
+    /// Rest length of the beam at position `k` \[m\].
     pub fn rest_length(&self, k: usize) -> f64 {
         self.arena.l0.as_ref()[k]
     }
 
-    /// Thresholds (eps_th [-], theta_th [rad]) of the beam at position `k`.
+    /// Thresholds (eps_th \[-\], theta_th \[rad\]) of the beam at position `k`.
     pub fn thresholds(&self, k: usize) -> (f64, f64) {
         (self.arena.eps_th.as_ref()[k], self.arena.theta_th.as_ref()[k])
     }

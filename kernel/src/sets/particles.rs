@@ -1,23 +1,23 @@
 use super::check_len;
+use crate::KernelError;
 use crate::math::{Quat, Vec3, normalized};
 use crate::storage::{Allocate, Storage};
-use crate::KernelError;
 
 /// The buffers of a [`ParticleSet`], all of one length (the capacity).
 ///
-/// `x[k][i]` is particle i's scaled Nordsieck vector of position,
-/// dt^k/k! d^k x/dt^k [m]; `q[k][i]` the same for its orientation quaternion
+/// `x[k]\[i\]` is particle i's scaled Nordsieck vector of position,
+/// dt^k/k! d^k x/dt^k \[m\]; `q[k]\[i\]` the same for its orientation quaternion
 /// (§6). Both are kept in the scaling of the set's `dt`.
 pub struct ParticleArena<S: Storage> {
-    /// Scaled position derivatives r_0..r_5 [m].
+    /// Scaled position derivatives r_0..r_5 \[m\].
     pub x: [S::Buf<Vec3>; 6],
-    /// Scaled quaternion derivatives q_0..q_5 [-].
+    /// Scaled quaternion derivatives q_0..q_5 \[-\].
     pub q: [S::Buf<Quat>; 6],
-    /// Radius R [m].
+    /// Radius R \[m\].
     pub radius: S::Buf<f64>,
-    /// Mass m [kg].
+    /// Mass m \[kg\].
     pub mass: S::Buf<f64>,
-    /// Moment of inertia I_p [kg m^2] (isotropic spheres).
+    /// Moment of inertia I_p \[kg m^2\] (isotropic spheres).
     pub inertia: S::Buf<f64>,
     /// Motion group (0 free, 1.. prescribed, see [`crate::params::GroupMotion`]).
     pub group: S::Buf<u8>,
@@ -28,7 +28,9 @@ impl<S: Allocate> ParticleArena<S> {
     pub fn allocate(capacity: usize) -> Self {
         Self {
             x: core::array::from_fn(|_| S::filled(capacity, Vec3::zeros())),
-            q: core::array::from_fn(|k| S::filled(capacity, if k == 0 { Quat::identity() } else { Quat::new(0.0, 0.0, 0.0, 0.0) })),
+            q: core::array::from_fn(|k| {
+                S::filled(capacity, if k == 0 { Quat::identity() } else { Quat::new(0.0, 0.0, 0.0, 0.0) })
+            }),
             radius: S::filled(capacity, 0.0),
             mass: S::filled(capacity, 0.0),
             inertia: S::filled(capacity, 0.0),
@@ -58,27 +60,27 @@ impl<S: Storage> ParticleArena<S> {
 /// One particle to add to a set.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParticleInit {
-    /// Centre position [m].
+    /// Centre position \[m\].
     pub position: Vec3,
-    /// Velocity [m/s].
+    /// Velocity \[m/s\].
     pub velocity: Vec3,
     /// Orientation (normalised on insertion).
     pub orientation: Quat,
-    /// Angular velocity in the lab frame [rad/s].
+    /// Angular velocity in the lab frame \[rad/s\].
     pub angular_velocity: Vec3,
-    /// Radius [m].
+    /// Radius \[m\].
     pub radius: f64,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Moment of inertia [kg m^2].
+    /// Moment of inertia \[kg m^2\].
     pub inertia: f64,
     /// Motion group.
     pub group: u8,
 }
 
 impl ParticleInit {
-    /// A resting solid sphere of radius `radius` [m] and density `density`
-    /// [kg/m^3] at `position` [m]: m = 4/3 pi R^3 rho, I_p = 2/5 m R^2.
+    /// A resting solid sphere of radius `radius` \[m\] and density `density`
+    /// \[kg/m^3\] at `position` \[m\]: m = 4/3 pi R^3 rho, I_p = 2/5 m R^2.
     pub fn sphere(position: Vec3, radius: f64, density: f64) -> Self {
         let mass = 4.0 / 3.0 * core::f64::consts::PI * radius * radius * radius * density;
         Self {
@@ -110,7 +112,7 @@ fn finite3(v: &Vec3) -> bool {
 }
 
 impl<S: Storage> ParticleSet<S> {
-    /// An empty set over `arena`, for time step `dt` [s].
+    /// An empty set over `arena`, for time step `dt` \[s\].
     pub fn new(arena: ParticleArena<S>, dt: f64) -> Result<Self, KernelError> {
         arena.check()?;
         if !(dt.is_finite() && dt > 0.0) {
@@ -158,7 +160,7 @@ impl<S: Storage> ParticleSet<S> {
         self.arena.capacity()
     }
 
-    /// The time step the Nordsieck vectors are scaled with [s].
+    /// The time step the Nordsieck vectors are scaled with \[s\].
     pub fn dt(&self) -> f64 {
         self.dt
     }
@@ -195,12 +197,12 @@ impl<S: Storage> ParticleSet<S> {
         Ok(i)
     }
 
-    /// Centre position [m].
+    /// Centre position \[m\].
     pub fn position(&self, i: usize) -> Vec3 {
         self.arena.x[0].as_ref()[i]
     }
 
-    /// Velocity [m/s].
+    /// Velocity \[m/s\].
     pub fn velocity(&self, i: usize) -> Vec3 {
         self.arena.x[1].as_ref()[i] / self.dt
     }
@@ -210,24 +212,24 @@ impl<S: Storage> ParticleSet<S> {
         normalized(&self.arena.q[0].as_ref()[i])
     }
 
-    /// Angular velocity in the lab frame, omega = 2 vec(q_dot q*) [rad/s].
+    /// Angular velocity in the lab frame, omega = 2 vec(q_dot q*) \[rad/s\].
     pub fn angular_velocity(&self, i: usize) -> Vec3 {
         let q = self.orientation(i);
         let qd = self.arena.q[1].as_ref()[i] / self.dt;
         2.0 * (qd * q.conjugate()).imag()
     }
 
-    /// Radius [m].
+    /// Radius \[m\].
     pub fn radius(&self, i: usize) -> f64 {
         self.arena.radius.as_ref()[i]
     }
 
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub fn mass(&self, i: usize) -> f64 {
         self.arena.mass.as_ref()[i]
     }
 
-    /// Moment of inertia [kg m^2].
+    /// Moment of inertia \[kg m^2\].
     pub fn inertia(&self, i: usize) -> f64 {
         self.arena.inertia.as_ref()[i]
     }
@@ -237,28 +239,28 @@ impl<S: Storage> ParticleSet<S> {
         self.arena.group.as_ref()[i]
     }
 
-    /// All positions, `len` of them [m].
+    /// All positions, `len` of them \[m\].
     pub fn positions(&self) -> &[Vec3] {
         &self.arena.x[0].as_ref()[..self.len]
     }
 
-    /// All radii [m].
+    /// All radii \[m\].
     pub fn radii(&self) -> &[f64] {
         &self.arena.radius.as_ref()[..self.len]
     }
 
-    /// All masses [kg].
+    /// All masses \[kg\].
     pub fn masses(&self) -> &[f64] {
         &self.arena.mass.as_ref()[..self.len]
     }
 
-    /// Moves particle i to `x` [m] (the next step re-primes).
+    /// Moves particle i to `x` \[m\] (the next step re-primes).
     pub fn set_position(&mut self, i: usize, x: Vec3) {
         self.arena.x[0].as_mut()[i] = x;
         self.invalidate(i);
     }
 
-    /// Sets particle i's velocity [m/s] (the next step re-primes).
+    /// Sets particle i's velocity \[m/s\] (the next step re-primes).
     pub fn set_velocity(&mut self, i: usize, v: Vec3) {
         self.arena.x[1].as_mut()[i] = v * self.dt;
         self.invalidate(i);
@@ -271,7 +273,7 @@ impl<S: Storage> ParticleSet<S> {
         self.set_angular_velocity(i, w);
     }
 
-    /// Sets particle i's lab-frame angular velocity [rad/s]:
+    /// Sets particle i's lab-frame angular velocity \[rad/s\]:
     /// q_dot = 1/2 (0, omega) q.
     pub fn set_angular_velocity(&mut self, i: usize, w: Vec3) {
         let q = self.orientation(i);
@@ -289,7 +291,7 @@ impl<S: Storage> ParticleSet<S> {
         Ok(())
     }
 
-    /// Changes the time step to `dt` [s], rescaling the Nordsieck vectors.
+    /// Changes the time step to `dt` \[s\], rescaling the Nordsieck vectors.
     pub fn set_dt(&mut self, dt: f64) -> Result<(), KernelError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(KernelError::BadParameter { name: "dt", value: dt });
@@ -318,7 +320,7 @@ impl<S: Storage> ParticleSet<S> {
         self.primed = false;
     }
 
-    /// Total mass [kg].
+    /// Total mass \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.masses().iter().sum()
     }

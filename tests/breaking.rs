@@ -1,0 +1,107 @@
+//! MODEL.md §4: the breaking rule on single beams, the events it reports,
+//! and what a broken beam leaves behind (no force, its initial overlap).
+
+use shatter_host::simulation::Simulation;
+use shatter_kernel::Serial;
+use shatter_kernel::breaking;
+use shatter_kernel::events::BreakMode;
+use shatter_kernel::math::Vec3;
+use shatter_kernel::params::{AngleRule, BreakingParams, StrainRule};
+use shatter_suite::{L0, RADIUS, beam, elastic_model, sphere};
+
+#[test]
+fn rule_combines_strain_squared_and_angle_linearly() {
+    let p = BreakingParams::default();
+    let (e, t) = (0.01, 0.05);
+    assert_eq!(breaking::check(0.0099, 0.0, 0.0, 0.0, e, t, &p), None);
+    assert_eq!(breaking::check(0.0101, 0.0, 0.0, 0.0, e, t, &p), Some(BreakMode::Stretch));
+    assert_eq!(breaking::check(0.0, 0.0, 0.0501, 0.0, e, t, &p), Some(BreakMode::Bend));
+    // (0.8)^2 + 0.4 = 1.04: neither term alone, both together.
+    assert_eq!(breaking::check(0.008, 0.02, 0.0, 0.0, e, t, &p), Some(BreakMode::Both));
+    assert_eq!(breaking::check(0.007, 0.02, 0.0, 0.0, e, t, &p), None);
+    // Twist is not in the default rule, but in the optional one.
+    assert_eq!(breaking::check(0.0, 0.0, 0.0, 0.2, e, t, &p), None);
+    let twist = BreakingParams { angle_rule: AngleRule::BendingAndTwist, ..p };
+    assert_eq!(breaking::check(0.0, 0.0, 0.0, 0.2, e, t, &twist), Some(BreakMode::Bend));
+    // Compression breaks only under the literal squared rule (A5).
+    assert_eq!(breaking::check(-0.02, 0.0, 0.0, 0.0, e, t, &p), None);
+    let squared = BreakingParams { strain_rule: StrainRule::Squared, ..p };
+    assert_eq!(breaking::check(-0.02, 0.0, 0.0, 0.0, e, t, &squared), Some(BreakMode::Stretch));
+}
+
+/// A pair pulled apart at 2 m/s per particle (strain amplitude 1.6e-3)
+/// breaks when the strain reaches eps_th, and reports one event.
+#[test]
+fn pulled_pair_breaks_once_at_its_strain_threshold() {
+    let mut ps = [sphere(Vec3::zeros(), RADIUS), sphere(Vec3::new(L0, 0.0, 0.0), RADIUS)];
+    let eps_th = 1e-3;
+    let b = beam(&ps, 0, 1, (eps_th, 1e9));
+    ps[0].velocity = Vec3::new(-2.0, 0.0, 0.0);
+    ps[1].velocity = Vec3::new(2.0, 0.0, 0.0);
+    let mut sim = Simulation::new(elastic_model(1e-9), &ps, &[b]).unwrap();
+    sim.run(0, &Serial).unwrap();
+    let mut events = Vec::new();
+    let mut max_strain: f64 = 0.0;
+    for _ in 0..20_000 {
+        let r = sim.step(&Serial).unwrap();
+        events.extend_from_slice(sim.stepper.events().as_slice());
+        sim.stepper.events_mut().clear();
+        let d = (sim.state.particles.position(1) - sim.state.particles.position(0)).norm();
+        if events.is_empty() {
+            max_strain = max_strain.max(d / L0 - 1.0);
+        }
+        assert!(r.broken <= 1);
+    }
+    assert_eq!(events.len(), 1, "exactly one break event");
+    let e = &events[0];
+    assert_eq!(e.mode, BreakMode::Stretch);
+    assert_eq!(e.beam, 0);
+    assert!(max_strain < eps_th, "intact beyond the threshold: {max_strain}");
+    assert!(max_strain > 0.95 * eps_th, "broke too early: {max_strain}");
+    assert!((e.midpoint - Vec3::new(L0 / 2.0, 0.0, 0.0)).norm() < 1e-12, "midpoint {:?}", e.midpoint);
+    assert!((e.time - e.step as f64 * 1e-9).abs() < 1e-15);
+    assert!(sim.state.beams.is_broken(0) || sim.state.beams.broken_count() == 1);
+    // Once broken the pair flies apart freely.
+    let v = sim.state.particles.velocity(1).x;
+    sim.run(1000, &Serial).unwrap();
+    assert_eq!(sim.state.particles.velocity(1).x, v, "a broken beam carries no force");
+    assert!(sim.state.energy.released_breaking > 0.0);
+}
+
+#[test]
+fn bent_pair_breaks_by_bending() {
+    let mut ps = [sphere(Vec3::zeros(), RADIUS), sphere(Vec3::new(L0, 0.0, 0.0), RADIUS)];
+    let b = beam(&ps, 0, 1, (1e9, 1e-3));
+    // Opposite spins excite pure bending: amplitude 5e3/3.87e6 = 1.3e-3 rad.
+    ps[0].angular_velocity = Vec3::new(0.0, 0.0, 5e3);
+    ps[1].angular_velocity = Vec3::new(0.0, 0.0, -5e3);
+    let mut sim = Simulation::new(elastic_model(1e-9), &ps, &[b]).unwrap();
+    let mut mode = None;
+    for _ in 0..20_000 {
+        sim.step(&Serial).unwrap();
+        if let Some(e) = sim.stepper.events().as_slice().first() {
+            mode = Some(e.mode);
+            break;
+        }
+    }
+    assert_eq!(mode, Some(BreakMode::Bend));
+}
+
+#[test]
+fn bonded_pair_keeps_its_initial_overlap_after_breaking() {
+    // Two overlapping particles joined by a beam: the reference state is
+    // force-free, and stays so when the beam has broken (no repulsive kick).
+    let ps = [sphere(Vec3::zeros(), RADIUS), sphere(Vec3::new(0.9 * 2.0 * RADIUS, 0.0, 0.0), RADIUS)];
+    let b = beam(&ps, 0, 1, (1e9, 1e9));
+    assert!(b.reference.xi0 > 0.0);
+    let mut sim = Simulation::new(elastic_model(1e-8), &ps, &[b]).unwrap();
+    sim.run(0, &Serial).unwrap();
+    assert!(sim.stepper.forces()[0].norm() < 1e-12, "reference state not force-free");
+    sim.state.beams.break_beam(0);
+    sim.run(100, &Serial).unwrap();
+    assert!(sim.state.particles.velocity(0).norm() < 1e-12, "broken bonded pair kicked apart");
+    // Pressing it further does make contact.
+    sim.state.particles.set_position(1, Vec3::new(0.85 * 2.0 * RADIUS, 0.0, 0.0));
+    sim.run(0, &Serial).unwrap();
+    assert!(sim.stepper.forces()[1].x > 0.0, "contact beyond the initial overlap repels");
+}
