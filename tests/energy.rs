@@ -192,3 +192,35 @@ fn energy_balance_closes_with_damping_and_breaking() {
     let (drift, _, _) = impact_balance(true, false);
     assert!(drift < 1e-5, "damped without breaking: off by {drift:e}");
 }
+
+/// MODEL.md §3.3 item 7: the free pair's axial mode at sqrt(2 EA/(l0 m)) =
+/// 4.90e6 rad/s and its highest coupled bending/rotation mode at 7.94e6
+/// rad/s, measured from the simulated motion (zero crossings of the mode's
+/// coordinate).
+#[test]
+fn two_particle_eigenfrequencies() {
+    for (mode, expected) in [(Mode::Axial, 4.90e6), (Mode::TopBending, 7.94e6)] {
+        let dt = 1e-10;
+        let (mut sim, w) = vibrating_pair(&mode, 1e-6, dt);
+        assert!((w / expected - 1.0).abs() < 2e-3, "analytic {w:e} vs MODEL.md {expected:e}");
+        sim.run(0, &Serial).unwrap();
+        let coord = |s: &Simulation| match mode {
+            Mode::Axial => (s.state.particles.position(1) - s.state.particles.position(0)).norm() - L0,
+            _ => s.state.particles.orientation(0).imag().z,
+        };
+        // Times of upward zero crossings, linearly interpolated.
+        let (mut prev, mut crossings) = (coord(&sim), Vec::new());
+        for k in 1..=80_000u64 {
+            sim.step(&Serial).unwrap();
+            let c = coord(&sim);
+            if prev < 0.0 && c >= 0.0 {
+                crossings.push((k as f64 - c / (c - prev)) * dt);
+            }
+            prev = c;
+        }
+        assert!(crossings.len() >= 4, "{} crossings", crossings.len());
+        let periods = (crossings.len() - 1) as f64;
+        let measured = 2.0 * std::f64::consts::PI * periods / (crossings.last().unwrap() - crossings[0]);
+        assert!((measured / expected - 1.0).abs() < 3e-3, "measured {measured:e} rad/s vs {expected:e}");
+    }
+}

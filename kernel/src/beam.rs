@@ -9,7 +9,7 @@
 //! action-reaction and the pair's torque balance T_i + T_j + d x F_j = 0 hold
 //! exactly.
 
-use crate::math::{Quat, Vec3, angle_from_sin_cos, rotate, rotate_minimal};
+use crate::math::{Quat, Vec3, rotate, signed_angle};
 use crate::params::{BeamParams, ShearForm};
 
 /// Section stiffnesses of a beam.
@@ -85,24 +85,20 @@ pub struct BeamResponse {
 pub fn respond(x_i: &Vec3, x_j: &Vec3, q_i: &Quat, q_j: &Quat, f: &BeamFrame, k: &BeamStiffness) -> BeamResponse {
     let d = x_j - x_i;
     let len = d.norm();
-    let n = d / len;
+    let inv_len = 1.0 / len;
+    let n = d * inv_len;
     let inv_l0 = 1.0 / f.l0;
 
     // End bending rotations relative to the chord: theta_k = rotvec(n -> m_k).
-    let m_i = rotate(q_i, &f.b_i);
-    let m_j = rotate(q_j, &f.b_j);
-    let (w_i, s_i, cos_i) = cross_sin_cos(&n, &m_i);
-    let (w_j, s_j, cos_j) = cross_sin_cos(&n, &m_j);
-    let angle_i = angle_from_sin_cos(s_i, cos_i);
-    let angle_j = angle_from_sin_cos(s_j, cos_j);
-    let theta_i = if s_i < 1e-14 { Vec3::zeros() } else { w_i * (angle_i / s_i) };
-    let theta_j = if s_j < 1e-14 { Vec3::zeros() } else { w_j * (angle_j / s_j) };
+    let end_i = EndBending::new(&n, &rotate(q_i, &f.b_i));
+    let end_j = EndBending::new(&n, &rotate(q_j, &f.b_j));
+    let (theta_i, theta_j) = (end_i.theta, end_j.theta);
 
-    // Twist: undo each end's bending with the minimal rotation m_k -> n
-    // (axis m_k x n = -w_k), then compare the twist references about n.
-    let u_i = rotate_minimal(&-w_i, cos_i, &rotate(q_i, &f.c_i));
-    let u_j = rotate_minimal(&-w_j, cos_j, &rotate(q_j, &f.c_j));
-    let twist = libm::atan2(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
+    // Twist: undo each end's bending with the minimal rotation m_k -> n,
+    // then compare the twist references about n.
+    let u_i = end_i.unbend(&rotate(q_i, &f.c_i));
+    let u_j = end_j.unbend(&rotate(q_j, &f.c_j));
+    let twist = signed_angle(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
 
     let ka = k.ea * inv_l0;
     let kb = k.ei * inv_l0;
@@ -111,7 +107,7 @@ pub fn respond(x_i: &Vec3, x_j: &Vec3, q_i: &Quat, q_j: &Quat, f: &BeamFrame, k:
     let tb_i = -kb * (4.0 * theta_i + 2.0 * theta_j);
     let tb_j = -kb * (2.0 * theta_i + 4.0 * theta_j);
     let f_axial = -ka * stretch * n;
-    let f_shear = (k.shear_factor / len) * n.cross(&(tb_i + tb_j));
+    let f_shear = (k.shear_factor * inv_len) * n.cross(&(tb_i + tb_j));
     let tt_j = -kt * twist * n;
 
     let energy = 0.5 * ka * stretch * stretch
@@ -123,14 +119,59 @@ pub fn respond(x_i: &Vec3, x_j: &Vec3, q_i: &Quat, q_j: &Quat, f: &BeamFrame, k:
         t_j: tb_j + tt_j,
         energy,
         strain: stretch * inv_l0,
-        angle_i,
-        angle_j,
+        angle_i: end_i.angle,
+        angle_j: end_j.angle,
         twist,
     }
 }
 
-#[inline(always)]
-fn cross_sin_cos(a: &Vec3, b: &Vec3) -> (Vec3, f64, f64) {
-    let w = a.cross(b);
-    (w, w.norm(), a.dot(b))
+/// The bending of one end: the rotation from the chord n to the end's
+/// material direction m, and what is needed to undo it.
+struct EndBending {
+    /// Rotation vector rotvec(n -> m) \[rad\].
+    theta: Vec3,
+    /// Its angle |theta| \[rad\].
+    angle: f64,
+    /// m x n, the axis of the minimal rotation m -> n (times its sine).
+    back: Vec3,
+    /// 1/(1 + m.n), or 0 when m and n are antiparallel (undefined).
+    inv_one_plus_cos: f64,
+}
+
+impl EndBending {
+    /// Divisions dominate the beam's cost, so the small-angle branch shares
+    /// one reciprocal, 1/(c (1 + c)), between atan(s/c)/s and 1/(1 + c).
+    #[inline(always)]
+    fn new(n: &Vec3, m: &Vec3) -> Self {
+        let w = n.cross(m);
+        let s = w.norm();
+        let c = n.dot(m);
+        if c > 0.0 && s < 0.03 * c {
+            let r = 1.0 / (c * (1.0 + c));
+            let inv_c = (1.0 + c) * r;
+            let t = s * inv_c;
+            let t2 = t * t;
+            // atan(t)/t, t < 0.03: the first omitted term is below 5e-17.
+            let p = 1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0))));
+            Self { theta: w * (inv_c * p), angle: t * p, back: -w, inv_one_plus_cos: c * r }
+        } else {
+            let angle = libm::atan2(s, c);
+            let theta = if s < 1e-14 { Vec3::zeros() } else { w * (angle / s) };
+            let degenerate = 1.0 + c < 1e-12;
+            Self {
+                theta,
+                angle,
+                back: if degenerate { Vec3::zeros() } else { -w },
+                inv_one_plus_cos: if degenerate { 0.0 } else { 1.0 / (1.0 + c) },
+            }
+        }
+    }
+
+    /// Applies the minimal rotation m -> n to `v` (Rodrigues without
+    /// trigonometry; `v` unchanged in the antiparallel case).
+    #[inline(always)]
+    fn unbend(&self, v: &Vec3) -> Vec3 {
+        let wv = self.back.cross(v);
+        v + wv + self.back.cross(&wv) * self.inv_one_plus_cos
+    }
 }

@@ -1,5 +1,12 @@
-//! Particle-particle contacts: detection through the [`crate::grid`] and the
-//! kinematics of a pair for the Hertz law of [`crate::hertz`].
+//! Particle-particle contacts: detection and the kinematics of a pair for
+//! the Hertz law of [`crate::hertz`].
+//!
+//! Detection is two-level: a Verlet neighbour list of all pairs closer than
+//! R_i + R_j + skin, built through the [`crate::grid`] and rebuilt only when
+//! some particle has moved more than half the skin since, and a per-step
+//! filter of that list. The list is kept in canonical order (by i, then j),
+//! so the contacts and every sum over them come out the same whenever the
+//! list was built; a restored run matches the unbroken one bit for bit.
 //!
 //! Contacts act between all overlapping pairs, bonded or not (§5.4, A7). A
 //! bonded pair's initial overlap xi0 (stored with its beam, kept after the
@@ -37,53 +44,90 @@ impl OverlapTable<'_> {
     }
 }
 
-/// The contacts found by [`detect`], in a caller's buffers.
+/// A candidate pair of the neighbour list, i < j.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Neighbour {
+    /// First particle.
+    pub i: u32,
+    /// Second particle.
+    pub j: u32,
+    /// The pair's initial overlap (bonded pairs) [m].
+    pub xi0: f64,
+}
+
+impl Neighbour {
+    /// An unused entry.
+    pub const EMPTY: Self = Self { i: 0, j: 0, xi0: 0.0 };
+}
+
+/// Lists every pair i < j closer than R_i + R_j + `skin` [m] into `out`,
+/// in canonical order. Returns the count, or `Err(needed)` when `out` is too
+/// short.
+pub fn build_neighbours(
+    positions: &[Vec3],
+    radii: &[f64],
+    skin: f64,
+    grid: &Grid<'_>,
+    bonded: &OverlapTable<'_>,
+    out: &mut [Neighbour],
+) -> Result<usize, usize> {
+    let mut n = 0;
+    for (i, (x, &r)) in positions.iter().zip(radii).enumerate() {
+        let first = n;
+        grid.for_each_near(grid.cells[i], |j| {
+            let j_us = j as usize;
+            if j_us <= i {
+                return;
+            }
+            let reach = r + radii[j_us] + skin;
+            if (positions[j_us] - x).norm_squared() < reach * reach {
+                if n < out.len() {
+                    out[n] = Neighbour { i: i as u32, j, xi0: bonded.get(i, j) };
+                }
+                n += 1;
+            }
+        });
+        if n <= out.len() {
+            out[first..n].sort_unstable_by_key(|c| c.j);
+        }
+    }
+    if n > out.len() { Err(n) } else { Ok(n) }
+}
+
+/// The contacts found by [`filter`], in a caller's buffers.
 pub struct ContactList<'a> {
     /// First particle (i < j).
     pub i: &'a mut [u32],
     /// Second particle.
     pub j: &'a mut [u32],
-    /// Initial overlap to subtract \[m\].
+    /// Initial overlap to subtract [m].
     pub xi0: &'a mut [f64],
 }
 
-/// Finds every pair i < j whose overlap exceeds its initial overlap, in
-/// order of i. Returns the number found, or `Err(needed)` if it exceeds the
-/// buffers (the count it would have needed).
-pub fn detect(
+/// The neighbours whose overlap exceeds their initial overlap, in the
+/// list's order. Returns the number found, or `Err(needed)` if it exceeds
+/// the buffers.
+pub fn filter(
     positions: &[Vec3],
     radii: &[f64],
-    grid: &Grid<'_>,
-    bonded: &OverlapTable<'_>,
+    list: &[Neighbour],
     out: &mut ContactList<'_>,
 ) -> Result<usize, usize> {
     let cap = out.i.len();
     let mut n = 0;
-    let mut buckets = [0u32; 27];
-    for (i, (x, &r)) in positions.iter().zip(radii).enumerate() {
-        let nb = grid.neighbour_buckets(x, &mut buckets);
-        for &b in &buckets[..nb] {
-            for &j in grid.bucket_members(b) {
-                if (j as usize) <= i {
-                    continue;
-                }
-                let reach = r + radii[j as usize];
-                let d2 = (positions[j as usize] - x).norm_squared();
-                if d2 >= reach * reach {
-                    continue;
-                }
-                let xi0 = bonded.get(i, j);
-                if xi0 > 0.0 && reach - libm::sqrt(d2) <= xi0 {
-                    continue;
-                }
-                if n < cap {
-                    out.i[n] = i as u32;
-                    out.j[n] = j;
-                    out.xi0[n] = xi0;
-                }
-                n += 1;
-            }
+    for c in list {
+        let (i, j) = (c.i as usize, c.j as usize);
+        let reach = radii[i] + radii[j];
+        let d2 = (positions[j] - positions[i]).norm_squared();
+        if d2 >= reach * reach || (c.xi0 > 0.0 && reach - libm::sqrt(d2) <= c.xi0) {
+            continue;
         }
+        if n < cap {
+            out.i[n] = c.i;
+            out.j[n] = c.j;
+            out.xi0[n] = c.xi0;
+        }
+        n += 1;
     }
     if n > cap { Err(n) } else { Ok(n) }
 }

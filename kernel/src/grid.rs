@@ -1,8 +1,9 @@
 //! The contact-detection grid: a spatial hash of cubic cells (edge at least
-//! the largest particle diameter), built by a counting sort in O(N) per step
-//! without allocation. Hashing the cell coordinates into a fixed table keeps
-//! the grid bounded however far fragments fly; collisions only add candidate
-//! pairs, which the distance test rejects.
+//! the largest particle diameter plus the neighbour-list skin), built by a
+//! counting sort in O(N) without allocation. Hashing the cell coordinates
+//! into a fixed table keeps the grid bounded however far fragments fly; each
+//! particle keeps its cell's coordinates, so members of a colliding cell are
+//! skipped exactly and no candidate is visited twice.
 
 use crate::math::Vec3;
 
@@ -33,15 +34,26 @@ pub struct Grid<'a> {
     pub start: &'a [u32],
     /// Particle indices grouped by bucket, ascending within each bucket.
     pub sorted: &'a [u32],
+    /// Cell coordinates of each particle.
+    pub cells: &'a [[i64; 3]],
 }
 
 /// Sorts `positions` into the buckets of a table of `start.len() - 1` (a
 /// power of two) buckets; `key` and `sorted` have one entry per particle.
-pub fn build(positions: &[Vec3], inv_h: f64, key: &mut [u32], start: &mut [u32], sorted: &mut [u32]) {
+/// `cells` receives each particle's cell coordinates.
+pub fn build(
+    positions: &[Vec3],
+    inv_h: f64,
+    key: &mut [u32],
+    cells: &mut [[i64; 3]],
+    start: &mut [u32],
+    sorted: &mut [u32],
+) {
     let mask = (start.len() - 1) as u64 - 1;
     start.fill(0);
-    for (k, x) in key.iter_mut().zip(positions) {
-        *k = bucket(cell_of(x, inv_h), mask);
+    for ((k, c), x) in key.iter_mut().zip(cells.iter_mut()).zip(positions) {
+        *c = cell_of(x, inv_h);
+        *k = bucket(*c, mask);
         start[*k as usize + 1] += 1;
     }
     for b in 0..start.len() - 1 {
@@ -63,23 +75,21 @@ impl Grid<'_> {
         &self.sorted[begin..self.start[b] as usize]
     }
 
-    /// The distinct buckets of the 27 cells around `x` (hash collisions
-    /// merged, so no candidate is visited twice); returns how many.
+    /// Calls `f(j)` for every particle j in the 27 cells around cell `c`,
+    /// each once.
     #[inline(always)]
-    pub fn neighbour_buckets(&self, x: &Vec3, out: &mut [u32; 27]) -> usize {
-        let c = cell_of(x, self.inv_h);
-        let mut n = 0;
+    pub fn for_each_near(&self, c: [i64; 3], mut f: impl FnMut(u32)) {
         for dx in -1..=1i64 {
             for dy in -1..=1i64 {
                 for dz in -1..=1i64 {
-                    let b = bucket([c[0].wrapping_add(dx), c[1].wrapping_add(dy), c[2].wrapping_add(dz)], self.mask);
-                    if !out[..n].contains(&b) {
-                        out[n] = b;
-                        n += 1;
+                    let cell = [c[0].wrapping_add(dx), c[1].wrapping_add(dy), c[2].wrapping_add(dz)];
+                    for &j in self.bucket_members(bucket(cell, self.mask)) {
+                        if self.cells[j as usize] == cell {
+                            f(j);
+                        }
                     }
                 }
             }
         }
-        n
     }
 }

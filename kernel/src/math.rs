@@ -38,6 +38,14 @@ pub fn angle_from_sin_cos(s: f64, c: f64) -> f64 {
     }
 }
 
+/// The signed angle atan2(s, c) for any sign of s, with the series of
+/// [`angle_from_sin_cos`] where |s|/c is small.
+#[inline(always)]
+pub fn signed_angle(s: f64, c: f64) -> f64 {
+    let a = angle_from_sin_cos(s.abs(), c);
+    if s < 0.0 { -a } else { a }
+}
+
 /// The rotation vector (axis times angle, rad) of the minimal rotation taking
 /// the unit vector `a` onto the unit vector `b`; zero if they are parallel.
 #[inline(always)]

@@ -272,9 +272,11 @@ pub struct Model {
     /// Gear corrector coefficient c0 \[-\] (A14: 3/16 for velocity-dependent
     /// forces; 3/20 for purely positional ones).
     pub gear_c0: f64,
-    /// Contact search cell size as a multiple of the largest diameter \[-\]
-    /// (>= 1).
-    pub cell_factor: f64,
+    /// Skin of the contact neighbour list, as a fraction of the largest
+    /// radius \[-\] (>= 0): pairs closer than R_i + R_j + skin are listed, and
+    /// the list is rebuilt when a particle has moved half the skin. Larger
+    /// skins rebuild less often but filter more candidates every step.
+    pub skin: f64,
 }
 
 impl Default for Model {
@@ -288,7 +290,7 @@ impl Default for Model {
             field: FieldParams::default(),
             groups: [GroupMotion::FREE; GROUPS],
             gear_c0: 3.0 / 16.0,
-            cell_factor: 1.0,
+            skin: 0.2,
         }
     }
 }
@@ -366,9 +368,7 @@ impl Model {
         if !(self.gear_c0 > 0.0 && self.gear_c0 < 1.0) {
             return Err(KernelError::BadParameter { name: "gear_c0", value: self.gear_c0 });
         }
-        if !(self.cell_factor.is_finite() && self.cell_factor >= 1.0) {
-            return Err(KernelError::BadParameter { name: "cell_factor", value: self.cell_factor });
-        }
+        non_negative("skin", self.skin)?;
         Ok(())
     }
 

@@ -25,7 +25,7 @@
 use crate::KernelError;
 use crate::beam::{self, BeamFrame, BeamStiffness};
 use crate::breaking;
-use crate::contacts::{self, Body, ContactList, OverlapTable};
+use crate::contacts::{self, Body, ContactList, Neighbour, OverlapTable};
 use crate::energy::EnergyLedger;
 use crate::events::{BreakEvent, BreakMode, EventBuffer};
 use crate::exec::{Executor, MAX_TASKS, chunking};
@@ -47,6 +47,8 @@ pub struct Capacity {
     pub beams: usize,
     /// Most particle-particle contacts in one step.
     pub contacts: usize,
+    /// Most pairs in the contact neighbour list.
+    pub neighbours: usize,
     /// Most break events held between drains.
     pub events: usize,
     /// Buckets of the contact grid's hash table (rounded up to a power of
@@ -56,12 +58,14 @@ pub struct Capacity {
 
 impl Capacity {
     /// Capacities for `particles` particles and `beams` beams: 8 contacts
-    /// per particle, an event slot per beam, 2 grid buckets per particle.
+    /// and 16 listed neighbours per particle, an event slot per beam, 2 grid
+    /// buckets per particle.
     pub fn for_sets(particles: usize, beams: usize) -> Self {
         Self {
             particles,
             beams,
             contacts: 8 * particles + 64,
+            neighbours: 16 * particles + 64,
             events: beams,
             grid_buckets: (2 * particles).max(64).next_power_of_two(),
         }
@@ -126,6 +130,12 @@ pub struct Scratch<S: Storage> {
     pub g_start: S::Buf<u32>,
     /// Particles sorted by bucket.
     pub g_sorted: S::Buf<u32>,
+    /// Grid cell of each particle.
+    pub g_cell: S::Buf<[i64; 3]>,
+    /// The contact neighbour list.
+    pub nb: S::Buf<Neighbour>,
+    /// Positions when the neighbour list was built [m].
+    pub x_ref: S::Buf<Vec3>,
     /// State saved while priming probes one step ahead.
     pub save: S::Buf<Saved>,
 }
@@ -198,6 +208,9 @@ impl<S: Allocate> Scratch<S> {
             g_key: S::filled(n, 0),
             g_start: S::filled(h + 1, 0),
             g_sorted: S::filled(n, 0),
+            g_cell: S::filled(n, [0; 3]),
+            nb: S::filled(cap.neighbours, Neighbour::EMPTY),
+            x_ref: S::filled(n, z),
             save: S::filled(n, Saved::ZERO),
         }
     }
@@ -238,10 +251,19 @@ impl<S: Storage> Scratch<S> {
             ("scratch.g_key", n, self.g_key.as_ref().len()),
             ("scratch.g_sorted", n, self.g_sorted.as_ref().len()),
             ("scratch.save", n, self.save.as_ref().len()),
+            ("scratch.g_cell", n, self.g_cell.as_ref().len()),
+            ("scratch.x_ref", n, self.x_ref.as_ref().len()),
         ] {
             check_len(what, expected, found)?;
         }
-        Ok(Capacity { particles: n, beams: b, contacts: c, events, grid_buckets: h })
+        Ok(Capacity {
+            particles: n,
+            beams: b,
+            contacts: c,
+            neighbours: self.nb.as_ref().len(),
+            events,
+            grid_buckets: h,
+        })
     }
 }
 
@@ -274,6 +296,10 @@ pub struct Stepper<S: Storage> {
     events: EventBuffer<S>,
     contacts: usize,
     beams_seen: Option<u64>,
+    /// Entries of the neighbour list, and the skin it was built with [m]
+    /// (`None`: to be rebuilt).
+    neighbours: usize,
+    skin: Option<f64>,
 }
 
 impl<S: Allocate> Stepper<S> {
@@ -297,7 +323,7 @@ impl<S: Storage> Stepper<S> {
     /// A stepper over caller-provided scratch and event buffer.
     pub fn new(scratch: Scratch<S>, events: EventBuffer<S>) -> Result<Self, KernelError> {
         let cap = scratch.capacity(events.capacity())?;
-        Ok(Self { cap, s: scratch, events, contacts: 0, beams_seen: None })
+        Ok(Self { cap, s: scratch, events, contacts: 0, beams_seen: None, neighbours: 0, skin: None })
     }
 
     /// The capacities this stepper serves.
@@ -375,8 +401,8 @@ impl<S: Storage> Stepper<S> {
             }
         }
         let contacts = self.contacts;
-        self.predict(model, state, exec, Mode::Step);
-        let detected = self.detect(model, state);
+        let moved = self.predict(model, state, exec, Mode::Step);
+        let detected = self.detect(model, state, moved);
         if detected.is_ok() {
             self.beam_forces(model, state, exec, Mode::Probe);
             self.contact_forces(model, state, exec);
@@ -432,6 +458,7 @@ impl<S: Storage> Stepper<S> {
         if self.beams_seen != Some(state.beams.generation()) {
             self.rebuild_beam_tables(state)?;
             self.beams_seen = Some(state.beams.generation());
+            self.skin = None;
         }
         Ok(())
     }
@@ -509,8 +536,11 @@ impl<S: Storage> Stepper<S> {
     ) -> Result<StepReport, KernelError> {
         let n = state.particles.len();
         let threads = exec.threads();
-        self.predict(model, state, exec, mode);
-        self.detect(model, state)?;
+        if mode == Mode::Prime {
+            self.skin = None;
+        }
+        let moved = self.predict(model, state, exec, mode);
+        self.detect(model, state, moved)?;
         let breaks = self.beam_forces(model, state, exec, mode);
         self.contact_forces(model, state, exec);
         let (broken, released, lost) = if breaks > 0 { self.apply_breaks(state) } else { (0, 0.0, 0) };
@@ -528,15 +558,18 @@ impl<S: Storage> Stepper<S> {
         Ok(report)
     }
 
-    /// Phase 1.
-    fn predict<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode) {
+    /// Phase 1; returns the largest squared displacement since the
+    /// neighbour list was built [m^2].
+    fn predict<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode) -> f64 {
         struct Task<'a> {
             x: [&'a mut [Vec3]; 6],
             q: [&'a mut [Quat]; 6],
             group: &'a [u8],
+            x_ref: &'a [Vec3],
             qn: &'a mut [Quat],
             omega: &'a mut [Vec3],
             vel: &'a mut [Vec3],
+            moved: f64,
         }
         let n = state.particles.len();
         let (count, size) = chunking(n, exec.threads());
@@ -547,6 +580,7 @@ impl<S: Storage> Stepper<S> {
         let mut qn = Splitter::new(&mut self.s.qn.as_mut()[..n]);
         let mut om = Splitter::new(&mut self.s.omega.as_mut()[..n]);
         let mut ve = Splitter::new(&mut self.s.vel.as_mut()[..n]);
+        let x_ref = &self.s.x_ref.as_ref()[..n];
         let mut tasks: heapless::Vec<Task<'_>, MAX_TASKS> = heapless::Vec::new();
         for t in 0..count {
             let r = t * size..((t + 1) * size).min(n);
@@ -554,9 +588,11 @@ impl<S: Storage> Stepper<S> {
                 x: xs.each_mut().map(|s| s.take(r.len())),
                 q: qs.each_mut().map(|s| s.take(r.len())),
                 group: &group[r.clone()],
+                x_ref: &x_ref[r.clone()],
                 qn: qn.take(r.len()),
                 omega: om.take(r.len()),
                 vel: ve.take(r.len()),
+                moved: 0.0,
             });
         }
         let dt = model.dt;
@@ -589,36 +625,57 @@ impl<S: Storage> Stepper<S> {
                 t.qn[k] = qu;
                 t.omega[k] = 2.0 * (qd * qu.conjugate()).imag();
                 t.vel[k] = x[1] * (1.0 / dt);
+                t.moved = t.moved.max((x[0] - t.x_ref[k]).norm_squared());
                 for d in 0..6 {
                     t.x[d][k] = x[d];
                     t.q[d][k] = q[d];
                 }
             }
         });
+        tasks.iter().fold(0.0, |m, t| m.max(t.moved))
     }
 
-    /// Phase 2.
-    fn detect(&mut self, model: &Model, state: &State<S>) -> Result<(), KernelError> {
+    /// Phase 2: the neighbour list when it is stale, then the contacts.
+    fn detect(&mut self, model: &Model, state: &State<S>, moved: f64) -> Result<(), KernelError> {
         let n = state.particles.len();
         let positions = &state.particles.arena.x[0].as_ref()[..n];
         let radii = &state.particles.arena.radius.as_ref()[..n];
-        let r_max = radii.iter().fold(0.0f64, |a, &r| a.max(r));
         let s = &mut self.s;
-        let inv_h = if r_max > 0.0 { 1.0 / (2.0 * r_max * model.cell_factor) } else { 1.0 };
-        grid::build(positions, inv_h, &mut s.g_key.as_mut()[..n], s.g_start.as_mut(), &mut s.g_sorted.as_mut()[..n]);
-        let g = Grid {
-            inv_h,
-            mask: (s.g_start.as_ref().len() - 2) as u64,
-            start: s.g_start.as_ref(),
-            sorted: &s.g_sorted.as_ref()[..n],
+        let stale = match self.skin {
+            None => true,
+            Some(skin) => 4.0 * moved > skin * skin,
         };
-        let table = OverlapTable {
-            start: &s.ov_start.as_ref()[..n + 1],
-            partner: s.ov_partner.as_ref(),
-            xi0: s.ov_xi0.as_ref(),
-        };
+        if stale {
+            let r_max = radii.iter().fold(0.0f64, |a, &r| a.max(r));
+            let skin = model.skin * r_max;
+            let inv_h = if r_max > 0.0 { 1.0 / (2.0 * r_max + skin) } else { 1.0 };
+            grid::build(
+                positions,
+                inv_h,
+                &mut s.g_key.as_mut()[..n],
+                &mut s.g_cell.as_mut()[..n],
+                s.g_start.as_mut(),
+                &mut s.g_sorted.as_mut()[..n],
+            );
+            let g = Grid {
+                inv_h,
+                mask: (s.g_start.as_ref().len() - 2) as u64,
+                start: s.g_start.as_ref(),
+                sorted: &s.g_sorted.as_ref()[..n],
+                cells: &s.g_cell.as_ref()[..n],
+            };
+            let table = OverlapTable {
+                start: &s.ov_start.as_ref()[..n + 1],
+                partner: s.ov_partner.as_ref(),
+                xi0: s.ov_xi0.as_ref(),
+            };
+            self.neighbours = contacts::build_neighbours(positions, radii, skin, &g, &table, s.nb.as_mut())
+                .map_err(|_| KernelError::CapacityExceeded { what: "neighbours", capacity: self.cap.neighbours })?;
+            s.x_ref.as_mut()[..n].copy_from_slice(positions);
+            self.skin = Some(skin);
+        }
         let mut list = ContactList { i: s.c_i.as_mut(), j: s.c_j.as_mut(), xi0: s.c_xi0.as_mut() };
-        let found = contacts::detect(positions, radii, &g, &table, &mut list)
+        let found = contacts::filter(positions, radii, &s.nb.as_ref()[..self.neighbours], &mut list)
             .map_err(|_| KernelError::CapacityExceeded { what: "contacts", capacity: self.cap.contacts })?;
         self.contacts = found;
 
@@ -883,20 +940,14 @@ impl<S: Storage> Stepper<S> {
                 let mut tq = Vec3::zeros();
                 for &e in &binc[binc_start[i] as usize..binc_start[i + 1] as usize] {
                     let (k, end) = ((e >> 1) as usize, (e & 1) as usize);
-                    if end == 1 {
-                        f += b_f[k]
-                    } else {
-                        f -= b_f[k]
-                    }
+                    // The stored force acts on end j, its negative on end i: a
+                    // multiply by +-1, since the end bit is unpredictable.
+                    f += b_f[k] * (2.0 * end as f64 - 1.0);
                     tq += b_t[k][end];
                 }
                 for &e in &cinc[cinc_start[i] as usize..cinc_start[i + 1] as usize] {
                     let (c, side) = ((e >> 1) as usize, (e & 1) as usize);
-                    if side == 1 {
-                        f += c_f[c]
-                    } else {
-                        f -= c_f[c]
-                    }
+                    f += c_f[c] * (2.0 * side as f64 - 1.0);
                     tq += c_t[c][side];
                 }
                 let x0 = t.x[0][o];
