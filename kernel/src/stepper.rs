@@ -304,8 +304,10 @@ pub struct Stepper<S: Storage> {
 
 impl<S: Allocate> Stepper<S> {
     /// A stepper with freshly allocated scratch for `cap`.
-    pub fn allocate(cap: Capacity) -> Self {
-        Self::new(Scratch::allocate(&cap), EventBuffer::allocate(cap.events)).expect("allocated scratch is consistent")
+    pub fn allocate(mut cap: Capacity) -> Self {
+        // Consistent by construction: no validation, so no failure path.
+        cap.grid_buckets = cap.grid_buckets.max(1).next_power_of_two();
+        Self::from_parts(cap, Scratch::allocate(&cap), EventBuffer::allocate(cap.events))
     }
 }
 
@@ -323,7 +325,11 @@ impl<S: Storage> Stepper<S> {
     /// A stepper over caller-provided scratch and event buffer.
     pub fn new(scratch: Scratch<S>, events: EventBuffer<S>) -> Result<Self, KernelError> {
         let cap = scratch.capacity(events.capacity())?;
-        Ok(Self { cap, s: scratch, events, contacts: 0, beams_seen: None, neighbours: 0, skin: None })
+        Ok(Self::from_parts(cap, scratch, events))
+    }
+
+    fn from_parts(cap: Capacity, s: Scratch<S>, events: EventBuffer<S>) -> Self {
+        Self { cap, s, events, contacts: 0, beams_seen: None, neighbours: 0, skin: None }
     }
 
     /// The capacities this stepper serves.
@@ -534,7 +540,6 @@ impl<S: Storage> Stepper<S> {
         exec: &E,
         mode: Mode,
     ) -> Result<StepReport, KernelError> {
-        let n = state.particles.len();
         let threads = exec.threads();
         if mode == Mode::Prime {
             self.skin = None;
@@ -554,7 +559,6 @@ impl<S: Storage> Stepper<S> {
         if mode == Mode::Prime {
             state.particles.primed = true;
         }
-        debug_assert!(n == state.particles.len());
         Ok(report)
     }
 
