@@ -17,14 +17,26 @@ impl Rayon {
     }
 }
 
+impl Rayon {
+    /// Runs `f` on one of the pool's threads: a loop of steps inside it
+    /// keeps the serial phases on a worker, next to the parallel ones.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        self.pool.install(f)
+    }
+}
+
 impl Executor for Rayon {
     fn threads(&self) -> usize {
         self.pool.current_num_threads()
     }
 
     fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F) {
-        if tasks.len() <= 1 {
+        // One task or one thread: run inline, so the data stays in this
+        // core's caches between the parallel and the serial phases.
+        if tasks.len() <= 1 || self.pool.current_num_threads() == 1 {
             tasks.iter_mut().for_each(f);
+        } else if self.pool.current_thread_index().is_some() {
+            tasks.par_iter_mut().for_each(f);
         } else {
             self.pool.install(|| tasks.par_iter_mut().for_each(f));
         }

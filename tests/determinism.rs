@@ -1,0 +1,177 @@
+//! Determinism (STYLE.md point 5): a seeded impact with breaking gives the
+//! same bits every time it runs, whatever executor, thread count or task
+//! order runs its phases.
+//!
+//! The specimen is a jittered FCC block of 6 x 6 x 6 cells (864 particles,
+//! 4,356 beams with Weibull thresholds) hitting the plate at 150 m/s;
+//! about 2,600 of them break in the 240 steps. State hashes are compared
+//! every [`CHECK_EVERY`] steps so a failure names the first step that
+//! differs.
+
+use shatter_host::parallel::Rayon;
+use shatter_host::simulation::Simulation;
+use shatter_kernel::math::Vec3;
+use shatter_kernel::weibull::WeibullParams;
+use shatter_kernel::{BreakEvent, Executor, Model, Serial};
+use shatter_suite::{L0, fcc_block};
+
+/// Steps of each run.
+const STEPS: u64 = 240;
+/// Steps between compared state hashes.
+const CHECK_EVERY: u64 = 20;
+
+/// The seeded impact: a block 1 µm above the plate falling at 150 m/s.
+fn impact() -> Simulation {
+    let a = std::f64::consts::SQRT_2 * L0 * 1.03;
+    let (mut ps, bs) = fcc_block([6, 6, 6], a, 1.0e-5, 1.2 * L0, Some(&WeibullParams::default()), 0xD5, 1.0e-6);
+    for (i, p) in ps.iter_mut().enumerate() {
+        // A little spin and sideways motion so that friction, rotation and
+        // the tangential paths are not all zero.
+        let k = (i % 7) as f64 - 3.0;
+        p.velocity = Vec3::new(0.5 * k, -0.25 * k, -150.0);
+        p.angular_velocity = Vec3::new(100.0 * k, 0.0, -50.0 * k);
+    }
+    Simulation::new(Model::default(), &ps, &bs).expect("valid specimen")
+}
+
+/// A break event as raw bits, so that equality means bit equality.
+#[derive(Debug, PartialEq, Eq)]
+struct EventBits {
+    beam: u32,
+    step: u64,
+    time: u64,
+    midpoint: [u64; 3],
+    mode: u8,
+    energy: u64,
+}
+
+impl From<&BreakEvent> for EventBits {
+    fn from(e: &BreakEvent) -> Self {
+        Self {
+            beam: e.beam,
+            step: e.step,
+            time: e.time.to_bits(),
+            midpoint: [e.midpoint.x.to_bits(), e.midpoint.y.to_bits(), e.midpoint.z.to_bits()],
+            mode: e.mode as u8,
+            energy: e.energy.to_bits(),
+        }
+    }
+}
+
+/// What a run leaves behind.
+struct Outcome {
+    /// (step, state hash) every [`CHECK_EVERY`] steps and at the end.
+    hashes: Vec<(u64, u64)>,
+    events: Vec<EventBits>,
+    broken: usize,
+    max_plate_contacts: usize,
+    max_contacts: usize,
+    energy_bits: Vec<u64>,
+}
+
+fn run<E: Executor>(exec: &E) -> Outcome {
+    let mut sim = impact();
+    let mut out = Outcome {
+        hashes: Vec::new(),
+        events: Vec::new(),
+        broken: 0,
+        max_plate_contacts: 0,
+        max_contacts: 0,
+        energy_bits: Vec::new(),
+    };
+    sim.stepper.prime(&sim.model, &mut sim.state, exec).expect("priming");
+    out.hashes.push((0, sim.state_hash()));
+    for s in 1..=STEPS {
+        let r = sim.step(exec).unwrap_or_else(|e| panic!("step {s}: {e:?}"));
+        assert_eq!(r.events_lost, 0, "the event buffer holds one slot per beam");
+        out.events.extend(sim.stepper.events().as_slice().iter().map(EventBits::from));
+        sim.stepper.events_mut().clear();
+        out.max_plate_contacts = out.max_plate_contacts.max(r.plate_contacts);
+        out.max_contacts = out.max_contacts.max(r.contacts);
+        if s % CHECK_EVERY == 0 || s == STEPS {
+            out.hashes.push((s, sim.state_hash()));
+        }
+    }
+    out.broken = sim.state.beams.broken_count();
+    let e = sim.state.energy;
+    out.energy_bits = [
+        e.kinetic_translational,
+        e.kinetic_rotational,
+        e.beam_elastic,
+        e.contact_elastic,
+        e.plate_elastic,
+        e.dissipated_contacts,
+        e.released_breaking,
+    ]
+    .iter()
+    .map(|v| v.to_bits())
+    .collect();
+    out
+}
+
+/// Panics, naming the first step whose state differs, unless `b` equals `a`.
+fn assert_same(what: &str, a: &Outcome, b: &Outcome) {
+    for (x, y) in a.hashes.iter().zip(&b.hashes) {
+        assert_eq!(x.0, y.0);
+        assert!(x.1 == y.1, "{what}: state hashes differ first at step {}: {:#018x} vs {:#018x}", x.0, x.1, y.1);
+    }
+    assert_eq!(a.hashes.len(), b.hashes.len(), "{what}: different numbers of checkpoints");
+    assert_eq!(a.broken, b.broken, "{what}: broken beam counts differ");
+    if let Some(k) = (0..a.events.len().min(b.events.len())).find(|&k| a.events[k] != b.events[k]) {
+        panic!("{what}: break event {k} differs: {:?} vs {:?}", a.events[k], b.events[k]);
+    }
+    assert_eq!(a.events.len(), b.events.len(), "{what}: different numbers of break events");
+    assert_eq!(a.energy_bits, b.energy_bits, "{what}: energy ledgers differ");
+}
+
+/// The run must exercise what it claims to: plate contact, breaking.
+fn assert_eventful(o: &Outcome) {
+    assert!(o.max_plate_contacts > 0, "the block never touched the plate");
+    assert!(o.broken >= 50, "only {} beams broke: the test would not exercise breaking", o.broken);
+    assert_eq!(o.events.len(), o.broken, "one event per broken beam");
+    let steps: std::collections::BTreeSet<u64> = o.events.iter().map(|e| e.step).collect();
+    assert!(steps.len() >= 10, "beams broke in only {} distinct steps", steps.len());
+    println!(
+        "{} beams broke in {} distinct steps; up to {} plate and {} particle contacts",
+        o.broken,
+        steps.len(),
+        o.max_plate_contacts,
+        o.max_contacts
+    );
+}
+
+#[test]
+fn repeated_runs_give_identical_hashes_and_break_events() {
+    let a = run(&Serial);
+    assert_eventful(&a);
+    let b = run(&Serial);
+    assert_same("second serial run", &a, &b);
+}
+
+/// Runs the tasks of every phase in reverse order and claims 5 threads (so
+/// the kernel splits the phases differently from the other executors).
+struct Reversed;
+
+impl Executor for Reversed {
+    fn threads(&self) -> usize {
+        5
+    }
+
+    fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F) {
+        for t in tasks.iter_mut().rev() {
+            f(t);
+        }
+    }
+}
+
+#[test]
+fn serial_and_rayon_pools_of_1_2_3_threads_give_identical_bits() {
+    let reference = run(&Serial);
+    assert_eventful(&reference);
+    for threads in [1, 2, 3] {
+        let pool = Rayon::new(threads).expect("rayon pool");
+        let o = run(&pool);
+        assert_same(&format!("rayon with {threads} threads vs serial"), &reference, &o);
+    }
+    assert_same("reversed task order vs serial", &reference, &run(&Reversed));
+}
