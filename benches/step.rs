@@ -198,7 +198,9 @@ fn main() -> ExitCode {
     let (r1, _) = measure("rayon", &rayon1, &ps, &bs, Some(warmup), steps);
     drop(rayon1);
     let rayon2 = Rayon::new(2).expect("rayon pool of 2");
-    let (r2, _) = measure("rayon", &rayon2, &ps, &bs, Some(warmup), steps);
+    // The whole run on a pool thread keeps the serial phases next to the
+    // parallel ones (see Rayon::install).
+    let (r2, _) = rayon2.install(|| measure("rayon", &rayon2, &ps, &bs, Some(warmup), steps));
     drop(rayon2);
     let runs = [serial, r1, r2];
 
