@@ -1,10 +1,15 @@
 //! # shatter-host
 //!
 //! Everything around the kernel that needs an operating system: memory for
-//! the kernel's arenas ([`storage`]), threads ([`parallel`]), and, in later
-//! modules, specimen generation, impacts, sweeps and analysis.
+//! the kernel's arenas ([`storage`]), threads ([`parallel`]), specimens made
+//! by the paper's recipe ([`specimen`]), physical quantities on the command
+//! line ([`units`]), and impacts, sweeps and analysis.
 
+pub mod analysis;
 pub mod delaunay;
+pub mod impact;
 pub mod parallel;
 pub mod simulation;
+pub mod specimen;
 pub mod storage;
+pub mod units;

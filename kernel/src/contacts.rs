@@ -51,7 +51,7 @@ pub struct Neighbour {
     pub i: u32,
     /// Second particle.
     pub j: u32,
-    /// The pair's initial overlap (bonded pairs) [m].
+    /// The pair's initial overlap (bonded pairs) \[m\].
     pub xi0: f64,
 }
 
@@ -60,7 +60,7 @@ impl Neighbour {
     pub const EMPTY: Self = Self { i: 0, j: 0, xi0: 0.0 };
 }
 
-/// Lists every pair i < j closer than R_i + R_j + `skin` [m] into `out`,
+/// Lists every pair i < j closer than R_i + R_j + `skin` \[m\] into `out`,
 /// in canonical order. Returns the count, or `Err(needed)` when `out` is too
 /// short.
 pub fn build_neighbours(
@@ -100,7 +100,7 @@ pub struct ContactList<'a> {
     pub i: &'a mut [u32],
     /// Second particle.
     pub j: &'a mut [u32],
-    /// Initial overlap to subtract [m].
+    /// Initial overlap to subtract \[m\].
     pub xi0: &'a mut [f64],
 }
 

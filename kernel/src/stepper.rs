@@ -134,7 +134,7 @@ pub struct Scratch<S: Storage> {
     pub g_cell: S::Buf<[i64; 3]>,
     /// The contact neighbour list.
     pub nb: S::Buf<Neighbour>,
-    /// Positions when the neighbour list was built [m].
+    /// Positions when the neighbour list was built \[m\].
     pub x_ref: S::Buf<Vec3>,
     /// State saved while priming probes one step ahead.
     pub save: S::Buf<Saved>,
@@ -296,7 +296,7 @@ pub struct Stepper<S: Storage> {
     events: EventBuffer<S>,
     contacts: usize,
     beams_seen: Option<u64>,
-    /// Entries of the neighbour list, and the skin it was built with [m]
+    /// Entries of the neighbour list, and the skin it was built with \[m\]
     /// (`None`: to be rebuilt).
     neighbours: usize,
     skin: Option<f64>,
@@ -563,7 +563,7 @@ impl<S: Storage> Stepper<S> {
     }
 
     /// Phase 1; returns the largest squared displacement since the
-    /// neighbour list was built [m^2].
+    /// neighbour list was built \[m^2\].
     fn predict<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode) -> f64 {
         struct Task<'a> {
             x: [&'a mut [Vec3]; 6],

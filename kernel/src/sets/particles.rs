@@ -5,8 +5,8 @@ use crate::storage::{Allocate, Storage};
 
 /// The buffers of a [`ParticleSet`], all of one length (the capacity).
 ///
-/// `x[k]\[i\]` is particle i's scaled Nordsieck vector of position,
-/// dt^k/k! d^k x/dt^k \[m\]; `q[k]\[i\]` the same for its orientation quaternion
+/// `x\[k\]\[i\]` is particle i's scaled Nordsieck vector of position,
+/// dt^k/k! d^k x/dt^k \[m\]; `q\[k\]\[i\]` the same for its orientation quaternion
 /// (§6). Both are kept in the scaling of the set's `dt`.
 pub struct ParticleArena<S: Storage> {
     /// Scaled position derivatives r_0..r_5 \[m\].

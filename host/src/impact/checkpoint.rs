@@ -1,0 +1,557 @@
+//! Checkpoints: the complete persistent state of an [`ImpactRun`] in one
+//! binary file, `DIR/checkpoint/checkpoint.bin`, so that `--resume DIR`
+//! continues a killed run bit-identically.
+//!
+//! What is saved: every buffer of the particle and beam arenas up to their
+//! length (the Nordsieck vectors as raw `f64` bits), the beam set's length
+//! and live count, the particle set's `dt` and `primed` flag, the clock, the
+//! energy ledger, the exact [`Model`], and the driver's trackers (break
+//! events, energy series, contact and break times, initial positions,
+//! configuration). The stepper is scratch: a fresh one reproduces the run
+//! (the kernel rebuilds its neighbour list and beam tables canonically).
+//!
+//! Layout: the magic `SHATCKPT`, a little-endian `u32` version, the payload
+//! (fixed-width little-endian fields, lengths as `u64`), and a trailing
+//! FNV-1a 64 hash of everything before it. A file is written beside its
+//! place and renamed.
+
+use std::path::{Path, PathBuf};
+
+use shatter_kernel::math::{Quat, Vec3};
+use shatter_kernel::params::{
+    AngleRule, Attraction, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GROUPS, GroupMotion,
+    HertzPrefactor, PlateParams, ShearForm, StrainRule,
+};
+use shatter_kernel::sets::{BeamArena, ParticleArena};
+use shatter_kernel::state::Clock;
+use shatter_kernel::{BeamSet, BreakEvent, BreakMode, Capacity, EnergyLedger, Model, ParticleSet, State, Stepper};
+
+use super::run::{EnergySample, ImpactRun, SpecimenInfo};
+use super::termination::Termination;
+use super::{ImpactConfig, ImpactError};
+use crate::simulation::Simulation;
+use crate::specimen::file::fnv1a64;
+use crate::storage::VecStorage;
+
+/// The checkpoint folder inside a run's output folder.
+pub const DIR: &str = "checkpoint";
+/// The checkpoint file inside [`DIR`].
+pub const FILE: &str = "checkpoint.bin";
+const MAGIC: &[u8; 8] = b"SHATCKPT";
+/// Format version; a file of another version is refused.
+pub const VERSION: u32 = 1;
+
+/// The checkpoint file of the run whose output folder is `out_dir`.
+pub fn path_in(out_dir: &Path) -> PathBuf {
+    out_dir.join(DIR).join(FILE)
+}
+
+/// Writes `run` into `dir` (created if missing) as [`FILE`].
+pub fn save(run: &ImpactRun, dir: &Path) -> Result<(), ImpactError> {
+    std::fs::create_dir_all(dir).map_err(|e| ImpactError::io(dir, e))?;
+    super::output::write_atomic(&dir.join(FILE), &to_bytes(run))
+}
+
+/// Reads the checkpoint of the run in `out_dir`; the restored run writes
+/// its outputs there.
+pub fn load(out_dir: &Path) -> Result<ImpactRun, ImpactError> {
+    let path = path_in(out_dir);
+    let bytes = std::fs::read(&path).map_err(|e| {
+        ImpactError::Checkpoint(format!(
+            "cannot read {}: {e} (was the run started with --checkpoint-every?)",
+            path.display()
+        ))
+    })?;
+    let mut run = from_bytes(&bytes).map_err(|m| ImpactError::Checkpoint(format!("{}: {m}", path.display())))?;
+    run.config.out_dir = out_dir.to_path_buf();
+    Ok(run)
+}
+
+/// The bytes of a checkpoint of `run`.
+pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
+    let mut w = Writer(Vec::new());
+    w.0.extend_from_slice(MAGIC);
+    w.u32(VERSION);
+    w.blob(&serde_json::to_vec(&run.config).expect("the configuration serialises"));
+    write_model(&mut w, &run.sim.model);
+
+    let ps = &run.sim.state.particles;
+    let (n, pa) = (ps.len(), ps.arena());
+    w.u64(n as u64);
+    w.u64(ps.capacity() as u64);
+    w.f64(ps.dt());
+    w.u8(ps.is_primed() as u8);
+    for k in 0..6 {
+        pa.x[k][..n].iter().for_each(|v| w.vec3(v));
+        pa.q[k][..n].iter().for_each(|q| w.quat(q));
+    }
+    pa.radius[..n].iter().for_each(|&v| w.f64(v));
+    pa.mass[..n].iter().for_each(|&v| w.f64(v));
+    pa.inertia[..n].iter().for_each(|&v| w.f64(v));
+    w.0.extend_from_slice(&pa.group[..n]);
+
+    let bs = &run.sim.state.beams;
+    let (nb, ba) = (bs.len(), bs.arena());
+    w.u64(nb as u64);
+    w.u64(bs.live() as u64);
+    w.u64(bs.capacity() as u64);
+    for buf in [&ba.i, &ba.j, &ba.id] {
+        buf[..nb].iter().for_each(|&v| w.u32(v));
+    }
+    for buf in [&ba.l0, &ba.eps_th, &ba.theta_th, &ba.xi0, &ba.energy] {
+        buf[..nb].iter().for_each(|&v| w.f64(v));
+    }
+    for buf in [&ba.b_i, &ba.b_j, &ba.c_i, &ba.c_j] {
+        buf[..nb].iter().for_each(|v| w.vec3(v));
+    }
+    w.0.extend_from_slice(&ba.broken[..nb]);
+
+    let clock = run.sim.state.clock;
+    w.u64(clock.step);
+    w.f64(clock.time);
+    write_ledger(&mut w, &run.sim.state.energy);
+
+    let c = run.sim.stepper.capacity();
+    for v in [c.particles, c.beams, c.contacts, c.neighbours, c.events, c.grid_buckets] {
+        w.u64(v as u64);
+    }
+
+    let s = &run.specimen;
+    w.u64(s.seed);
+    w.f64(s.volume_m3);
+    w.f64(s.mass_kg);
+    s.centre_m.iter().for_each(|&v| w.f64(v));
+    w.u64(run.initial_positions.len() as u64);
+    run.initial_positions.iter().for_each(|v| w.vec3(v));
+
+    w.u64(run.events.len() as u64);
+    for e in &run.events {
+        w.u32(e.beam);
+        w.u64(e.step);
+        w.f64(e.time);
+        w.vec3(&e.midpoint);
+        w.u8(e.mode as u8);
+        w.f64(e.energy);
+    }
+    w.u64(run.events_lost);
+    w.u64(run.energy_series.len() as u64);
+    for r in &run.energy_series {
+        w.u64(r.step);
+        w.f64(r.time_s);
+        write_ledger(&mut w, &r.energy);
+        w.u64(r.broken_beams);
+        w.u64(r.plate_contacts);
+        w.f64(r.plate_force_n);
+    }
+    let t = &run.termination;
+    for v in [t.contact_start_s, t.contact_end_s, t.last_break_s] {
+        w.opt_f64(v);
+    }
+    w.u64(t.broken);
+    w.f64(run.wall_seconds());
+
+    let hash = fnv1a64(&w.0);
+    w.u64(hash);
+    w.0
+}
+
+/// The run saved in `bytes`; the error says what is wrong, in one line.
+pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
+    if bytes.len() < MAGIC.len() + 12 || &bytes[..MAGIC.len()] != MAGIC {
+        return Err("not a shatter checkpoint (bad magic)".into());
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version != VERSION {
+        return Err(format!("checkpoint version {version}, this build reads version {VERSION}"));
+    }
+    let (body, tail) = bytes.split_at(bytes.len() - 8);
+    if fnv1a64(body) != u64::from_le_bytes(tail.try_into().expect("8 bytes")) {
+        return Err("checksum mismatch (truncated or corrupted file)".into());
+    }
+    let mut r = Reader { b: body, pos: 12 };
+    let config: ImpactConfig =
+        serde_json::from_slice(r.blob()?).map_err(|e| format!("bad configuration in checkpoint: {e}"))?;
+    let model = read_model(&mut r)?;
+    model.validate().map_err(|e| format!("bad model in checkpoint: {e}"))?;
+
+    let n = r.len()?;
+    let cap = r.len()?;
+    if n > cap {
+        return Err(format!("{n} particles exceed the capacity {cap}"));
+    }
+    let dt = r.f64()?;
+    let primed = r.u8()? != 0;
+    let mut pa = ParticleArena::<VecStorage>::allocate(cap);
+    for k in 0..6 {
+        for v in &mut pa.x[k][..n] {
+            *v = r.vec3()?;
+        }
+        for q in &mut pa.q[k][..n] {
+            *q = r.quat()?;
+        }
+    }
+    for buf in [&mut pa.radius, &mut pa.mass, &mut pa.inertia] {
+        for v in &mut buf[..n] {
+            *v = r.f64()?;
+        }
+    }
+    pa.group[..n].copy_from_slice(r.take(n)?);
+    let particles = ParticleSet::from_raw(pa, n, dt, primed).map_err(|e| format!("bad particles: {e}"))?;
+
+    let nb = r.len()?;
+    let live = r.len()?;
+    let bcap = r.len()?;
+    if nb > bcap {
+        return Err(format!("{nb} beams exceed the capacity {bcap}"));
+    }
+    let mut ba = BeamArena::<VecStorage>::allocate(bcap);
+    for buf in [&mut ba.i, &mut ba.j, &mut ba.id] {
+        for v in &mut buf[..nb] {
+            *v = r.u32()?;
+        }
+    }
+    for buf in [&mut ba.l0, &mut ba.eps_th, &mut ba.theta_th, &mut ba.xi0, &mut ba.energy] {
+        for v in &mut buf[..nb] {
+            *v = r.f64()?;
+        }
+    }
+    for buf in [&mut ba.b_i, &mut ba.b_j, &mut ba.c_i, &mut ba.c_j] {
+        for v in &mut buf[..nb] {
+            *v = r.vec3()?;
+        }
+    }
+    ba.broken[..nb].copy_from_slice(r.take(nb)?);
+    if let Some(k) = (0..nb).find(|&k| ba.i[k] as usize >= n || ba.j[k] as usize >= n || ba.id[k] as usize >= nb) {
+        return Err(format!("beam at position {k} refers to a missing particle or id"));
+    }
+    let beams = BeamSet::from_raw(ba, nb, live).map_err(|e| format!("bad beams: {e}"))?;
+
+    let clock = Clock { step: r.u64()?, time: r.f64()? };
+    let energy = read_ledger(&mut r)?;
+    let mut c = [0usize; 6];
+    for v in &mut c {
+        *v = r.len()?;
+    }
+    let cap =
+        Capacity { particles: c[0], beams: c[1], contacts: c[2], neighbours: c[3], events: c[4], grid_buckets: c[5] };
+    if cap.particles < n || cap.beams < nb || !cap.grid_buckets.is_power_of_two() || cap.events > 1 << 40 {
+        return Err("bad stepper capacity".into());
+    }
+
+    let seed = r.u64()?;
+    let volume_m3 = r.f64()?;
+    let mass_kg = r.f64()?;
+    let centre_m = [r.f64()?, r.f64()?, r.f64()?];
+    let n0 = r.len()?;
+    if n0 != n {
+        return Err(format!("{n0} initial positions for {n} particles"));
+    }
+    let initial_positions = (0..n0).map(|_| r.vec3()).collect::<Result<Vec<_>, _>>()?;
+
+    let ne = r.len()?;
+    let mut events = Vec::with_capacity(ne.min(nb));
+    for _ in 0..ne {
+        let beam = r.u32()?;
+        let step = r.u64()?;
+        let time = r.f64()?;
+        let midpoint = r.vec3()?;
+        let mode = match r.u8()? {
+            1 => BreakMode::Stretch,
+            2 => BreakMode::Bend,
+            3 => BreakMode::Both,
+            m => return Err(format!("unknown break mode {m}")),
+        };
+        let energy = r.f64()?;
+        if beam as usize >= nb {
+            return Err(format!("break event of missing beam {beam}"));
+        }
+        events.push(BreakEvent { beam, step, time, midpoint, mode, energy });
+    }
+    let events_lost = r.u64()?;
+    let ns = r.len()?;
+    let mut energy_series = Vec::with_capacity(ns.min(1 << 24));
+    for _ in 0..ns {
+        energy_series.push(EnergySample {
+            step: r.u64()?,
+            time_s: r.f64()?,
+            energy: read_ledger(&mut r)?,
+            broken_beams: r.u64()?,
+            plate_contacts: r.u64()?,
+            plate_force_n: r.f64()?,
+        });
+    }
+    let termination = Termination {
+        contact_start_s: r.opt_f64()?,
+        contact_end_s: r.opt_f64()?,
+        last_break_s: r.opt_f64()?,
+        broken: r.u64()?,
+    };
+    let wall = r.f64()?;
+    if r.pos != r.b.len() {
+        return Err(format!("{} unexpected bytes at the end", r.b.len() - r.pos));
+    }
+
+    let mut state = State::new(particles, beams);
+    state.clock = clock;
+    state.energy = energy;
+    let mut sim = Simulation::with_capacity(model, &[], &[], Capacity::for_sets(0, 0)).map_err(|e| e.to_string())?;
+    sim.state = state;
+    sim.stepper = Stepper::allocate(cap);
+    let info = SpecimenInfo { seed, volume_m3, mass_kg, centre_m };
+    let mut run = ImpactRun::assemble(config, sim, initial_positions, info);
+    run.events = events;
+    run.events_lost = events_lost;
+    run.energy_series = energy_series;
+    run.termination = termination;
+    run.wall_before_s = wall;
+    Ok(run)
+}
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_bits().to_le_bytes());
+    }
+    fn opt_f64(&mut self, v: Option<f64>) {
+        self.u8(v.is_some() as u8);
+        self.f64(v.unwrap_or(0.0));
+    }
+    fn vec3(&mut self, v: &Vec3) {
+        v.iter().for_each(|&x| self.f64(x));
+    }
+    fn quat(&mut self, q: &Quat) {
+        q.coords.iter().for_each(|&x| self.f64(x));
+    }
+    fn blob(&mut self, b: &[u8]) {
+        self.u64(b.len() as u64);
+        self.0.extend_from_slice(b);
+    }
+}
+
+struct Reader<'a> {
+    b: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let end = self.pos.checked_add(n).filter(|&e| e <= self.b.len()).ok_or("truncated file")?;
+        let s = &self.b[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+    }
+    /// A length or count, bounded by the bytes left (so a corrupt length
+    /// cannot ask for a huge allocation).
+    fn len(&mut self) -> Result<usize, String> {
+        let v = self.u64()?;
+        if v > self.b.len() as u64 * 8 {
+            return Err(format!("implausible length {v}"));
+        }
+        Ok(v as usize)
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+    fn opt_f64(&mut self) -> Result<Option<f64>, String> {
+        let some = self.u8()? != 0;
+        let v = self.f64()?;
+        Ok(some.then_some(v))
+    }
+    fn vec3(&mut self) -> Result<Vec3, String> {
+        Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))
+    }
+    fn quat(&mut self) -> Result<Quat, String> {
+        // nalgebra stores (i, j, k, w).
+        let (i, j, k, w) = (self.f64()?, self.f64()?, self.f64()?, self.f64()?);
+        Ok(Quat::new(w, i, j, k))
+    }
+    fn blob(&mut self) -> Result<&'a [u8], String> {
+        let n = self.len()?;
+        self.take(n)
+    }
+    fn bool(&mut self) -> Result<bool, String> {
+        Ok(self.u8()? != 0)
+    }
+}
+
+fn write_ledger(w: &mut Writer, e: &EnergyLedger) {
+    for v in [
+        e.kinetic_translational,
+        e.kinetic_rotational,
+        e.beam_elastic,
+        e.contact_elastic,
+        e.plate_elastic,
+        e.field_potential,
+        e.dissipated_contacts,
+        e.dissipated_global,
+        e.released_breaking,
+        e.boundary_work,
+        e.last_dissipation_power,
+        e.last_global_power,
+        e.last_boundary_power,
+    ] {
+        w.f64(v);
+    }
+}
+
+fn read_ledger(r: &mut Reader<'_>) -> Result<EnergyLedger, String> {
+    Ok(EnergyLedger {
+        kinetic_translational: r.f64()?,
+        kinetic_rotational: r.f64()?,
+        beam_elastic: r.f64()?,
+        contact_elastic: r.f64()?,
+        plate_elastic: r.f64()?,
+        field_potential: r.f64()?,
+        dissipated_contacts: r.f64()?,
+        dissipated_global: r.f64()?,
+        released_breaking: r.f64()?,
+        boundary_work: r.f64()?,
+        last_dissipation_power: r.f64()?,
+        last_global_power: r.f64()?,
+        last_boundary_power: r.f64()?,
+    })
+}
+
+fn write_model(w: &mut Writer, m: &Model) {
+    w.f64(m.dt);
+    let b = &m.beam;
+    for v in [b.youngs_modulus, b.shear_modulus, b.diameter, b.stiffness_scale] {
+        w.f64(v);
+    }
+    w.u8(match b.shear {
+        ShearForm::EulerBernoulli => 0,
+        ShearForm::HalvedAsPrinted => 1,
+    });
+    w.u8(m.breaking.enabled as u8);
+    w.u8(match m.breaking.strain_rule {
+        StrainRule::TensionOnly => 0,
+        StrainRule::Squared => 1,
+    });
+    w.u8(match m.breaking.angle_rule {
+        AngleRule::EndBending => 0,
+        AngleRule::BendingAndTwist => 1,
+    });
+    let c = &m.contact;
+    for v in [c.youngs_modulus, c.poisson_ratio, c.friction] {
+        w.f64(v);
+    }
+    let (tag, a, b) = match c.damping {
+        Damping::Rate { gamma_n, gamma_t } => (0, gamma_n, gamma_t),
+        Damping::Ratio { zeta_n, zeta_t } => (1, zeta_n, zeta_t),
+        Damping::Viscoelastic { a, gamma_t } => (2, a, gamma_t),
+    };
+    w.u8(tag);
+    w.f64(a);
+    w.f64(b);
+    w.u8(match c.prefactor {
+        HertzPrefactor::Standard => 0,
+        HertzPrefactor::Literal => 1,
+    });
+    w.u8(m.plate.is_some() as u8);
+    let p = m.plate.unwrap_or_default();
+    for v in [p.height, p.youngs_modulus, p.poisson_ratio] {
+        w.f64(v);
+    }
+    w.vec3(&m.field.center);
+    let (tag, a) = match m.field.attraction {
+        Attraction::None => (0, 0.0),
+        Attraction::Constant(g) => (1, g),
+        Attraction::Harmonic(k) => (2, k),
+    };
+    w.u8(tag);
+    w.f64(a);
+    w.f64(m.field.damping);
+    for g in &m.groups {
+        w.vec3(&g.velocity);
+        g.axes.iter().for_each(|&a| w.u8(a as u8));
+        w.u8(g.fix_rotation as u8);
+        w.vec3(&g.force);
+        w.vec3(&g.torque);
+    }
+    w.f64(m.gear_c0);
+    w.f64(m.skin);
+}
+
+fn read_model(r: &mut Reader<'_>) -> Result<Model, String> {
+    let tag = |what: &str, t: u8| format!("unknown {what} tag {t}");
+    let dt = r.f64()?;
+    let (youngs_modulus, shear_modulus, diameter, stiffness_scale) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
+    let shear = match r.u8()? {
+        0 => ShearForm::EulerBernoulli,
+        1 => ShearForm::HalvedAsPrinted,
+        t => return Err(tag("shear form", t)),
+    };
+    let beam = BeamParams { youngs_modulus, shear_modulus, diameter, shear, stiffness_scale };
+    let enabled = r.bool()?;
+    let strain_rule = match r.u8()? {
+        0 => StrainRule::TensionOnly,
+        1 => StrainRule::Squared,
+        t => return Err(tag("strain rule", t)),
+    };
+    let angle_rule = match r.u8()? {
+        0 => AngleRule::EndBending,
+        1 => AngleRule::BendingAndTwist,
+        t => return Err(tag("angle rule", t)),
+    };
+    let breaking = BreakingParams { enabled, strain_rule, angle_rule };
+    let (youngs_modulus, poisson_ratio, friction) = (r.f64()?, r.f64()?, r.f64()?);
+    let t = r.u8()?;
+    let (a, b) = (r.f64()?, r.f64()?);
+    let damping = match t {
+        0 => Damping::Rate { gamma_n: a, gamma_t: b },
+        1 => Damping::Ratio { zeta_n: a, zeta_t: b },
+        2 => Damping::Viscoelastic { a, gamma_t: b },
+        t => return Err(tag("damping", t)),
+    };
+    let prefactor = match r.u8()? {
+        0 => HertzPrefactor::Standard,
+        1 => HertzPrefactor::Literal,
+        t => return Err(tag("Hertz prefactor", t)),
+    };
+    let contact = ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor };
+    let has_plate = r.bool()?;
+    let p = PlateParams { height: r.f64()?, youngs_modulus: r.f64()?, poisson_ratio: r.f64()? };
+    let plate = has_plate.then_some(p);
+    let center = r.vec3()?;
+    let t = r.u8()?;
+    let a = r.f64()?;
+    let attraction = match t {
+        0 => Attraction::None,
+        1 => Attraction::Constant(a),
+        2 => Attraction::Harmonic(a),
+        t => return Err(tag("attraction", t)),
+    };
+    let field = FieldParams { center, attraction, damping: r.f64()? };
+    let mut groups = [GroupMotion::FREE; GROUPS];
+    for g in &mut groups {
+        g.velocity = r.vec3()?;
+        for a in &mut g.axes {
+            *a = r.bool()?;
+        }
+        g.fix_rotation = r.bool()?;
+        g.force = r.vec3()?;
+        g.torque = r.vec3()?;
+    }
+    let gear_c0 = r.f64()?;
+    let skin = r.f64()?;
+    Ok(Model { dt, beam, breaking, contact, plate, field, groups, gear_c0, skin })
+}

@@ -1,0 +1,206 @@
+//! The arguments of `shatter impact` and the function that runs them.
+
+use std::path::{Path, PathBuf};
+
+use clap::ValueEnum;
+use serde::{Deserialize, Serialize};
+
+use super::output::{self, ImpactSummary};
+use super::run::ImpactRun;
+use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, pictures};
+use crate::parallel::Rayon;
+use crate::specimen::{self, Shape, Specimen, SpecimenParams};
+use crate::units;
+use shatter_kernel::Executor;
+
+/// The built-in specimens.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// An 8 mm sphere from a 15 x 15 x 15 lattice (about 2,400 particles,
+    /// [`SpecimenParams::small`]); generated once, then cached.
+    #[default]
+    Default,
+    /// The paper's 16 mm sphere (about 22,000 particles,
+    /// [`SpecimenParams::paper`]); generated once, then cached.
+    Paper,
+}
+
+impl Preset {
+    /// The specimen parameters.
+    pub fn params(self) -> SpecimenParams {
+        match self {
+            Self::Default => SpecimenParams::small(),
+            Self::Paper => SpecimenParams::paper(),
+        }
+    }
+}
+
+/// Impact speed when none is given \[m/s\]: the paper's central velocity,
+/// at which the default 8 mm sphere fragments (largest fragment about 0.1
+/// of the mass).
+pub const DEFAULT_VELOCITY: f64 = 120.0;
+
+/// `shatter impact`: drop one specimen onto the rigid plate.
+#[derive(Clone, Debug, Default, PartialEq, clap::Args)]
+pub struct ImpactArgs {
+    /// A specimen file (`.shs`, from `shatter specimen`); default: the
+    /// preset's specimen.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["preset", "diameter"])]
+    pub specimen: Option<PathBuf>,
+    /// The built-in specimen: `default` (8 mm, fast) or `paper` (16 mm).
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
+    /// Diameter of a generated sphere, e.g. `12mm` (the lattice is scaled
+    /// from the paper's 30 sites per 16 mm).
+    #[arg(long, value_name = "LENGTH", value_parser = units::positive_length)]
+    pub diameter: Option<f64>,
+    /// Impact speed, e.g. `120m/s` (default 120 m/s).
+    #[arg(long, value_name = "SPEED", value_parser = units::speed, allow_hyphen_values = true)]
+    pub velocity: Option<f64>,
+    /// Seed of the generated specimen; with `--specimen`, the thresholds are
+    /// redrawn with it.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "impact")]
+    pub out: PathBuf,
+    /// Stop at this simulated time at the latest, e.g. `400us`.
+    #[arg(long, value_name = "TIME", value_parser = units::time)]
+    pub max_time: Option<f64>,
+    /// Stop once no beam has broken for this long after the specimen left
+    /// the plate.
+    #[arg(long, value_name = "TIME", value_parser = units::time, default_value = "50us")]
+    pub quiet_time: f64,
+    /// Gap between the plate and the specimen's lowest point at the start.
+    #[arg(long, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
+    pub gap: f64,
+    /// One row of `energy.csv` every N steps.
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub energy_every: u64,
+    /// Write a checkpoint to DIR/checkpoint every N steps (off by default).
+    #[arg(long, value_name = "N")]
+    pub checkpoint_every: Option<u64>,
+    /// Continue the killed run in DIR from its last checkpoint (its settings
+    /// are those of the checkpoint; only `--threads`, `--checkpoint-every`
+    /// and `--no-pictures` may change).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["specimen", "preset", "diameter", "velocity", "seed"])]
+    pub resume: Option<PathBuf>,
+    /// Worker threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Skip the pictures.
+    #[arg(long)]
+    pub no_pictures: bool,
+}
+
+impl ImpactArgs {
+    /// The arguments of a plain `shatter impact` (clap's defaults).
+    pub fn defaults() -> Self {
+        // Parsed like clap parses the defaults, to the same bits.
+        Self {
+            out: PathBuf::from("impact"),
+            quiet_time: units::time("50us").unwrap_or(50e-6),
+            gap: units::length("5um").unwrap_or(5e-6),
+            energy_every: 100,
+            ..Self::default()
+        }
+    }
+
+    /// The impact settings these arguments ask for (the specimen aside).
+    pub fn config(&self) -> ImpactConfig {
+        let preset = self.specimen.is_none().then(|| self.preset.unwrap_or_default());
+        let d = ImpactConfig::default();
+        ImpactConfig {
+            velocity_m_s: self.velocity.unwrap_or(DEFAULT_VELOCITY),
+            gap_m: self.gap,
+            quiet_time_s: self.quiet_time,
+            max_time_s: self.max_time.unwrap_or(d.max_time_s),
+            energy_every: self.energy_every,
+            checkpoint_every: self.checkpoint_every,
+            threads: self.threads,
+            pictures: !self.no_pictures,
+            out_dir: self.out.clone(),
+            preset: if self.diameter.is_some() { None } else { preset },
+            ..d
+        }
+    }
+
+    /// The specimen: the file, or the preset generated (and cached).
+    pub fn specimen(&self) -> Result<ImpactSpecimen, ImpactError> {
+        if let Some(path) = &self.specimen {
+            let mut s = Specimen::load(path)?;
+            if let Some(seed) = self.seed {
+                let t = s.params.thresholds;
+                s.redraw_thresholds(seed, t);
+            }
+            return Ok(ImpactSpecimen::from_specimen(&s));
+        }
+        let mut params = self.preset.unwrap_or_default().params();
+        if let Some(d) = self.diameter {
+            params = sphere_params(d);
+        }
+        if let Some(seed) = self.seed {
+            params.seed = seed;
+        }
+        Ok(ImpactSpecimen::from_specimen(&generate_cached(&params)?))
+    }
+}
+
+/// Parameters of a generated sphere of diameter `d` \[m\]: the paper's
+/// recipe with the lattice scaled to the diameter (30 sites per 16 mm).
+pub fn sphere_params(d: f64) -> SpecimenParams {
+    let paper = SpecimenParams::paper();
+    let n = ((30.0 * d / 0.016).ceil() as u32).max(4);
+    SpecimenParams { lattice: [n; 3], shape: Shape::Sphere { diameter: d }, ..paper }
+}
+
+/// The specimen of `params`, from the specimen cache when one can be named.
+pub fn generate_cached(params: &SpecimenParams) -> Result<Specimen, ImpactError> {
+    Ok(match specimen::cache::default_dir() {
+        Some(dir) => specimen::cache::load_or_generate(params, &dir)?,
+        None => specimen::generate(params)?,
+    })
+}
+
+/// Runs `shatter impact` with `args`: the run, then its files in `--out`
+/// (or the resumed run's folder). Outputs are written before any later
+/// error (a failing picture) is returned, so a finished result is never
+/// lost.
+pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
+    let exec = Rayon::new(args.threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
+    let mut run = match &args.resume {
+        Some(dir) => {
+            let mut run = checkpoint::load(dir)?;
+            // What does not change the physics may change on resume.
+            if args.checkpoint_every.is_some() {
+                run.config.checkpoint_every = args.checkpoint_every;
+                run.config.validate()?;
+            }
+            run.config.pictures &= !args.no_pictures;
+            output::prepare_dir(dir)?;
+            run
+        }
+        None => {
+            let config = args.config();
+            config.validate()?;
+            output::prepare_dir(&config.out_dir)?;
+            let specimen = args.specimen()?;
+            ImpactRun::new(config, &specimen, &exec)?
+        }
+    };
+    run.config.threads = exec.threads();
+    finish(&mut run, &exec)
+}
+
+/// Runs `run` to its end and writes its outputs into its folder.
+pub fn finish(run: &mut ImpactRun, exec: &Rayon) -> Result<ImpactSummary, ImpactError> {
+    let reason = run.run_to_end(exec)?;
+    let outcome = run.finish(Some(reason))?;
+    let dir: &Path = &run.config.out_dir;
+    output::write_all(run, &outcome, dir)?;
+    if run.config.pictures {
+        pictures::write_pictures(run, &outcome, dir)?;
+    }
+    Ok(outcome.summary)
+}

@@ -1,0 +1,63 @@
+//! A stand-in specimen that needs no generation: an fcc block of touching
+//! spheres cut to a sphere, beams to the 12 nearest neighbours.
+//!
+//! **Not the paper's specimen** (that is [`crate::specimen`]: a compacted
+//! random packing with Delaunay beams). It exists for fast tests and quick
+//! experiments: built in milliseconds, it has the paper's materials, the
+//! bidisperse radii (D_max, 0.95 D_max, alternating), the Weibull
+//! thresholds of Eq. 6 drawn per beam id like generated specimens, and a
+//! stress-free reference state. Its regular lattice makes cracks follow
+//! lattice planes.
+
+use shatter_kernel::math::{Quat, Vec3};
+use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
+use shatter_kernel::weibull::{self, WeibullParams};
+
+use super::ImpactSpecimen;
+use crate::specimen::Material;
+
+/// An fcc sphere of diameter `diameter` \[m\] (nearest neighbours
+/// D_max = 0.5 mm apart), thresholds drawn under `seed`.
+pub fn fcc_sphere(diameter: f64, seed: u64) -> ImpactSpecimen {
+    let material = Material::default();
+    let d_max = 5.0e-4;
+    let a = d_max * std::f64::consts::SQRT_2;
+    let basis = [[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]];
+    let n = (diameter / a).ceil() as i64 + 1;
+    let mut particles = Vec::new();
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                for (b, o) in basis.iter().enumerate() {
+                    let x = Vec3::new((i as f64 + o[0]) * a, (j as f64 + o[1]) * a, (k as f64 + o[2]) * a);
+                    let r = if (i + j + k + b as i64) % 2 == 0 { 0.5 * d_max } else { 0.475 * d_max };
+                    if x.norm() + r <= 0.5 * diameter {
+                        particles.push(ParticleInit::sphere(x, r, material.density));
+                    }
+                }
+            }
+        }
+    }
+    let cutoff = 1.1 * d_max;
+    let mut beams = Vec::new();
+    let thresholds = WeibullParams::default();
+    for i in 0..particles.len() {
+        for j in i + 1..particles.len() {
+            let (p, q) = (&particles[i], &particles[j]);
+            if (q.position - p.position).norm() < cutoff {
+                let reference = BeamReference::from_state(
+                    p.position,
+                    q.position,
+                    Quat::identity(),
+                    Quat::identity(),
+                    p.radius,
+                    q.radius,
+                );
+                let (eps_th, theta_th) = weibull::thresholds_for(seed, beams.len() as u64, &thresholds);
+                beams.push(BeamInit { i: i as u32, j: j as u32, reference, eps_th, theta_th });
+            }
+        }
+    }
+    let volume_m3 = std::f64::consts::PI * diameter.powi(3) / 6.0;
+    ImpactSpecimen { particles, beams, material, volume_m3, seed }
+}

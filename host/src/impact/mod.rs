@@ -1,0 +1,259 @@
+//! `shatter impact`: one specimen dropped onto the rigid plate (MODEL.md §7,
+//! §10).
+//!
+//! The specimen is placed a small gap above the plate (z = 0; its lowest
+//! particle bottom at z = [`ImpactConfig::gap_m`]), every particle gets the
+//! impact velocity along -z, and the kernel runs until no beam has broken for
+//! [`ImpactConfig::quiet_time_s`] after the specimen has left the plate, or
+//! until [`ImpactConfig::max_time_s`]. On the way the driver keeps every
+//! break event, an energy time series and the contact times; at the end it
+//! finds the fragments ([`crate::analysis::fragments`]) and writes the
+//! outputs ([`output`], [`pictures`]).
+//!
+//! * [`run`]: the driver ([`ImpactRun`]), one step at a time;
+//! * [`termination`]: contact times and the stopping rule;
+//! * [`checkpoint`]: the full state in a versioned binary file, so that a
+//!   killed run continues bit-identically (`--resume DIR`);
+//! * [`output`]: `summary.json`, `fragments.csv`, `broken_beams.csv`,
+//!   `energy.csv`, each written to a temporary file and renamed;
+//! * [`pictures`]: crack pattern, broken beams by time of failure and the
+//!   meridional cut, PNG and SVG;
+//! * [`cli`]: the `clap` arguments and [`cli::run`];
+//! * [`fcc`]: a stand-in fcc sphere for fast tests (not the paper's
+//!   specimen).
+
+pub mod checkpoint;
+pub mod cli;
+pub mod fcc;
+pub mod output;
+pub mod pictures;
+pub mod run;
+pub mod termination;
+
+use std::fmt;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+use shatter_kernel::params::{BreakingParams, PlateParams};
+use shatter_kernel::sets::{BeamInit, ParticleInit};
+use shatter_kernel::{KernelError, Model};
+
+use crate::specimen::{Material, Specimen};
+
+pub use cli::{ImpactArgs, Preset};
+pub use fcc::fcc_sphere;
+pub use output::ImpactSummary;
+pub use run::{ImpactOutcome, ImpactRun, StopReason};
+
+/// Why an impact could not be run or its results not written. Every
+/// message is one line.
+#[derive(Debug)]
+pub enum ImpactError {
+    /// A setting is out of range (the message names it).
+    Config(String),
+    /// The specimen could not be made or read.
+    Specimen(crate::specimen::Error),
+    /// The kernel refused a step or a set.
+    Kernel(KernelError),
+    /// Reading or writing a file failed.
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// What went wrong.
+        error: std::io::Error,
+    },
+    /// A checkpoint is missing, corrupt or from another version.
+    Checkpoint(String),
+    /// The fragment analysis refused the end state.
+    Analysis(crate::analysis::AnalysisError),
+    /// A picture could not be drawn.
+    Picture(String),
+    /// The thread pool could not be built.
+    Threads(String),
+}
+
+impl fmt::Display for ImpactError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Config(m) => f.write_str(m),
+            Self::Specimen(e) => write!(f, "specimen: {e}"),
+            Self::Kernel(e) => write!(f, "simulation failed: {e}"),
+            Self::Io { path, error } => write!(f, "{}: {error}", path.display()),
+            Self::Checkpoint(m) => write!(f, "checkpoint: {m}"),
+            Self::Analysis(e) => write!(f, "fragment analysis failed: {e}"),
+            Self::Picture(m) => write!(f, "picture: {m}"),
+            Self::Threads(m) => write!(f, "cannot start the thread pool: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for ImpactError {}
+
+impl From<KernelError> for ImpactError {
+    fn from(e: KernelError) -> Self {
+        Self::Kernel(e)
+    }
+}
+
+impl From<crate::specimen::Error> for ImpactError {
+    fn from(e: crate::specimen::Error) -> Self {
+        Self::Specimen(e)
+    }
+}
+
+impl From<crate::analysis::AnalysisError> for ImpactError {
+    fn from(e: crate::analysis::AnalysisError) -> Self {
+        Self::Analysis(e)
+    }
+}
+
+impl ImpactError {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
+        Self::Io { path: path.into(), error }
+    }
+}
+
+/// The settings of one impact, SI units. The physics (the kernel's
+/// [`Model`]) comes from the specimen's materials and [`Self::dt_s`]; the
+/// rest says how long to run and what to record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ImpactConfig {
+    /// Impact speed \[m/s\], positive; the particles move along -z.
+    /// Default 120 m/s.
+    pub velocity_m_s: f64,
+    /// Gap between the plate and the lowest particle's bottom at the start
+    /// \[m\]. Default 5 µm (0.05 µs of flight at 100 m/s).
+    pub gap_m: f64,
+    /// Stop once no beam has broken for this long after the specimen has
+    /// left the plate \[s\]. Default 50 µs.
+    pub quiet_time_s: f64,
+    /// Stop at this simulated time at the latest \[s\]. Default 400 µs (the
+    /// 16 mm specimen needs about 90-150 µs, MODEL.md §7).
+    pub max_time_s: f64,
+    /// Time step \[s\]. Default 1e-8 s (MODEL.md §7).
+    pub dt_s: f64,
+    /// One row of the energy series every this many steps (and at the end).
+    /// Default 100.
+    pub energy_every: u64,
+    /// Write a checkpoint every this many steps (`None`: never, the
+    /// default).
+    pub checkpoint_every: Option<u64>,
+    /// Worker threads (0: one per core). Results do not depend on it.
+    pub threads: usize,
+    /// Whether to draw the pictures. Default true.
+    pub pictures: bool,
+    /// Whether to show a progress bar (it is shown only on a terminal and
+    /// never when the environment variable `CI` is set). Default true.
+    pub progress: bool,
+    /// Where the outputs go.
+    pub out_dir: PathBuf,
+    /// The built-in specimen, if one is used (for the record).
+    pub preset: Option<Preset>,
+}
+
+impl Default for ImpactConfig {
+    fn default() -> Self {
+        Self {
+            velocity_m_s: 120.0,
+            gap_m: 5e-6,
+            quiet_time_s: 50e-6,
+            max_time_s: 400e-6,
+            dt_s: 1e-8,
+            energy_every: 100,
+            checkpoint_every: None,
+            threads: 0,
+            pictures: true,
+            progress: true,
+            out_dir: PathBuf::from("impact"),
+            preset: None,
+        }
+    }
+}
+
+impl ImpactConfig {
+    /// Checks every setting; the message names the one that is wrong.
+    pub fn validate(&self) -> Result<(), ImpactError> {
+        let bad = |m: String| Err(ImpactError::Config(m));
+        if !self.velocity_m_s.is_finite() {
+            return bad(format!("impact velocity must be finite, got {} m/s", self.velocity_m_s));
+        }
+        if self.velocity_m_s <= 0.0 {
+            return bad(format!(
+                "impact velocity must be positive (the speed towards the plate), got {} m/s",
+                self.velocity_m_s
+            ));
+        }
+        if !(self.gap_m.is_finite() && self.gap_m >= 0.0) {
+            return bad(format!("gap must be finite and not negative, got {} m", self.gap_m));
+        }
+        for (name, v) in [("quiet time", self.quiet_time_s), ("max time", self.max_time_s), ("time step", self.dt_s)] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{name} must be positive, got {v} s"));
+            }
+        }
+        if self.energy_every == 0 {
+            return bad("energy series interval must be at least 1 step".into());
+        }
+        if self.checkpoint_every == Some(0) {
+            return bad("checkpoint interval must be at least 1 step".into());
+        }
+        Ok(())
+    }
+}
+
+/// What an impact needs of a specimen: its particles at rest about any
+/// centre, its beams with reference states and thresholds, its materials
+/// and its size. Made from a generated or loaded [`Specimen`] by
+/// [`ImpactSpecimen::from_specimen`], or by hand.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImpactSpecimen {
+    /// Particles (positions \[m\], radii \[m\], masses \[kg\], ...).
+    pub particles: Vec<ParticleInit>,
+    /// Beams; the beam at index k gets id k.
+    pub beams: Vec<BeamInit>,
+    /// Materials, for the kernel model.
+    pub material: Material,
+    /// Volume of the specimen's shape \[m^3\] (gives `rho_eff = M / V`).
+    pub volume_m3: f64,
+    /// Seed its thresholds were drawn with, for the record.
+    pub seed: u64,
+}
+
+impl ImpactSpecimen {
+    /// The impact input of a specimen.
+    pub fn from_specimen(s: &Specimen) -> Self {
+        Self {
+            particles: s.particles.clone(),
+            beams: s.beams.clone(),
+            material: s.params.material,
+            volume_m3: s.params.shape.volume(),
+            seed: s.params.seed,
+        }
+    }
+
+    /// Diameter of the sphere of the specimen's volume \[m\].
+    pub fn diameter_m(&self) -> f64 {
+        (6.0 * self.volume_m3 / std::f64::consts::PI).cbrt()
+    }
+
+    /// Total particle mass \[kg\].
+    pub fn mass_kg(&self) -> f64 {
+        self.particles.iter().map(|p| p.mass).sum()
+    }
+
+    /// The kernel model of an impact on this specimen: its materials, the
+    /// default plate at z = 0, breaking on (MODEL.md defaults), time step
+    /// `dt` \[s\].
+    pub fn model(&self, dt: f64) -> Model {
+        let mut m = self.material.preparation_model(dt);
+        m.plate = Some(PlateParams::default());
+        m.breaking = BreakingParams::default();
+        m
+    }
+}
+
+impl From<&Specimen> for ImpactSpecimen {
+    fn from(s: &Specimen) -> Self {
+        Self::from_specimen(s)
+    }
+}

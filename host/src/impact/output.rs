@@ -1,0 +1,316 @@
+//! The files of a finished impact: `summary.json`, `fragments.csv`,
+//! `broken_beams.csv`, `energy.csv` (and `realization.json`, the run as
+//! `shatter analyze` reads it). Each is written to a temporary file beside
+//! its place and renamed, so a crash never leaves half a file.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use shatter_kernel::EnergyLedger;
+
+use super::run::{ImpactOutcome, ImpactRun, StopReason};
+use super::{ImpactError, Preset};
+use crate::analysis::Fragmentation;
+use crate::analysis::moments::mass_moments;
+
+/// The final energy balance \[J\] (the kernel's ledger).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnergySummary {
+    /// Translational kinetic energy \[J\].
+    pub kinetic_translational_j: f64,
+    /// Rotational kinetic energy \[J\].
+    pub kinetic_rotational_j: f64,
+    /// Elastic energy of the intact beams \[J\].
+    pub beam_elastic_j: f64,
+    /// Elastic energy of particle-particle contacts \[J\].
+    pub contact_elastic_j: f64,
+    /// Elastic energy of particle-plate contacts \[J\].
+    pub plate_elastic_j: f64,
+    /// Dissipated by contact damping and friction \[J\].
+    pub dissipated_contacts_j: f64,
+    /// Dissipated by global damping (0 in impacts) \[J\].
+    pub dissipated_global_j: f64,
+    /// Carried away by broken beams \[J\].
+    pub released_breaking_j: f64,
+    /// Work of prescribed-velocity particles (0 in impacts) \[J\].
+    pub boundary_work_j: f64,
+    /// kinetic + stored + dissipated + released - boundary work \[J\].
+    pub total_j: f64,
+    /// The impact's kinetic energy 1/2 M v^2 \[J\].
+    pub initial_kinetic_j: f64,
+}
+
+impl EnergySummary {
+    /// The terms of `e`; `initial` the impact's kinetic energy \[J\].
+    pub fn of(e: &EnergyLedger, initial: f64) -> Self {
+        Self {
+            kinetic_translational_j: e.kinetic_translational,
+            kinetic_rotational_j: e.kinetic_rotational,
+            beam_elastic_j: e.beam_elastic,
+            contact_elastic_j: e.contact_elastic,
+            plate_elastic_j: e.plate_elastic,
+            dissipated_contacts_j: e.dissipated_contacts,
+            dissipated_global_j: e.dissipated_global,
+            released_breaking_j: e.released_breaking,
+            boundary_work_j: e.boundary_work,
+            total_j: e.total(),
+            initial_kinetic_j: initial,
+        }
+    }
+}
+
+/// `summary.json`: the result of one impact.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ImpactSummary {
+    /// Impact speed \[m/s\].
+    pub velocity_m_s: f64,
+    /// Seed of the specimen's thresholds.
+    pub seed: u64,
+    /// Particles.
+    pub particles: u64,
+    /// Beams at the start.
+    pub beams: u64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time \[s\].
+    pub simulated_time_s: f64,
+    /// Time step \[s\].
+    pub dt_s: f64,
+    /// Why the run stopped (`quiet`, `max_time`; `null` if unfinished).
+    pub stop_reason: Option<StopReason>,
+    /// Broken beams.
+    pub broken_beams: u64,
+    /// Fragments (connected components over intact beams).
+    pub fragments: u64,
+    /// Largest fragment mass over the specimen mass \[-\].
+    pub largest_fragment_mass_fraction: f64,
+    /// Second largest fragment mass over the specimen mass \[-\].
+    pub second_largest_fragment_mass_fraction: f64,
+    /// M2/M1 of the mass fractions, the largest fragment excluded \[-\].
+    pub mean_fragment_mass_m2_m1: f64,
+    /// From the first plate contact to the first moment without one \[s\]
+    /// (`null` if the specimen has not left the plate).
+    pub contact_time_s: Option<f64>,
+    /// First plate contact \[s\].
+    pub contact_start_s: Option<f64>,
+    /// The specimen left the plate \[s\].
+    pub contact_end_s: Option<f64>,
+    /// Last beam break \[s\].
+    pub last_break_s: Option<f64>,
+    /// Specimen mass \[kg\].
+    pub total_mass_kg: f64,
+    /// Diameter of the sphere of the specimen's volume \[m\].
+    pub specimen_diameter_m: f64,
+    /// Specimen centre at the start \[m\].
+    pub specimen_centre_m: [f64; 3],
+    /// Final energy balance.
+    pub energy: EnergySummary,
+    /// Break events lost by the kernel's buffer (always 0).
+    pub events_lost: u64,
+    /// Worker threads.
+    pub threads: u64,
+    /// Wall time of the run over all processes, the specimen excluded \[s\].
+    pub wall_seconds: f64,
+    /// The built-in specimen used, if any.
+    pub preset: Option<Preset>,
+}
+
+impl ImpactSummary {
+    /// The summary of `run` with fragments `f`.
+    pub fn of(run: &ImpactRun, f: &Fragmentation, stop_reason: Option<StopReason>) -> Self {
+        let masses: Vec<f64> = f.fragments.iter().map(|x| x.mass_kg).collect();
+        let m = mass_moments(&masses, run.specimen.mass_kg);
+        let t = &run.termination;
+        let s = &run.sim.state;
+        let v = run.config.velocity_m_s;
+        Self {
+            velocity_m_s: v,
+            seed: run.specimen.seed,
+            particles: s.particles.len() as u64,
+            beams: s.beams.len() as u64,
+            steps: s.clock.step,
+            simulated_time_s: s.clock.time,
+            dt_s: run.config.dt_s,
+            stop_reason,
+            broken_beams: s.beams.broken_count() as u64,
+            fragments: m.fragments,
+            largest_fragment_mass_fraction: m.largest_mass_fraction,
+            second_largest_fragment_mass_fraction: m.second_largest_mass_fraction,
+            mean_fragment_mass_m2_m1: m.mean_fragment_mass_m2_m1,
+            contact_time_s: t.contact_time_s(),
+            contact_start_s: t.contact_start_s,
+            contact_end_s: t.contact_end_s,
+            last_break_s: t.last_break_s,
+            total_mass_kg: run.specimen.mass_kg,
+            specimen_diameter_m: run.specimen.diameter_m(),
+            specimen_centre_m: run.specimen.centre_m,
+            energy: EnergySummary::of(&s.energy, 0.5 * run.specimen.mass_kg * v * v),
+            events_lost: run.events_lost,
+            threads: run.config.threads as u64,
+            wall_seconds: run.wall_seconds(),
+            preset: run.config.preset,
+        }
+    }
+
+    /// A short table of the result, for the terminal.
+    pub fn table(&self) -> String {
+        let opt_us = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{:.1} us", t * 1e6));
+        let rows = [
+            ("velocity", format!("{} m/s", self.velocity_m_s)),
+            (
+                "specimen",
+                format!("{:.1} mm, {} particles, {} beams", self.specimen_diameter_m * 1e3, self.particles, self.beams),
+            ),
+            ("seed", self.seed.to_string()),
+            (
+                "simulated",
+                format!(
+                    "{:.1} us in {} steps ({})",
+                    self.simulated_time_s * 1e6,
+                    self.steps,
+                    self.stop_reason.map_or("unfinished", |r| r.name())
+                ),
+            ),
+            ("contact time", opt_us(self.contact_time_s)),
+            (
+                "broken beams",
+                format!("{} ({:.1} %)", self.broken_beams, 100.0 * self.broken_beams as f64 / self.beams.max(1) as f64),
+            ),
+            ("fragments", self.fragments.to_string()),
+            ("largest fragment", format!("{:.4} of the mass", self.largest_fragment_mass_fraction)),
+            ("second largest", format!("{:.4} of the mass", self.second_largest_fragment_mass_fraction)),
+            ("M2/M1", format!("{:.3e}", self.mean_fragment_mass_m2_m1)),
+            ("wall time", format!("{:.1} s", self.wall_seconds)),
+        ];
+        let mut s = String::new();
+        for (k, v) in rows {
+            let _ = writeln!(s, "{k:<18} {v}");
+        }
+        s
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder
+/// and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ImpactError> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(|e| ImpactError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        ImpactError::io(path, e)
+    })
+}
+
+/// Creates `dir` and checks that a file can be written there, before a run
+/// spends any time.
+pub fn prepare_dir(dir: &Path) -> Result<(), ImpactError> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        ImpactError::io(dir, std::io::Error::new(e.kind(), format!("cannot create the output folder: {e}")))
+    })?;
+    let probe = dir.join(format!(".write-test{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| {
+        ImpactError::io(dir, std::io::Error::new(e.kind(), format!("output folder is not writable: {e}")))
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// `fragments.csv`: one row per fragment, by decreasing mass.
+pub fn fragments_csv(f: &Fragmentation) -> String {
+    let mut s =
+        String::from("id,mass_kg,particles,com_x_m,com_y_m,com_z_m,vx_m_s,vy_m_s,vz_m_s,equivalent_diameter_m\n");
+    for (id, g) in f.fragments.iter().enumerate() {
+        let (c, v) = (g.centre_of_mass_m, g.velocity_m_s);
+        let _ = writeln!(
+            s,
+            "{id},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            g.mass_kg, g.particle_count, c[0], c[1], c[2], v[0], v[1], v[2], g.equivalent_diameter_m
+        );
+    }
+    s
+}
+
+/// `broken_beams.csv`: one row per broken beam, in order of breaking.
+pub fn broken_beams_csv(run: &ImpactRun) -> String {
+    let mut s = String::from(
+        "beam,step,time_s,mid_x_m,mid_y_m,mid_z_m,initial_mid_x_m,initial_mid_y_m,initial_mid_z_m,mode,energy_j\n",
+    );
+    let ends = run.beam_ends_by_id();
+    for e in &run.events {
+        let m0 = run.initial_midpoint(ends[e.beam as usize]);
+        let m = e.midpoint;
+        let _ = writeln!(
+            s,
+            "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e}",
+            e.beam,
+            e.step,
+            e.time,
+            m.x,
+            m.y,
+            m.z,
+            m0[0],
+            m0[1],
+            m0[2],
+            e.mode.name(),
+            e.energy
+        );
+    }
+    s
+}
+
+/// `energy.csv`: the energy series.
+pub fn energy_csv(run: &ImpactRun) -> String {
+    let mut s = String::from(
+        "step,time_s,kinetic_translational_j,kinetic_rotational_j,beam_elastic_j,contact_elastic_j,plate_elastic_j,\
+dissipated_contacts_j,released_breaking_j,total_j,broken_beams,plate_contacts,plate_force_n\n",
+    );
+    for r in &run.energy_series {
+        let e = &r.energy;
+        let _ = writeln!(
+            s,
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e}",
+            r.step,
+            r.time_s,
+            e.kinetic_translational,
+            e.kinetic_rotational,
+            e.beam_elastic,
+            e.contact_elastic,
+            e.plate_elastic,
+            e.dissipated_contacts,
+            e.released_breaking,
+            e.total(),
+            r.broken_beams,
+            r.plate_contacts,
+            r.plate_force_n
+        );
+    }
+    s
+}
+
+/// Writes the data files of `outcome` into `dir`; returns their paths.
+pub fn write_all(run: &ImpactRun, outcome: &ImpactOutcome, dir: &Path) -> Result<Vec<PathBuf>, ImpactError> {
+    let files: [(&str, Vec<u8>); 5] = [
+        ("fragments.csv", fragments_csv(&outcome.fragmentation).into_bytes()),
+        ("broken_beams.csv", broken_beams_csv(run).into_bytes()),
+        ("energy.csv", energy_csv(run).into_bytes()),
+        ("realization.json", to_json(&run.realization(outcome))),
+        // Last: a summary means the other files are complete.
+        ("summary.json", to_json(&outcome.summary)),
+    ];
+    let mut written = Vec::new();
+    for (name, bytes) in files {
+        let path = dir.join(name);
+        write_atomic(&path, &bytes)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Pretty JSON of `v`, with a final newline.
+fn to_json<T: Serialize>(v: &T) -> Vec<u8> {
+    let mut bytes = serde_json::to_vec_pretty(v).expect("impact outputs serialise");
+    bytes.push(b'\n');
+    bytes
+}

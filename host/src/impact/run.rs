@@ -1,0 +1,334 @@
+//! The impact driver: places the specimen above the plate, steps the
+//! kernel, keeps what the outputs need (break events, energy series,
+//! contact times) and finds the fragments at the end.
+
+use std::io::IsTerminal;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use shatter_kernel::math::Vec3;
+use shatter_kernel::{BreakEvent, EnergyLedger, Executor, StepReport};
+
+pub use super::termination::StopReason;
+use super::termination::Termination;
+use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, output};
+use crate::analysis::{self, FragmentInput, Fragmentation};
+use crate::simulation::Simulation;
+
+/// One row of the energy time series.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnergySample {
+    /// Step counter.
+    pub step: u64,
+    /// Simulated time \[s\].
+    pub time_s: f64,
+    /// The energy terms \[J\].
+    pub energy: EnergyLedger,
+    /// Beams broken so far.
+    pub broken_beams: u64,
+    /// Particles touching the plate.
+    pub plate_contacts: u64,
+    /// Normal force on the plate \[N\].
+    pub plate_force_n: f64,
+}
+
+impl EnergySample {
+    fn of(r: &StepReport, broken_beams: u64) -> Self {
+        Self {
+            step: r.step,
+            time_s: r.time,
+            energy: r.energy,
+            broken_beams,
+            plate_contacts: r.plate_contacts as u64,
+            plate_force_n: r.plate_force,
+        }
+    }
+}
+
+/// What a run knows about its specimen besides the kernel state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpecimenInfo {
+    /// Seed of the specimen's thresholds.
+    pub seed: u64,
+    /// Volume of its shape \[m^3\].
+    pub volume_m3: f64,
+    /// Total mass \[kg\].
+    pub mass_kg: f64,
+    /// Centre of mass in the initial (placed) configuration \[m\]; the
+    /// vertical axis through it is the specimen's axis.
+    pub centre_m: [f64; 3],
+}
+
+impl SpecimenInfo {
+    /// Diameter of the sphere of the specimen's volume \[m\].
+    pub fn diameter_m(&self) -> f64 {
+        (6.0 * self.volume_m3 / std::f64::consts::PI).cbrt()
+    }
+}
+
+/// One impact in progress: the simulation and everything the driver has
+/// recorded. Its persistent part is exactly what a checkpoint holds.
+pub struct ImpactRun {
+    /// The settings.
+    pub config: ImpactConfig,
+    /// Model, kernel state and stepper.
+    pub sim: Simulation,
+    /// Particle positions at the start \[m\].
+    pub initial_positions: Vec<Vec3>,
+    /// The specimen.
+    pub specimen: SpecimenInfo,
+    /// Every break event so far, in order.
+    pub events: Vec<BreakEvent>,
+    /// Break events the kernel's buffer could not hold (0 by construction).
+    pub events_lost: u64,
+    /// The energy series so far.
+    pub energy_series: Vec<EnergySample>,
+    /// Contact times and breaking history.
+    pub termination: Termination,
+    /// Wall time of earlier processes (before a resume) \[s\].
+    pub wall_before_s: f64,
+    started: Instant,
+}
+
+/// A finished impact: the fragments and the summary.
+pub struct ImpactOutcome {
+    /// The summary (`summary.json`).
+    pub summary: output::ImpactSummary,
+    /// The fragments and each particle's fragment.
+    pub fragmentation: Fragmentation,
+}
+
+fn arr(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+impl ImpactRun {
+    /// Places `specimen` above the plate with the impact velocity and
+    /// primes the kernel (the energy series starts at t = 0).
+    pub fn new<E: Executor>(config: ImpactConfig, specimen: &ImpactSpecimen, exec: &E) -> Result<Self, ImpactError> {
+        config.validate()?;
+        if specimen.particles.is_empty() {
+            return Err(ImpactError::Config("the specimen has no particles".into()));
+        }
+        if !(specimen.volume_m3.is_finite() && specimen.volume_m3 > 0.0) {
+            return Err(ImpactError::Config(format!(
+                "specimen volume must be positive, got {} m^3",
+                specimen.volume_m3
+            )));
+        }
+        let mass: f64 = specimen.mass_kg();
+        let mut com = Vec3::zeros();
+        let mut bottom = f64::INFINITY;
+        for p in &specimen.particles {
+            com += p.position * p.mass;
+            bottom = bottom.min(p.position.z - p.radius);
+        }
+        com /= mass;
+        let shift = Vec3::new(-com.x, -com.y, config.gap_m - bottom);
+        let velocity = Vec3::new(0.0, 0.0, -config.velocity_m_s);
+        let particles: Vec<_> = specimen
+            .particles
+            .iter()
+            .map(|p| {
+                let mut q = *p;
+                q.position += shift;
+                q.velocity = velocity;
+                q.angular_velocity = Vec3::zeros();
+                q
+            })
+            .collect();
+        let initial_positions = particles.iter().map(|p| p.position).collect();
+        let model = specimen.model(config.dt_s);
+        let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
+        let primed = sim.run(0, exec)?;
+        let info = SpecimenInfo {
+            seed: specimen.seed,
+            volume_m3: specimen.volume_m3,
+            mass_kg: mass,
+            centre_m: arr(&(com + shift)),
+        };
+        let mut run = Self::assemble(config, sim, initial_positions, info);
+        run.energy_series.push(EnergySample::of(&primed, 0));
+        Ok(run)
+    }
+
+    /// A run from its parts (a new one, or a restored checkpoint).
+    pub(crate) fn assemble(
+        config: ImpactConfig,
+        sim: Simulation,
+        initial_positions: Vec<Vec3>,
+        specimen: SpecimenInfo,
+    ) -> Self {
+        Self {
+            config,
+            sim,
+            initial_positions,
+            specimen,
+            events: Vec::new(),
+            events_lost: 0,
+            energy_series: Vec::new(),
+            termination: Termination::default(),
+            wall_before_s: 0.0,
+            started: Instant::now(),
+        }
+    }
+
+    /// One step: the kernel's break events are drained into
+    /// [`Self::events`], the contact history and energy series updated.
+    pub fn step<E: Executor>(&mut self, exec: &E) -> Result<StepReport, ImpactError> {
+        let r = self.sim.step(exec)?;
+        let buf = self.sim.stepper.events_mut();
+        self.events.extend_from_slice(buf.as_slice());
+        buf.clear();
+        self.events_lost += r.events_lost as u64;
+        self.termination.observe(r.time, r.plate_contacts, r.broken);
+        if r.step.is_multiple_of(self.config.energy_every) {
+            self.energy_series.push(EnergySample::of(&r, self.termination.broken));
+        }
+        Ok(r)
+    }
+
+    /// Whether the run is over, and why.
+    pub fn stop_reason(&self) -> Option<StopReason> {
+        let c = &self.config;
+        self.termination.stop(self.sim.state.clock.time, c.dt_s, c.quiet_time_s, c.max_time_s)
+    }
+
+    /// Steps until the run is over, writing a checkpoint every
+    /// [`ImpactConfig::checkpoint_every`] steps and showing progress.
+    pub fn run_to_end<E: Executor>(&mut self, exec: &E) -> Result<StopReason, ImpactError> {
+        let mut progress = Progress::new(&self.config);
+        let reason = loop {
+            if let Some(reason) = self.stop_reason() {
+                break reason;
+            }
+            self.step(exec)?;
+            let step = self.sim.state.clock.step;
+            if let Some(every) = self.config.checkpoint_every
+                && step.is_multiple_of(every)
+            {
+                checkpoint::save(self, &self.config.out_dir.join(checkpoint::DIR))?;
+            }
+            progress.update(self);
+        };
+        progress.finish();
+        Ok(reason)
+    }
+
+    /// Wall time of the run so far, over all processes \[s\].
+    pub fn wall_seconds(&self) -> f64 {
+        self.wall_before_s + self.started.elapsed().as_secs_f64()
+    }
+
+    /// The fragments of the current state.
+    pub fn fragmentation(&self) -> Result<Fragmentation, ImpactError> {
+        let ps = &self.sim.state.particles;
+        let positions: Vec<[f64; 3]> = ps.positions().iter().map(arr).collect();
+        let velocities: Vec<[f64; 3]> = (0..ps.len()).map(|i| arr(&ps.velocity(i))).collect();
+        let beams = &self.sim.state.beams;
+        let intact: Vec<(u32, u32)> =
+            (0..beams.len()).filter(|&k| !beams.is_broken(k)).map(|k| beams.ends(k)).collect();
+        let input = FragmentInput {
+            masses: ps.masses(),
+            positions: &positions,
+            velocities: &velocities,
+            intact_beams: &intact,
+            effective_density_kg_m3: self.specimen.mass_kg / self.specimen.volume_m3,
+        };
+        Ok(analysis::find_fragments(&input)?)
+    }
+
+    /// The particle pair of every beam, indexed by beam id.
+    pub fn beam_ends_by_id(&self) -> Vec<(u32, u32)> {
+        let beams = &self.sim.state.beams;
+        let mut ends = vec![(0, 0); beams.len()];
+        for k in 0..beams.len() {
+            ends[beams.id(k) as usize] = beams.ends(k);
+        }
+        ends
+    }
+
+    /// Midpoint of beam `ends` in the initial configuration \[m\].
+    pub fn initial_midpoint(&self, ends: (u32, u32)) -> [f64; 3] {
+        let (a, b) = (self.initial_positions[ends.0 as usize], self.initial_positions[ends.1 as usize]);
+        arr(&((a + b) * 0.5))
+    }
+
+    /// The broken beams in the analysis' form, in order of breaking.
+    pub fn broken_beams(&self) -> Vec<analysis::BrokenBeam> {
+        let ends = self.beam_ends_by_id();
+        self.events
+            .iter()
+            .map(|e| analysis::BrokenBeam {
+                beam: e.beam,
+                time_s: e.time,
+                midpoint_m: arr(&e.midpoint),
+                initial_midpoint_m: self.initial_midpoint(ends[e.beam as usize]),
+            })
+            .collect()
+    }
+
+    /// Ends the run: a last energy row, the fragments and the summary.
+    pub fn finish(&mut self, reason: Option<StopReason>) -> Result<ImpactOutcome, ImpactError> {
+        if let Some(r) = self.sim.last_report().copied()
+            && self.energy_series.last().is_none_or(|s| s.step != r.step)
+        {
+            self.energy_series.push(EnergySample::of(&r, self.termination.broken));
+        }
+        let fragmentation = self.fragmentation()?;
+        let summary = output::ImpactSummary::of(self, &fragmentation, reason);
+        Ok(ImpactOutcome { summary, fragmentation })
+    }
+
+    /// The finished run as the analysis takes it.
+    pub fn realization(&self, outcome: &ImpactOutcome) -> analysis::Realization {
+        analysis::Realization {
+            velocity_m_s: self.config.velocity_m_s,
+            seed: Some(self.specimen.seed),
+            particles: self.sim.state.particles.len() as u64,
+            total_mass_kg: self.specimen.mass_kg,
+            specimen_diameter_m: self.specimen.diameter_m(),
+            specimen_centre_m: self.specimen.centre_m,
+            fragments: outcome.fragmentation.fragments.clone(),
+            broken_beams: self.broken_beams(),
+        }
+    }
+}
+
+/// The progress bar: simulated time, broken beams and fragments, on a
+/// terminal only.
+struct Progress {
+    bar: ProgressBar,
+    last: Instant,
+}
+
+impl Progress {
+    fn new(config: &ImpactConfig) -> Self {
+        let show = config.progress && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+        let total = (config.max_time_s / config.dt_s).ceil() as u64;
+        let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
+        if let Ok(style) = ProgressStyle::with_template("{bar:30} {msg} [{elapsed_precise}]") {
+            bar.set_style(style);
+        }
+        Self { bar, last: Instant::now() - Duration::from_secs(1) }
+    }
+
+    fn update(&mut self, run: &ImpactRun) {
+        if self.bar.is_hidden() || self.last.elapsed() < Duration::from_millis(500) {
+            return;
+        }
+        self.last = Instant::now();
+        let fragments = run.fragmentation().map(|f| f.fragments.len()).unwrap_or(0);
+        self.bar.set_position(run.sim.state.clock.step);
+        self.bar.set_message(format!(
+            "t = {:.1} us, {} broken beams, {} fragments",
+            run.sim.state.clock.time * 1e6,
+            run.termination.broken,
+            fragments
+        ));
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}

@@ -1,0 +1,58 @@
+//! Generated specimens kept on disk, so that a run that needs the built-in
+//! small specimen (or any other) generates it once.
+//!
+//! The cache directory is `$SHATTER_CACHE_DIR` if set, else
+//! `$XDG_CACHE_HOME/shatter/specimens`, else `$HOME/.cache/shatter/specimens`.
+//! A specimen is stored as `specimen-<key>.shs`, the key being the FNV-1a
+//! hash of the format version and the parameters' JSON; a cached file is
+//! used only if it loads and holds exactly the requested parameters, else
+//! it is generated again and replaced.
+
+use std::path::{Path, PathBuf};
+
+use shatter_kernel::Executor;
+
+use super::file::{self, fnv1a64};
+use super::{Error, NoProgress, Specimen, SpecimenParams, generate_with};
+use crate::parallel::Rayon;
+
+/// The cache directory (see the module docs), if one can be named.
+pub fn default_dir() -> Option<PathBuf> {
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    var("SHATTER_CACHE_DIR")
+        .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("shatter").join("specimens")))
+        .or_else(|| var("HOME").map(|d| d.join(".cache").join("shatter").join("specimens")))
+}
+
+/// The file that caches `params` in `dir`.
+pub fn path_for(params: &SpecimenParams, dir: &Path) -> PathBuf {
+    let mut key = file::VERSION.to_le_bytes().to_vec();
+    key.extend(serde_json::to_vec(params).expect("parameters serialise"));
+    dir.join(format!("specimen-{:016x}.{}", fnv1a64(&key), file::EXTENSION))
+}
+
+/// The specimen of `params` from the cache in `dir`, generated (on all
+/// cores) and stored there when missing or unusable.
+pub fn load_or_generate(params: &SpecimenParams, dir: &Path) -> Result<Specimen, Error> {
+    let exec = Rayon::new(0).map_err(|e| Error::Threads(e.to_string()))?;
+    load_or_generate_with(params, dir, &exec)
+}
+
+/// [`load_or_generate`] with the given executor for a generation.
+pub fn load_or_generate_with<E: Executor>(params: &SpecimenParams, dir: &Path, exec: &E) -> Result<Specimen, Error> {
+    let path = path_for(params, dir);
+    if let Ok(s) = file::load(&path)
+        && s.params == *params
+    {
+        return Ok(s);
+    }
+    let specimen = generate_with(params, exec, &mut NoProgress)?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("cannot create {}: {e}", dir.display()))))?;
+    // Write beside and rename, so a concurrent reader never sees half a file.
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    file::save(&specimen, &tmp)?;
+    std::fs::rename(&tmp, &path)
+        .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))))?;
+    Ok(specimen)
+}
