@@ -68,7 +68,9 @@ fn colour(i: usize) -> RGBColor {
     COLOURS[i % COLOURS.len()]
 }
 
-fn register_font() -> Result<(), String> {
+/// Registers the embedded DejaVu Sans as plotters' `sans-serif` (once per
+/// process); every picture of the host draws its text with it.
+pub(crate) fn register_font() -> Result<(), String> {
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {

@@ -12,7 +12,6 @@
 //! plots embed the same file), so no system fonts are needed.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -20,18 +19,7 @@ use plotters::prelude::*;
 use super::ImpactError;
 use super::output::write_atomic;
 use super::run::{ImpactOutcome, ImpactRun};
-
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
-
-fn register_font() -> Result<(), String> {
-    static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
-    REGISTERED
-        .get_or_init(|| {
-            plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-                .map_err(|_| "the embedded font does not load".to_string())
-        })
-        .clone()
-}
+use crate::analysis::plots::register_font;
 
 const SIZE: (u32, u32) = (1400, 640);
 
