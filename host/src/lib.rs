@@ -6,6 +6,7 @@
 //! line ([`units`]), and impacts, sweeps and analysis.
 
 pub mod analysis;
+pub mod bench;
 pub mod delaunay;
 pub mod impact;
 pub mod parallel;

@@ -2,8 +2,9 @@
 //!
 //! `shatter impact` runs a specimen against the plate (the main job; a
 //! built-in small default without arguments), `shatter specimen` generates a
-//! specimen by the paper's recipe (MODEL.md §8); later subcommands
-//! (`calibrate`, `sweep`, `analyze`, `bench`) join the [`Command`] enum. Errors are one line on
+//! specimen by the paper's recipe (MODEL.md §8), `shatter bench` times a
+//! fixed number of impact steps; later subcommands (`calibrate`, `sweep`,
+//! `analyze`) join the [`Command`] enum. Errors are one line on
 //! stderr (`error: ...`) and a non-zero exit status; nothing panics on bad
 //! input.
 
@@ -15,6 +16,7 @@ use std::time::Duration;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
+use shatter_host::bench::BenchArgs;
 use shatter_host::impact::ImpactArgs;
 use shatter_host::parallel::Rayon;
 use shatter_host::specimen::{
@@ -38,6 +40,10 @@ enum Command {
     /// Drop a specimen on the plate and analyse its fragments (the main job;
     /// without arguments: the built-in small default).
     Impact(ImpactArgs),
+    /// Time a fixed number of steps of an impact from its first plate
+    /// contact (deterministic: the state hash is the same for any thread
+    /// count).
+    Bench(BenchArgs),
     /// Generate a specimen: lattice, compaction, Delaunay beams, stiffening,
     /// reset and trim (MODEL.md §8).
     Specimen(SpecimenArgs),
@@ -400,6 +406,15 @@ fn main() -> ExitCode {
     };
     let result = match &cli.command {
         Command::Specimen(args) => run_specimen(args),
+        Command::Bench(args) => shatter_host::bench::run(args)
+            .map(|r| {
+                if args.json {
+                    println!("{}", serde_json::to_string(&r).unwrap_or_default());
+                } else {
+                    print!("{}", r.table());
+                }
+            })
+            .map_err(|e| e.to_string()),
         Command::Impact(args) => {
             shatter_host::impact::cli::run(args).map(|s| print!("{}", s.table())).map_err(|e| e.to_string())
         }
