@@ -3,8 +3,8 @@
 //! `shatter impact` runs a specimen against the plate (the main job; a
 //! built-in small default without arguments), `shatter specimen` generates a
 //! specimen by the paper's recipe (MODEL.md §8), `shatter bench` times a
-//! fixed number of impact steps; later subcommands (`calibrate`, `sweep`,
-//! `analyze`) join the [`Command`] enum. Errors are one line on
+//! fixed number of impact steps, `shatter analyze` analyses run folders;
+//! later subcommands (`calibrate`, `sweep`) join the [`Command`] enum. Errors are one line on
 //! stderr (`error: ...`) and a non-zero exit status; nothing panics on bad
 //! input.
 
@@ -16,6 +16,7 @@ use std::time::Duration;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
+use shatter_host::analysis::cli::AnalyzeArgs;
 use shatter_host::bench::BenchArgs;
 use shatter_host::impact::ImpactArgs;
 use shatter_host::parallel::Rayon;
@@ -44,6 +45,9 @@ enum Command {
     /// contact (deterministic: the state hash is the same for any thread
     /// count).
     Bench(BenchArgs),
+    /// Analyse a run folder or a folder of runs: fragment masses against
+    /// velocity, F(m) with power-law and Eq. 7/8 fits, Q3(s), g(theta).
+    Analyze(AnalyzeArgs),
     /// Generate a specimen: lattice, compaction, Delaunay beams, stiffening,
     /// reset and trim (MODEL.md §8).
     Specimen(SpecimenArgs),
@@ -406,6 +410,12 @@ fn main() -> ExitCode {
     };
     let result = match &cli.command {
         Command::Specimen(args) => run_specimen(args),
+        Command::Analyze(args) => shatter_host::analysis::cli::run(args).map(|(a, files)| {
+            print!("{}", shatter_host::analysis::cli::table(&a));
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+        }),
         Command::Bench(args) => shatter_host::bench::run(args)
             .map(|r| {
                 if args.json {

@@ -22,6 +22,7 @@
 //! diameters over the specimen diameter; everything else is SI.
 
 pub mod angular;
+pub mod cli;
 pub mod distribution;
 pub mod fits;
 pub mod fragments;

@@ -1,0 +1,106 @@
+//! `shatter analyze DIR`: reads the runs in a folder (a single run written
+//! by `shatter impact`, or a folder of such runs, one per subfolder), runs
+//! [`analyze`] over them and writes `analysis.json` and the plots of
+//! [`plots::write_plots`] next to them.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::plots::{self, PlotFormat};
+use super::{Analysis, AnalysisConfig, Realization, analyze};
+
+/// The file each run leaves for the analysis.
+pub const REALIZATION_FILE: &str = "realization.json";
+
+/// The arguments of `shatter analyze`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct AnalyzeArgs {
+    /// A run folder (`shatter impact --out`) or a folder of run folders.
+    pub dir: PathBuf,
+    /// Analysis settings as JSON (keys of `AnalysisConfig`; missing keys
+    /// keep their defaults).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Where `analysis.json` and the plots go (default: DIR).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Skip the plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// The realization files under `dir`: its own, or those of its subfolders
+/// in name order.
+pub fn find_runs(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let own = dir.join(REALIZATION_FILE);
+    if own.is_file() {
+        return Ok(vec![own]);
+    }
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut runs: Vec<PathBuf> =
+        entries.filter_map(|e| e.ok()).map(|e| e.path().join(REALIZATION_FILE)).filter(|p| p.is_file()).collect();
+    runs.sort();
+    if runs.is_empty() {
+        return Err(format!("{}: no run found (no {REALIZATION_FILE} in it or its subfolders)", dir.display()));
+    }
+    Ok(runs)
+}
+
+/// Runs `shatter analyze`: returns the analysis and the files written.
+pub fn run(args: &AnalyzeArgs) -> Result<(Analysis, Vec<PathBuf>), String> {
+    let cfg: AnalysisConfig = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
+        }
+        None => AnalysisConfig::default(),
+    };
+    let mut realizations = Vec::new();
+    for path in find_runs(&args.dir)? {
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let r: Realization = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        realizations.push(r);
+    }
+    let analysis = analyze(&realizations, &cfg).map_err(|e| format!("analysis failed: {e}"))?;
+    let out = args.out.clone().unwrap_or_else(|| args.dir.clone());
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let json = serde_json::to_string_pretty(&analysis).map_err(|e| format!("analysis.json: {e}"))?;
+    let target = out.join("analysis.json");
+    let tmp = out.join(".analysis.json.tmp");
+    std::fs::write(&tmp, json)
+        .and_then(|()| std::fs::rename(&tmp, &target))
+        .map_err(|e| format!("{}: {e}", target.display()))?;
+    let mut files = vec![target];
+    if !args.no_plots {
+        files.extend(
+            plots::write_plots(&analysis, &out, &[PlotFormat::Png, PlotFormat::Svg])
+                .map_err(|e| format!("plots: {e}"))?,
+        );
+    }
+    Ok((analysis, files))
+}
+
+/// A short table of an analysis.
+pub fn table(a: &Analysis) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "realizations       {}", a.realizations);
+    let _ = writeln!(s, "velocity [m/s]  runs  fragments  M_max/M   M_2nd/M   M2/M1      tau_LS  tau_MLE");
+    for (l, v) in a.largest_masses.iter().zip(&a.velocities) {
+        let tau = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3}"));
+        let _ = writeln!(
+            s,
+            "{:>14.2} {:>5} {:>10.1} {:>9.4} {:>9.4} {:>10.3e} {:>7} {:>8}",
+            l.velocity_m_s,
+            l.realizations,
+            l.fragments.mean,
+            l.largest_mass_fraction.mean,
+            l.second_largest_mass_fraction.mean,
+            l.mean_fragment_mass_m2_m1.mean,
+            tau(v.power_law.tau_least_squares),
+            tau(v.power_law.tau_mle),
+        );
+    }
+    let vth = a.transition.transition_velocity_m_s.map_or("not found".to_string(), |v| format!("{v:.2} m/s"));
+    let _ = writeln!(s, "transition         {vth} ({})", a.transition.estimator);
+    s
+}
