@@ -6,7 +6,7 @@ use proptest::prelude::*;
 use shatter_host::simulation::Simulation;
 use shatter_kernel::Serial;
 use shatter_kernel::beam::{self, BeamFrame, BeamStiffness};
-use shatter_kernel::math::{Quat, Vec3};
+use shatter_kernel::math::{self, Quat, Vec3};
 use shatter_kernel::params::BeamParams;
 use shatter_kernel::sets::BeamReference;
 use shatter_suite::{L0, RADIUS, UNBREAKABLE, beam as beam_init, elastic_model, sphere};
@@ -45,6 +45,32 @@ proptest! {
         let scale = resp.t_i.norm() + resp.t_j.norm() + resp.f_j.norm() * L0;
         let balance = resp.t_i + resp.t_j + xj.cross(&resp.f_j);
         prop_assert!(balance.norm() <= 1e-12 * scale, "imbalance {:e} of {:e}", balance.norm(), scale);
+    }
+
+    /// The beam's fast small-angle path agrees with the plain reference
+    /// formulas of `math` (rotvec by atan2, Rodrigues' minimal rotation).
+    #[test]
+    fn end_angles_and_twist_match_the_reference_formulas(
+        qi0 in quat_strategy(), qj0 in quat_strategy(), dir in prop::array::uniform3(-1.0f64..1.0),
+        dqi in prop::array::uniform3(-0.3f64..0.3), dqj in prop::array::uniform3(-0.3f64..0.3),
+    ) {
+        let d0 = vec3(dir);
+        prop_assume!(d0.norm() > 0.1);
+        let (qi0, qj0) = (unit_quat(qi0), unit_quat(qj0));
+        let xj = d0.normalize() * L0;
+        let r = BeamReference::from_state(Vec3::zeros(), xj, qi0, qj0, RADIUS, RADIUS);
+        let f = BeamFrame { l0: r.l0, b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j };
+        let qi = unit_quat([1.0, dqi[0], dqi[1], dqi[2]]) * qi0;
+        let qj = unit_quat([1.0, dqj[0], dqj[1], dqj[2]]) * qj0;
+        let resp = beam::respond(&Vec3::zeros(), &xj, &qi, &qj, &f, &BeamStiffness::from_params(&BeamParams::default()));
+        let n = xj.normalize();
+        let (m_i, m_j) = (math::rotate(&qi, &f.b_i), math::rotate(&qj, &f.b_j));
+        prop_assert!((resp.angle_i - math::rotvec(&n, &m_i).norm()).abs() < 1e-13);
+        prop_assert!((resp.angle_j - math::rotvec(&n, &m_j).norm()).abs() < 1e-13);
+        let u_i = math::rotate_minimal(&m_i.cross(&n), m_i.dot(&n), &math::rotate(&qi, &f.c_i));
+        let u_j = math::rotate_minimal(&m_j.cross(&n), m_j.dot(&n), &math::rotate(&qj, &f.c_j));
+        let twist = n.dot(&u_i.cross(&u_j)).atan2(u_i.dot(&u_j));
+        prop_assert!((resp.twist - twist).abs() < 1e-12, "twist {} vs {}", resp.twist, twist);
     }
 
     /// Any rigid placement of the reference state is force-free.
