@@ -53,7 +53,9 @@ impl PlotFormat {
 }
 
 const SIZE: (u32, u32) = (1024, 768);
-const COLOURS: [RGBColor; 8] = [
+/// Distinct colours (the Tableau 20 order) shared by every picture of the
+/// host; series and fragments cycle through them.
+pub(crate) const PALETTE: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -62,10 +64,14 @@ const COLOURS: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(127, 127, 127),
+    RGBColor(174, 199, 232),
+    RGBColor(255, 187, 120),
 ];
 
 fn colour(i: usize) -> RGBColor {
-    COLOURS[i % COLOURS.len()]
+    PALETTE[i % PALETTE.len()]
 }
 
 /// Registers the embedded DejaVu Sans as plotters' `sans-serif` (once per

@@ -19,26 +19,9 @@ use plotters::prelude::*;
 use super::ImpactError;
 use super::output::write_atomic;
 use super::run::{ImpactOutcome, ImpactRun};
-use crate::analysis::plots::register_font;
+use crate::analysis::plots::{PALETTE, register_font};
 
 const SIZE: (u32, u32) = (1400, 640);
-
-/// Distinct colours for the largest fragments; the rest cycle through them,
-/// single particles are light grey.
-const PALETTE: [RGBColor; 12] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-    RGBColor(188, 189, 34),
-    RGBColor(127, 127, 127),
-    RGBColor(174, 199, 232),
-    RGBColor(255, 187, 120),
-];
 
 /// A viridis-like map of `t` in \[0, 1\].
 fn time_colour(t: f64) -> RGBColor {
@@ -97,6 +80,7 @@ impl Scene {
 
     fn particle_colour(&self, i: usize) -> RGBColor {
         let (rank, size) = self.fragment[i];
+        // The largest fragments get distinct colours, single particles light grey.
         if size <= 1 { RGBColor(215, 215, 215) } else { PALETTE[rank as usize % PALETTE.len()] }
     }
 
