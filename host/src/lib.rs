@@ -13,4 +13,5 @@ pub mod parallel;
 pub mod simulation;
 pub mod specimen;
 pub mod storage;
+pub mod sweep;
 pub mod units;

@@ -23,6 +23,7 @@ use shatter_host::parallel::Rayon;
 use shatter_host::specimen::{
     self, GenerationReport, Metrics, Phase, Progress, Shape, Specimen, SpecimenParams, shape_name,
 };
+use shatter_host::sweep::SweepArgs;
 use shatter_host::units;
 
 /// The paper's specimen (\[W08\] Table 1): particle and beam counts.
@@ -48,6 +49,9 @@ enum Command {
     /// Analyse a run folder or a folder of runs: fragment masses against
     /// velocity, F(m) with power-law and Eq. 7/8 fits, Q3(s), g(theta).
     Analyze(AnalyzeArgs),
+    /// Run impacts at every (velocity, realization) pair in parallel into
+    /// one folder (resumable), then analyse it.
+    Sweep(SweepArgs),
     /// Generate a specimen: lattice, compaction, Delaunay beams, stiffening,
     /// reset and trim (MODEL.md §8).
     Specimen(SpecimenArgs),
@@ -425,6 +429,14 @@ fn main() -> ExitCode {
                 }
             })
             .map_err(|e| e.to_string()),
+        Command::Sweep(args) => shatter_host::sweep::run(args).and_then(|r| {
+            print!("{}", r.table());
+            if r.failed.is_empty() {
+                Ok(())
+            } else {
+                Err(format!("{} of {} runs failed; run the same command again to retry them", r.failed.len(), r.total))
+            }
+        }),
         Command::Impact(args) => {
             shatter_host::impact::cli::run(args).map(|s| print!("{}", s.table())).map_err(|e| e.to_string())
         }

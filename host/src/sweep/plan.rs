@@ -1,0 +1,214 @@
+//! What a sweep runs: the velocities, the realizations and their seeds,
+//! the folder name of each run, and the manifest (`sweep.json`) that ties
+//! a sweep folder to one set of settings.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::specimen::SpecimenParams;
+use crate::units;
+
+/// Runs are told apart by velocity to this resolution \[m/s\]; velocities
+/// closer than this are one velocity.
+pub const VELOCITY_RESOLUTION: f64 = 1e-6;
+
+/// The velocities of `--velocities` \[m/s\]: `START:STOP:STEP` (STOP
+/// included when it lies on the grid, to [`VELOCITY_RESOLUTION`]), or a
+/// comma-separated list; every number may carry a unit (`100m/s`, `0.1km/s`;
+/// bare numbers are m/s). They come back ascending, without repeats.
+pub fn parse_velocities(text: &str) -> Result<Vec<f64>, String> {
+    let speed = |s: &str| -> Result<f64, String> {
+        let s = s.trim();
+        // Bare numbers are m/s, as in `100:150:5`.
+        let v = match s.parse::<f64>() {
+            Ok(v) => v,
+            Err(_) => units::speed(s).map_err(|e| format!("--velocities: {e}"))?,
+        };
+        if !v.is_finite() {
+            return Err(format!("--velocities: a velocity must be finite, got `{s}`"));
+        }
+        if v > 0.0 { Ok(v) } else { Err(format!("--velocities: a velocity must be positive, got {v} m/s")) }
+    };
+    let mut vs = if text.contains(':') {
+        let parts: Vec<&str> = text.split(':').collect();
+        let [start, stop, step] = parts[..] else {
+            return Err(format!("--velocities `{text}`: a range is START:STOP:STEP, e.g. 100:150:5"));
+        };
+        let (start, stop, step) = (speed(start)?, speed(stop)?, speed(step)?);
+        if stop < start {
+            return Err(format!("--velocities `{text}`: STOP ({stop} m/s) is below START ({start} m/s)"));
+        }
+        let n = ((stop - start) / step + VELOCITY_RESOLUTION / step).floor() as u64;
+        if n > 100_000 {
+            return Err(format!("--velocities `{text}`: {n} velocities is too many"));
+        }
+        // From the index, not by accumulation: 100:150:5 gives 150 exactly.
+        (0..=n).map(|k| start + k as f64 * step).collect::<Vec<_>>()
+    } else {
+        text.split(',').map(speed).collect::<Result<Vec<_>, _>>()?
+    };
+    vs.sort_by(f64::total_cmp);
+    vs.dedup_by(|a, b| (*a - *b).abs() < VELOCITY_RESOLUTION);
+    if vs.is_empty() {
+        return Err("--velocities: no velocity given".into());
+    }
+    Ok(vs)
+}
+
+/// One run of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunKey {
+    /// Impact speed \[m/s\].
+    pub velocity_m_s: f64,
+    /// Realization index, from 0.
+    pub realization: u32,
+}
+
+impl RunKey {
+    /// The run's folder name, e.g. `v0120.000-r0003`: fixed width, so the
+    /// folders sort by velocity, then realization.
+    pub fn name(&self) -> String {
+        format!("v{:08.3}-r{:04}", self.velocity_m_s, self.realization)
+    }
+}
+
+/// Where the realizations' specimens come from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum SpecimenSource {
+    /// Generated afresh for each realization by the recipe of `params`
+    /// (MODEL.md §8), with the realization's seed in place of
+    /// `params.seed`: every realization has its own packing, lattice and
+    /// thresholds.
+    Generated {
+        /// The recipe (its `seed` is not used).
+        params: Box<SpecimenParams>,
+    },
+    /// One specimen file; each realization redraws the thresholds with its
+    /// seed (same packing, own thresholds).
+    File {
+        /// FNV-1a hash of its bytes: the same content resumes the sweep
+        /// wherever the file lies, a changed file is refused.
+        content_hash: u64,
+    },
+}
+
+/// The settings a sweep folder is bound to (`sweep.json`). A sweep may be
+/// resumed or extended (more velocities or realizations) only with the same
+/// manifest: everything here decides the result of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Manifest format version.
+    pub format: u32,
+    /// The specimens.
+    pub specimen: SpecimenSource,
+    /// Seed of realization 0; realization r uses `first_seed + r`.
+    pub first_seed: u64,
+    /// Gap between plate and specimen at the start \[m\].
+    pub gap_m: f64,
+    /// Quiet time of the stopping rule \[s\].
+    pub quiet_time_s: f64,
+    /// Maximum simulated time \[s\].
+    pub max_time_s: f64,
+    /// Time step \[s\].
+    pub dt_s: f64,
+    /// Energy series interval \[steps\].
+    pub energy_every: u64,
+}
+
+/// The manifest format written by this version.
+pub const MANIFEST_FORMAT: u32 = 1;
+
+impl Manifest {
+    /// The seed of realization `r`.
+    pub fn seed(&self, r: u32) -> u64 {
+        self.first_seed.wrapping_add(r as u64)
+    }
+}
+
+/// FNV-1a 64 of `bytes`.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+/// Binds `dir` to `manifest`: writes `sweep.json` in a new sweep folder, or
+/// checks that an existing one holds the same settings.
+pub fn bind(dir: &Path, manifest: &Manifest) -> Result<(), String> {
+    let path = dir.join(super::MANIFEST_FILE);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => {
+            let old: Manifest = serde_json::from_str(&text)
+                .map_err(|e| format!("{}: not a sweep manifest of this version ({e})", path.display()))?;
+            if &old != manifest {
+                return Err(format!(
+                    "{} holds a sweep with other settings ({}); use another --out or the same settings",
+                    dir.display(),
+                    difference(&old, manifest)
+                ));
+            }
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let mut bytes = serde_json::to_vec_pretty(manifest).map_err(|e| format!("sweep.json: {e}"))?;
+            bytes.push(b'\n');
+            crate::impact::output::write_atomic(&path, &bytes).map_err(|e| e.to_string())
+        }
+        Err(e) => Err(format!("{}: {e}", path.display())),
+    }
+}
+
+/// The first setting in which `a` and `b` differ, for the error message.
+fn difference(a: &Manifest, b: &Manifest) -> &'static str {
+    if a.format != b.format {
+        "manifest format"
+    } else if a.specimen != b.specimen {
+        "specimen"
+    } else if a.first_seed != b.first_seed {
+        "seed"
+    } else if a.gap_m != b.gap_m {
+        "gap"
+    } else if a.quiet_time_s != b.quiet_time_s {
+        "quiet time"
+    } else if a.max_time_s != b.max_time_s {
+        "max time"
+    } else if a.dt_s != b.dt_s {
+        "time step"
+    } else {
+        "energy interval"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_include_their_end_and_lists_sort() {
+        let v = parse_velocities("100:150:5").unwrap();
+        assert_eq!(v.len(), 11);
+        assert_eq!((v[0], v[10]), (100.0, 150.0));
+        assert_eq!(parse_velocities("100m/s:0.11km/s:5m/s").unwrap(), vec![100.0, 105.0, 110.0]);
+        assert_eq!(parse_velocities("130,110,120,110").unwrap(), vec![110.0, 120.0, 130.0]);
+        assert_eq!(parse_velocities("100:102:5").unwrap(), vec![100.0]);
+        assert_eq!(parse_velocities("0.1:0.3:0.1").unwrap().len(), 3);
+    }
+
+    #[test]
+    fn bad_velocities_are_refused_with_a_reason() {
+        for bad in ["", "100:150", "150:100:5", "100:150:0", "-5", "abc", "100:150:5:1", "nan"] {
+            let e = parse_velocities(bad).unwrap_err();
+            assert!(e.starts_with("--velocities") && !e.contains('\n'), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn names_sort_by_velocity_then_realization() {
+        let keys = [(95.0, 3), (100.0, 0), (100.0, 12), (1000.5, 1)];
+        let names: Vec<String> = keys.iter().map(|&(v, r)| RunKey { velocity_m_s: v, realization: r }.name()).collect();
+        let mut sorted = names.clone();
+        sorted.sort();
+        assert_eq!(names, sorted);
+        assert_eq!(names[1], "v0100.000-r0000");
+    }
+}
