@@ -308,6 +308,56 @@ pub fn write_all(run: &ImpactRun, outcome: &ImpactOutcome, dir: &Path) -> Result
     Ok(written)
 }
 
+/// The file that says a run failed, and where.
+pub const FAILURE_FILE: &str = "failure.json";
+
+/// What is kept of a run that failed part-way (`failure.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Failure {
+    /// The error, one line.
+    pub error: String,
+    /// Steps completed before the failing one.
+    pub step: u64,
+    /// Simulated time reached \[s\].
+    pub simulated_time_s: f64,
+    /// Beams broken so far.
+    pub broken_beams: u64,
+    /// Impact speed \[m/s\].
+    pub velocity_m_s: f64,
+    /// Threshold seed of the specimen.
+    pub seed: u64,
+    /// Wall time spent \[s\].
+    pub wall_seconds: f64,
+}
+
+/// Keeps what a failed run had recorded: the energy series and the broken
+/// beams up to the failure, and `failure.json` with the error. No
+/// `summary.json` or `realization.json` is written, so neither a sweep nor
+/// `shatter analyze` takes the run for a finished one.
+pub fn write_failure(run: &ImpactRun, error: &ImpactError, dir: &Path) -> Result<Vec<PathBuf>, ImpactError> {
+    let failure = Failure {
+        error: error.to_string(),
+        step: run.sim.last_report().map_or(0, |r| r.step),
+        simulated_time_s: run.sim.last_report().map_or(0.0, |r| r.time),
+        broken_beams: run.termination.broken,
+        velocity_m_s: run.config.velocity_m_s,
+        seed: run.specimen.seed,
+        wall_seconds: run.wall_seconds(),
+    };
+    let files: [(&str, Vec<u8>); 3] = [
+        ("broken_beams.csv", broken_beams_csv(run).into_bytes()),
+        ("energy.csv", energy_csv(run).into_bytes()),
+        (FAILURE_FILE, to_json(&failure)),
+    ];
+    let mut written = Vec::new();
+    for (name, bytes) in files {
+        let path = dir.join(name);
+        write_atomic(&path, &bytes)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
 /// Pretty JSON of `v`, with a final newline.
 fn to_json<T: Serialize>(v: &T) -> Vec<u8> {
     let mut bytes = serde_json::to_vec_pretty(v).expect("impact outputs serialise");

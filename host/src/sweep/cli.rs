@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use shatter_kernel::{Executor, Serial};
 
 use super::plan::{self, Manifest, RunKey, SpecimenSource};
-use super::{PARTIAL_DIR, SPECIMEN_DIR};
+use super::{FAILED_DIR, PARTIAL_DIR, SPECIMEN_DIR};
 use crate::analysis::cli::AnalyzeArgs;
 use crate::impact::cli::{DEFAULT_VELOCITY, Preset, sphere_params};
 use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output, pictures};
@@ -332,11 +332,20 @@ fn run_one(
     let partial = dir.join(PARTIAL_DIR).join(key.name());
     output::prepare_dir(&partial).map_err(|e| e.to_string())?;
     let config = args.config(m, key.velocity_m_s, partial.clone(), threads);
-    if threads > 1 {
+    let result = if threads > 1 {
         let exec = Rayon::new(threads).map_err(|e| format!("cannot start {threads} threads: {e}"))?;
-        impact(config, &specimen, &exec, &partial)?;
+        impact(config, &specimen, &exec, &partial)
     } else {
-        impact(config, &specimen, &Serial, &partial)?;
+        impact(config, &specimen, &Serial, &partial)
+    };
+    if let Err(e) = result {
+        // What a failed run recorded goes to `.failed/<name>/` (replaced
+        // when it fails again); the run itself stays to do.
+        let failed = dir.join(FAILED_DIR).join(key.name());
+        let _ = std::fs::remove_dir_all(&failed);
+        let _ = std::fs::create_dir_all(dir.join(FAILED_DIR));
+        let _ = std::fs::rename(&partial, &failed);
+        return Err(e);
     }
     let target = run_dir(dir, key);
     std::fs::rename(&partial, &target).map_err(|e| format!("{}: {e}", target.display()))
@@ -345,7 +354,14 @@ fn run_one(
 fn impact<E: Executor>(config: ImpactConfig, s: &ImpactSpecimen, exec: &E, dir: &Path) -> Result<(), String> {
     let pictures = config.pictures;
     let mut run = ImpactRun::new(config, s, exec).map_err(|e| e.to_string())?;
-    let reason = run.run_to_end(exec).map_err(|e| e.to_string())?;
+    let reason = match run.run_to_end(exec) {
+        Ok(reason) => reason,
+        Err(e) => {
+            // Keep what it recorded for a look; the sweep reports the error.
+            let _ = output::write_failure(&run, &e, dir);
+            return Err(e.to_string());
+        }
+    };
     let outcome = run.finish(Some(reason)).map_err(|e| e.to_string())?;
     output::write_all(&run, &outcome, dir).map_err(|e| e.to_string())?;
     if pictures {

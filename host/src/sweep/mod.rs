@@ -18,6 +18,9 @@
 //! so a finished run is never redone and a killed sweep loses only the
 //! runs in flight (their partial folders are cleared on the next start).
 //! Specimens are kept in `specimens/` (written, then renamed) and reused.
+//! A run that fails (the kernel refuses a step) is reported, and what it
+//! recorded is kept in `.failed/<name>/`; it is tried again by the next
+//! start.
 //!
 //! # Threads
 //! Runs go in parallel on a Rayon pool, one thread each; when there are
@@ -35,5 +38,8 @@ pub use plan::{Manifest, RunKey, parse_velocities};
 pub const MANIFEST_FILE: &str = "sweep.json";
 /// Where runs in flight write.
 pub const PARTIAL_DIR: &str = ".partial";
+/// Where what failed runs recorded is kept (energy series, broken beams,
+/// `failure.json`).
+pub const FAILED_DIR: &str = ".failed";
 /// Where the realizations' specimens are kept.
 pub const SPECIMEN_DIR: &str = "specimens";
