@@ -169,6 +169,17 @@ fn the_cache_generates_once_and_replaces_bad_files() {
     let third = cache::load_or_generate_with(&p, &dir, &exec).unwrap();
     assert!(third.report.is_some());
     assert_eq!(std::fs::read(&path).unwrap(), bytes());
+    // Other threshold distributions: the same packing, the thresholds
+    // redrawn, bit for bit those of a fresh generation.
+    let mut q = p;
+    q.thresholds.shape = 3.0;
+    q.thresholds.eps_0 *= 1.5;
+    assert_eq!(cache::path_for(&q, &dir), path);
+    let redrawn = cache::load_or_generate_with(&q, &dir, &exec).unwrap();
+    assert!(redrawn.report.is_none(), "not generated again");
+    let fresh = specimen::generate_with(&q, &exec, &mut specimen::NoProgress).unwrap();
+    assert_eq!((&redrawn.params, &redrawn.particles, &redrawn.beams), (&fresh.params, &fresh.particles, &fresh.beams));
+    assert_ne!(redrawn.beams, first.beams);
     // Other parameters, another file.
     assert_ne!(cache::path_for(&params(8), &dir), path);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -4,16 +4,20 @@
 //! The cache directory is `$SHATTER_CACHE_DIR` if set, else
 //! `$XDG_CACHE_HOME/shatter/specimens`, else `$HOME/.cache/shatter/specimens`.
 //! A specimen is stored as `specimen-<key>.shs`, the key being the FNV-1a
-//! hash of the format version and the parameters' JSON; a cached file is
-//! used only if it loads and holds exactly the requested parameters, else
-//! it is generated again and replaced.
+//! hash of the format version and the parameters' JSON without the
+//! threshold distributions: the thresholds are drawn last, per beam, from
+//! the seed and the beam's id alone, so a cached packing with other
+//! threshold parameters has them redrawn on load, to the bits a fresh
+//! generation would give, instead of being generated again. A cached file
+//! is used only if it loads and then holds exactly the requested
+//! parameters, else it is generated again and replaced.
 
 use std::path::{Path, PathBuf};
 
 use shatter_kernel::Executor;
 
 use super::file::{self, fnv1a64};
-use super::{Error, NoProgress, Specimen, SpecimenParams, generate_with};
+use super::{Error, NoProgress, Specimen, SpecimenParams, Thresholds, generate_with};
 use crate::parallel::Rayon;
 
 /// The cache directory (see the module docs), if one can be named.
@@ -26,8 +30,9 @@ pub fn default_dir() -> Option<PathBuf> {
 
 /// The file that caches `params` in `dir`.
 pub fn path_for(params: &SpecimenParams, dir: &Path) -> PathBuf {
+    let geometry = SpecimenParams { thresholds: Thresholds { eps_0: 0.0, theta_0: 0.0, shape: 0.0 }, ..*params };
     let mut key = file::VERSION.to_le_bytes().to_vec();
-    key.extend(serde_json::to_vec(params).expect("parameters serialise"));
+    key.extend(serde_json::to_vec(&geometry).expect("parameters serialise"));
     dir.join(format!("specimen-{:016x}.{}", fnv1a64(&key), file::EXTENSION))
 }
 
@@ -41,10 +46,13 @@ pub fn load_or_generate(params: &SpecimenParams, dir: &Path) -> Result<Specimen,
 /// [`load_or_generate`] with the given executor for a generation.
 pub fn load_or_generate_with<E: Executor>(params: &SpecimenParams, dir: &Path, exec: &E) -> Result<Specimen, Error> {
     let path = path_for(params, dir);
-    if let Ok(s) = file::load(&path)
-        && s.params == *params
-    {
-        return Ok(s);
+    if let Ok(mut s) = file::load(&path) {
+        if s.params.thresholds != params.thresholds {
+            s.redraw_thresholds(params.seed, params.thresholds);
+        }
+        if s.params == *params {
+            return Ok(s);
+        }
     }
     let specimen = generate_with(params, exec, &mut NoProgress)?;
     std::fs::create_dir_all(dir)
