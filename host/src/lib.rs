@@ -7,6 +7,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod calibration;
 pub mod delaunay;
 pub mod impact;
 pub mod parallel;

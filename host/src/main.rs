@@ -18,6 +18,7 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use shatter_host::analysis::cli::AnalyzeArgs;
 use shatter_host::bench::BenchArgs;
+use shatter_host::calibration::cli::CalibrateArgs;
 use shatter_host::impact::ImpactArgs;
 use shatter_host::parallel::Rayon;
 use shatter_host::specimen::{
@@ -51,6 +52,10 @@ enum Command {
     /// Generate a specimen: lattice, compaction, Delaunay beams, stiffening,
     /// reset and trim (MODEL.md §8).
     Specimen(SpecimenArgs),
+    /// Measure the specimen's macroscopic properties (E, nu, strength,
+    /// density, p-wave speed, contact time, omega_max dt) against the
+    /// paper's Table 1 (MODEL.md §9).
+    Calibrate(CalibrateArgs),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -422,6 +427,18 @@ fn main() -> ExitCode {
                     println!("{}", serde_json::to_string(&r).unwrap_or_default());
                 } else {
                     print!("{}", r.table());
+                }
+            })
+            .map_err(|e| e.to_string()),
+        Command::Calibrate(args) => shatter_host::calibration::cli::run(args)
+            .map(|(c, files)| {
+                if args.json {
+                    println!("{}", shatter_host::calibration::cli::json_summary(&c));
+                } else {
+                    print!("{}", shatter_host::calibration::cli::table(&c));
+                    for f in files {
+                        println!("wrote {}", f.display());
+                    }
                 }
             })
             .map_err(|e| e.to_string()),

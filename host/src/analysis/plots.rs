@@ -70,7 +70,7 @@ pub(crate) const PALETTE: [RGBColor; 12] = [
     RGBColor(255, 187, 120),
 ];
 
-fn colour(i: usize) -> RGBColor {
+pub(crate) fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
@@ -86,18 +86,18 @@ pub(crate) fn register_font() -> Result<(), String> {
         .clone()
 }
 
-type DrawResult = Result<(), String>;
+pub(crate) type DrawResult = Result<(), String>;
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
+pub(crate) fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
 /// Something that draws itself on any plotters backend.
-trait Plot {
+pub(crate) trait Plot {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult;
 }
 
-fn render<P: Plot>(plot: &P, path: &Path, format: PlotFormat) -> Result<(), PlotError> {
+pub(crate) fn render<P: Plot>(plot: &P, path: &Path, format: PlotFormat) -> Result<(), PlotError> {
     let fail = |message: String| PlotError { path: path.to_path_buf(), message };
     register_font().map_err(fail)?;
     match format {
@@ -118,7 +118,7 @@ fn render<P: Plot>(plot: &P, path: &Path, format: PlotFormat) -> Result<(), Plot
 
 /// An axis label with three significant digits, trailing zeros dropped
 /// (plotters' default prints log-axis ticks such as `0.30000000000000004`).
-fn tick(v: &f64) -> String {
+pub(crate) fn tick(v: &f64) -> String {
     let a = v.abs();
     if a == 0.0 || !a.is_finite() {
         return format!("{v}");

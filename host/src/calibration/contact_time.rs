@@ -1,0 +1,146 @@
+//! The specimen dropped on the plate (MODEL.md §9): its contact time beside
+//! Hertz's quasi-static sphere-on-plate formula.
+//!
+//! The specimen is placed as in `shatter impact` (centre of mass on the
+//! z axis, lowest point a small gap above the plate z = 0), every particle
+//! moves at the impact speed along -z, and the kernel runs until the
+//! specimen has left the plate. The contact time is measured exactly as the
+//! impact driver measures it ([`Termination`]): from the end of the first
+//! step with a plate contact to the end of the first step without one
+//! after it. The duration of the plate force above 1 % of its peak is
+//! recorded beside it (fragments resting on the plate do not prolong it).
+
+use serde::Serialize;
+use shatter_kernel::Executor;
+use shatter_kernel::math::Vec3;
+use shatter_kernel::params::PlateParams;
+
+use super::{CalibrationError, Readings, Tick};
+use crate::impact::ImpactSpecimen;
+use crate::impact::termination::Termination;
+use crate::simulation::Simulation;
+
+/// Settings of a drop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DropConfig {
+    /// Impact speed \[m/s\].
+    pub speed_m_s: f64,
+    /// Gap between the plate and the lowest particle at the start \[m\].
+    pub gap_m: f64,
+    /// Whether beams break.
+    pub breaking: bool,
+    /// Time step \[s\].
+    pub dt_s: f64,
+    /// Stop at this simulated time at the latest \[s\].
+    pub max_time_s: f64,
+}
+
+impl DropConfig {
+    /// The paper's check: 115 m/s, 5 µm gap, dt = 1e-8 s, at most 150 µs.
+    pub fn paper(breaking: bool) -> Self {
+        Self { speed_m_s: 115.0, gap_m: 5e-6, breaking, dt_s: 1e-8, max_time_s: 150e-6 }
+    }
+}
+
+/// The result of a drop.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DropResult {
+    /// Impact speed \[m/s\].
+    pub speed_m_s: f64,
+    /// Whether beams could break.
+    pub breaking: bool,
+    /// Contact time by the impact driver's rule \[s\] (`None`: still touching
+    /// at the end).
+    pub contact_time_s: Option<f64>,
+    /// Duration of the plate force above 1 % of its peak \[s\].
+    pub force_duration_s: Option<f64>,
+    /// Peak plate force \[N\].
+    pub peak_force_n: f64,
+    /// Beams broken.
+    pub broken_beams: u64,
+    /// Plate force, one value per step \[N\] (for plots).
+    pub force_n: Vec<f64>,
+}
+
+/// Drops `specimen` on the default plate under `readings`.
+pub fn run<E: Executor>(
+    specimen: &ImpactSpecimen,
+    readings: &Readings,
+    cfg: &DropConfig,
+    exec: &E,
+    tick: Tick<'_>,
+) -> Result<DropResult, CalibrationError> {
+    if !(cfg.speed_m_s.is_finite() && cfg.speed_m_s > 0.0 && cfg.dt_s > 0.0 && cfg.max_time_s > 0.0) {
+        return Err(CalibrationError::Config("drop: speed, time step and max time must be positive".into()));
+    }
+    let mass = specimen.mass_kg();
+    let com = specimen.particles.iter().fold(Vec3::zeros(), |a, p| a + p.position * p.mass) / mass;
+    let bottom = specimen.particles.iter().map(|p| p.position.z - p.radius).fold(f64::INFINITY, f64::min);
+    let shift = Vec3::new(-com.x, -com.y, cfg.gap_m - bottom);
+    let particles: Vec<_> = specimen
+        .particles
+        .iter()
+        .map(|p| {
+            let mut q = *p;
+            q.position += shift;
+            q.velocity = Vec3::new(0.0, 0.0, -cfg.speed_m_s);
+            q.angular_velocity = Vec3::zeros();
+            q.group = 0;
+            q
+        })
+        .collect();
+    let mut model = readings.model(specimen, cfg.dt_s, cfg.breaking);
+    model.plate = Some(PlateParams::default());
+    let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
+    sim.run(0, exec)?;
+    let total = (cfg.max_time_s / cfg.dt_s).ceil() as u64;
+    let mut term = Termination::default();
+    let mut force = Vec::new();
+    for step in 1..=total {
+        let r = sim.step(exec)?;
+        sim.stepper.events_mut().clear();
+        term.observe(r.time, r.plate_contacts, r.broken);
+        if !r.plate_force.is_finite() {
+            return Err(CalibrationError::Config("drop: the plate force is not finite".into()));
+        }
+        force.push(r.plate_force);
+        if step % 100 == 0 {
+            tick(step, total);
+        }
+        if term.contact_end_s.is_some() {
+            break;
+        }
+    }
+    let peak = force.iter().cloned().fold(0.0, f64::max);
+    let above: Vec<usize> = (0..force.len()).filter(|&k| force[k] > 0.01 * peak).collect();
+    let force_duration_s = match (above.first(), above.last()) {
+        (Some(&a), Some(&b)) if peak > 0.0 && b + 1 < force.len() => Some((b + 1 - a) as f64 * cfg.dt_s),
+        _ => None,
+    };
+    Ok(DropResult {
+        speed_m_s: cfg.speed_m_s,
+        breaking: cfg.breaking,
+        contact_time_s: term.contact_time_s(),
+        force_duration_s,
+        peak_force_n: peak,
+        broken_beams: term.broken,
+        force_n: force,
+    })
+}
+
+/// Hertz's duration of an elastic sphere-on-plate impact \[s\] (MODEL.md
+/// §5.5, §9): t_c = 2.9433 xi_max/v with xi_max = (15 m v^2/(16 E*
+/// sqrt(R)))^(2/5), for mass `mass` \[kg\], radius `radius` \[m\], speed `speed`
+/// \[m/s\] and effective modulus `e_star` \[Pa\].
+pub fn hertz_contact_time(mass: f64, radius: f64, speed: f64, e_star: f64) -> f64 {
+    let xi_max = (15.0 * mass * speed * speed / (16.0 * e_star * radius.sqrt())).powf(0.4);
+    2.9433 * xi_max / speed
+}
+
+/// The effective modulus of a sphere of Young's modulus `e` \[Pa\] and
+/// Poisson's ratio `nu` \[-\] against the default plate \[Pa\]:
+/// 1/E* = (1 - nu^2)/E + (1 - nu_w^2)/E_w.
+pub fn sphere_plate_modulus(e: f64, nu: f64) -> f64 {
+    let w = PlateParams::default();
+    1.0 / ((1.0 - nu * nu) / e + (1.0 - w.poisson_ratio * w.poisson_ratio) / w.youngs_modulus)
+}

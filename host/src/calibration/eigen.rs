@@ -1,0 +1,224 @@
+//! The highest natural frequency of a specimen (MODEL.md §7): the largest
+//! eigenvalue of M^-1 K over all 6 degrees of freedom per particle
+//! (translations with the mass m, rotations with the inertia I_p), found
+//! by Lanczos iteration on the symmetric M^-1/2 K M^-1/2 with full
+//! reorthogonalisation.
+//!
+//! K is never assembled: each product K u is a central difference of the
+//! kernel's own beam force law ([`shatter_kernel::beam::respond`]),
+//! K u = -(F(x + h u) - F(x - h u))/(2 h), with translations added to the
+//! positions and rotations applied as small lab-frame rotation vectors to
+//! the orientations (torque is the force conjugate to them). That is the
+//! stiffness the time step actually sees (the co-rotational kinematics,
+//! the A1 shear reading, the end-angle definitions), without a second,
+//! hand-derived 12 x 12 beam matrix that could disagree with it. Contacts
+//! are left out: in the stress-free reference state every bonded overlap
+//! is the stored xi0 and a Hertz contact at zero overlap has zero
+//! stiffness.
+
+use nalgebra::{DMatrix, SymmetricEigen};
+use rand::{RngExt, SeedableRng};
+use serde::Serialize;
+use shatter_kernel::beam::{self, BeamFrame, BeamStiffness};
+use shatter_kernel::math::{Quat, Vec3};
+use shatter_kernel::sets::{BeamInit, ParticleInit};
+
+use super::CalibrationError;
+
+/// The warning level of omega_max dt (MODEL.md §7, A13) \[-\].
+pub const OMEGA_DT_LIMIT: f64 = 0.25;
+
+/// The result of the eigenvalue search.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EigenResult {
+    /// Highest natural angular frequency omega_max \[rad/s\].
+    pub omega_max_rad_s: f64,
+    /// omega_max dt for `dt_s` \[-\].
+    pub omega_max_dt: f64,
+    /// The time step it refers to \[s\].
+    pub dt_s: f64,
+    /// Lanczos iterations taken.
+    pub iterations: usize,
+    /// Change of the largest Ritz value over the last tenth of the
+    /// iterations, relative \[-\] (a convergence indicator).
+    pub last_change: f64,
+    /// Whether omega_max dt exceeds [`OMEGA_DT_LIMIT`].
+    pub warning: bool,
+}
+
+/// The generalised forces (force, torque per particle) of the beams at
+/// positions `x` \[m\] and unit orientations `q`.
+fn beam_loads(x: &[Vec3], q: &[Quat], beams: &[BeamInit], k: &BeamStiffness, out: &mut [[Vec3; 2]]) {
+    out.iter_mut().for_each(|o| *o = [Vec3::zeros(); 2]);
+    for b in beams {
+        let (i, j) = (b.i as usize, b.j as usize);
+        let r = &b.reference;
+        let frame = BeamFrame { l0: r.l0, b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j };
+        let resp = beam::respond(&x[i], &x[j], &q[i], &q[j], &frame, k);
+        out[j][0] += resp.f_j;
+        out[i][0] -= resp.f_j;
+        out[i][1] += resp.t_i;
+        out[j][1] += resp.t_j;
+    }
+}
+
+fn rotated(q: &Quat, theta: &Vec3) -> Quat {
+    let angle = theta.norm();
+    if angle == 0.0 {
+        return *q;
+    }
+    let axis = theta / angle;
+    let h = 0.5 * angle;
+    Quat::from_parts(h.cos(), axis * h.sin()) * q
+}
+
+/// Matrix-free products with A = M^-1/2 K M^-1/2.
+struct Operator<'a> {
+    particles: &'a [ParticleInit],
+    beams: &'a [BeamInit],
+    stiffness: BeamStiffness,
+    /// 1/sqrt(m), 1/sqrt(I) per particle.
+    scale: Vec<[f64; 2]>,
+    /// Length that sets the finite-difference step \[m\].
+    length: f64,
+    x: Vec<Vec3>,
+    q: Vec<Quat>,
+    plus: Vec<[Vec3; 2]>,
+    minus: Vec<[Vec3; 2]>,
+}
+
+impl Operator<'_> {
+    fn apply(&mut self, w: &[f64], out: &mut [f64]) {
+        let n = self.particles.len();
+        // u = M^-1/2 w, scaled so that its largest translation is 1e-7 of the
+        // length scale and its largest rotation 1e-7 rad.
+        let u = |i: usize, s: usize| -> Vec3 {
+            let o = 6 * i + 3 * s;
+            Vec3::new(w[o], w[o + 1], w[o + 2]) * self.scale[i][s]
+        };
+        let mut big = 0.0f64;
+        for i in 0..n {
+            big = big.max(u(i, 0).norm() / self.length).max(u(i, 1).norm());
+        }
+        if big == 0.0 {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            return;
+        }
+        let h = 1e-7 / big;
+        for (sign, buf) in [(1.0, 0usize), (-1.0, 1)] {
+            for i in 0..n {
+                let p = &self.particles[i];
+                self.x[i] = p.position + u(i, 0) * (sign * h);
+                self.q[i] = rotated(&p.orientation, &(u(i, 1) * (sign * h)));
+            }
+            let target = if buf == 0 { &mut self.plus } else { &mut self.minus };
+            beam_loads(&self.x, &self.q, self.beams, &self.stiffness, target);
+        }
+        for i in 0..n {
+            for s in 0..2 {
+                let ku = -(self.plus[i][s] - self.minus[i][s]) / (2.0 * h);
+                for c in 0..3 {
+                    out[6 * i + 3 * s + c] = ku[c] * self.scale[i][s];
+                }
+            }
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// omega_max of `particles` joined by `beams` with section stiffness
+/// `stiffness`, by at most `iterations` Lanczos steps; omega_max dt for
+/// `dt` \[s\].
+pub fn highest_frequency(
+    particles: &[ParticleInit],
+    beams: &[BeamInit],
+    stiffness: BeamStiffness,
+    dt: f64,
+    iterations: usize,
+) -> Result<EigenResult, CalibrationError> {
+    let n = particles.len();
+    if n < 2 || beams.is_empty() {
+        return Err(CalibrationError::Config("eigenvalues: need at least two particles and one beam".into()));
+    }
+    if particles.iter().any(|p| !(p.mass > 0.0 && p.inertia > 0.0)) {
+        return Err(CalibrationError::Config("eigenvalues: every particle needs a positive mass and inertia".into()));
+    }
+    let length = beams.iter().map(|b| b.reference.l0).sum::<f64>() / beams.len() as f64;
+    let mut op = Operator {
+        particles,
+        beams,
+        stiffness,
+        scale: particles.iter().map(|p| [1.0 / p.mass.sqrt(), 1.0 / p.inertia.sqrt()]).collect(),
+        length,
+        x: vec![Vec3::zeros(); n],
+        q: vec![Quat::identity(); n],
+        plus: vec![[Vec3::zeros(); 2]; n],
+        minus: vec![[Vec3::zeros(); 2]; n],
+    };
+    let dim = 6 * n;
+    let steps = iterations.clamp(1, dim);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(0x5eed_e16e);
+    let mut v: Vec<f64> = (0..dim).map(|_| rng.random::<f64>() - 0.5).collect();
+    let norm = dot(&v, &v).sqrt();
+    v.iter_mut().for_each(|x| *x /= norm);
+    let mut basis: Vec<Vec<f64>> = vec![v];
+    let (mut alpha, mut beta) = (Vec::new(), Vec::new());
+    let mut w = vec![0.0; dim];
+    let mut ritz = Vec::new();
+    for k in 0..steps {
+        op.apply(&basis[k], &mut w);
+        let a = dot(&w, &basis[k]);
+        alpha.push(a);
+        // Full reorthogonalisation (twice is enough): the Ritz values then
+        // need no ghost filtering.
+        for _ in 0..2 {
+            for b in &basis {
+                let c = dot(&w, b);
+                w.iter_mut().zip(b).for_each(|(x, y)| *x -= c * y);
+            }
+        }
+        ritz.push(largest_ritz(&alpha, &beta));
+        let b = dot(&w, &w).sqrt();
+        let scale = alpha.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        if k + 1 == steps || b <= 1e-9 * scale {
+            break;
+        }
+        beta.push(b);
+        basis.push(w.iter().map(|x| x / b).collect());
+    }
+    let lambda = *ritz.last().expect("one iteration at least");
+    if !(lambda.is_finite() && lambda > 0.0) {
+        return Err(CalibrationError::Config(format!("eigenvalues: largest eigenvalue {lambda} is not positive")));
+    }
+    let back = ritz.len() - 1 - ritz.len() / 10;
+    let last_change = (lambda - ritz[back]).abs() / lambda;
+    let omega = lambda.sqrt();
+    Ok(EigenResult {
+        omega_max_rad_s: omega,
+        omega_max_dt: omega * dt,
+        dt_s: dt,
+        iterations: ritz.len(),
+        last_change,
+        warning: omega * dt > OMEGA_DT_LIMIT,
+    })
+}
+
+/// The largest eigenvalue of the tridiagonal matrix with diagonal `alpha`
+/// and off-diagonal `beta` (one shorter, or as long when the last entry is
+/// not yet used).
+fn largest_ritz(alpha: &[f64], beta: &[f64]) -> f64 {
+    let m = alpha.len();
+    let t = DMatrix::from_fn(m, m, |r, c| {
+        if r == c {
+            alpha[r]
+        } else if r + 1 == c || c + 1 == r {
+            beta[r.min(c)]
+        } else {
+            0.0
+        }
+    });
+    SymmetricEigen::new(t).eigenvalues.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+}

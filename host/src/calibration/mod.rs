@@ -1,0 +1,243 @@
+//! `shatter calibrate`: the specimen's macroscopic properties against
+//! \[W08\] Table 1 (MODEL.md §9), measured with the kernel itself.
+//!
+//! * [`uniaxial`]: quasi-static uniaxial tests of a bar between two
+//!   prescribed-velocity boundary layers: Young's modulus and Poisson's
+//!   ratio with breaking off, tensile and compressive strength with breaking
+//!   on (full stress-strain curves, energy balance);
+//! * [`wave`]: the p-wave speed from the arrival of a velocity pulse at
+//!   stations along the bar;
+//! * [`contact_time`]: a specimen dropped on the plate, its contact time
+//!   beside Hertz's;
+//! * [`eigen`]: the highest natural frequency of the beam network (Lanczos)
+//!   and omega_max dt (MODEL.md §7);
+//! * [`plots`]: stress-strain curves and the wave arrival plot (PNG, SVG);
+//! * [`cli`]: the `clap` arguments, the run and its table.
+//!
+//! The open readings of MODEL.md §11 that the measurements compare are the
+//! [`Readings`]; every measurement takes its model from
+//! [`Readings::model`].
+
+pub mod cli;
+pub mod contact_time;
+pub mod eigen;
+pub mod plots;
+pub mod uniaxial;
+pub mod wave;
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+use shatter_kernel::math::Vec3;
+use shatter_kernel::params::{Damping, HertzPrefactor, ShearForm, StrainRule};
+use shatter_kernel::weibull::{self, WeibullParams};
+use shatter_kernel::{KernelError, Model};
+
+use crate::impact::ImpactSpecimen;
+
+/// Why a calibration could not be run. Every message is one line.
+#[derive(Debug)]
+pub enum CalibrationError {
+    /// A setting is out of range or the specimen does not fit the test
+    /// (the message says which).
+    Config(String),
+    /// The kernel refused a step or a set.
+    Kernel(KernelError),
+    /// The specimen could not be made or read.
+    Specimen(String),
+    /// Writing an output failed.
+    Io(String),
+}
+
+impl fmt::Display for CalibrationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Config(m) | Self::Io(m) => f.write_str(m),
+            Self::Kernel(e) => write!(f, "simulation failed: {e}"),
+            Self::Specimen(m) => write!(f, "specimen: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for CalibrationError {}
+
+impl From<KernelError> for CalibrationError {
+    fn from(e: KernelError) -> Self {
+        Self::Kernel(e)
+    }
+}
+
+/// Reports progress of a measurement: `(done, total)` steps.
+pub type Tick<'a> = &'a dyn Fn(u64, u64);
+
+/// A [`Tick`] that reports nothing.
+pub fn no_tick(_: u64, _: u64) {}
+
+/// The readings of the open points of MODEL.md §11 that change a measured
+/// property; everything else is the kernel's default.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Readings {
+    /// A1: shear force of a bent beam.
+    pub shear: ShearReading,
+    /// A4: Weibull shape k of the thresholds \[-\].
+    pub weibull_shape: f64,
+    /// A5: the strain term of the breaking rule.
+    pub breaking: BreakingReading,
+    /// A6: the reading of gamma_n, gamma_t.
+    pub damping: DampingReading,
+    /// A8: the Hertz prefactor between particles.
+    pub prefactor: PrefactorReading,
+}
+
+impl Default for Readings {
+    /// The kernel's (and MODEL.md's recommended) defaults.
+    fn default() -> Self {
+        Self {
+            shear: ShearReading::EulerBernoulli,
+            weibull_shape: WeibullParams::default().shape,
+            breaking: BreakingReading::TensionOnly,
+            damping: DampingReading::Rate,
+            prefactor: PrefactorReading::Standard,
+        }
+    }
+}
+
+/// A1 (mirrors [`ShearForm`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShearReading {
+    /// Euler-Bernoulli shear from moment balance, 6EI/L^2.
+    EulerBernoulli,
+    /// Half of it, as Eq. 3 prints it (3EI/L^2).
+    Halved,
+}
+
+/// A5 (mirrors [`StrainRule`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum BreakingReading {
+    /// Only tension breaks: eps_+ = max(eps, 0).
+    TensionOnly,
+    /// The literal squared rule: compression breaks as well.
+    Squared,
+}
+
+/// A6 (mirrors [`Damping`] (a) and (b) with Table 1's numbers).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum DampingReading {
+    /// Rates per unit reduced mass, gamma_n = 0.25 1/s, gamma_t = 0.05 1/s.
+    Rate,
+    /// Damping ratios zeta_n = 0.25, zeta_t = 0.05.
+    Ratio,
+}
+
+/// A8 (mirrors [`HertzPrefactor`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PrefactorReading {
+    /// Standard Hertz combination of the two moduli.
+    Standard,
+    /// Eq. 1 as printed (twice the standard value between equal spheres).
+    Literal,
+}
+
+impl Readings {
+    /// The kernel model of a calibration test on `specimen`: its materials
+    /// (as [`ImpactSpecimen::model`]), these readings, no plate, breaking
+    /// as `breaking`, time step `dt` \[s\].
+    pub fn model(&self, specimen: &ImpactSpecimen, dt: f64, breaking: bool) -> Model {
+        let mut m = specimen.model(dt);
+        m.plate = None;
+        m.breaking.enabled = breaking;
+        m.beam.shear = match self.shear {
+            ShearReading::EulerBernoulli => ShearForm::EulerBernoulli,
+            ShearReading::Halved => ShearForm::HalvedAsPrinted,
+        };
+        m.breaking.strain_rule = match self.breaking {
+            BreakingReading::TensionOnly => StrainRule::TensionOnly,
+            BreakingReading::Squared => StrainRule::Squared,
+        };
+        m.contact.damping = match self.damping {
+            DampingReading::Rate => Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 },
+            DampingReading::Ratio => Damping::Ratio { zeta_n: 0.25, zeta_t: 0.05 },
+        };
+        m.contact.prefactor = match self.prefactor {
+            PrefactorReading::Standard => HertzPrefactor::Standard,
+            PrefactorReading::Literal => HertzPrefactor::Literal,
+        };
+        m
+    }
+
+    /// Draws every beam's thresholds again with this reading's Weibull
+    /// shape (scales of MODEL.md §1) under `seed`, by the rule of
+    /// generation (beam k gets `thresholds_for(seed, k, ..)`).
+    pub fn redraw_thresholds(&self, specimen: &mut ImpactSpecimen, seed: u64) {
+        let p = WeibullParams { shape: self.weibull_shape, ..WeibullParams::default() };
+        for (k, b) in specimen.beams.iter_mut().enumerate() {
+            (b.eps_th, b.theta_th) = weibull::thresholds_for(seed, k as u64, &p);
+        }
+        specimen.seed = seed;
+    }
+
+    /// A short tag for file names and tables, e.g. `eb-k0.3-tension-rate-standard`.
+    pub fn tag(&self) -> String {
+        let shear = match self.shear {
+            ShearReading::EulerBernoulli => "eb",
+            ShearReading::Halved => "halved",
+        };
+        let breaking = match self.breaking {
+            BreakingReading::TensionOnly => "tension",
+            BreakingReading::Squared => "squared",
+        };
+        let damping = match self.damping {
+            DampingReading::Rate => "rate",
+            DampingReading::Ratio => "ratio",
+        };
+        let prefactor = match self.prefactor {
+            PrefactorReading::Standard => "standard",
+            PrefactorReading::Literal => "literal",
+        };
+        format!("{shear}-k{}-{breaking}-{damping}-{prefactor}", self.weibull_shape)
+    }
+}
+
+/// The axis-aligned bounding box of the particles, radii included \[m\].
+pub fn bounding_box(specimen: &ImpactSpecimen) -> (Vec3, Vec3) {
+    let mut lo = Vec3::repeat(f64::INFINITY);
+    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+    for p in &specimen.particles {
+        lo = lo.inf(&(p.position - Vec3::repeat(p.radius)));
+        hi = hi.sup(&(p.position + Vec3::repeat(p.radius)));
+    }
+    (lo, hi)
+}
+
+/// The largest particle diameter D_max \[m\].
+pub fn largest_diameter(specimen: &ImpactSpecimen) -> f64 {
+    2.0 * specimen.particles.iter().map(|p| p.radius).fold(0.0, f64::max)
+}
+
+/// Density: total particle mass over the shape's volume \[kg/m^3\].
+pub fn density(specimen: &ImpactSpecimen) -> f64 {
+    specimen.mass_kg() / specimen.volume_m3
+}
+
+/// Least-squares slope and intercept of `y` against `x`; `None` with fewer
+/// than two distinct `x`.
+pub fn linear_fit(points: impl IntoIterator<Item = (f64, f64)>) -> Option<(f64, f64)> {
+    let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (x, y) in points {
+        n += 1.0;
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        sxy += x * y;
+    }
+    let det = n * sxx - sx * sx;
+    if n < 2.0 || det.abs() <= f64::EPSILON * (n * sxx).abs() {
+        return None;
+    }
+    let slope = (n * sxy - sx * sy) / det;
+    Some((slope, (sy - slope * sx) / n))
+}

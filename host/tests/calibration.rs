@@ -1,0 +1,189 @@
+//! The calibration machinery on cases with known answers: a simple-cubic
+//! bar's E and nu, a chain's wave speed, a single sphere's Hertz contact
+//! time, a beam pair's highest eigenfrequency; and `shatter calibrate`'s
+//! refusals of bad input.
+
+use std::process::{Command, Output};
+
+use shatter_host::calibration::contact_time::{self, DropConfig};
+use shatter_host::calibration::eigen;
+use shatter_host::calibration::uniaxial::{self, Loading, UniaxialConfig};
+use shatter_host::calibration::wave::{self, WaveConfig};
+use shatter_host::calibration::{Readings, no_tick};
+use shatter_host::impact::ImpactSpecimen;
+use shatter_host::specimen::Material;
+use shatter_kernel::Serial;
+use shatter_kernel::beam::BeamStiffness;
+use shatter_kernel::math::{Quat, Vec3};
+use shatter_kernel::params::{BeamParams, PlateParams};
+use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
+
+/// Spacing of the lattices = particle diameter = beam diameter \[m\].
+const A: f64 = 5e-4;
+
+/// Particles of radius `radius` \[m\] on the sites `sites` (units of A),
+/// neighbours joined by unbreakable beams.
+fn lattice_of(sites: &[[i32; 3]], radius: f64) -> ImpactSpecimen {
+    let material = Material::default();
+    let particles: Vec<ParticleInit> = sites
+        .iter()
+        .map(|s| ParticleInit::sphere(Vec3::new(s[0] as f64, s[1] as f64, s[2] as f64) * A, radius, material.density))
+        .collect();
+    let mut beams = Vec::new();
+    for i in 0..sites.len() {
+        for j in i + 1..sites.len() {
+            let d: i32 = (0..3).map(|k| (sites[i][k] - sites[j][k]).abs()).sum();
+            if d == 1 {
+                let (p, q) = (&particles[i], &particles[j]);
+                let reference = BeamReference::from_state(
+                    p.position,
+                    q.position,
+                    Quat::identity(),
+                    Quat::identity(),
+                    p.radius,
+                    q.radius,
+                );
+                beams.push(BeamInit { i: i as u32, j: j as u32, reference, eps_th: 1e9, theta_th: 1e9 });
+            }
+        }
+    }
+    let volume_m3 = sites.len() as f64 * A * A * A;
+    ImpactSpecimen { particles, beams, material, volume_m3, seed: 1 }
+}
+
+/// Touching particles (D = A) on the sites `sites`.
+fn lattice(sites: &[[i32; 3]]) -> ImpactSpecimen {
+    lattice_of(sites, 0.5 * A)
+}
+
+fn axial_stiffness() -> f64 {
+    let b = BeamParams::default();
+    b.youngs_modulus * b.area() / A
+}
+
+#[test]
+fn simple_cubic_bar_has_the_analytic_modulus_and_no_lateral_contraction() {
+    // 12 x 4 x 4 sites. Under a uniform axial strain only the x-chains
+    // deform (the lateral beams' ends move together), so the exact
+    // quasi-static response is sigma = (k/A) eps over the cross-section
+    // (4 A)^2 with 16 chains: E = k/A, nu = 0.
+    let mut sites = Vec::new();
+    for x in 0..12 {
+        for y in 0..4 {
+            for z in 0..4 {
+                sites.push([x, y, z]);
+            }
+        }
+    }
+    let bar = lattice(&sites);
+    let r = uniaxial::run(&bar, &Readings::default(), &UniaxialConfig::elastic(Loading::Tension), &Serial, &no_tick)
+        .expect("the test runs");
+    let expected = axial_stiffness() / A;
+    let e = r.youngs_modulus_pa.expect("a modulus");
+    assert!((e / expected - 1.0).abs() < 0.01, "E = {e:e} Pa, analytic {expected:e} Pa");
+    let nu = r.poisson_ratio.expect("a Poisson ratio");
+    assert!(nu.abs() < 1e-3, "nu = {nu}");
+    assert_eq!(r.layer_particles, [16, 16]);
+    assert!((r.area_m2 / (16.0 * A * A) - 1.0).abs() < 1e-12);
+    assert!((r.gauge_length_m / (11.0 * A) - 1.0).abs() < 1e-12);
+    assert_eq!(r.broken_beams, 0);
+    // Compression gives the same modulus with the sign of the strain.
+    let c =
+        uniaxial::run(&bar, &Readings::default(), &UniaxialConfig::elastic(Loading::Compression), &Serial, &no_tick)
+            .expect("the test runs");
+    let ec = c.youngs_modulus_pa.expect("a modulus");
+    assert!((ec / expected - 1.0).abs() < 0.01, "E = {ec:e} Pa in compression");
+    assert!(c.curve.last().expect("points").stress_pa < 0.0);
+}
+
+#[test]
+fn chain_wave_speed_is_the_analytic_one() {
+    // A long-wavelength pulse on a chain of masses m and springs k, spacing
+    // a, travels at c = a sqrt(k/m). The particles do not touch, so that
+    // no Hertz contact stiffens the compressive pulse.
+    let sites: Vec<[i32; 3]> = (0..160).map(|x| [x, 0, 0]).collect();
+    let chain = lattice_of(&sites, 0.45 * A);
+    let m = chain.particles[0].mass;
+    let expected = A * (axial_stiffness() / m).sqrt();
+    let cfg = WaveConfig { pulse_s: 10e-6, ..WaveConfig::default() };
+    let r = wave::run(&chain, &Readings::default(), &cfg, &Serial, &no_tick).expect("the test runs");
+    let c = r.speed_m_s.expect("a speed");
+    assert!((c / expected - 1.0).abs() < 0.01, "c = {c} m/s, analytic {expected} m/s");
+    assert!(r.stations.iter().all(|s| s.arrival_s.is_some()));
+}
+
+#[test]
+fn single_sphere_on_the_plate_matches_hertz() {
+    let sphere = lattice(&[[0, 0, 0]]);
+    let readings = Readings::default();
+    let model = readings.model(&sphere, 1e-9, false);
+    let e_star = model.plate_modulus(&PlateParams::default());
+    let p = &sphere.particles[0];
+    for speed in [1.0, 10.0, 115.0] {
+        let cfg = DropConfig { speed_m_s: speed, gap_m: 1e-9, breaking: false, dt_s: 1e-9, max_time_s: 50e-6 };
+        let r = contact_time::run(&sphere, &readings, &cfg, &Serial, &no_tick).expect("the drop runs");
+        let expected = contact_time::hertz_contact_time(p.mass, p.radius, speed, e_star);
+        let t = r.contact_time_s.expect("it bounced");
+        assert!((t / expected - 1.0).abs() < 2e-3, "{speed} m/s: t_c = {t:e} s, Hertz {expected:e} s");
+    }
+    // The plate modulus of the reference formula is the kernel's.
+    let (c, w) = (model.contact, PlateParams::default());
+    assert!(
+        (contact_time::sphere_plate_modulus(c.youngs_modulus, c.poisson_ratio) / model.plate_modulus(&w) - 1.0).abs()
+            < 1e-12
+    );
+}
+
+#[test]
+fn beam_pair_highest_frequency_is_the_coupled_bending_mode() {
+    // MODEL.md §3.3 test 7: a free pair (D = l0 = 0.5 mm) has its highest
+    // mode, coupled bending and rotation, at 7.94e6 rad/s; its axial mode
+    // is sqrt(2 EA/(l0 m)) = 4.90e6 rad/s.
+    let pair = lattice(&[[0, 0, 0], [1, 0, 0]]);
+    let k = BeamStiffness::from_params(&BeamParams::default());
+    let r = eigen::highest_frequency(&pair.particles, &pair.beams, k, 1e-8, 50).expect("it converges");
+    assert!((r.omega_max_rad_s / 7.94e6 - 1.0).abs() < 2e-3, "omega_max = {:e} rad/s", r.omega_max_rad_s);
+    assert!((r.omega_max_dt - r.omega_max_rad_s * 1e-8).abs() < 1e-15);
+    assert!(!r.warning);
+    let axial = (2.0 * k.ea / (A * pair.particles[0].mass)).sqrt();
+    assert!(r.omega_max_rad_s > axial);
+    let slow = eigen::highest_frequency(&pair.particles, &pair.beams, k, 4e-8, 50).expect("it converges");
+    assert!(slow.warning, "omega_max dt = {}", slow.omega_max_dt);
+}
+
+#[test]
+fn chain_highest_frequency_is_above_the_axial_cutoff() {
+    // The axial band of a chain ends at 2 sqrt(k/m); bending modes with
+    // rotations lie above it, the pair's 7.94e6 rad/s bounds them from
+    // below (more neighbours stiffen the top mode).
+    let sites: Vec<[i32; 3]> = (0..20).map(|x| [x, 0, 0]).collect();
+    let chain = lattice(&sites);
+    let k = BeamStiffness::from_params(&BeamParams::default());
+    let r = eigen::highest_frequency(&chain.particles, &chain.beams, k, 1e-8, 120).expect("it converges");
+    let cutoff = 2.0 * (k.ea / A / chain.particles[0].mass).sqrt();
+    assert!(r.omega_max_rad_s > cutoff && r.omega_max_rad_s > 7.94e6, "{:e}", r.omega_max_rad_s);
+    assert!(r.last_change < 1e-6, "not converged: {}", r.last_change);
+}
+
+fn shatter(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_shatter")).args(args).env("CI", "1").output().expect("the binary runs")
+}
+
+#[test]
+fn bad_calibrate_input_is_refused_in_one_line() {
+    for (args, code, needle) in [
+        (&["calibrate", "--only", "speed"][..], 2, "invalid value 'speed'"),
+        (&["calibrate", "--particle-diameter", "1"][..], 2, "has no unit"),
+        (&["calibrate", "--weibull-shape", "0", "--only", "density"][..], 1, "--weibull-shape must be positive"),
+        (&["calibrate", "--specimen", "/nonexistent/bar.shs", "--only", "density"][..], 1, "specimen"),
+        (&["calibrate", "--damping", "strong"][..], 2, "invalid value 'strong'"),
+    ] {
+        let out = shatter(args);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {stderr:?}");
+        let lines: Vec<&str> = stderr.lines().collect();
+        assert_eq!(lines.len(), 1, "{args:?}: {stderr:?}");
+        assert!(lines[0].starts_with("error: ") && lines[0].contains(needle), "{args:?}: {stderr:?}");
+        assert!(!stderr.contains("panicked"));
+    }
+}
