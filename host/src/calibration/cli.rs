@@ -124,6 +124,18 @@ pub struct CalibrateArgs {
 }
 
 impl CalibrateArgs {
+    /// The arguments of a plain `shatter calibrate` (clap's defaults), with
+    /// `extra` flags as on the command line.
+    pub fn parse_from(extra: &[&str]) -> Result<Self, String> {
+        #[derive(clap::Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            args: CalibrateArgs,
+        }
+        let argv = std::iter::once("calibrate").chain(extra.iter().copied());
+        <Wrapper as clap::Parser>::try_parse_from(argv).map(|w| w.args).map_err(|e| e.to_string())
+    }
+
     /// The readings these flags ask for.
     pub fn readings(&self) -> Readings {
         Readings {
