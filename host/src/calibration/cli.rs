@@ -475,7 +475,14 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             let name = if breaking { "drop" } else { "drop (elastic)" };
             let (r, _) = timed(visible, name, |t| contact_time::run(s, &readings, &cfg, &exec, t))?;
             if breaking {
-                cal.contact_time_s = r.contact_time_s;
+                cal.contact_time_s = r.contact_time_s.or_else(|| {
+                    warnings.push(format!(
+                        "with breaking on, fragments still touched the plate after {:.0} us: the contact time given is \
+                         the force duration (first contact to the plate force's first fall below 1 % of its peak)",
+                        r.force_n.len() as f64 * args.dt * 1e6
+                    ));
+                    r.force_duration_s
+                });
             } else {
                 cal.contact_time_elastic_s = r.contact_time_s;
             }

@@ -7,8 +7,12 @@
 //! specimen has left the plate. The contact time is measured exactly as the
 //! impact driver measures it ([`Termination`]): from the end of the first
 //! step with a plate contact to the end of the first step without one
-//! after it. The duration of the plate force above 1 % of its peak is
-//! recorded beside it (fragments resting on the plate do not prolong it).
+//! after it. A second measure is recorded beside it, because with breaking
+//! on fragments can stay on the plate for long after the specimen has
+//! rebounded: the force duration, from the first contact to the first step
+//! after the force peak at which the plate force is below 1 % of its peak.
+//! A run stops when the specimen has left the plate, or when the force has
+//! stayed below that level for [`QUIET_S`].
 
 use serde::Serialize;
 use shatter_kernel::Executor;
@@ -19,6 +23,10 @@ use super::{CalibrationError, Readings, Tick};
 use crate::impact::ImpactSpecimen;
 use crate::impact::termination::Termination;
 use crate::simulation::Simulation;
+
+/// How long the plate force must stay below 1 % of its peak before a drop
+/// whose fragments still touch the plate stops \[s\].
+pub const QUIET_S: f64 = 20e-6;
 
 /// Settings of a drop.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,7 +60,8 @@ pub struct DropResult {
     /// Contact time by the impact driver's rule \[s\] (`None`: still touching
     /// at the end).
     pub contact_time_s: Option<f64>,
-    /// Duration of the plate force above 1 % of its peak \[s\].
+    /// Force duration: first contact to the first fall of the plate force
+    /// below 1 % of its peak after the peak \[s\].
     pub force_duration_s: Option<f64>,
     /// Peak plate force \[N\].
     pub peak_force_n: f64,
@@ -107,14 +116,15 @@ pub fn run<E: Executor>(
         if step % 100 == 0 {
             tick(step, total);
         }
-        if term.contact_end_s.is_some() {
+        let quiet = force_end(&force).is_some_and(|e| (force.len() - e) as f64 * cfg.dt_s >= QUIET_S);
+        if term.contact_end_s.is_some() || quiet {
             break;
         }
     }
     let peak = force.iter().cloned().fold(0.0, f64::max);
-    let above: Vec<usize> = (0..force.len()).filter(|&k| force[k] > 0.01 * peak).collect();
-    let force_duration_s = match (above.first(), above.last()) {
-        (Some(&a), Some(&b)) if peak > 0.0 && b + 1 < force.len() => Some((b + 1 - a) as f64 * cfg.dt_s),
+    let first = force.iter().position(|&f| f > 0.0);
+    let force_duration_s = match (first, force_end(&force)) {
+        (Some(a), Some(b)) => Some((b - a) as f64 * cfg.dt_s),
         _ => None,
     };
     Ok(DropResult {
@@ -126,6 +136,16 @@ pub fn run<E: Executor>(
         broken_beams: term.broken,
         force_n: force,
     })
+}
+
+/// The first index after the peak of `force` at which it is below 1 % of
+/// the peak.
+fn force_end(force: &[f64]) -> Option<usize> {
+    let (k_peak, peak) = force.iter().enumerate().fold((0, 0.0), |m, (k, &f)| if f > m.1 { (k, f) } else { m });
+    if peak <= 0.0 {
+        return None;
+    }
+    force[k_peak..].iter().position(|&f| f < 0.01 * peak).map(|k| k + k_peak)
 }
 
 /// Hertz's duration of an elastic sphere-on-plate impact \[s\] (MODEL.md
