@@ -19,7 +19,7 @@ use super::{
 use crate::impact::ImpactSpecimen;
 use crate::impact::cli::generate_cached;
 use crate::parallel::Rayon;
-use crate::specimen::{Material, Shape, Specimen, SpecimenParams};
+use crate::specimen::{Material, Shape, Specimen, SpecimenParams, shape_name, trim};
 use crate::units;
 
 /// \[W08\] Table 1 and the checks of MODEL.md §1, §9.
@@ -68,6 +68,12 @@ pub struct CalibrateArgs {
     /// 16 mm sphere at `--particle-diameter` (generated and cached).
     #[arg(long, value_name = "FILE")]
     pub sphere: Option<PathBuf>,
+    /// Cut a bar of this size, e.g. `12x6x6mm`, about the centre of the
+    /// `--specimen` before testing it (e.g. from the paper's 16 mm sphere, to
+    /// test at the paper's particle size without generating a larger
+    /// cluster).
+    #[arg(long, value_name = "SIZE", value_parser = units::size3, requires = "specimen")]
+    pub cut: Option<[f64; 3]>,
     /// Seed of generated specimens and of the thresholds (redrawn with the
     /// `--weibull-shape`).
     #[arg(long, default_value_t = 1)]
@@ -192,7 +198,8 @@ pub fn sphere_params(d: f64, seed: u64) -> SpecimenParams {
 fn scaled(d: f64, seed: u64, sites_per_half_mm: f64, shape: Shape) -> SpecimenParams {
     let paper = SpecimenParams::paper();
     let n = (sites_per_half_mm * paper.d_max / d).ceil().max(4.0) as u32;
-    let material = Material { beam_diameter: paper.material.beam_diameter * d / paper.d_max, ..paper.material };
+    // (d / d_max first, so that d = d_max gives the paper's bits and its cached specimen.)
+    let material = Material { beam_diameter: paper.material.beam_diameter * (d / paper.d_max), ..paper.material };
     SpecimenParams { seed, lattice: [n; 3], d_max: d, spacing: 1.2 * d, material, shape, ..paper }
 }
 
@@ -201,12 +208,24 @@ fn specimen_from(
     params: SpecimenParams,
     readings: &Readings,
     seed: u64,
+    cut: Option<[f64; 3]>,
 ) -> Result<ImpactSpecimen, CalibrationError> {
     let s = match file {
         Some(p) => Specimen::load(p).map_err(|e| CalibrationError::Specimen(e.to_string()))?,
         None => generate_cached(&params).map_err(|e| CalibrationError::Specimen(e.to_string()))?,
     };
     let mut imp = ImpactSpecimen::from_specimen(&s);
+    if let Some(size) = cut {
+        let shape = Shape::Bar { size };
+        (imp.particles, imp.beams) = trim::trim(&imp.particles, &imp.beams, &shape);
+        imp.volume_m3 = shape.volume();
+        if imp.particles.is_empty() || imp.beams.is_empty() {
+            return Err(CalibrationError::Config(format!(
+                "--cut {}: the bar holds no particles or beams",
+                shape_name(&shape)
+            )));
+        }
+    }
     readings.redraw_thresholds(&mut imp, seed);
     Ok(imp)
 }
@@ -344,6 +363,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             bar_params(args.particle_diameter, args.seed),
             &readings,
             args.seed,
+            args.cut,
         )?)
     } else {
         None
@@ -354,6 +374,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             sphere_params(args.particle_diameter, args.seed),
             &readings,
             args.seed,
+            None,
         )?)
     } else {
         None

@@ -30,7 +30,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::{Damping, HertzPrefactor, ShearForm, StrainRule};
-use shatter_kernel::weibull::{self, WeibullParams};
+use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{KernelError, Model};
 
 use crate::impact::ImpactSpecimen;
@@ -174,9 +174,7 @@ impl Readings {
     /// generation (beam k gets `thresholds_for(seed, k, ..)`).
     pub fn redraw_thresholds(&self, specimen: &mut ImpactSpecimen, seed: u64) {
         let p = WeibullParams { shape: self.weibull_shape, ..WeibullParams::default() };
-        for (k, b) in specimen.beams.iter_mut().enumerate() {
-            (b.eps_th, b.theta_th) = weibull::thresholds_for(seed, k as u64, &p);
-        }
+        crate::specimen::trim::draw_thresholds(&mut specimen.beams, seed, &p);
         specimen.seed = seed;
     }
 
