@@ -18,8 +18,16 @@ use std::time::Instant;
 use shatter_host::parallel::Rayon;
 use shatter_host::simulation::Simulation;
 use shatter_kernel::math::Vec3;
+use shatter_kernel::params::StrainRule;
 use shatter_kernel::sets::{BeamInit, ParticleInit};
 use shatter_kernel::weibull::WeibullParams;
+
+/// The thresholds and breaking rule of the figures in BENCHMARKS.md (k = 0.3,
+/// tension only: the defaults before the calibration), kept so that the
+/// figures stay comparable.
+fn bench_thresholds() -> WeibullParams {
+    WeibullParams { shape: 0.3, ..WeibullParams::default() }
+}
 use shatter_kernel::{Executor, Model, Serial, StepReport};
 use shatter_suite::{L0, fcc_block};
 
@@ -45,7 +53,7 @@ fn specimen() -> (Vec<ParticleInit>, Vec<BeamInit>) {
     // Nearest-neighbour distance 1.03 D: no initial overlaps; the cutoff
     // 1.2 D keeps the 12 nearest neighbours and drops the next shell (a).
     let a = std::f64::consts::SQRT_2 * L0 * 1.03;
-    let (mut ps, bs) = fcc_block([CELLS; 3], a, JITTER, 1.2 * L0, Some(&WeibullParams::default()), SEED, GAP);
+    let (mut ps, bs) = fcc_block([CELLS; 3], a, JITTER, 1.2 * L0, Some(&bench_thresholds()), SEED, GAP);
     for p in &mut ps {
         p.velocity = Vec3::new(0.0, 0.0, -SPEED);
     }
@@ -63,7 +71,9 @@ fn step<E: Executor>(sim: &mut Simulation, exec: &E) -> StepReport {
 /// `warmup` steps, or (for `None`) until the plate is touched and then
 /// [`EXTRA_WARMUP`] more. Returns it with the number of warm-up steps.
 fn prepared<E: Executor>(ps: &[ParticleInit], bs: &[BeamInit], exec: &E, warmup: Option<u64>) -> (Simulation, u64) {
-    let mut sim = Simulation::new(Model::default(), ps, bs).expect("valid specimen");
+    let mut model = Model::default();
+    model.breaking.strain_rule = StrainRule::TensionOnly;
+    let mut sim = Simulation::new(model, ps, bs).expect("valid specimen");
     sim.stepper.prime(&sim.model, &mut sim.state, exec).expect("priming");
     let steps = match warmup {
         Some(n) => {

@@ -140,7 +140,9 @@ fn impact_steps_with_contacts_and_breaking_allocate_nothing() {
     // 2 x 2 x 2 fcc cells (32 particles) whose lowest point touches the plate
     // at z = 0, nearest neighbours 2 R apart and bonded, Weibull thresholds.
     let a = 2.0 * std::f64::consts::SQRT_2 * RADIUS;
-    let weibull = WeibullParams::default();
+    // The printed k = 0.3 (not the calibrated default k = 3): its weak beams
+    // break within the first steps, which is what this test needs.
+    let weibull = WeibullParams { shape: 0.3, ..WeibullParams::default() };
     let (mut ps, bs) = fcc_block([2, 2, 2], a, 0.02 * RADIUS, 2.2 * RADIUS, Some(&weibull), 7, 0.0);
     for p in &mut ps {
         p.velocity.z = -SPEED;

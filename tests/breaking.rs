@@ -11,7 +11,7 @@ use shatter_suite::{L0, RADIUS, beam, elastic_model, sphere};
 
 #[test]
 fn rule_combines_strain_squared_and_angle_linearly() {
-    let p = BreakingParams::default();
+    let p = BreakingParams { strain_rule: StrainRule::TensionOnly, ..BreakingParams::default() };
     let (e, t) = (0.01, 0.05);
     assert_eq!(breaking::check(0.0099, 0.0, 0.0, 0.0, e, t, &p), None);
     assert_eq!(breaking::check(0.0101, 0.0, 0.0, 0.0, e, t, &p), Some(BreakMode::Stretch));
@@ -23,9 +23,10 @@ fn rule_combines_strain_squared_and_angle_linearly() {
     assert_eq!(breaking::check(0.0, 0.0, 0.0, 0.2, e, t, &p), None);
     let twist = BreakingParams { angle_rule: AngleRule::BendingAndTwist, ..p };
     assert_eq!(breaking::check(0.0, 0.0, 0.0, 0.2, e, t, &twist), Some(BreakMode::Bend));
-    // Compression breaks only under the literal squared rule (A5).
+    // Compression breaks only under the literal squared rule (A5, the default).
     assert_eq!(breaking::check(-0.02, 0.0, 0.0, 0.0, e, t, &p), None);
-    let squared = BreakingParams { strain_rule: StrainRule::Squared, ..p };
+    let squared = BreakingParams::default();
+    assert_eq!(squared.strain_rule, StrainRule::Squared);
     assert_eq!(breaking::check(-0.02, 0.0, 0.0, 0.0, e, t, &squared), Some(BreakMode::Stretch));
 }
 

@@ -1,5 +1,7 @@
 //! The model's parameters (Table 1 of \[W08\], SI units) and the switches for
-//! every open reading of MODEL.md §11. Defaults follow the recommendations.
+//! every open reading of MODEL.md §11. Defaults follow the recommendations,
+//! except A5 (and A4, in `weibull`), which the calibration against Table 1
+//! settled (`docs/calibration.md`).
 
 use crate::KernelError;
 use crate::math::Vec3;
@@ -61,9 +63,12 @@ impl BeamParams {
 /// How the strain enters the breaking rule, Eq. 5 (A5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StrainRule {
-    /// Only tension breaks: eps_+ = max(eps, 0) (default).
+    /// Only tension breaks: eps_+ = max(eps, 0) (MODEL.md's recommendation;
+    /// with it the bar's compressive strength is 2.6 times Table 1's).
     TensionOnly,
-    /// The literal squared rule: compression breaks as well.
+    /// The literal squared rule: compression breaks as well (default: with
+    /// k = 3 it gives the bar Table 1's strength in compression,
+    /// `docs/calibration.md`).
     Squared,
 }
 
@@ -89,7 +94,7 @@ pub struct BreakingParams {
 
 impl Default for BreakingParams {
     fn default() -> Self {
-        Self { enabled: true, strain_rule: StrainRule::TensionOnly, angle_rule: AngleRule::EndBending }
+        Self { enabled: true, strain_rule: StrainRule::Squared, angle_rule: AngleRule::EndBending }
     }
 }
 

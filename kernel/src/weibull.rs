@@ -15,13 +15,14 @@ pub struct WeibullParams {
     pub eps_0: f64,
     /// Bending-angle scale theta_0 \[rad\].
     pub theta_0: f64,
-    /// Shape k \[-\] (A4: 0.3 as printed).
+    /// Shape k \[-\] (A4: default 3, the reading that reproduces the paper's
+    /// strength, `docs/calibration.md`; 0.3 as printed).
     pub shape: f64,
 }
 
 impl Default for WeibullParams {
     fn default() -> Self {
-        Self { eps_0: 0.02, theta_0: 3.0f64.to_radians(), shape: 0.3 }
+        Self { eps_0: 0.02, theta_0: 3.0f64.to_radians(), shape: 3.0 }
     }
 }
 

@@ -101,13 +101,13 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "TIME", value_parser = units::positive_time, default_value = "10ns")]
     pub dt: f64,
     /// A4: Weibull shape k of the thresholds.
-    #[arg(long, value_name = "K", default_value_t = 0.3)]
+    #[arg(long, value_name = "K", default_value_t = Readings::default().weibull_shape)]
     pub weibull_shape: f64,
     /// A1: shear force of a bent beam.
     #[arg(long, value_enum, default_value_t = ShearReading::EulerBernoulli)]
     pub shear_form: ShearReading,
     /// A5: strain term of the breaking rule.
-    #[arg(long, value_enum, default_value_t = BreakingReading::TensionOnly)]
+    #[arg(long, value_enum, default_value_t = Readings::default().breaking)]
     pub breaking_rule: BreakingReading,
     /// A6: reading of gamma_n, gamma_t.
     #[arg(long, value_enum, default_value_t = DampingReading::Rate)]

@@ -29,7 +29,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::math::Vec3;
-use shatter_kernel::params::{Damping, HertzPrefactor, ShearForm, StrainRule};
+use shatter_kernel::params::{BreakingParams, Damping, HertzPrefactor, ShearForm, StrainRule};
 use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{KernelError, Model};
 
@@ -95,7 +95,10 @@ impl Default for Readings {
         Self {
             shear: ShearReading::EulerBernoulli,
             weibull_shape: WeibullParams::default().shape,
-            breaking: BreakingReading::TensionOnly,
+            breaking: match BreakingParams::default().strain_rule {
+                StrainRule::TensionOnly => BreakingReading::TensionOnly,
+                StrainRule::Squared => BreakingReading::Squared,
+            },
             damping: DampingReading::Rate,
             prefactor: PrefactorReading::Standard,
         }
