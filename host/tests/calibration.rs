@@ -187,3 +187,57 @@ fn bad_calibrate_input_is_refused_in_one_line() {
         assert!(!stderr.contains("panicked"));
     }
 }
+
+#[test]
+fn calibrate_on_a_tiny_bar_prints_json_and_writes_its_files() {
+    let dir = std::env::temp_dir().join(format!("shatter-cli-calibrate-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let shs = dir.join("bar.shs");
+    #[rustfmt::skip]
+    let made = shatter(&[
+        "specimen", "--lattice", "8", "--shape", "bar", "--size", "3x2x2mm", "--randomise-time", "0.1ms",
+        "--max-compaction-time", "0.4ms", "--stiffening-steps", "200", "--seed", "5", "--threads", "1",
+        "--quiet", "--out", shs.to_str().unwrap(),
+    ]);
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let out_dir = dir.join("out");
+    let (bar, out) = (shs.to_str().unwrap(), out_dir.to_str().unwrap());
+    #[rustfmt::skip]
+    let run = shatter(&[
+        "calibrate", "--specimen", bar, "--sphere", bar, "--threads", "1", "--json", "--out", out,
+        "--max-strain", "0.02", "--impact-speed", "20m/s",
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "stderr: {stderr}");
+    let stdout = String::from_utf8(run.stdout).unwrap();
+    assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    for key in [
+        "youngs_modulus_pa",
+        "poisson_ratio",
+        "tensile_strength_pa",
+        "compressive_strength_pa",
+        "density_kg_m3",
+        "p_wave_speed_m_s",
+        "contact_time_s",
+        "omega_max_dt",
+    ] {
+        assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key}: {}", v[key]);
+    }
+    assert!(v["youngs_modulus_pa"].as_f64().unwrap() > 1e8);
+    for file in [
+        "calibration.json",
+        "stress_strain_elastic.csv",
+        "stress_strain_tension.csv",
+        "stress_strain_compression.csv",
+        "wave.csv",
+        "stress_strain.png",
+        "stress_strain.svg",
+        "wave_arrivals.png",
+        "wave_arrivals.svg",
+    ] {
+        assert!(out_dir.join(file).is_file(), "{file} missing");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
