@@ -36,9 +36,11 @@ impl Preset {
     }
 }
 
-/// Impact speed when none is given \[m/s\]: the paper's central velocity,
-/// at which the default 8 mm sphere fragments (largest fragment about 0.1
-/// of the mass).
+/// Impact speed when none is given \[m/s\]: the paper's central velocity.
+/// Under the calibrated defaults (k = 3, squared rule; `docs/calibration.md`)
+/// the default 8 mm sphere is damaged there but not fragmented (largest
+/// fragment 0.71 of the mass, 35 % of the beams broken); under the printed
+/// k = 0.3 it fragmented (largest fragment about 0.1).
 pub const DEFAULT_VELOCITY: f64 = 120.0;
 
 /// `shatter impact`: drop one specimen onto the rigid plate.
