@@ -14,7 +14,9 @@
 //! hand-derived 12 x 12 beam matrix that could disagree with it. Contacts
 //! are left out: in the stress-free reference state every bonded overlap
 //! is the stored xi0 and a Hertz contact at zero overlap has zero
-//! stiffness.
+//! stiffness. Under the halved shear reading (A1) K is not symmetric (the
+//! printed force violates the torque balance) and the Lanczos value is only
+//! an estimate.
 
 use nalgebra::{DMatrix, SymmetricEigen};
 use rand::{RngExt, SeedableRng};
