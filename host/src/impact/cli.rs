@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
 
+use super::observe::{NoObserver, Observer};
 use super::output::{self, ImpactSummary};
 use super::run::ImpactRun;
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, pictures};
@@ -92,6 +93,10 @@ pub struct ImpactArgs {
     /// Skip the pictures.
     #[arg(long)]
     pub no_pictures: bool,
+    /// The live Rerun view (`--spawn`, `--connect`, `--save FILE.rrd`).
+    #[cfg(feature = "viz")]
+    #[command(flatten)]
+    pub viz: super::viz::VizArgs,
 }
 
 impl ImpactArgs {
@@ -169,6 +174,9 @@ pub fn generate_cached(params: &SpecimenParams) -> Result<Specimen, ImpactError>
 /// lost.
 pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
     let exec = Rayon::new(args.threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
+    // A viewer that cannot be reached fails before the run, not after.
+    #[cfg(feature = "viz")]
+    let stream = args.viz.open()?;
     let mut run = match &args.resume {
         Some(dir) => {
             let mut run = checkpoint::load(dir)?;
@@ -190,12 +198,27 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
         }
     };
     run.config.threads = exec.threads();
+    #[cfg(feature = "viz")]
+    if let Some(stream) = stream {
+        let mut observer = super::viz::RerunObserver::new(stream, &args.viz, &run)?;
+        let summary = finish_observed(&mut run, &exec, &mut observer)?;
+        return observer.into_result().map(|()| summary);
+    }
     finish(&mut run, &exec)
 }
 
 /// Runs `run` to its end and writes its outputs into its folder.
 pub fn finish(run: &mut ImpactRun, exec: &Rayon) -> Result<ImpactSummary, ImpactError> {
-    let reason = run.run_to_end(exec)?;
+    finish_observed(run, exec, &mut NoObserver)
+}
+
+/// [`finish`], with `observer` following the run.
+pub fn finish_observed<O: Observer + ?Sized>(
+    run: &mut ImpactRun,
+    exec: &Rayon,
+    observer: &mut O,
+) -> Result<ImpactSummary, ImpactError> {
+    let reason = run.run_to_end_observed(exec, observer)?;
     let outcome = run.finish(Some(reason))?;
     let dir: &Path = &run.config.out_dir;
     output::write_all(run, &outcome, dir)?;

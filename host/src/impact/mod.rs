@@ -20,15 +20,21 @@
 //!   meridional cut, PNG and SVG;
 //! * [`cli`]: the `clap` arguments and [`cli::run`];
 //! * [`fcc`]: a stand-in fcc sphere for fast tests (not the paper's
-//!   specimen).
+//!   specimen);
+//! * [`observe`]: the hook a live view follows a run by;
+//! * `viz` (feature `viz`): the live Rerun view, `shatter impact --spawn`,
+//!   `--connect`, `--save FILE.rrd`.
 
 pub mod checkpoint;
 pub mod cli;
 pub mod fcc;
+pub mod observe;
 pub mod output;
 pub mod pictures;
 pub mod run;
 pub mod termination;
+#[cfg(feature = "viz")]
+pub mod viz;
 
 use std::fmt;
 use std::path::PathBuf;
@@ -70,6 +76,9 @@ pub enum ImpactError {
     Picture(String),
     /// The thread pool could not be built.
     Threads(String),
+    /// The Rerun recording could not be started or failed (the run's own
+    /// outputs are written all the same).
+    Recording(String),
 }
 
 impl fmt::Display for ImpactError {
@@ -83,6 +92,7 @@ impl fmt::Display for ImpactError {
             Self::Analysis(e) => write!(f, "fragment analysis failed: {e}"),
             Self::Picture(m) => write!(f, "picture: {m}"),
             Self::Threads(m) => write!(f, "cannot start the thread pool: {m}"),
+            Self::Recording(m) => write!(f, "recording: {m}"),
         }
     }
 }

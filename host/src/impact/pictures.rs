@@ -24,7 +24,7 @@ use crate::analysis::plots::{PALETTE, register_font};
 const SIZE: (u32, u32) = (1400, 640);
 
 /// A viridis-like map of `t` in \[0, 1\].
-fn time_colour(t: f64) -> RGBColor {
+pub(crate) fn time_colour(t: f64) -> RGBColor {
     const ANCHORS: [(f64, f64, f64); 5] =
         [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
     let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
@@ -34,6 +34,12 @@ fn time_colour(t: f64) -> RGBColor {
     let (a, b) = (ANCHORS[k], ANCHORS[k + 1]);
     let mix = |p: f64, q: f64| (p + (q - p) * f).round() as u8;
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Half the width of the meridional cut \[m\]: the slab |y - y_c| < one
+/// particle diameter (the largest) through the axis.
+pub(crate) fn cut_half_width(radii: &[f64]) -> f64 {
+    2.0 * radii.iter().fold(0.0f64, |m, &r| m.max(r))
 }
 
 /// What the pictures show, in the initial configuration.
@@ -225,7 +231,7 @@ fn draw_meridional_cut<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shi
     let (w, _) = root.dim_in_pixel();
     let (plot, bar) = root.split_horizontally(w - 130);
     let plot = square(&plot);
-    let width = 2.0 * s.radii.iter().fold(0.0f64, |m, &r| m.max(r));
+    let width = cut_half_width(&s.radii);
     let inside = |p: &[f64; 3]| p[1].abs() < width;
     let half = s.half * 1e3;
     let n = s.broken.iter().filter(|(a, b, _)| inside(a) && inside(b)).count();

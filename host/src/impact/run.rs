@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use shatter_kernel::math::Vec3;
 use shatter_kernel::{BreakEvent, EnergyLedger, Executor, StepReport};
 
+use super::observe::{NoObserver, Observer};
 pub use super::termination::StopReason;
 use super::termination::Termination;
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, output};
@@ -197,12 +198,24 @@ impl ImpactRun {
     /// Steps until the run is over, writing a checkpoint every
     /// [`ImpactConfig::checkpoint_every`] steps and showing progress.
     pub fn run_to_end<E: Executor>(&mut self, exec: &E) -> Result<StopReason, ImpactError> {
+        self.run_to_end_observed(exec, &mut NoObserver)
+    }
+
+    /// [`Self::run_to_end`], with `observer` called before the first step,
+    /// after every step and at the end.
+    pub fn run_to_end_observed<E: Executor, O: Observer + ?Sized>(
+        &mut self,
+        exec: &E,
+        observer: &mut O,
+    ) -> Result<StopReason, ImpactError> {
         let mut progress = Progress::new(&self.config);
+        observer.frame(self);
         let reason = loop {
             if let Some(reason) = self.stop_reason() {
                 break reason;
             }
             self.step(exec)?;
+            observer.frame(self);
             let step = self.sim.state.clock.step;
             if let Some(every) = self.config.checkpoint_every
                 && step.is_multiple_of(every)
@@ -212,6 +225,7 @@ impl ImpactRun {
             progress.update(self);
         };
         progress.finish();
+        observer.finish(self);
         Ok(reason)
     }
 
