@@ -32,6 +32,26 @@ fn start(specimen: &ImpactSpecimen, exec: &Rayon) -> Result<ImpactRun, ImpactErr
     Ok(run)
 }
 
+/// An observer that times the calls it passes on.
+struct Timed<'a> {
+    inner: &'a mut dyn Observer,
+    seconds: f64,
+}
+
+impl Observer for Timed<'_> {
+    fn frame(&mut self, run: &ImpactRun) {
+        let t0 = Instant::now();
+        self.inner.frame(run);
+        self.seconds += t0.elapsed().as_secs_f64();
+    }
+
+    fn finish(&mut self, run: &ImpactRun) {
+        let t0 = Instant::now();
+        self.inner.finish(run);
+        self.seconds += t0.elapsed().as_secs_f64();
+    }
+}
+
 /// Wall time of `steps` steps with `observer` following \[s\].
 fn timed(run: &mut ImpactRun, steps: u64, exec: &Rayon, observer: &mut dyn Observer) -> Result<f64, ImpactError> {
     let t0 = Instant::now();
@@ -52,7 +72,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let specimen = ImpactArgs::defaults().specimen()?;
     let file = std::env::temp_dir().join(format!("shatter-viz-overhead-{}.rrd", std::process::id()));
     let viz = Cli::try_parse_from(["bench", "--save", file.to_str().ok_or("temp path is not UTF-8")?])?.viz;
-    let (mut plain, mut streamed, mut frames) = (f64::INFINITY, f64::INFINITY, 0);
+    let (mut plain, mut streamed, mut in_observer, mut frames) = (f64::INFINITY, f64::INFINITY, 0.0, 0);
     for _ in 0..repeats {
         let mut run = start(&specimen, &exec)?;
         plain = plain.min(timed(&mut run, steps, &exec, &mut NoObserver)?);
@@ -60,7 +80,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut run = start(&specimen, &exec)?;
         let stream = viz.open()?.ok_or("no recording")?;
         let mut observer = RerunObserver::new(stream, &viz, &run)?;
-        streamed = streamed.min(timed(&mut run, steps, &exec, &mut observer)?);
+        let mut t = Timed { inner: &mut observer, seconds: 0.0 };
+        let wall = timed(&mut run, steps, &exec, &mut t)?;
+        if wall < streamed {
+            (streamed, in_observer) = (wall, t.seconds);
+        }
         frames = observer.frames();
         observer.into_result()?;
     }
@@ -74,6 +98,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("plain            {plain:.3} s");
     println!("--save (1 us)    {streamed:.3} s  ({frames} frames, {:.1} MB)", size as f64 / 1e6);
+    println!("  in the observer {in_observer:.3} s (fragments, logging calls, final flush)");
     println!("overhead         {:.1} %", 100.0 * (streamed / plain - 1.0));
     Ok(())
 }

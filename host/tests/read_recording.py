@@ -1,7 +1,8 @@
 """Reads a Rerun recording with the Python reader of the rerun-sdk wheel and
-prints, as JSON, for each entity path the rows of its recording store: the
-`sim_time` of the row in nanoseconds (-1 for static data) and the number of
-instances of each component in it. Used by tests/viz_recording.rs.
+prints, as JSON, `entities`: for each entity path the rows of its recording
+store, the `sim_time` of the row in nanoseconds (-1 for static data) and the
+number of instances of each component in it; and `views`: the class and
+origin of each view of its blueprint. Used by tests/viz_recording.rs.
 
 Usage: python read_recording.py FILE.rrd
 """
@@ -12,9 +13,22 @@ import sys
 import rerun.experimental as rx
 
 
+def views(reader):
+    out = []
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store).to_chunks():
+            batch = chunk.to_record_batch()
+            if "ViewBlueprint:class_identifier" in batch.schema.names:
+                kinds = batch.column("ViewBlueprint:class_identifier").to_pylist()
+                origins = batch.column("ViewBlueprint:space_origin").to_pylist()
+                out += [[k[0], o[0]] for k, o in zip(kinds, origins)]
+    return sorted(out)
+
+
 def main(path):
+    reader = rx.RrdReader(path)
     rows = {}
-    for chunk in rx.RrdReader(path).stream().to_chunks():
+    for chunk in reader.stream().to_chunks():
         if chunk.entity_path.startswith("/__"):
             continue
         batch = chunk.to_record_batch()
@@ -28,7 +42,7 @@ def main(path):
         out = rows.setdefault(chunk.entity_path, [])
         for i, t in enumerate(times):
             out.append([t, {n: lengths[n][i] or 0 for n in components if lengths[n][i] is not None}])
-    json.dump(rows, sys.stdout, sort_keys=True)
+    json.dump({"entities": rows, "views": views(reader)}, sys.stdout, sort_keys=True)
 
 
 if __name__ == "__main__":

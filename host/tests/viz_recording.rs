@@ -65,9 +65,18 @@ fn a_recording_that_cannot_be_saved_is_a_one_line_error() {
     assert!(m.starts_with("recording: ") && !m.contains('\n'), "{m}");
 }
 
-/// Per entity: (sim_time \[ns\] or -1 for static data, instances of each
-/// component) of every row, as `read_recording.py` prints them.
-type Rows = BTreeMap<String, Vec<(i64, BTreeMap<String, usize>)>>;
+/// One row: sim_time \[ns\] (-1 for static data) and the instances of each
+/// component.
+type Row = (i64, BTreeMap<String, usize>);
+
+/// What `read_recording.py` prints.
+#[derive(serde::Deserialize)]
+struct Read {
+    /// Per entity, its rows.
+    entities: BTreeMap<String, Vec<Row>>,
+    /// The blueprint's views: (class, origin).
+    views: Vec<(String, String)>,
+}
 
 #[test]
 fn recording_of_a_small_impact_reads_back_with_the_rerun_tools() {
@@ -110,7 +119,12 @@ fn recording_of_a_small_impact_reads_back_with_the_rerun_tools() {
     let reader = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/read_recording.py");
     let out = Command::new(&python).arg(&reader).arg(&file).output().unwrap();
     assert!(out.status.success(), "read_recording.py: {}", String::from_utf8_lossy(&out.stderr));
-    let rows: Rows = serde_json::from_slice(&out.stdout).unwrap();
+    let read: Read = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = &read.entities;
+
+    // The default layout: the 3D view, the cut and the time series.
+    let has = |class: &str, origin: &str| read.views.iter().any(|(c, o)| c == class && o == origin);
+    assert!(has("3D", "/world") && has("2D", "/cut") && has("TimeSeries", "/series"), "views: {:?}", read.views);
 
     for path in [
         "/world/particles",
@@ -129,7 +143,7 @@ fn recording_of_a_small_impact_reads_back_with_the_rerun_tools() {
     // Every logged frame moves all particles; the radii are static.
     let n = s.particles.len();
     let particles = &rows["/world/particles"];
-    let count = |rows: &[(i64, BTreeMap<String, usize>)], component: &str, temporal: bool| -> Vec<usize> {
+    let count = |rows: &[Row], component: &str, temporal: bool| -> Vec<usize> {
         rows.iter()
             .filter(|(t, _)| (*t >= 0) == temporal)
             .filter_map(|(_, c)| c.iter().find(|(k, _)| k.ends_with(component)).map(|(_, &v)| v))

@@ -7,7 +7,7 @@ pub enum Colouring {
     /// new colour, the larger part keeps the old one.
     #[default]
     Fragment,
-    /// Speed |v|, linear from 0 to [`crate::Options::speed_scale_m_s`].
+    /// Speed |v|, linear from 0 to the impact speed.
     Speed,
     /// Acceleration magnitude |a| (the shock wave), logarithmic over the
     /// four decades below the largest |a| seen so far.

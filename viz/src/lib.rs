@@ -58,7 +58,16 @@ impl From<rerun::RecordingStreamError> for Error {
 /// Opens the recording that `args` ask for (spawned viewer, connection or
 /// file). The returned guard must live as long as the recording.
 pub fn open(args: &RerunArgs) -> Result<(rerun::RecordingStream, rerun::clap::ServeGuard), Error> {
-    args.init(APP_ID).map_err(|e| Error::of("cannot start the Rerun recording", e))
+    args.init(APP_ID).map_err(|e| {
+        let text = format!("{e:#}");
+        let first = text.lines().next().unwrap_or("").trim_end_matches('.');
+        let hint = if first.contains("Viewer executable") {
+            " (scripts/install-viewer installs rerun 0.36.3; put the folder of the `rerun` it prints on PATH)"
+        } else {
+            ""
+        };
+        Error(format!("cannot start the Rerun recording: {first}{hint}"))
+    })
 }
 
 /// The entity paths of a recording.

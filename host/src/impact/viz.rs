@@ -20,6 +20,9 @@ pub const MAX_BEAM_SEGMENTS: usize = 20_000;
 
 /// The Rerun options of `shatter impact`.
 #[derive(Clone, Debug, clap::Args)]
+// RerunArgs brings a `--version` flag with rerun's version; `shatter
+// --version` is the one that counts.
+#[command(disable_version_flag = true)]
 pub struct VizArgs {
     /// Rerun's standard options; none given: nothing is streamed.
     #[command(flatten)]
