@@ -37,7 +37,7 @@ fn rerun_cli() -> Result<PathBuf, String> {
     if !out.status.success() {
         return Err(format!(
             "scripts/install-viewer failed: {}",
-            String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")
+            String::from_utf8_lossy(&out.stderr).lines().rfind(|l| !l.trim().is_empty()).unwrap_or("")
         ));
     }
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -95,7 +95,9 @@ fn recording_of_a_small_impact_reads_back_with_the_rerun_tools() {
     };
     std::fs::create_dir_all(&config.out_dir).unwrap();
     let mut run = ImpactRun::new(config, &s, &exec).unwrap();
-    let args = parse(&["--save", file.to_str().unwrap()]).unwrap();
+    // The network and the acceleration colours too (fragment colours are
+    // the default, in the unit tests and the benchmark).
+    let args = parse(&["--save", file.to_str().unwrap(), "--viz-beams", "--viz-color", "acceleration"]).unwrap();
     let mut observer = RerunObserver::new(args.open().unwrap().unwrap(), &args, &run).unwrap();
     cli::finish_observed(&mut run, &exec, &mut observer).unwrap();
     let frames = observer.frames();
@@ -136,6 +138,7 @@ fn recording_of_a_small_impact_reads_back_with_the_rerun_tools() {
         "/series/largest_fraction",
         "/series/energy/total",
         "/series/energy/kinetic_translational",
+        "/world/beams",
     ] {
         assert!(rows.contains_key(path), "{path} missing; entities: {:?}", rows.keys().collect::<Vec<_>>());
     }
@@ -168,6 +171,15 @@ fn recording_of_a_small_impact_reads_back_with_the_rerun_tools() {
     let times: std::collections::BTreeSet<i64> = by_time.iter().map(|(t, _)| *t).collect();
     assert!(times.len() >= 3, "the broken beams must grow over several frames: {by_time:?}");
     assert_eq!(by_time.iter().map(|(_, k)| k).sum::<usize>(), broken, "every break once");
+    // The intact network (not decimated at this size) thins out as beams
+    // break.
+    let mut network: Vec<(i64, usize)> = rows["/world/beams"]
+        .iter()
+        .filter_map(|(t, c)| c.iter().find(|(k, _)| k.ends_with("strips")).map(|(_, &v)| (*t, v)))
+        .collect();
+    network.sort();
+    assert_eq!(network.first().map(|x| x.1), Some(s.beams.len()), "{network:?}");
+    assert_eq!(network.last().map(|x| x.1), Some(s.beams.len() - broken), "{network:?}");
     let series = count(&rows["/series/broken_beams"], "scalars", true);
     assert_eq!(series.len() as u64, frames);
 }
