@@ -1,10 +1,11 @@
 //! The arguments of `shatter impact` and the function that runs them.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
 
+use super::observe::{NoObserver, Observer};
 use super::output::{self, ImpactSummary};
 use super::run::ImpactRun;
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, pictures};
@@ -94,6 +95,10 @@ pub struct ImpactArgs {
     /// Skip the pictures.
     #[arg(long)]
     pub no_pictures: bool,
+    /// The live Rerun view (`--spawn`, `--connect`, `--save FILE.rrd`).
+    #[cfg(feature = "viz")]
+    #[command(flatten)]
+    pub viz: super::viz::VizArgs,
 }
 
 impl ImpactArgs {
@@ -171,6 +176,9 @@ pub fn generate_cached(params: &SpecimenParams) -> Result<Specimen, ImpactError>
 /// lost.
 pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
     let exec = Rayon::new(args.threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
+    // A viewer that cannot be reached fails before the run, not after.
+    #[cfg(feature = "viz")]
+    let stream = args.viz.open()?;
     let mut run = match &args.resume {
         Some(dir) => {
             let mut run = checkpoint::load(dir)?;
@@ -192,17 +200,42 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
         }
     };
     run.config.threads = exec.threads();
+    #[cfg(feature = "viz")]
+    if let Some(stream) = stream {
+        let mut observer = super::viz::RerunObserver::new(stream, &args.viz, &run)?;
+        let summary = finish_observed(&mut run, &exec, &mut observer)?;
+        return observer.into_result().map(|()| summary);
+    }
     finish(&mut run, &exec)
 }
 
-/// Runs `run` to its end and writes its outputs into its folder.
+/// Runs `run` to its end and writes its outputs into its folder (or, when
+/// the kernel refuses a step, what it recorded up to then and
+/// `failure.json`, see [`output::write_failure`]).
 pub fn finish(run: &mut ImpactRun, exec: &Rayon) -> Result<ImpactSummary, ImpactError> {
-    let reason = run.run_to_end(exec)?;
+    finish_observed(run, exec, &mut NoObserver)
+}
+
+/// [`finish`], with `observer` following the run.
+pub fn finish_observed<E: Executor, O: Observer + ?Sized>(
+    run: &mut ImpactRun,
+    exec: &E,
+    observer: &mut O,
+) -> Result<ImpactSummary, ImpactError> {
+    let dir = run.config.out_dir.clone();
+    let reason = match run.run_to_end_observed(exec, observer) {
+        Ok(reason) => reason,
+        Err(e) => {
+            // Keep what was recorded up to the failure for a look; the
+            // error is what the caller reports.
+            let _ = output::write_failure(run, &e, &dir);
+            return Err(e);
+        }
+    };
     let outcome = run.finish(Some(reason))?;
-    let dir: &Path = &run.config.out_dir;
-    output::write_all(run, &outcome, dir)?;
+    output::write_all(run, &outcome, &dir)?;
     if run.config.pictures {
-        pictures::write_pictures(run, &outcome, dir)?;
+        pictures::write_pictures(run, &outcome, &dir)?;
     }
     Ok(outcome.summary)
 }

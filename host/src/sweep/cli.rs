@@ -12,8 +12,9 @@ use shatter_kernel::{Executor, Serial};
 use super::plan::{self, Manifest, RunKey, SpecimenSource};
 use super::{FAILED_DIR, PARTIAL_DIR, SPECIMEN_DIR};
 use crate::analysis::cli::AnalyzeArgs;
-use crate::impact::cli::{DEFAULT_VELOCITY, Preset, sphere_params};
-use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output, pictures};
+use crate::impact::cli::{DEFAULT_VELOCITY, Preset, finish_observed, sphere_params};
+use crate::impact::observe::NoObserver;
+use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output};
 use crate::parallel::Rayon;
 use crate::specimen::{self, NoProgress, Specimen, SpecimenParams};
 use crate::units;
@@ -73,6 +74,16 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// The Rerun options (`--spawn`, `--connect`, `--save FILE.rrd`) for
+    /// one run of the sweep, chosen by `--viz-run`.
+    #[cfg(feature = "viz")]
+    #[command(flatten)]
+    pub viz: crate::impact::viz::VizArgs,
+    /// With a Rerun option: the run to stream, by its folder name (e.g.
+    /// `v0120.000-r0003`); default: the first run still to do.
+    #[cfg(feature = "viz")]
+    #[arg(long, value_name = "NAME")]
+    pub viz_run: Option<String>,
 }
 
 /// What a sweep did.
@@ -250,6 +261,10 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
         report.specimens_generated += 1;
     }
 
+    #[cfg(feature = "viz")]
+    let streamed = Mutex::new(open_stream(args, &pending)?);
+    #[cfg(not(feature = "viz"))]
+    let streamed = Mutex::new(None::<(String, ())>);
     // Threads left over when there are fewer runs than threads go to the
     // runs themselves; the results do not depend on it.
     let per_run = (threads / pending.len().max(1)).max(1);
@@ -258,7 +273,11 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     pool.install(|| {
         pending.par_iter().with_max_len(1).for_each(|key| {
             let name = key.name();
-            match run_one(args, &manifest, dir, key, file_specimen.as_ref(), per_run) {
+            let stream = {
+                let mut s = streamed.lock().expect("no panics while held");
+                if s.as_ref().is_some_and(|(n, _)| *n == name) { s.take().map(|(_, st)| st) } else { None }
+            };
+            match run_one(args, &manifest, dir, key, file_specimen.as_ref(), per_run, stream) {
                 Ok(()) => finished.lock().expect("no panics while held").push(name),
                 Err(e) => failed.lock().expect("no panics while held").push((name, e)),
             }
@@ -316,6 +335,7 @@ fn run_one(
     key: &RunKey,
     file_specimen: Option<&Specimen>,
     threads: usize,
+    stream: Option<Stream>,
 ) -> Result<(), String> {
     let seed = m.seed(key.realization);
     let specimen = match file_specimen {
@@ -334,9 +354,9 @@ fn run_one(
     let config = args.config(m, key.velocity_m_s, partial.clone(), threads);
     let result = if threads > 1 {
         let exec = Rayon::new(threads).map_err(|e| format!("cannot start {threads} threads: {e}"))?;
-        impact(config, &specimen, &exec, &partial)
+        impact(config, &specimen, &exec, args, stream)
     } else {
-        impact(config, &specimen, &Serial, &partial)
+        impact(config, &specimen, &Serial, args, stream)
     };
     if let Err(e) = result {
         // What a failed run recorded goes to `.failed/<name>/` (replaced
@@ -351,21 +371,45 @@ fn run_one(
     std::fs::rename(&partial, &target).map_err(|e| format!("{}: {e}", target.display()))
 }
 
-fn impact<E: Executor>(config: ImpactConfig, s: &ImpactSpecimen, exec: &E, dir: &Path) -> Result<(), String> {
-    let pictures = config.pictures;
-    let mut run = ImpactRun::new(config, s, exec).map_err(|e| e.to_string())?;
-    let reason = match run.run_to_end(exec) {
-        Ok(reason) => reason,
-        Err(e) => {
-            // Keep what it recorded for a look; the sweep reports the error.
-            let _ = output::write_failure(&run, &e, dir);
-            return Err(e.to_string());
-        }
+/// An open Rerun recording for one run.
+#[cfg(feature = "viz")]
+type Stream = (shatter_viz::rerun::RecordingStream, shatter_viz::rerun::clap::ServeGuard);
+#[cfg(not(feature = "viz"))]
+type Stream = ();
+
+/// The recording of `--viz-run` (or of the first run to do) when a Rerun
+/// option is given, opened before any run starts.
+#[cfg(feature = "viz")]
+fn open_stream(args: &SweepArgs, pending: &[RunKey]) -> Result<Option<(String, Stream)>, String> {
+    let Some(stream) = args.viz.open().map_err(|e| e.to_string())? else {
+        return Ok(None);
     };
-    let outcome = run.finish(Some(reason)).map_err(|e| e.to_string())?;
-    output::write_all(&run, &outcome, dir).map_err(|e| e.to_string())?;
-    if pictures {
-        pictures::write_pictures(&run, &outcome, dir).map_err(|e| e.to_string())?;
+    let name = match &args.viz_run {
+        Some(n) if pending.iter().any(|k| k.name() == *n) => n.clone(),
+        Some(n) => return Err(format!("--viz-run {n}: no such run left to do in this sweep")),
+        None => match pending.first() {
+            Some(k) => k.name(),
+            None => return Ok(None),
+        },
+    };
+    Ok(Some((name, stream)))
+}
+
+fn impact<E: Executor>(
+    config: ImpactConfig,
+    s: &ImpactSpecimen,
+    exec: &E,
+    args: &SweepArgs,
+    stream: Option<Stream>,
+) -> Result<(), String> {
+    let mut run = ImpactRun::new(config, s, exec).map_err(|e| e.to_string())?;
+    #[cfg(feature = "viz")]
+    if let Some(stream) = stream {
+        let mut observer =
+            crate::impact::viz::RerunObserver::new(stream, &args.viz, &run).map_err(|e| e.to_string())?;
+        finish_observed(&mut run, exec, &mut observer).map_err(|e| e.to_string())?;
+        return observer.into_result().map_err(|e| e.to_string());
     }
-    Ok(())
+    let _ = (args, stream);
+    finish_observed(&mut run, exec, &mut NoObserver).map(|_| ()).map_err(|e| e.to_string())
 }
