@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use clap::Parser;
-use shatter_host::impact::{ImpactArgs, ImpactError, cli, fcc_sphere};
+use shatter_host::impact::{ImpactArgs, ImpactError, Preset, cli, fcc_sphere};
 use shatter_host::specimen::Specimen;
 
 #[derive(Parser)]
@@ -182,6 +182,8 @@ fn conflicting_arguments_are_refused() {
     assert!(parse(&["--specimen", "x", "--preset", "paper"]).is_err());
     let a = parse(&[]).unwrap();
     assert_eq!(a, ImpactArgs::defaults());
-    assert_eq!(a.config().velocity_m_s, cli::DEFAULT_VELOCITY);
+    assert_eq!(a.config().velocity_m_s, Preset::Default.default_velocity());
     assert_eq!(parse(&["--preset", "paper"]).unwrap().config().velocity_m_s, 120.0);
+    assert_eq!(parse(&["--diameter", "6mm"]).unwrap().config().velocity_m_s, cli::DEFAULT_VELOCITY);
+    assert_eq!(parse(&["--specimen", "x.shs"]).unwrap().config().velocity_m_s, cli::DEFAULT_VELOCITY);
 }

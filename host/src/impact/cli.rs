@@ -28,6 +28,20 @@ pub enum Preset {
 }
 
 impl Preset {
+    /// Impact speed when none is given \[m/s\]. The paper's specimen: its
+    /// central velocity, 120 m/s. The default 8 mm sphere: 200 m/s, a
+    /// velocity that fragments it under the calibrated defaults
+    /// (`docs/calibration.md`): in `shatter sweep --velocities 120:240:40`
+    /// (seed 1) its largest fragment held 0.71, 0.56, 0.32 and 0.10 of the
+    /// mass at 120, 160, 200 and 240 m/s. Smaller spheres need faster
+    /// impacts to fragment (the paper's size effect).
+    pub fn default_velocity(self) -> f64 {
+        match self {
+            Self::Default => 200.0,
+            Self::Paper => DEFAULT_VELOCITY,
+        }
+    }
+
     /// The specimen parameters.
     pub fn params(self) -> SpecimenParams {
         match self {
@@ -37,11 +51,8 @@ impl Preset {
     }
 }
 
-/// Impact speed when none is given \[m/s\]: the paper's central velocity.
-/// Under the calibrated defaults (k = 3, squared rule; `docs/calibration.md`)
-/// the default 8 mm sphere is damaged there but not fragmented (largest
-/// fragment 0.71 of the mass, 35 % of the beams broken); under the printed
-/// k = 0.3 it fragmented (largest fragment about 0.1).
+/// Impact speed when none is given and the specimen is not a preset
+/// \[m/s\]: the paper's central velocity.
 pub const DEFAULT_VELOCITY: f64 = 120.0;
 
 /// `shatter impact`: drop one specimen onto the rigid plate.
@@ -58,7 +69,8 @@ pub struct ImpactArgs {
     /// from the paper's 30 sites per 16 mm).
     #[arg(long, value_name = "LENGTH", value_parser = units::positive_length)]
     pub diameter: Option<f64>,
-    /// Impact speed, e.g. `120m/s` (default 120 m/s).
+    /// Impact speed, e.g. `120m/s` (default: 200 m/s for the default 8 mm
+    /// sphere, 120 m/s otherwise).
     #[arg(long, value_name = "SPEED", value_parser = units::speed, allow_hyphen_values = true)]
     pub velocity: Option<f64>,
     /// Seed of the generated specimen; with `--specimen`, the thresholds are
@@ -119,7 +131,9 @@ impl ImpactArgs {
         let preset = self.specimen.is_none().then(|| self.preset.unwrap_or_default());
         let d = ImpactConfig::default();
         ImpactConfig {
-            velocity_m_s: self.velocity.unwrap_or(DEFAULT_VELOCITY),
+            velocity_m_s: self.velocity.unwrap_or_else(|| {
+                preset.filter(|_| self.diameter.is_none()).map_or(DEFAULT_VELOCITY, Preset::default_velocity)
+            }),
             gap_m: self.gap,
             quiet_time_s: self.quiet_time,
             max_time_s: self.max_time.unwrap_or(d.max_time_s),
