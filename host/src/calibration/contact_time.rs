@@ -16,7 +16,6 @@
 
 use serde::Serialize;
 use shatter_kernel::Executor;
-use shatter_kernel::math::Vec3;
 use shatter_kernel::params::PlateParams;
 
 use super::{CalibrationError, Readings, Tick};
@@ -82,22 +81,10 @@ pub fn run<E: Executor>(
     if !(cfg.speed_m_s.is_finite() && cfg.speed_m_s > 0.0 && cfg.dt_s > 0.0 && cfg.max_time_s > 0.0) {
         return Err(CalibrationError::Config("drop: speed, time step and max time must be positive".into()));
     }
-    let mass = specimen.mass_kg();
-    let com = specimen.particles.iter().fold(Vec3::zeros(), |a, p| a + p.position * p.mass) / mass;
-    let bottom = specimen.particles.iter().map(|p| p.position.z - p.radius).fold(f64::INFINITY, f64::min);
-    let shift = Vec3::new(-com.x, -com.y, cfg.gap_m - bottom);
-    let particles: Vec<_> = specimen
-        .particles
-        .iter()
-        .map(|p| {
-            let mut q = *p;
-            q.position += shift;
-            q.velocity = Vec3::new(0.0, 0.0, -cfg.speed_m_s);
-            q.angular_velocity = Vec3::zeros();
-            q.group = 0;
-            q
-        })
-        .collect();
+    let (mut particles, _) = specimen.placed(cfg.gap_m, cfg.speed_m_s);
+    for p in &mut particles {
+        p.group = 0;
+    }
     let mut model = readings.model(specimen, cfg.dt_s, cfg.breaking);
     model.plate = Some(PlateParams::default());
     let mut sim = Simulation::new(model, &particles, &specimen.beams)?;

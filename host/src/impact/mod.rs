@@ -251,6 +251,25 @@ impl ImpactSpecimen {
         self.particles.iter().map(|p| p.mass).sum()
     }
 
+    /// The particles placed for a drop onto the plate at z = 0: the centre
+    /// of mass over the origin, the lowest particle's bottom `gap_m` \[m\]
+    /// above the plate, every particle moving at `speed_m_s` \[m/s\] along
+    /// -z without rotation. Also returns the placed centre of mass \[m\].
+    pub fn placed(&self, gap_m: f64, speed_m_s: f64) -> (Vec<ParticleInit>, shatter_kernel::math::Vec3) {
+        use shatter_kernel::math::Vec3;
+        let mass = self.mass_kg();
+        let com = self.particles.iter().fold(Vec3::zeros(), |a, p| a + p.position * p.mass) / mass;
+        let bottom = self.particles.iter().map(|p| p.position.z - p.radius).fold(f64::INFINITY, f64::min);
+        let shift = Vec3::new(-com.x, -com.y, gap_m - bottom);
+        let velocity = Vec3::new(0.0, 0.0, -speed_m_s);
+        let particles = self
+            .particles
+            .iter()
+            .map(|p| ParticleInit { position: p.position + shift, velocity, angular_velocity: Vec3::zeros(), ..*p })
+            .collect();
+        (particles, com + shift)
+    }
+
     /// The kernel model of an impact on this specimen: its materials, the
     /// default plate at z = 0, breaking on (MODEL.md defaults), time step
     /// `dt` \[s\].

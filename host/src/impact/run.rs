@@ -118,36 +118,13 @@ impl ImpactRun {
             )));
         }
         let mass: f64 = specimen.mass_kg();
-        let mut com = Vec3::zeros();
-        let mut bottom = f64::INFINITY;
-        for p in &specimen.particles {
-            com += p.position * p.mass;
-            bottom = bottom.min(p.position.z - p.radius);
-        }
-        com /= mass;
-        let shift = Vec3::new(-com.x, -com.y, config.gap_m - bottom);
-        let velocity = Vec3::new(0.0, 0.0, -config.velocity_m_s);
-        let particles: Vec<_> = specimen
-            .particles
-            .iter()
-            .map(|p| {
-                let mut q = *p;
-                q.position += shift;
-                q.velocity = velocity;
-                q.angular_velocity = Vec3::zeros();
-                q
-            })
-            .collect();
+        let (particles, centre) = specimen.placed(config.gap_m, config.velocity_m_s);
         let initial_positions = particles.iter().map(|p| p.position).collect();
         let model = specimen.model(config.dt_s);
         let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
         let primed = sim.run(0, exec)?;
-        let info = SpecimenInfo {
-            seed: specimen.seed,
-            volume_m3: specimen.volume_m3,
-            mass_kg: mass,
-            centre_m: arr(&(com + shift)),
-        };
+        let info =
+            SpecimenInfo { seed: specimen.seed, volume_m3: specimen.volume_m3, mass_kg: mass, centre_m: arr(&centre) };
         let mut run = Self::assemble(config, sim, initial_positions, info);
         run.energy_series.push(EnergySample::of(&primed, 0));
         Ok(run)
