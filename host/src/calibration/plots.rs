@@ -10,7 +10,7 @@ use plotters::prelude::*;
 
 use super::uniaxial::{Loading, UniaxialResult};
 use super::wave::WaveResult;
-use crate::analysis::plots::{DrawResult, Plot, PlotError, PlotFormat, colour, err, render, tick};
+use crate::analysis::plots::{DrawResult, Plot, PlotError, PlotFormat, colour, err, legend, render, tick};
 
 /// One line (optionally with markers) of a [`LinePlot`].
 struct Series {
@@ -76,14 +76,7 @@ impl Plot for LinePlot {
                 }
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(("sans-serif", 16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)
+        legend(&mut chart, SeriesLabelPosition::UpperRight)
     }
 }
 

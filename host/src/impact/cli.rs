@@ -80,19 +80,9 @@ pub struct ImpactArgs {
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "impact")]
     pub out: PathBuf,
-    /// Stop at this simulated time at the latest, e.g. `400us`.
-    #[arg(long, value_name = "TIME", value_parser = units::time)]
-    pub max_time: Option<f64>,
-    /// Stop once no beam has broken for this long after the specimen left
-    /// the plate.
-    #[arg(long, value_name = "TIME", value_parser = units::time, default_value = "50us")]
-    pub quiet_time: f64,
-    /// Gap between the plate and the specimen's lowest point at the start.
-    #[arg(long, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
-    pub gap: f64,
-    /// One row of `energy.csv` every N steps.
-    #[arg(long, value_name = "N", default_value_t = 100)]
-    pub energy_every: u64,
+    /// How the run is set up, stopped and recorded.
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Write a checkpoint to DIR/checkpoint every N steps (off by default).
     #[arg(long, value_name = "N")]
     pub checkpoint_every: Option<u64>,
@@ -113,38 +103,69 @@ pub struct ImpactArgs {
     pub viz: super::viz::VizArgs,
 }
 
+/// The settings of a drop that `shatter impact` and `shatter sweep` share:
+/// the start gap, the stopping rule and the energy series.
+#[derive(Clone, Debug, Default, PartialEq, clap::Args)]
+pub struct RunArgs {
+    /// Stop at this simulated time at the latest, e.g. `400us`.
+    #[arg(long, value_name = "TIME", value_parser = units::time)]
+    pub max_time: Option<f64>,
+    /// Stop once no beam has broken for this long after the specimen left
+    /// the plate.
+    #[arg(long, value_name = "TIME", value_parser = units::time, default_value = "50us")]
+    pub quiet_time: f64,
+    /// Gap between the plate and the specimen's lowest point at the start.
+    #[arg(long, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
+    pub gap: f64,
+    /// One row of `energy.csv` every N steps.
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub energy_every: u64,
+}
+
+impl RunArgs {
+    /// clap's defaults, parsed like clap parses them, to the same bits.
+    pub fn defaults() -> Self {
+        Self {
+            max_time: None,
+            quiet_time: units::time("50us").unwrap_or(50e-6),
+            gap: units::length("5um").unwrap_or(5e-6),
+            energy_every: 100,
+        }
+    }
+
+    /// `config` with these settings.
+    pub fn apply(&self, config: ImpactConfig) -> ImpactConfig {
+        ImpactConfig {
+            gap_m: self.gap,
+            quiet_time_s: self.quiet_time,
+            max_time_s: self.max_time.unwrap_or(config.max_time_s),
+            energy_every: self.energy_every,
+            ..config
+        }
+    }
+}
+
 impl ImpactArgs {
     /// The arguments of a plain `shatter impact` (clap's defaults).
     pub fn defaults() -> Self {
         // Parsed like clap parses the defaults, to the same bits.
-        Self {
-            out: PathBuf::from("impact"),
-            quiet_time: units::time("50us").unwrap_or(50e-6),
-            gap: units::length("5um").unwrap_or(5e-6),
-            energy_every: 100,
-            ..Self::default()
-        }
+        Self { out: PathBuf::from("impact"), run: RunArgs::defaults(), ..Self::default() }
     }
 
     /// The impact settings these arguments ask for (the specimen aside).
     pub fn config(&self) -> ImpactConfig {
         let preset = self.specimen.is_none().then(|| self.preset.unwrap_or_default());
-        let d = ImpactConfig::default();
-        ImpactConfig {
+        self.run.apply(ImpactConfig {
             velocity_m_s: self.velocity.unwrap_or_else(|| {
                 preset.filter(|_| self.diameter.is_none()).map_or(DEFAULT_VELOCITY, Preset::default_velocity)
             }),
-            gap_m: self.gap,
-            quiet_time_s: self.quiet_time,
-            max_time_s: self.max_time.unwrap_or(d.max_time_s),
-            energy_every: self.energy_every,
             checkpoint_every: self.checkpoint_every,
             threads: self.threads,
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
             preset: if self.diameter.is_some() { None } else { preset },
-            ..d
-        }
+            ..ImpactConfig::default()
+        })
     }
 
     /// The specimen: the file, or the preset generated (and cached).

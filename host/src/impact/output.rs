@@ -299,13 +299,7 @@ pub fn write_all(run: &ImpactRun, outcome: &ImpactOutcome, dir: &Path) -> Result
         // Last: a summary means the other files are complete.
         ("summary.json", to_json(&outcome.summary)),
     ];
-    let mut written = Vec::new();
-    for (name, bytes) in files {
-        let path = dir.join(name);
-        write_atomic(&path, &bytes)?;
-        written.push(path);
-    }
-    Ok(written)
+    write_files(dir, files)
 }
 
 /// The file that says a run failed, and where.
@@ -349,7 +343,13 @@ pub fn write_failure(run: &ImpactRun, error: &ImpactError, dir: &Path) -> Result
         ("energy.csv", energy_csv(run).into_bytes()),
         (FAILURE_FILE, to_json(&failure)),
     ];
-    let mut written = Vec::new();
+    write_files(dir, files)
+}
+
+/// Writes each (name, bytes) into `dir`, in order, each atomically;
+/// returns the paths.
+fn write_files<const N: usize>(dir: &Path, files: [(&str, Vec<u8>); N]) -> Result<Vec<PathBuf>, ImpactError> {
+    let mut written = Vec::with_capacity(N);
     for (name, bytes) in files {
         let path = dir.join(name);
         write_atomic(&path, &bytes)?;

@@ -12,7 +12,7 @@ use shatter_kernel::{Executor, Serial};
 use super::plan::{self, Manifest, RunKey, SpecimenSource};
 use super::{FAILED_DIR, PARTIAL_DIR, SPECIMEN_DIR};
 use crate::analysis::cli::AnalyzeArgs;
-use crate::impact::cli::{DEFAULT_VELOCITY, Preset, finish_observed, sphere_params};
+use crate::impact::cli::{DEFAULT_VELOCITY, Preset, RunArgs, finish_observed, sphere_params};
 use crate::impact::observe::NoObserver;
 use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output};
 use crate::parallel::Rayon;
@@ -47,19 +47,9 @@ pub struct SweepArgs {
     /// Diameter of the generated spheres, e.g. `12mm`.
     #[arg(long, value_name = "LENGTH", value_parser = units::positive_length)]
     pub diameter: Option<f64>,
-    /// Stop each run at this simulated time at the latest, e.g. `400us`.
-    #[arg(long, value_name = "TIME", value_parser = units::positive_time)]
-    pub max_time: Option<f64>,
-    /// Stop a run once no beam has broken for this long after the specimen
-    /// left the plate.
-    #[arg(long, value_name = "TIME", value_parser = units::positive_time, default_value = "50us")]
-    pub quiet_time: f64,
-    /// Gap between the plate and the specimen's lowest point at the start.
-    #[arg(long, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
-    pub gap: f64,
-    /// One row of each run's `energy.csv` every N steps.
-    #[arg(long, value_name = "N", default_value_t = 100)]
-    pub energy_every: u64,
+    /// How each run is set up, stopped and recorded.
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Worker threads for the whole sweep (0: one per core). Runs go in
     /// parallel, one thread each while there are more runs than threads.
     #[arg(long, default_value_t = 0)]
@@ -137,16 +127,16 @@ impl SweepArgs {
             }
             None => SpecimenSource::Generated { params: Box::new(self.recipe()) },
         };
-        let d = ImpactConfig::default();
+        let c = self.run.apply(ImpactConfig::default());
         let m = Manifest {
             format: plan::MANIFEST_FORMAT,
             specimen,
             first_seed: self.seed,
-            gap_m: self.gap,
-            quiet_time_s: self.quiet_time,
-            max_time_s: self.max_time.unwrap_or(d.max_time_s),
-            dt_s: d.dt_s,
-            energy_every: self.energy_every,
+            gap_m: c.gap_m,
+            quiet_time_s: c.quiet_time_s,
+            max_time_s: c.max_time_s,
+            dt_s: c.dt_s,
+            energy_every: c.energy_every,
         };
         // The same checks as a single impact, before any time is spent.
         self.config(&m, DEFAULT_VELOCITY, PathBuf::new(), 1).validate().map_err(|e| e.to_string())?;
