@@ -1,15 +1,22 @@
-//! MODEL.md §3.3: the analytic single-beam cases (l0 = 0.5 mm, E_b = G_b =
-//! 6 GPa, D_b = 0.5 mm).
+//! The analytic single-beam cases of docs/model.md ("Beam"): l0 = 0.5 mm,
+//! D_b = 0.5 mm, E_b = 6 GPa; the Euler-Bernoulli cases with Table 1 read
+//! literally (G_b = E_b, i.e. nu_b = -0.5), the Timoshenko cases with the
+//! default nu_b.
 
 use shatter_kernel::beam::{self, BeamFrame, BeamStiffness};
 use shatter_kernel::math::{Quat, Vec3, perpendicular};
-use shatter_kernel::params::BeamParams;
+use shatter_kernel::params::{BeamLaw, BeamParams};
 use shatter_kernel::sets::BeamReference;
 use shatter_kernel::weibull::BeamStream;
 use shatter_suite::{L0, random_rotation};
 
+/// Euler-Bernoulli with E_b = G_b = 6 GPa.
+fn euler_bernoulli() -> BeamParams {
+    BeamParams { law: BeamLaw::EulerBernoulli, poisson_ratio: -0.5, ..BeamParams::default() }
+}
+
 fn stiffness() -> BeamStiffness {
-    BeamStiffness::from_params(&BeamParams::default())
+    BeamStiffness::from_params(&euler_bernoulli())
 }
 
 fn frame_along(n: Vec3) -> BeamFrame {
@@ -121,13 +128,11 @@ fn sign_check_in_2d() {
 }
 
 /// Cantilever: i clamped, j loaded by P perpendicular to the beam and free to
-/// rotate. Solve the statics by Newton iteration on (delta, phi) with the
-/// kernel's force law.
-#[test]
-fn cantilever_tip_deflection_and_rotation() {
+/// rotate. Solves the statics by Newton iteration on (delta, phi) with the
+/// kernel's force law; returns delta \[m\], phi \[rad\] and the torque left
+/// on the free end \[N m\].
+fn cantilever(k: &BeamStiffness, p: f64) -> (f64, f64, f64) {
     let f = frame_along(Vec3::x());
-    let k = stiffness();
-    let p = 0.01;
     let residual = |d: f64, phi: f64| {
         let r = beam::respond(&Vec3::zeros(), &Vec3::new(L0, d, 0.0), &Quat::identity(), &rot(Vec3::z(), phi), &f, &k);
         (r.f_j.y + p, r.t_j.z, r)
@@ -144,11 +149,88 @@ fn cantilever_tip_deflection_and_rotation() {
         phi -= (-j[1][0] * r1 + j[0][0] * r2) / det;
     }
     let (_, _, r) = residual(d, phi);
+    (d, phi, r.t_j.norm())
+}
+
+#[test]
+fn cantilever_tip_deflection_and_rotation() {
+    let (k, p) = (stiffness(), 0.01);
+    let (d, phi, torque) = cantilever(&k, p);
     let ei = k.ei;
     assert!(close(d, p * L0.powi(3) / (3.0 * ei), 1e-4), "delta {d}");
     assert!(close(d, 2.264e-8, 1e-3));
     assert!(close(phi, p * L0 * L0 / (2.0 * ei), 1e-4), "phi {phi}");
     assert!(close(phi, 6.791e-5, 1e-3));
-    assert!(r.t_j.norm() < 1e-12 * p * L0, "torque on the free end");
+    assert!(torque < 1e-12 * p * L0, "torque on the free end");
     let _ = perpendicular(&Vec3::x());
+}
+
+/// The Timoshenko cantilever: tip deflection P l^3/(3 E I) + P l/(kappa G A),
+/// tip rotation P l^2/(2 E I) as for Euler-Bernoulli (shear does not rotate
+/// the section).
+#[test]
+fn timoshenko_cantilever_adds_the_shear_deflection() {
+    for nu in [0.2, 0.0, -0.5] {
+        let b = BeamParams { poisson_ratio: nu, ..BeamParams::default() };
+        let (k, p) = (BeamStiffness::from_params(&b), 0.01);
+        let (d, phi, torque) = cantilever(&k, p);
+        let bending = p * L0.powi(3) / (3.0 * k.ei);
+        let shear = p * L0 / (b.shear_coefficient() * b.shear_modulus() * b.area());
+        assert!(close(d, bending + shear, 1e-4), "nu_b {nu}: delta {d}, expected {}", bending + shear);
+        assert!(shear > 0.2 * bending, "stubby beams: shear is no small correction");
+        assert!(close(phi, p * L0 * L0 / (2.0 * k.ei), 1e-4), "nu_b {nu}: phi {phi}");
+        assert!(torque < 1e-12 * p * L0);
+    }
+}
+
+/// Pure bending carries no shear force, so both laws give 2 E I theta/l0.
+#[test]
+fn timoshenko_pure_bending_equals_euler_bernoulli() {
+    let f = frame_along(Vec3::x());
+    let th = 1e-3;
+    let k = BeamStiffness::from_params(&BeamParams::default());
+    let r = beam::respond(&Vec3::zeros(), &Vec3::new(L0, 0.0, 0.0), &rot(Vec3::z(), th), &rot(Vec3::z(), -th), &f, &k);
+    assert!(close(r.t_i.norm(), 2.0 * k.ei * th / L0, 1e-9), "{}", r.t_i.norm());
+    assert!(r.f_j.norm() < 1e-15);
+}
+
+/// Phi -> 0 (a slender beam) recovers Euler-Bernoulli, and the
+/// Euler-Bernoulli law is the 4/2 moment law to rounding.
+#[test]
+fn timoshenko_tends_to_euler_bernoulli_as_phi_vanishes() {
+    let mut rng = BeamStream::new(11, 0);
+    let slender = BeamParams { diameter: L0 / 300.0, ..BeamParams::default() };
+    let phi = slender.shear_flexibility() / (L0 * L0);
+    assert!(phi < 1e-4 && phi > 0.0, "Phi {phi}");
+    let (kt, ke) = (
+        BeamStiffness::from_params(&slender),
+        BeamStiffness::from_params(&BeamParams { law: BeamLaw::EulerBernoulli, ..slender }),
+    );
+    for _ in 0..20 {
+        let f = frame_along(Vec3::x());
+        let small = |rng: &mut BeamStream| nalgebra::UnitQuaternion::from_scaled_axis(rng_vec(rng) * 2e-3);
+        let (qi, qj) = (*small(&mut rng).quaternion(), *small(&mut rng).quaternion());
+        let xj = Vec3::new(L0 * 1.001, 2e-6, -1e-6);
+        let t = beam::respond(&Vec3::zeros(), &xj, &qi, &qj, &f, &kt);
+        let e = beam::respond(&Vec3::zeros(), &xj, &qi, &qj, &f, &ke);
+        let scale = e.f_j.norm() + (e.t_i.norm() + e.t_j.norm()) / L0;
+        assert!((t.f_j - e.f_j).norm() + ((t.t_i - e.t_i).norm() + (t.t_j - e.t_j).norm()) / L0 < 2.0 * phi * scale);
+        // The Euler-Bernoulli moments and energy, written out.
+        let kb = ke.ei / f.l0;
+        let tb_i = -kb * (4.0 * e.theta_i + 2.0 * e.theta_j);
+        let tb_j = -kb * (2.0 * e.theta_i + 4.0 * e.theta_j);
+        let tt = (ke.gj / f.l0) * e.twist * (xj / xj.norm());
+        assert!((e.t_i - (tb_i + tt)).norm() <= 1e-14 * tb_i.norm().max(tt.norm()));
+        assert!((e.t_j - (tb_j - tt)).norm() <= 1e-14 * tb_j.norm().max(tt.norm()));
+        let bend = 2.0 * kb * (e.theta_i.norm_squared() + e.theta_i.dot(&e.theta_j) + e.theta_j.norm_squared());
+        let ka = ke.ea / f.l0;
+        let stretch = xj.norm() - f.l0;
+        let u = 0.5 * ka * stretch * stretch + bend + 0.5 * (ke.gj / f.l0) * e.twist * e.twist;
+        assert!((e.energy - u).abs() <= 1e-14 * u);
+    }
+}
+
+fn rng_vec(rng: &mut BeamStream) -> Vec3 {
+    let mut c = || 2.0 * shatter_kernel::weibull::uniform(rng) - 1.0;
+    Vec3::new(c(), c(), c())
 }

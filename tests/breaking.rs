@@ -3,31 +3,35 @@
 
 use shatter_host::simulation::Simulation;
 use shatter_kernel::Serial;
-use shatter_kernel::breaking;
+use shatter_kernel::breaking::{self, Deformation};
 use shatter_kernel::events::BreakMode;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::{AngleRule, BreakingParams, StrainRule};
 use shatter_suite::{L0, RADIUS, beam, elastic_model, sphere};
 
+fn check(strain: f64, angle_i: f64, angle_j: f64, twist: f64, p: &BreakingParams) -> Option<BreakMode> {
+    breaking::check(&Deformation::planar(strain, angle_i, angle_j, twist), 0.01, 0.05, p)
+}
+
 #[test]
 fn rule_combines_strain_squared_and_angle_linearly() {
     let p = BreakingParams { strain_rule: StrainRule::TensionOnly, ..BreakingParams::default() };
-    let (e, t) = (0.01, 0.05);
-    assert_eq!(breaking::check(0.0099, 0.0, 0.0, 0.0, e, t, &p), None);
-    assert_eq!(breaking::check(0.0101, 0.0, 0.0, 0.0, e, t, &p), Some(BreakMode::Stretch));
-    assert_eq!(breaking::check(0.0, 0.0, 0.0501, 0.0, e, t, &p), Some(BreakMode::Bend));
+    assert_eq!(check(0.0099, 0.0, 0.0, 0.0, &p), None);
+    assert_eq!(check(0.0101, 0.0, 0.0, 0.0, &p), Some(BreakMode::Stretch));
+    assert_eq!(check(0.0, 0.0, 0.0501, 0.0, &p), Some(BreakMode::Bend));
     // (0.8)^2 + 0.4 = 1.04: neither term alone, both together.
-    assert_eq!(breaking::check(0.008, 0.02, 0.0, 0.0, e, t, &p), Some(BreakMode::Both));
-    assert_eq!(breaking::check(0.007, 0.02, 0.0, 0.0, e, t, &p), None);
+    assert_eq!(check(0.008, 0.02, 0.0, 0.0, &p), Some(BreakMode::Both));
+    assert_eq!(check(0.007, 0.02, 0.0, 0.0, &p), None);
     // Twist is not in the default rule, but in the optional one.
-    assert_eq!(breaking::check(0.0, 0.0, 0.0, 0.2, e, t, &p), None);
+    assert_eq!(check(0.0, 0.0, 0.0, 0.2, &p), None);
     let twist = BreakingParams { angle_rule: AngleRule::BendingAndTwist, ..p };
-    assert_eq!(breaking::check(0.0, 0.0, 0.0, 0.2, e, t, &twist), Some(BreakMode::Bend));
-    // Compression breaks only under the literal squared rule (A5, the default).
-    assert_eq!(breaking::check(-0.02, 0.0, 0.0, 0.0, e, t, &p), None);
-    let squared = BreakingParams::default();
-    assert_eq!(squared.strain_rule, StrainRule::Squared);
-    assert_eq!(breaking::check(-0.02, 0.0, 0.0, 0.0, e, t, &squared), Some(BreakMode::Stretch));
+    assert_eq!(check(0.0, 0.0, 0.0, 0.2, &twist), Some(BreakMode::Bend));
+    // Compression breaks only under the literal squared rule; tension-only
+    // is the default.
+    assert_eq!(check(-0.02, 0.0, 0.0, 0.0, &p), None);
+    assert_eq!(BreakingParams::default().strain_rule, StrainRule::TensionOnly);
+    let squared = BreakingParams { strain_rule: StrainRule::Squared, ..p };
+    assert_eq!(check(-0.02, 0.0, 0.0, 0.0, &squared), Some(BreakMode::Stretch));
 }
 
 /// A pair pulled apart at 2 m/s per particle (strain amplitude 1.6e-3)

@@ -51,12 +51,13 @@ enum Mode {
 /// A free pair along x vibrating in one mode with amplitude `amp` (strain
 /// or angle); returns the simulation and the mode's angular frequency.
 fn vibrating_pair(mode: &Mode, amp: f64, dt: f64) -> (Simulation, f64) {
-    let mut sim = pair(Vec3::x(), dt);
+    // The Euler-Bernoulli pair of the published frequencies.
+    let mut sim = shatter_suite::pair_with(shatter_suite::euler_bernoulli_model(dt), Vec3::x());
     let m = sim.state.particles.mass(0);
     let ip = sim.state.particles.inertia(0);
-    let b = BeamParams::default();
+    let b = shatter_suite::euler_bernoulli_beam();
     let (ea, ei, gj) =
-        (b.youngs_modulus * b.area(), b.youngs_modulus * b.second_moment(), b.shear_modulus * b.polar_moment());
+        (b.youngs_modulus * b.area(), b.youngs_modulus * b.second_moment(), b.shear_modulus() * b.polar_moment());
     let ps = &mut sim.state.particles;
     let w = match mode {
         Mode::Axial => {
@@ -167,6 +168,9 @@ fn impact_balance(damped: bool, breaking: bool) -> (f64, usize, EnergyLedger) {
     let mut model = shatter_suite::elastic_model(1e-8);
     model.plate = Some(PlateParams::default());
     model.breaking.enabled = breaking;
+    // The squared rule breaks about a thousand beams here (tension-only a
+    // few dozen): the balance is tested under many breaks.
+    model.breaking.strain_rule = shatter_kernel::params::StrainRule::Squared;
     if damped {
         model.contact.damping = Damping::Ratio { zeta_n: 0.25, zeta_t: 0.05 };
     }

@@ -101,8 +101,8 @@ fn corrupted_files_are_refused() {
 #[test]
 fn wrong_version_and_foreign_files_are_refused() {
     let mut v = bytes();
-    v[8..12].copy_from_slice(&2u32.to_le_bytes());
-    assert_eq!(refusal(&v), "unsupported specimen file version 2: this build reads version 1");
+    v[8..12].copy_from_slice(&1u32.to_le_bytes());
+    assert_eq!(refusal(&v), "unsupported specimen file version 1: this build reads version 2");
     let mut m = bytes();
     m[0] = b'X';
     assert_eq!(refusal(&m), "not a shatter specimen file: bad magic bytes");

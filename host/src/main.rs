@@ -116,7 +116,8 @@ struct SpecimenArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     stiffening_steps: Option<u64>,
     /// Longest Delaunay edge kept as a beam: a number in units of D_max
-    /// (e.g. `1.36`) or a length (e.g. `0.68mm`); default: all edges.
+    /// (e.g. `1.36`), a length (e.g. `0.68mm`), or `all` for every edge;
+    /// default 1.345 (the paper's 12.35 beams per particle).
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = beam_length)]
     max_beam_length: Option<BeamLength>,
     /// Seed of sizes, velocities and thresholds.
@@ -139,14 +140,18 @@ struct SpecimenArgs {
     quiet: bool,
 }
 
-/// `--max-beam-length`: relative to D_max, or absolute \[m\].
+/// `--max-beam-length`: relative to D_max, absolute \[m\], or no cut-off.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum BeamLength {
     Relative(f64),
     Absolute(f64),
+    All,
 }
 
 fn beam_length(text: &str) -> Result<BeamLength, String> {
+    if text.trim() == "all" {
+        return Ok(BeamLength::All);
+    }
     if let Ok(v) = text.trim().parse::<f64>() {
         return if v.is_finite() && v > 0.0 {
             Ok(BeamLength::Relative(v))
@@ -190,10 +195,12 @@ impl SpecimenArgs {
             p.stiffening.ramp_steps = n;
             p.stiffening.max_settle_steps = n;
         }
-        p.max_beam_length = self.max_beam_length.map(|l| match l {
-            BeamLength::Relative(f) => f * p.d_max,
-            BeamLength::Absolute(m) => m,
-        });
+        match self.max_beam_length {
+            Some(BeamLength::Relative(f)) => p.beam_cutoff = Some(f),
+            Some(BeamLength::Absolute(m)) => p.beam_cutoff = Some(m / p.d_max),
+            Some(BeamLength::All) => p.beam_cutoff = None,
+            None => {}
+        }
         let kind = self.shape.unwrap_or(match p.shape {
             Shape::Sphere { .. } => ShapeKind::Sphere,
             Shape::Bar { .. } => ShapeKind::Bar,
@@ -388,10 +395,10 @@ fn print_summary(s: &Specimen, json: bool) {
         );
     }
     println!("  generation   {:>8.2} s", report.generation_seconds);
-    if p.max_beam_length.is_none() && paper.beams_deviation > 0.10 && matches!(p.shape, Shape::Sphere { .. }) {
+    if p.beam_cutoff.is_none() && paper.beams_deviation > 0.10 && matches!(p.shape, Shape::Sphere { .. }) {
         println!(
             "  note: the plain Delaunay graph gives {:+.1} % more beams than the paper; \
-             `--max-beam-length 1.36` (in units of D_max, MODEL.md A12) drops the longest edges",
+             the default `--max-beam-length 1.345` (in units of D_max) drops the longest edges",
             100.0 * paper.beams_deviation
         );
     }

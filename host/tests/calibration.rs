@@ -18,6 +18,12 @@ use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::params::{BeamParams, PlateParams};
 use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
 
+/// The Euler-Bernoulli beam with E_b = G_b = 6 GPa (nu_b = -0.5), the beam
+/// of the published pair frequencies.
+fn euler_bernoulli() -> BeamParams {
+    BeamParams { law: shatter_kernel::params::BeamLaw::EulerBernoulli, poisson_ratio: -0.5, ..BeamParams::default() }
+}
+
 /// Spacing of the lattices = particle diameter = beam diameter \[m\].
 const A: f64 = 5e-4;
 
@@ -140,7 +146,7 @@ fn beam_pair_highest_frequency_is_the_coupled_bending_mode() {
     // mode, coupled bending and rotation, at 7.94e6 rad/s; its axial mode
     // is sqrt(2 EA/(l0 m)) = 4.90e6 rad/s.
     let pair = lattice(&[[0, 0, 0], [1, 0, 0]]);
-    let k = BeamStiffness::from_params(&BeamParams::default());
+    let k = BeamStiffness::from_params(&euler_bernoulli());
     let r = eigen::highest_frequency(&pair.particles, &pair.beams, k, 1e-8, 50).expect("it converges");
     assert!((r.omega_max_rad_s / 7.94e6 - 1.0).abs() < 2e-3, "omega_max = {:e} rad/s", r.omega_max_rad_s);
     assert!((r.omega_max_dt - r.omega_max_rad_s * 1e-8).abs() < 1e-15);
@@ -151,6 +157,40 @@ fn beam_pair_highest_frequency_is_the_coupled_bending_mode() {
     assert!(slow.warning, "omega_max dt = {}", slow.omega_max_dt);
 }
 
+/// The stiffness the step sees is symmetric under both beam laws: each
+/// derives from an energy (the halved shear force of the print did not).
+#[test]
+fn lattice_stiffness_is_symmetric_under_both_beam_laws() {
+    let mut s = lattice(&[[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0, 0, 1], [1, 0, 1]]);
+    // A disordered reference state: shift and rotate the particles a little
+    // before the beams take it as stress-free.
+    for (k, p) in s.particles.iter_mut().enumerate() {
+        let f = k as f64;
+        p.position += Vec3::new((0.7 * f).sin(), (1.3 * f).cos(), (0.4 * f).sin()) * 3e-5;
+    }
+    s.beams = s
+        .beams
+        .iter()
+        .map(|b| {
+            let (pi, pj) = (&s.particles[b.i as usize], &s.particles[b.j as usize]);
+            let reference = BeamReference::from_state(
+                pi.position,
+                pj.position,
+                pi.orientation,
+                pj.orientation,
+                pi.radius,
+                pj.radius,
+            );
+            BeamInit { reference, ..*b }
+        })
+        .collect();
+    for b in [BeamParams::default(), euler_bernoulli()] {
+        let k = eigen::mass_scaled_stiffness(&s.particles, &s.beams, BeamStiffness::from_params(&b));
+        let asym = (&k - k.transpose()).norm() / k.norm();
+        assert!(asym < 1e-6, "{:?}: |K - K^T|/|K| = {asym:e}", b.law);
+    }
+}
+
 #[test]
 fn chain_highest_frequency_is_above_the_axial_cutoff() {
     // The axial band of a chain ends at 2 sqrt(k/m); bending modes with
@@ -158,7 +198,7 @@ fn chain_highest_frequency_is_above_the_axial_cutoff() {
     // below (more neighbours stiffen the top mode).
     let sites: Vec<[i32; 3]> = (0..20).map(|x| [x, 0, 0]).collect();
     let chain = lattice(&sites);
-    let k = BeamStiffness::from_params(&BeamParams::default());
+    let k = BeamStiffness::from_params(&euler_bernoulli());
     let r = eigen::highest_frequency(&chain.particles, &chain.beams, k, 1e-8, 120).expect("it converges");
     let cutoff = 2.0 * (k.ea / A / chain.particles[0].mass).sqrt();
     assert!(r.omega_max_rad_s > cutoff && r.omega_max_rad_s > 7.94e6, "{:e}", r.omega_max_rad_s);

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use shatter_host::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, StopReason, checkpoint, fcc_sphere};
+use shatter_host::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, ImpactStop, StopReason, checkpoint, fcc_sphere};
 use shatter_host::parallel::Rayon;
 
 /// A 4.5 mm fcc sphere (369 particles, 1812 beams): the stand-in specimen,
@@ -30,8 +30,7 @@ fn out_dir(name: &str) -> PathBuf {
 fn config(velocity: f64, out: &Path) -> ImpactConfig {
     ImpactConfig {
         velocity_m_s: velocity,
-        quiet_time_s: 20e-6,
-        max_time_s: 150e-6,
+        stop: ImpactStop { quiet_time_s: 20e-6, max_time_s: 150e-6, ..ImpactStop::default() },
         pictures: false,
         progress: false,
         out_dir: out.to_path_buf(),
@@ -111,7 +110,8 @@ fn finished(
     name: &str,
 ) -> (ImpactRun, shatter_host::impact::ImpactOutcome) {
     let exec = Rayon::new(2).unwrap();
-    let config = ImpactConfig { quiet_time_s: 5e-6, max_time_s: max_time, ..config(velocity, &out_dir(name)) };
+    let stop = ImpactStop { quiet_time_s: 5e-6, max_time_s: max_time, ..ImpactStop::default() };
+    let config = ImpactConfig { stop, ..config(velocity, &out_dir(name)) };
     let mut run = ImpactRun::new(config, s, &exec).unwrap();
     let reason = run.run_to_end(&exec).unwrap();
     let outcome = run.finish(Some(reason)).unwrap();
@@ -124,7 +124,7 @@ fn slow_impact_leaves_one_large_fragment() {
     let s = &outcome.summary;
     assert!(s.largest_fragment_mass_fraction > 0.9, "largest fragment {}", s.largest_fragment_mass_fraction);
     assert!(s.contact_time_s.is_some(), "the specimen must have left the plate");
-    assert_eq!(s.stop_reason, Some(StopReason::Quiet));
+    assert_eq!(s.stop_reason, Some(StopReason::Settled));
     let mass: f64 = outcome.fragmentation.fragments.iter().map(|f| f.mass_kg).sum();
     assert!((mass - run.specimen.mass_kg).abs() <= 1e-12 * run.specimen.mass_kg);
     // Rebound: the centre of mass moves up at the end.

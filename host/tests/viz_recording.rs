@@ -86,8 +86,7 @@ fn recording_of_a_small_impact_reads_back_with_the_rerun_tools() {
     let exec = Rayon::new(2).unwrap();
     let config = ImpactConfig {
         velocity_m_s: 120.0,
-        quiet_time_s: 5e-6,
-        max_time_s: 12e-6,
+        stop: shatter_host::impact::ImpactStop { quiet_time_s: 5e-6, max_time_s: 12e-6, ..Default::default() },
         pictures: false,
         progress: false,
         out_dir: dir.join("out"),

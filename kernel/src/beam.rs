@@ -1,6 +1,17 @@
-//! The co-rotational 3D Euler-Bernoulli beam (MODEL.md §3): elongation,
-//! shear and bending in two planes, and torsion, valid for arbitrary rigid
-//! rotations.
+//! The co-rotational 3D beam (docs/model.md, "Beam"): elongation, shear and
+//! bending in two planes, and torsion, valid for arbitrary rigid rotations.
+//! Shear-flexible (Timoshenko) by default, Euler-Bernoulli as the limit
+//! Phi = 0.
+//!
+//! With Phi = 12 E_b I/(kappa G_b A l0^2) the end torques are
+//! T_i = -(E_b I/(l0 (1 + Phi))) ((4 + Phi) theta_i + (2 - Phi) theta_j) and
+//! symmetrically T_j; the elastic energy is
+//! U = 1/2 (E_b A/l0)(L - l0)^2
+//!   + E_b I/(2 l0 (1 + Phi)) ((4 + Phi)(|theta_i|^2 + |theta_j|^2) + 2 (2 - Phi) theta_i.theta_j)
+//!   + 1/2 (G_b J/l0) psi^2.
+//! Static condensation of a Timoshenko element onto its end rotations gives
+//! exactly these coefficients; Phi = 1 reproduces the printed shear force of
+//! \[W08\] Eq. 3, 3 E I (theta_i + theta_j)/L^2.
 //!
 //! Each end stores the i-to-j bond direction `b` and a perpendicular twist
 //! reference `c` in its particle's body frame. The end bending rotations are
@@ -9,8 +20,9 @@
 //! action-reaction and the pair's torque balance T_i + T_j + d x F_j = 0 hold
 //! exactly.
 
+use crate::breaking::Deformation;
 use crate::math::{Quat, Vec3, rotate, signed_angle};
-use crate::params::{BeamParams, ShearForm};
+use crate::params::BeamParams;
 
 /// Section stiffnesses of a beam.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,9 +33,8 @@ pub struct BeamStiffness {
     pub ei: f64,
     /// Torsional stiffness G_b J \[N m^2\].
     pub gj: f64,
-    /// Factor on the moment-balance shear force \[-\] (1, or 1/2 to mimic the
-    /// printed Eq. 3).
-    pub shear_factor: f64,
+    /// Phi l0^2 = 12 E_b I/(kappa G_b A) \[m^2\] (0: Euler-Bernoulli).
+    pub shear_flexibility: f64,
 }
 
 impl BeamStiffness {
@@ -34,11 +45,9 @@ impl BeamStiffness {
         Self {
             ea: s * p.youngs_modulus * p.area(),
             ei: s * p.youngs_modulus * p.second_moment(),
-            gj: s * p.shear_modulus * p.polar_moment(),
-            shear_factor: match p.shear {
-                ShearForm::EulerBernoulli => 1.0,
-                ShearForm::HalvedAsPrinted => 0.5,
-            },
+            gj: s * p.shear_modulus() * p.polar_moment(),
+            // A ratio of moduli: the stiffness scale cancels.
+            shear_flexibility: p.shear_flexibility(),
         }
     }
 }
@@ -77,6 +86,29 @@ pub struct BeamResponse {
     pub angle_j: f64,
     /// Twist psi of j relative to i about the chord \[rad\].
     pub twist: f64,
+    /// End bending rotation vector theta_i = rotvec(n -> m_i) \[rad\].
+    pub theta_i: Vec3,
+    /// End bending rotation vector theta_j \[rad\].
+    pub theta_j: Vec3,
+    /// (2 - Phi)/(4 + Phi) \[-\]: how much the other end's rotation adds to
+    /// an end's moment (1/2 for Euler-Bernoulli).
+    pub coupling: f64,
+}
+
+impl BeamResponse {
+    /// What the breaking rule reads.
+    #[inline(always)]
+    pub fn deformation(&self) -> Deformation {
+        Deformation {
+            strain: self.strain,
+            angle_i: self.angle_i,
+            angle_j: self.angle_j,
+            twist: self.twist,
+            theta_i: self.theta_i,
+            theta_j: self.theta_j,
+            coupling: self.coupling,
+        }
+    }
 }
 
 /// Evaluates the beam between particles at `x_i`, `x_j` \[m\] with unit
@@ -101,17 +133,22 @@ pub fn respond(x_i: &Vec3, x_j: &Vec3, q_i: &Quat, q_j: &Quat, f: &BeamFrame, k:
     let twist = signed_angle(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
 
     let ka = k.ea * inv_l0;
-    let kb = k.ei * inv_l0;
     let kt = k.gj * inv_l0;
+    // Own-end and cross-end bending stiffnesses (E_b I/l0)(4 + Phi)/(1 + Phi)
+    // and (E_b I/l0)(2 - Phi)/(1 + Phi) [N m/rad].
+    let phi = k.shear_flexibility * inv_l0 * inv_l0;
+    let kb = k.ei * inv_l0 / (1.0 + phi);
+    let (k_own, k_cross) = ((4.0 + phi) * kb, (2.0 - phi) * kb);
     let stretch = len - f.l0;
-    let tb_i = -kb * (4.0 * theta_i + 2.0 * theta_j);
-    let tb_j = -kb * (2.0 * theta_i + 4.0 * theta_j);
+    let tb_i = -(k_own * theta_i + k_cross * theta_j);
+    let tb_j = -(k_cross * theta_i + k_own * theta_j);
     let f_axial = -ka * stretch * n;
-    let f_shear = (k.shear_factor * inv_len) * n.cross(&(tb_i + tb_j));
+    let f_shear = inv_len * n.cross(&(tb_i + tb_j));
     let tt_j = -kt * twist * n;
 
     let energy = 0.5 * ka * stretch * stretch
-        + 2.0 * kb * (theta_i.norm_squared() + theta_i.dot(&theta_j) + theta_j.norm_squared())
+        + 0.5 * k_own * (theta_i.norm_squared() + theta_j.norm_squared())
+        + k_cross * theta_i.dot(&theta_j)
         + 0.5 * kt * twist * twist;
     BeamResponse {
         f_j: f_axial + f_shear,
@@ -122,6 +159,9 @@ pub fn respond(x_i: &Vec3, x_j: &Vec3, q_i: &Quat, q_j: &Quat, f: &BeamFrame, k:
         angle_i: end_i.angle,
         angle_j: end_j.angle,
         twist,
+        theta_i,
+        theta_j,
+        coupling: (2.0 - phi) / (4.0 + phi),
     }
 }
 

@@ -11,35 +11,39 @@ use crate::math::Vec3;
 pub struct BeamParams {
     /// Young's modulus of the beams E_b \[Pa\].
     pub youngs_modulus: f64,
-    /// Shear modulus of the beams G_b \[Pa\] (A3: default E_b = G_b).
-    pub shear_modulus: f64,
+    /// Poisson ratio of the beams nu_b \[-\] (-1 < nu_b < 0.5): it sets the
+    /// shear modulus G_b = E_b/(2 (1 + nu_b)) (shear and torsion) and the
+    /// shear coefficient kappa = 6 (1 + nu_b)/(7 + 6 nu_b) of a circular
+    /// section. nu_b = -0.5 is Table 1 read literally (G_b = E_b).
+    pub poisson_ratio: f64,
     /// Beam diameter D_b \[m\]: A = pi D^2/4, I = pi D^4/64, J = pi D^4/32.
     pub diameter: f64,
-    /// Shear-force reading of Eq. 3 (A1).
-    pub shear: ShearForm,
+    /// How bending and shear share a beam's deflection.
+    pub law: BeamLaw,
     /// Scale on both moduli \[-\]: 1 in production; ramped from ~0 to 1 while a
-    /// specimen is stiffened (§8 step 4).
+    /// specimen is stiffened (specimen recipe, step 4).
     pub stiffness_scale: f64,
 }
 
-/// How the transverse (shear) force of a bent beam is formed (A1).
+/// The beam's bending law (docs/model.md, "Beam").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ShearForm {
-    /// Euler-Bernoulli, from moment balance: F = n x (T_i + T_j)/L (default;
-    /// action-reaction and torque balance exact).
+pub enum BeamLaw {
+    /// Shear-flexible Timoshenko beam, Phi = 12 E_b I/(kappa G_b A l0^2) per
+    /// beam (default: the paper's beams are stubby, l0/D_b ~ 1.05, far
+    /// outside Euler-Bernoulli's range, and Table 1 lists a beam shear
+    /// modulus).
+    Timoshenko,
+    /// Euler-Bernoulli beam (Phi = 0): no shear deformation.
     EulerBernoulli,
-    /// Half the Euler-Bernoulli force, as \[W08\] Eq. 3 prints it. Violates the
-    /// torque balance; provided only to mimic the print.
-    HalvedAsPrinted,
 }
 
 impl Default for BeamParams {
     fn default() -> Self {
         Self {
             youngs_modulus: 6.0e9,
-            shear_modulus: 6.0e9,
+            poisson_ratio: 0.2,
             diameter: 5.0e-4,
-            shear: ShearForm::EulerBernoulli,
+            law: BeamLaw::Timoshenko,
             stiffness_scale: 1.0,
         }
     }
@@ -58,30 +62,58 @@ impl BeamParams {
     pub fn polar_moment(&self) -> f64 {
         2.0 * self.second_moment()
     }
+    /// Shear modulus G_b = E_b/(2 (1 + nu_b)) \[Pa\].
+    pub fn shear_modulus(&self) -> f64 {
+        self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+    }
+    /// Timoshenko shear coefficient of a circular section,
+    /// kappa = 6 (1 + nu_b)/(7 + 6 nu_b) \[-\] (Cowper 1966).
+    pub fn shear_coefficient(&self) -> f64 {
+        6.0 * (1.0 + self.poisson_ratio) / (7.0 + 6.0 * self.poisson_ratio)
+    }
+    /// Phi l0^2 = 12 E_b I/(kappa G_b A) \[m^2\]: a beam of rest length l0 has
+    /// the shear-flexibility ratio Phi = this/l0^2 (0 for Euler-Bernoulli).
+    pub fn shear_flexibility(&self) -> f64 {
+        match self.law {
+            BeamLaw::EulerBernoulli => 0.0,
+            BeamLaw::Timoshenko => {
+                12.0 * self.youngs_modulus * self.second_moment()
+                    / (self.shear_coefficient() * self.shear_modulus() * self.area())
+            }
+        }
+    }
 }
 
-/// How the strain enters the breaking rule, Eq. 5 (A5).
+/// How the strain enters the breaking rule, Eq. 5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StrainRule {
-    /// Only tension breaks: eps_+ = max(eps, 0) (MODEL.md's recommendation;
-    /// with it the bar's compressive strength is 2.6 times Table 1's).
+    /// Only tension breaks: eps_+ = max(eps, 0) (default: \[W08\] attributes
+    /// the damage to tension and shear, and this reading gives its meridional
+    /// crack planes and wedge fragments; docs/results.md).
     TensionOnly,
-    /// The literal squared rule: compression breaks as well (default: with
-    /// k = 3 it gives the bar Table 1's strength in compression,
-    /// `docs/calibration.md`).
+    /// The literal squared rule: compression breaks as well (it pulverises
+    /// the compressed zone under the contact).
     Squared,
 }
 
-/// Which angle enters the breaking rule, Eq. 5 (A2).
+/// Which angle enters the breaking rule, Eq. 5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AngleRule {
-    /// The larger end bending angle max(|theta_i|, |theta_j|) (default).
+    /// The larger end bending angle max(|theta_i|, |theta_j|), each measured
+    /// from the chord (default).
     EndBending,
     /// sqrt(|theta_k|^2 + (psi/2)^2): bending plus half the twist.
     BendingAndTwist,
+    /// |theta_i - theta_j|/2, the relative rotation of the two ends
+    /// (curvature): blind to the shear mode theta_i = theta_j.
+    Curvature,
+    /// The larger end moment over the end's own rotational stiffness,
+    /// max_k |theta_k + r theta_other| with r = (2 - Phi)/(4 + Phi): the
+    /// bending moment against a threshold.
+    Moment,
 }
 
-/// Breaking of beams, §4.
+/// Breaking of beams, Eq. 5 and 6.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BreakingParams {
     /// Whether beams break at all (off for elastic calibration).
@@ -94,7 +126,7 @@ pub struct BreakingParams {
 
 impl Default for BreakingParams {
     fn default() -> Self {
-        Self { enabled: true, strain_rule: StrainRule::Squared, angle_rule: AngleRule::EndBending }
+        Self { enabled: true, strain_rule: StrainRule::TensionOnly, angle_rule: AngleRule::EndBending }
     }
 }
 
@@ -321,7 +353,7 @@ impl Model {
     pub fn validate(&self) -> Result<(), KernelError> {
         positive("dt", self.dt)?;
         positive("beam.youngs_modulus", self.beam.youngs_modulus)?;
-        positive("beam.shear_modulus", self.beam.shear_modulus)?;
+        poisson("beam.poisson_ratio", self.beam.poisson_ratio)?;
         positive("beam.diameter", self.beam.diameter)?;
         non_negative("beam.stiffness_scale", self.beam.stiffness_scale)?;
         positive("contact.youngs_modulus", self.contact.youngs_modulus)?;

@@ -765,11 +765,8 @@ impl<S: Storage> Stepper<S> {
                 let frame = BeamFrame { l0: l0[m], b_i: b_i[m], b_j: b_j[m], c_i: c_i[m], c_j: c_j[m] };
                 let r = beam::respond(&x[i], &x[j], &qn[i], &qn[j], &frame, &k);
                 t.u[o] = r.energy;
-                let mode = if can_break {
-                    breaking::check(r.strain, r.angle_i, r.angle_j, r.twist, eps_th[m], theta_th[m], &breaking)
-                } else {
-                    None
-                };
+                let mode =
+                    if can_break { breaking::check(&r.deformation(), eps_th[m], theta_th[m], &breaking) } else { None };
                 match mode {
                     None => {
                         t.f[o] = r.f_j;

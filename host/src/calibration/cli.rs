@@ -14,12 +14,12 @@ use super::eigen::{self, EigenResult};
 use super::uniaxial::{self, Loading, UniaxialConfig, UniaxialResult};
 use super::wave::{self, WaveConfig, WaveResult};
 use super::{
-    BreakingReading, CalibrationError, DampingReading, PrefactorReading, Readings, ShearReading, bounding_box, density,
+    AngleReading, BreakingReading, CalibrationError, DampingReading, PrefactorReading, Readings, bounding_box, density,
 };
 use crate::impact::ImpactSpecimen;
 use crate::impact::cli::generate_cached;
 use crate::parallel::Rayon;
-use crate::specimen::{Material, Shape, Specimen, SpecimenParams, shape_name, trim};
+use crate::specimen::{BeamLawName, Material, Shape, Specimen, SpecimenParams, shape_name, trim};
 use crate::units;
 
 /// \[W08\] Table 1 and the checks of MODEL.md §1, §9.
@@ -103,9 +103,12 @@ pub struct CalibrateArgs {
     /// A4: Weibull shape k of the thresholds.
     #[arg(long, value_name = "K", default_value_t = Readings::default().weibull_shape)]
     pub weibull_shape: f64,
-    /// A1: shear force of a bent beam.
-    #[arg(long, value_enum, default_value_t = ShearReading::EulerBernoulli)]
-    pub shear_form: ShearReading,
+    /// The beam law.
+    #[arg(long, value_enum, default_value_t = Readings::default().beam_law)]
+    pub beam_law: BeamLawName,
+    /// The angle of the breaking rule.
+    #[arg(long, value_enum, default_value_t = Readings::default().angle)]
+    pub angle_rule: AngleReading,
     /// A5: strain term of the breaking rule.
     #[arg(long, value_enum, default_value_t = Readings::default().breaking)]
     pub breaking_rule: BreakingReading,
@@ -145,7 +148,8 @@ impl CalibrateArgs {
     /// The readings these flags ask for.
     pub fn readings(&self) -> Readings {
         Readings {
-            shear: self.shear_form,
+            beam_law: self.beam_law,
+            angle: self.angle_rule,
             weibull_shape: self.weibull_shape,
             breaking: self.breaking_rule,
             damping: self.damping,

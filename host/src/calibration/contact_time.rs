@@ -95,7 +95,7 @@ pub fn run<E: Executor>(
     for step in 1..=total {
         let r = sim.step(exec)?;
         sim.stepper.events_mut().clear();
-        term.observe(r.time, r.plate_contacts, r.broken);
+        term.observe(r.time, r.plate_contacts, r.plate_force, r.broken);
         if !r.plate_force.is_finite() {
             return Err(CalibrationError::Config("drop: the plate force is not finite".into()));
         }

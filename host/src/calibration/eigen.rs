@@ -10,13 +10,12 @@
 //! positions and rotations applied as small lab-frame rotation vectors to
 //! the orientations (torque is the force conjugate to them). That is the
 //! stiffness the time step actually sees (the co-rotational kinematics,
-//! the A1 shear reading, the end-angle definitions), without a second,
+//! the beam law, the end-angle definitions), without a second,
 //! hand-derived 12 x 12 beam matrix that could disagree with it. Contacts
 //! are left out: in the stress-free reference state every bonded overlap
 //! is the stored xi0 and a Hertz contact at zero overlap has zero
-//! stiffness. Under the halved shear reading (A1) K is not symmetric (the
-//! printed force violates the torque balance) and the Lanczos value is only
-//! an estimate.
+//! stiffness. Both beam laws derive from an energy, so K is symmetric
+//! ([`mass_scaled_stiffness`] lets a test check it).
 
 use nalgebra::{DMatrix, SymmetricEigen};
 use rand::{RngExt, SeedableRng};
@@ -131,6 +130,39 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+fn operator<'a>(particles: &'a [ParticleInit], beams: &'a [BeamInit], stiffness: BeamStiffness) -> Operator<'a> {
+    let n = particles.len();
+    let length = beams.iter().map(|b| b.reference.l0).sum::<f64>() / beams.len().max(1) as f64;
+    Operator {
+        particles,
+        beams,
+        stiffness,
+        scale: particles.iter().map(|p| [1.0 / p.mass.sqrt(), 1.0 / p.inertia.sqrt()]).collect(),
+        length,
+        x: vec![Vec3::zeros(); n],
+        q: vec![Quat::identity(); n],
+        plus: vec![[Vec3::zeros(); 2]; n],
+        minus: vec![[Vec3::zeros(); 2]; n],
+    }
+}
+
+/// The dense M^-1/2 K M^-1/2 \[1/s^2\] of a small specimen (6 DOF per
+/// particle: translation, then rotation), column by column through the same
+/// finite differences as [`highest_frequency`]; for tests of its symmetry.
+pub fn mass_scaled_stiffness(particles: &[ParticleInit], beams: &[BeamInit], stiffness: BeamStiffness) -> DMatrix<f64> {
+    let dim = 6 * particles.len();
+    let mut op = operator(particles, beams, stiffness);
+    let mut k = DMatrix::zeros(dim, dim);
+    let (mut e, mut col) = (vec![0.0; dim], vec![0.0; dim]);
+    for c in 0..dim {
+        e[c] = 1.0;
+        op.apply(&e, &mut col);
+        e[c] = 0.0;
+        k.column_mut(c).copy_from_slice(&col);
+    }
+    k
+}
+
 /// omega_max of `particles` joined by `beams` with section stiffness
 /// `stiffness`, by at most `iterations` Lanczos steps; omega_max dt for
 /// `dt` \[s\].
@@ -148,18 +180,7 @@ pub fn highest_frequency(
     if particles.iter().any(|p| !(p.mass > 0.0 && p.inertia > 0.0)) {
         return Err(CalibrationError::Config("eigenvalues: every particle needs a positive mass and inertia".into()));
     }
-    let length = beams.iter().map(|b| b.reference.l0).sum::<f64>() / beams.len() as f64;
-    let mut op = Operator {
-        particles,
-        beams,
-        stiffness,
-        scale: particles.iter().map(|p| [1.0 / p.mass.sqrt(), 1.0 / p.inertia.sqrt()]).collect(),
-        length,
-        x: vec![Vec3::zeros(); n],
-        q: vec![Quat::identity(); n],
-        plus: vec![[Vec3::zeros(); 2]; n],
-        minus: vec![[Vec3::zeros(); 2]; n],
-    };
+    let mut op = operator(particles, beams, stiffness);
     let dim = 6 * n;
     let steps = iterations.clamp(1, dim);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(0x5eed_e16e);

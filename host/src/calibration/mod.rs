@@ -29,7 +29,9 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::math::Vec3;
-use shatter_kernel::params::{BreakingParams, Damping, HertzPrefactor, ShearForm, StrainRule};
+use shatter_kernel::params::{AngleRule, BeamParams, BreakingParams, Damping, HertzPrefactor, StrainRule};
+
+use crate::specimen::BeamLawName;
 use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{KernelError, Model};
 
@@ -77,8 +79,10 @@ pub fn no_tick(_: u64, _: u64) {}
 /// property; everything else is the kernel's default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Readings {
-    /// A1: shear force of a bent beam.
-    pub shear: ShearReading,
+    /// The beam law (Timoshenko or Euler-Bernoulli).
+    pub beam_law: BeamLawName,
+    /// The angle of the breaking rule.
+    pub angle: AngleReading,
     /// A4: Weibull shape k of the thresholds \[-\].
     pub weibull_shape: f64,
     /// A5: the strain term of the breaking rule.
@@ -93,7 +97,8 @@ impl Default for Readings {
     /// The kernel's (and MODEL.md's recommended) defaults.
     fn default() -> Self {
         Self {
-            shear: ShearReading::EulerBernoulli,
+            beam_law: BeamParams::default().law.into(),
+            angle: BreakingParams::default().angle_rule.into(),
             weibull_shape: WeibullParams::default().shape,
             breaking: match BreakingParams::default().strain_rule {
                 StrainRule::TensionOnly => BreakingReading::TensionOnly,
@@ -105,14 +110,40 @@ impl Default for Readings {
     }
 }
 
-/// A1 (mirrors [`ShearForm`]).
+/// The angle of the breaking rule (mirrors [`AngleRule`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
-pub enum ShearReading {
-    /// Euler-Bernoulli shear from moment balance, 6EI/L^2.
-    EulerBernoulli,
-    /// Half of it, as Eq. 3 prints it (3EI/L^2).
-    Halved,
+pub enum AngleReading {
+    /// The larger end bending angle, measured from the chord.
+    EndBending,
+    /// Bending plus half the twist.
+    BendingAndTwist,
+    /// Half the relative rotation of the two ends (curvature).
+    Curvature,
+    /// The larger end moment over the end's rotational stiffness.
+    Moment,
+}
+
+impl From<AngleReading> for AngleRule {
+    fn from(a: AngleReading) -> Self {
+        match a {
+            AngleReading::EndBending => AngleRule::EndBending,
+            AngleReading::BendingAndTwist => AngleRule::BendingAndTwist,
+            AngleReading::Curvature => AngleRule::Curvature,
+            AngleReading::Moment => AngleRule::Moment,
+        }
+    }
+}
+
+impl From<AngleRule> for AngleReading {
+    fn from(a: AngleRule) -> Self {
+        match a {
+            AngleRule::EndBending => AngleReading::EndBending,
+            AngleRule::BendingAndTwist => AngleReading::BendingAndTwist,
+            AngleRule::Curvature => AngleReading::Curvature,
+            AngleRule::Moment => AngleReading::Moment,
+        }
+    }
 }
 
 /// A5 (mirrors [`StrainRule`]).
@@ -153,10 +184,8 @@ impl Readings {
         let mut m = specimen.model(dt);
         m.plate = None;
         m.breaking.enabled = breaking;
-        m.beam.shear = match self.shear {
-            ShearReading::EulerBernoulli => ShearForm::EulerBernoulli,
-            ShearReading::Halved => ShearForm::HalvedAsPrinted,
-        };
+        m.beam.law = self.beam_law.into();
+        m.breaking.angle_rule = self.angle.into();
         m.breaking.strain_rule = match self.breaking {
             BreakingReading::TensionOnly => StrainRule::TensionOnly,
             BreakingReading::Squared => StrainRule::Squared,
@@ -183,9 +212,15 @@ impl Readings {
 
     /// A short tag for file names and tables, e.g. `eb-k0.3-tension-rate-standard`.
     pub fn tag(&self) -> String {
-        let shear = match self.shear {
-            ShearReading::EulerBernoulli => "eb",
-            ShearReading::Halved => "halved",
+        let law = match self.beam_law {
+            BeamLawName::Timoshenko => "timo",
+            BeamLawName::EulerBernoulli => "eb",
+        };
+        let angle = match self.angle {
+            AngleReading::EndBending => "",
+            AngleReading::BendingAndTwist => "-twist",
+            AngleReading::Curvature => "-curv",
+            AngleReading::Moment => "-moment",
         };
         let breaking = match self.breaking {
             BreakingReading::TensionOnly => "tension",
@@ -199,7 +234,7 @@ impl Readings {
             PrefactorReading::Standard => "standard",
             PrefactorReading::Literal => "literal",
         };
-        format!("{shear}-k{}-{breaking}-{damping}-{prefactor}", self.weibull_shape)
+        format!("{law}-k{}-{breaking}{angle}-{damping}-{prefactor}", self.weibull_shape)
     }
 }
 

@@ -19,15 +19,15 @@ use std::path::{Path, PathBuf};
 
 use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::params::{
-    AngleRule, Attraction, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GROUPS, GroupMotion,
-    HertzPrefactor, PlateParams, ShearForm, StrainRule,
+    AngleRule, Attraction, BeamLaw, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GROUPS,
+    GroupMotion, HertzPrefactor, PlateParams, StrainRule,
 };
 use shatter_kernel::sets::{BeamArena, ParticleArena};
 use shatter_kernel::state::Clock;
 use shatter_kernel::{BeamSet, BreakEvent, BreakMode, Capacity, EnergyLedger, Model, ParticleSet, State, Stepper};
 
 use super::run::{EnergySample, ImpactRun, SpecimenInfo};
-use super::termination::Termination;
+use super::termination::{Outcome, Termination};
 use super::{ImpactConfig, ImpactError};
 use crate::simulation::Simulation;
 use crate::specimen::file::fnv1a64;
@@ -39,7 +39,7 @@ pub const DIR: &str = "checkpoint";
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"SHATCKPT";
 /// Format version; a file of another version is refused.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// The checkpoint file of the run whose output folder is `out_dir`.
 pub fn path_in(out_dir: &Path) -> PathBuf {
@@ -144,10 +144,20 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
         w.f64(r.plate_force_n);
     }
     let t = &run.termination;
-    for v in [t.contact_start_s, t.contact_end_s, t.last_break_s] {
+    for v in [t.contact_start_s, t.contact_end_s, t.released_s] {
         w.opt_f64(v);
     }
+    w.f64(t.peak_force_n);
+    w.opt_f64(t.last_break_s);
     w.u64(t.broken);
+    w.u8(t.reference.is_some() as u8);
+    let o = t.reference.unwrap_or_default();
+    w.f64(o.largest_kg);
+    w.f64(o.second_kg);
+    w.u64(o.resolved);
+    w.opt_f64(t.settled_since_s);
+    w.u64(t.broken_at_settle);
+    w.opt_f64(t.last_check_s);
     w.f64(run.wall_seconds());
 
     let hash = fnv1a64(&w.0);
@@ -283,8 +293,18 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
     let termination = Termination {
         contact_start_s: r.opt_f64()?,
         contact_end_s: r.opt_f64()?,
+        released_s: r.opt_f64()?,
+        peak_force_n: r.f64()?,
         last_break_s: r.opt_f64()?,
         broken: r.u64()?,
+        reference: {
+            let some = r.bool()?;
+            let o = Outcome { largest_kg: r.f64()?, second_kg: r.f64()?, resolved: r.u64()? };
+            some.then_some(o)
+        },
+        settled_since_s: r.opt_f64()?,
+        broken_at_settle: r.u64()?,
+        last_check_s: r.opt_f64()?,
     };
     let wall = r.f64()?;
     if r.pos != r.b.len() {
@@ -434,12 +454,12 @@ fn read_ledger(r: &mut Reader<'_>) -> Result<EnergyLedger, String> {
 fn write_model(w: &mut Writer, m: &Model) {
     w.f64(m.dt);
     let b = &m.beam;
-    for v in [b.youngs_modulus, b.shear_modulus, b.diameter, b.stiffness_scale] {
+    for v in [b.youngs_modulus, b.poisson_ratio, b.diameter, b.stiffness_scale] {
         w.f64(v);
     }
-    w.u8(match b.shear {
-        ShearForm::EulerBernoulli => 0,
-        ShearForm::HalvedAsPrinted => 1,
+    w.u8(match b.law {
+        BeamLaw::EulerBernoulli => 0,
+        BeamLaw::Timoshenko => 1,
     });
     w.u8(m.breaking.enabled as u8);
     w.u8(match m.breaking.strain_rule {
@@ -449,6 +469,8 @@ fn write_model(w: &mut Writer, m: &Model) {
     w.u8(match m.breaking.angle_rule {
         AngleRule::EndBending => 0,
         AngleRule::BendingAndTwist => 1,
+        AngleRule::Curvature => 2,
+        AngleRule::Moment => 3,
     });
     let c = &m.contact;
     for v in [c.youngs_modulus, c.poisson_ratio, c.friction] {
@@ -494,13 +516,13 @@ fn write_model(w: &mut Writer, m: &Model) {
 fn read_model(r: &mut Reader<'_>) -> Result<Model, String> {
     let tag = |what: &str, t: u8| format!("unknown {what} tag {t}");
     let dt = r.f64()?;
-    let (youngs_modulus, shear_modulus, diameter, stiffness_scale) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
-    let shear = match r.u8()? {
-        0 => ShearForm::EulerBernoulli,
-        1 => ShearForm::HalvedAsPrinted,
-        t => return Err(tag("shear form", t)),
+    let (youngs_modulus, poisson_ratio, diameter, stiffness_scale) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
+    let law = match r.u8()? {
+        0 => BeamLaw::EulerBernoulli,
+        1 => BeamLaw::Timoshenko,
+        t => return Err(tag("beam law", t)),
     };
-    let beam = BeamParams { youngs_modulus, shear_modulus, diameter, shear, stiffness_scale };
+    let beam = BeamParams { youngs_modulus, poisson_ratio, diameter, law, stiffness_scale };
     let enabled = r.bool()?;
     let strain_rule = match r.u8()? {
         0 => StrainRule::TensionOnly,
@@ -510,6 +532,8 @@ fn read_model(r: &mut Reader<'_>) -> Result<Model, String> {
     let angle_rule = match r.u8()? {
         0 => AngleRule::EndBending,
         1 => AngleRule::BendingAndTwist,
+        2 => AngleRule::Curvature,
+        3 => AngleRule::Moment,
         t => return Err(tag("angle rule", t)),
     };
     let breaking = BreakingParams { enabled, strain_rule, angle_rule };

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::observe::{NoObserver, Observer};
 use super::output::{self, ImpactSummary};
 use super::run::ImpactRun;
-use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, pictures};
+use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint, pictures};
 use crate::parallel::Rayon;
 use crate::specimen::{self, Shape, Specimen, SpecimenParams};
 use crate::units;
@@ -110,10 +110,25 @@ pub struct RunArgs {
     /// Stop at this simulated time at the latest, e.g. `400us`.
     #[arg(long, value_name = "TIME", value_parser = units::time)]
     pub max_time: Option<f64>,
-    /// Stop once no beam has broken for this long after the specimen left
-    /// the plate.
+    /// What ends a run before the maximum time, once the specimen has left
+    /// the plate: `settled` (the two largest fragment masses changed by less
+    /// than --settle-tolerance and no fragment of --resolution particles
+    /// appeared, for the quiet time), `quiet` (no beam broke for the quiet
+    /// time) or `max-time`.
+    #[arg(long, value_enum, default_value_t = StopRule::Settled)]
+    pub stop_rule: StopRule,
+    /// How long the outcome must stay settled (or no beam break, under
+    /// `--stop-rule quiet`).
     #[arg(long, value_name = "TIME", value_parser = units::time, default_value = "50us")]
     pub quiet_time: f64,
+    /// Largest relative change of each of the two largest fragment masses
+    /// that counts as settled.
+    #[arg(long, value_name = "FRACTION", default_value_t = ImpactStop::default().mass_tolerance)]
+    pub settle_tolerance: f64,
+    /// Smallest fragment (in particles) whose appearance unsettles the
+    /// outcome.
+    #[arg(long, value_name = "PARTICLES", default_value_t = ImpactStop::default().resolution_particles)]
+    pub resolution: u64,
     /// Gap between the plate and the specimen's lowest point at the start.
     #[arg(long, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
     pub gap: f64,
@@ -127,7 +142,10 @@ impl RunArgs {
     pub fn defaults() -> Self {
         Self {
             max_time: None,
+            stop_rule: StopRule::Settled,
             quiet_time: units::time("50us").unwrap_or(50e-6),
+            settle_tolerance: ImpactStop::default().mass_tolerance,
+            resolution: ImpactStop::default().resolution_particles,
             gap: units::length("5um").unwrap_or(5e-6),
             energy_every: 100,
         }
@@ -137,8 +155,14 @@ impl RunArgs {
     pub fn apply(&self, config: ImpactConfig) -> ImpactConfig {
         ImpactConfig {
             gap_m: self.gap,
-            quiet_time_s: self.quiet_time,
-            max_time_s: self.max_time.unwrap_or(config.max_time_s),
+            stop: ImpactStop {
+                rule: self.stop_rule,
+                quiet_time_s: self.quiet_time,
+                max_time_s: self.max_time.unwrap_or(config.stop.max_time_s),
+                mass_tolerance: self.settle_tolerance,
+                resolution_particles: self.resolution,
+                ..config.stop
+            },
             energy_every: self.energy_every,
             ..config
         }

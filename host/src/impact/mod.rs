@@ -3,9 +3,10 @@
 //!
 //! The specimen is placed a small gap above the plate (z = 0; its lowest
 //! particle bottom at z = [`ImpactConfig::gap_m`]), every particle gets the
-//! impact velocity along -z, and the kernel runs until no beam has broken for
-//! [`ImpactConfig::quiet_time_s`] after the specimen has left the plate, or
-//! until [`ImpactConfig::max_time_s`]. On the way the driver keeps every
+//! impact velocity along -z, and the kernel runs until the stopping rule of
+//! [`ImpactConfig::stop`] fires (by default: the fragment outcome has settled
+//! for 50 µs after the specimen left the plate; [`termination`]), or until
+//! the maximum time. On the way the driver keeps every
 //! break event, an energy time series and the contact times; at the end it
 //! finds the fragments ([`crate::analysis::fragments`]) and writes the
 //! outputs ([`output`], [`pictures`]).
@@ -50,6 +51,7 @@ pub use cli::{ImpactArgs, Preset};
 pub use fcc::fcc_sphere;
 pub use output::ImpactSummary;
 pub use run::{ImpactOutcome, ImpactRun, StopReason};
+pub use termination::{ImpactStop, StopRule};
 
 /// Why an impact could not be run or its results not written. Every
 /// message is one line.
@@ -134,12 +136,9 @@ pub struct ImpactConfig {
     /// Gap between the plate and the lowest particle's bottom at the start
     /// \[m\]. Default 5 µm (0.05 µs of flight at 100 m/s).
     pub gap_m: f64,
-    /// Stop once no beam has broken for this long after the specimen has
-    /// left the plate \[s\]. Default 50 µs.
-    pub quiet_time_s: f64,
-    /// Stop at this simulated time at the latest \[s\]. Default 400 µs (the
-    /// 16 mm specimen needs about 90-150 µs, MODEL.md §7).
-    pub max_time_s: f64,
+    /// When the run is over: the rule, the quiet time (default 50 µs) and
+    /// the maximum time (default 400 µs).
+    pub stop: ImpactStop,
     /// Time step \[s\]. Default 1e-8 s (MODEL.md §7).
     pub dt_s: f64,
     /// One row of the energy series every this many steps (and at the end).
@@ -166,8 +165,7 @@ impl Default for ImpactConfig {
         Self {
             velocity_m_s: 120.0,
             gap_m: 5e-6,
-            quiet_time_s: 50e-6,
-            max_time_s: 400e-6,
+            stop: ImpactStop::default(),
             dt_s: 1e-8,
             energy_every: 100,
             checkpoint_every: None,
@@ -196,11 +194,10 @@ impl ImpactConfig {
         if !(self.gap_m.is_finite() && self.gap_m >= 0.0) {
             return bad(format!("gap must be finite and not negative, got {} m", self.gap_m));
         }
-        for (name, v) in [("quiet time", self.quiet_time_s), ("max time", self.max_time_s), ("time step", self.dt_s)] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(format!("{name} must be positive, got {v} s"));
-            }
+        if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
+            return bad(format!("time step must be positive, got {} s", self.dt_s));
         }
+        self.stop.validate().map_err(ImpactError::Config)?;
         if self.energy_every == 0 {
             return bad("energy series interval must be at least 1 step".into());
         }

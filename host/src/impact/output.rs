@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::EnergyLedger;
 
 use super::run::{ImpactOutcome, ImpactRun, StopReason};
+use super::termination::StopRule;
 use super::{ImpactError, Preset};
 use crate::analysis::Fragmentation;
 use crate::analysis::moments::mass_moments;
@@ -77,8 +78,18 @@ pub struct ImpactSummary {
     pub simulated_time_s: f64,
     /// Time step \[s\].
     pub dt_s: f64,
-    /// Why the run stopped (`quiet`, `max_time`; `null` if unfinished).
+    /// The stopping rule the run had (`settled`, `quiet`, `max_time`).
+    pub stop_rule: StopRule,
+    /// Why the run stopped (`settled`, `quiet`, `max_time`; `null` if
+    /// unfinished).
     pub stop_reason: Option<StopReason>,
+    /// When the fragment outcome last changed \[s\] (the settled rule's
+    /// clock started there; `null` under the other rules or before the
+    /// release).
+    pub settled_since_s: Option<f64>,
+    /// Beams broken after the outcome settled (0 unless the settled rule
+    /// stopped the run).
+    pub breaks_after_settled: u64,
     /// Broken beams.
     pub broken_beams: u64,
     /// Fragments (connected components over intact beams).
@@ -94,8 +105,13 @@ pub struct ImpactSummary {
     pub contact_time_s: Option<f64>,
     /// First plate contact \[s\].
     pub contact_start_s: Option<f64>,
-    /// The specimen left the plate \[s\].
+    /// Every particle had left the plate \[s\].
     pub contact_end_s: Option<f64>,
+    /// The specimen was released: the plate force fell below 1 % of its
+    /// peak, or no particle touched the plate \[s\].
+    pub released_s: Option<f64>,
+    /// Peak plate force \[N\].
+    pub peak_plate_force_n: f64,
     /// Last beam break \[s\].
     pub last_break_s: Option<f64>,
     /// Specimen mass \[kg\].
@@ -132,7 +148,10 @@ impl ImpactSummary {
             steps: s.clock.step,
             simulated_time_s: s.clock.time,
             dt_s: run.config.dt_s,
+            stop_rule: run.config.stop.rule,
             stop_reason,
+            settled_since_s: t.settled_since_s,
+            breaks_after_settled: t.breaks_after_settled(stop_reason),
             broken_beams: s.beams.broken_count() as u64,
             fragments: m.fragments,
             largest_fragment_mass_fraction: m.largest_mass_fraction,
@@ -141,6 +160,8 @@ impl ImpactSummary {
             contact_time_s: t.contact_time_s(),
             contact_start_s: t.contact_start_s,
             contact_end_s: t.contact_end_s,
+            released_s: t.released_s,
+            peak_plate_force_n: t.peak_force_n,
             last_break_s: t.last_break_s,
             total_mass_kg: run.specimen.mass_kg,
             specimen_diameter_m: run.specimen.diameter_m(),

@@ -11,7 +11,7 @@ use shatter_kernel::{BreakEvent, EnergyLedger, Executor, StepReport};
 
 use super::observe::{NoObserver, Observer};
 pub use super::termination::StopReason;
-use super::termination::Termination;
+use super::termination::{Outcome, Termination};
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, output};
 use crate::analysis::{self, FragmentInput, Fragmentation};
 use crate::simulation::Simulation;
@@ -159,7 +159,11 @@ impl ImpactRun {
         self.events.extend_from_slice(buf.as_slice());
         buf.clear();
         self.events_lost += r.events_lost as u64;
-        self.termination.observe(r.time, r.plate_contacts, r.broken);
+        self.termination.observe(r.time, r.plate_contacts, r.plate_force, r.broken);
+        if self.termination.wants_outcome(r.time, self.config.dt_s, &self.config.stop) {
+            let outcome = self.outcome()?;
+            self.termination.observe_outcome(r.time, outcome, &self.config.stop);
+        }
         if r.step.is_multiple_of(self.config.energy_every) {
             self.energy_series.push(EnergySample::of(&r, self.termination.broken));
         }
@@ -169,7 +173,16 @@ impl ImpactRun {
     /// Whether the run is over, and why.
     pub fn stop_reason(&self) -> Option<StopReason> {
         let c = &self.config;
-        self.termination.stop(self.sim.state.clock.time, c.dt_s, c.quiet_time_s, c.max_time_s)
+        self.termination.stop(self.sim.state.clock.time, c.dt_s, &c.stop)
+    }
+
+    /// What the settled rule compares, from the current fragments.
+    fn outcome(&self) -> Result<Outcome, ImpactError> {
+        let f = self.fragmentation()?;
+        let mass = |k: usize| f.fragments.get(k).map_or(0.0, |x| x.mass_kg);
+        let min = self.config.stop.resolution_particles;
+        let resolved = f.fragments.iter().filter(|x| x.particle_count >= min).count() as u64;
+        Ok(Outcome { largest_kg: mass(0), second_kg: mass(1), resolved })
     }
 
     /// Steps until the run is over, writing a checkpoint every
@@ -296,7 +309,7 @@ struct Progress {
 impl Progress {
     fn new(config: &ImpactConfig) -> Self {
         let show = config.progress && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
-        let total = (config.max_time_s / config.dt_s).ceil() as u64;
+        let total = (config.stop.max_time_s / config.dt_s).ceil() as u64;
         let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
         if let Ok(style) = ProgressStyle::with_template("{bar:30} {msg} [{elapsed_precise}]") {
             bar.set_style(style);

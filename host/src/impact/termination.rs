@@ -1,48 +1,166 @@
-//! When an impact is over: contact times with the plate and the stopping
-//! rule "no beam broken for the quiet time after the specimen has left the
-//! plate, or the maximum time".
+//! When an impact is over (docs/model.md, "Run length").
+//!
+//! The contact: it starts with the first step that has a particle on the
+//! plate; the specimen has *left* the plate (been released) at the first
+//! step after the peak of the plate force at which either no particle
+//! touches the plate or the force has fallen below [`RELEASE_FRACTION`] of
+//! its peak. The second condition matters: debris of a few particles often
+//! stays on the plate for the whole run, pressing on it with almost nothing.
+//!
+//! The rules, from the release on:
+//! - **settled** (default): the two largest fragment masses have each
+//!   changed by less than a relative tolerance, and no fragment of at least
+//!   a resolution size (in particles) has appeared, for the quiet time. The
+//!   fragments are found every [`ImpactStop::check_every_s`]. Undamped
+//!   ringing inside the rebounding fragments keeps breaking a beam now and
+//!   then, chipping off a particle or two; this rule ignores what does not
+//!   change the outcome, and the summary counts those late breaks.
+//! - **quiet**: no beam broke for the quiet time (strict; often never
+//!   fires for that reason).
+//! - **max time**: only the maximum time; it is the fallback of the others.
 
 use serde::{Deserialize, Serialize};
+
+/// The plate force below which, after its peak, the specimen counts as
+/// released, as a fraction of the peak \[-\].
+pub const RELEASE_FRACTION: f64 = 0.01;
+
+/// Which rule ends a run (before the maximum time).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum StopRule {
+    /// The fragment outcome settled for the quiet time (default).
+    #[default]
+    Settled,
+    /// No beam broke for the quiet time.
+    Quiet,
+    /// Run to the maximum time.
+    MaxTime,
+}
+
+/// The stopping settings of an impact.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ImpactStop {
+    /// The rule.
+    pub rule: StopRule,
+    /// How long the outcome must stay settled (or no beam break) \[s\].
+    pub quiet_time_s: f64,
+    /// Stop at this simulated time at the latest \[s\].
+    pub max_time_s: f64,
+    /// Largest relative change of each of the two largest fragment masses
+    /// that still counts as settled \[-\].
+    pub mass_tolerance: f64,
+    /// Smallest fragment, in particles, whose appearance unsettles the
+    /// outcome.
+    pub resolution_particles: u64,
+    /// Simulated time between two fragment checks \[s\].
+    pub check_every_s: f64,
+}
+
+impl Default for ImpactStop {
+    fn default() -> Self {
+        Self {
+            rule: StopRule::Settled,
+            quiet_time_s: 50e-6,
+            max_time_s: 400e-6,
+            mass_tolerance: 0.005,
+            resolution_particles: 10,
+            check_every_s: 1e-6,
+        }
+    }
+}
+
+impl ImpactStop {
+    /// Checks every setting; the message names the one that is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("quiet time", self.quiet_time_s),
+            ("max time", self.max_time_s),
+            ("fragment check interval", self.check_every_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be positive, got {v} s"));
+            }
+        }
+        if !(self.mass_tolerance.is_finite() && self.mass_tolerance >= 0.0) {
+            return Err(format!("settle tolerance must be finite and not negative, got {}", self.mass_tolerance));
+        }
+        if self.resolution_particles == 0 {
+            return Err("fragment resolution must be at least 1 particle".into());
+        }
+        Ok(())
+    }
+}
 
 /// Why a run stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
-    /// No beam broke for the quiet time after the specimen left the plate.
+    /// The fragment outcome settled for the quiet time after the release.
+    Settled,
+    /// No beam broke for the quiet time after the release.
     Quiet,
     /// The maximum simulated time was reached first.
     MaxTime,
 }
 
 impl StopReason {
-    /// `quiet` or `max_time`.
+    /// `settled`, `quiet` or `max_time`.
     pub fn name(self) -> &'static str {
         match self {
+            Self::Settled => "settled",
             Self::Quiet => "quiet",
             Self::MaxTime => "max_time",
         }
     }
 }
 
-/// The contact and breaking history the stopping rule needs; part of a
+/// What the settled rule compares: the two largest fragment masses and
+/// the number of fragments of at least the resolution size.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outcome {
+    /// Largest fragment mass \[kg\].
+    pub largest_kg: f64,
+    /// Second-largest fragment mass \[kg\] (0 if there is one fragment).
+    pub second_kg: f64,
+    /// Fragments of at least the resolution size.
+    pub resolved: u64,
+}
+
+/// The contact and breaking history the stopping rules need; part of a
 /// checkpoint.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Termination {
     /// End time of the first step with a plate contact \[s\].
     pub contact_start_s: Option<f64>,
     /// End time of the first step without plate contact after
-    /// `contact_start_s` \[s\]: the specimen has left the plate.
+    /// `contact_start_s` \[s\]: every particle has left the plate.
     pub contact_end_s: Option<f64>,
+    /// End time of the step at which the specimen was released (see the
+    /// module docs) \[s\].
+    pub released_s: Option<f64>,
+    /// Largest plate force so far \[N\].
+    pub peak_force_n: f64,
     /// Time of the last beam break \[s\].
     pub last_break_s: Option<f64>,
     /// Beams broken so far.
     pub broken: u64,
+    /// The outcome at the last time it changed (after the release).
+    pub reference: Option<Outcome>,
+    /// When the outcome last changed \[s\]: the settled rule's clock starts
+    /// here.
+    pub settled_since_s: Option<f64>,
+    /// Beams broken up to `settled_since_s`.
+    pub broken_at_settle: u64,
+    /// Time of the last fragment check \[s\].
+    pub last_check_s: Option<f64>,
 }
 
 impl Termination {
     /// Records a step that ended at `time` \[s\] with `plate_contacts`
-    /// particles on the plate and `broken` new broken beams.
-    pub fn observe(&mut self, time: f64, plate_contacts: usize, broken: usize) {
+    /// particles on the plate pressing with `plate_force` \[N\] and `broken`
+    /// new broken beams.
+    pub fn observe(&mut self, time: f64, plate_contacts: usize, plate_force: f64, broken: usize) {
         if broken > 0 {
             self.last_break_s = Some(time);
             self.broken += broken as u64;
@@ -52,25 +170,78 @@ impl Termination {
             (Some(_), None) if plate_contacts == 0 => self.contact_end_s = Some(time),
             _ => {}
         }
+        if self.contact_start_s.is_some() && self.released_s.is_none() {
+            if plate_force > self.peak_force_n {
+                self.peak_force_n = plate_force;
+            } else if plate_contacts == 0 || plate_force < RELEASE_FRACTION * self.peak_force_n {
+                self.released_s = Some(time);
+            }
+        }
     }
 
-    /// Time from the first plate contact until the specimen left the plate
-    /// \[s\], once it has.
+    /// Whether the fragments should be checked at `time` \[s\] (released, and
+    /// the check interval has passed); the caller then calls
+    /// [`Self::observe_outcome`].
+    pub fn wants_outcome(&self, time: f64, dt: f64, stop: &ImpactStop) -> bool {
+        stop.rule == StopRule::Settled
+            && self.released_s.is_some()
+            && self.last_check_s.is_none_or(|t| time - t >= stop.check_every_s - 1e-3 * dt)
+    }
+
+    /// Records the fragment outcome found at `time` \[s\].
+    pub fn observe_outcome(&mut self, time: f64, outcome: Outcome, stop: &ImpactStop) {
+        self.last_check_s = Some(time);
+        let changed = |a: f64, b: f64| (a - b).abs() > stop.mass_tolerance * b;
+        let unsettled = self.reference.is_none_or(|r| {
+            changed(outcome.largest_kg, r.largest_kg)
+                || changed(outcome.second_kg, r.second_kg)
+                || outcome.resolved > r.resolved
+        });
+        if unsettled {
+            self.reference = Some(outcome);
+            self.settled_since_s = Some(time);
+            self.broken_at_settle = self.broken;
+        }
+    }
+
+    /// Time from the first plate contact until every particle had left the
+    /// plate \[s\], if they did.
     pub fn contact_time_s(&self) -> Option<f64> {
         Some(self.contact_end_s? - self.contact_start_s?)
     }
 
+    /// Beams broken after the outcome settled (the settled rule's stop), or
+    /// 0 under the other rules.
+    pub fn breaks_after_settled(&self, reason: Option<StopReason>) -> u64 {
+        match reason {
+            Some(StopReason::Settled) => self.broken - self.broken_at_settle,
+            _ => 0,
+        }
+    }
+
     /// Whether a run at `time` \[s\] with time step `dt` \[s\] is over.
-    pub fn stop(&self, time: f64, dt: f64, quiet_time: f64, max_time: f64) -> Option<StopReason> {
+    pub fn stop(&self, time: f64, dt: f64, stop: &ImpactStop) -> Option<StopReason> {
         // Times are sums of steps: compare with a fraction of a step to spare.
         let eps = 1e-3 * dt;
-        if let Some(left) = self.contact_end_s {
-            let since = left.max(self.last_break_s.unwrap_or(left));
-            if time - since >= quiet_time - eps {
-                return Some(StopReason::Quiet);
+        if let Some(released) = self.released_s {
+            match stop.rule {
+                StopRule::Settled => {
+                    if let Some(since) = self.settled_since_s
+                        && time - since >= stop.quiet_time_s - eps
+                    {
+                        return Some(StopReason::Settled);
+                    }
+                }
+                StopRule::Quiet => {
+                    let since = released.max(self.last_break_s.unwrap_or(released));
+                    if time - since >= stop.quiet_time_s - eps {
+                        return Some(StopReason::Quiet);
+                    }
+                }
+                StopRule::MaxTime => {}
             }
         }
-        if time >= max_time - eps {
+        if time >= stop.max_time_s - eps {
             return Some(StopReason::MaxTime);
         }
         None
@@ -81,28 +252,79 @@ impl Termination {
 mod tests {
     use super::*;
 
+    fn stop(rule: StopRule, quiet: f64, max: f64) -> ImpactStop {
+        ImpactStop { rule, quiet_time_s: quiet, max_time_s: max, check_every_s: 0.5, ..ImpactStop::default() }
+    }
+
     #[test]
     fn contact_time_runs_from_first_touch_to_first_release() {
         let mut t = Termination::default();
-        t.observe(1.0, 0, 0);
-        t.observe(2.0, 3, 0);
-        t.observe(3.0, 5, 2);
-        t.observe(4.0, 0, 0);
-        t.observe(5.0, 2, 0);
+        t.observe(1.0, 0, 0.0, 0);
+        t.observe(2.0, 3, 10.0, 0);
+        t.observe(3.0, 5, 20.0, 2);
+        t.observe(4.0, 0, 0.0, 0);
+        t.observe(5.0, 2, 1.0, 0);
         assert_eq!(t.contact_time_s(), Some(2.0));
+        assert_eq!(t.released_s, Some(4.0));
         assert_eq!(t.broken, 2);
         assert_eq!(t.last_break_s, Some(3.0));
     }
 
     #[test]
-    fn quiet_time_counts_from_the_later_of_release_and_last_break() {
+    fn debris_on_the_plate_does_not_hold_the_release_back() {
         let mut t = Termination::default();
-        assert_eq!(t.stop(10.0, 0.1, 1.0, 100.0), None);
-        t.observe(1.0, 1, 0);
-        t.observe(2.0, 0, 0);
-        t.observe(2.5, 0, 1);
-        assert_eq!(t.stop(3.0, 0.1, 1.0, 100.0), None);
-        assert_eq!(t.stop(3.5, 0.1, 1.0, 100.0), Some(StopReason::Quiet));
-        assert_eq!(t.stop(100.0, 0.1, 1000.0, 100.0), Some(StopReason::MaxTime));
+        t.observe(1.0, 10, 1000.0, 0);
+        t.observe(2.0, 12, 500.0, 0);
+        assert_eq!(t.released_s, None);
+        // Three particles stay on the plate with 1 N between them.
+        t.observe(3.0, 3, 1.0, 0);
+        assert_eq!(t.released_s, Some(3.0));
+        assert_eq!(t.contact_end_s, None);
+    }
+
+    #[test]
+    fn quiet_time_counts_from_the_later_of_release_and_last_break() {
+        let s = stop(StopRule::Quiet, 1.0, 100.0);
+        let mut t = Termination::default();
+        assert_eq!(t.stop(10.0, 0.1, &s), None);
+        t.observe(1.0, 1, 5.0, 0);
+        t.observe(2.0, 0, 0.0, 0);
+        t.observe(2.5, 0, 0.0, 1);
+        assert_eq!(t.stop(3.0, 0.1, &s), None);
+        assert_eq!(t.stop(3.5, 0.1, &s), Some(StopReason::Quiet));
+        assert_eq!(t.stop(100.0, 0.1, &stop(StopRule::Quiet, 1000.0, 100.0)), Some(StopReason::MaxTime));
+    }
+
+    #[test]
+    fn settled_rule_ignores_chips_and_restarts_on_a_new_fragment() {
+        let s = stop(StopRule::Settled, 2.0, 100.0);
+        let mut t = Termination::default();
+        t.observe(1.0, 4, 50.0, 0);
+        t.observe(2.0, 0, 0.0, 0);
+        assert!(t.wants_outcome(2.0, 0.1, &s));
+        t.observe_outcome(2.0, Outcome { largest_kg: 1.0, second_kg: 0.5, resolved: 2 }, &s);
+        assert!(!t.wants_outcome(2.2, 0.1, &s));
+        // A chip: masses change by 0.1 %, a break, no new resolved fragment.
+        t.observe(3.0, 0, 0.0, 1);
+        t.observe_outcome(3.0, Outcome { largest_kg: 0.999, second_kg: 0.5, resolved: 2 }, &s);
+        assert_eq!(t.stop(3.9, 0.1, &s), None);
+        assert_eq!(t.stop(4.0, 0.1, &s), Some(StopReason::Settled));
+        assert_eq!(t.breaks_after_settled(Some(StopReason::Settled)), 1);
+        // A third resolved fragment restarts the clock.
+        t.observe_outcome(3.5, Outcome { largest_kg: 0.9, second_kg: 0.5, resolved: 3 }, &s);
+        assert_eq!(t.stop(5.0, 0.1, &s), None);
+        assert_eq!(t.stop(5.5, 0.1, &s), Some(StopReason::Settled));
+        assert_eq!(t.breaks_after_settled(Some(StopReason::Settled)), 0);
+    }
+
+    #[test]
+    fn max_time_rule_ignores_the_outcome() {
+        let s = stop(StopRule::MaxTime, 1.0, 10.0);
+        let mut t = Termination::default();
+        t.observe(1.0, 1, 5.0, 0);
+        t.observe(2.0, 0, 0.0, 0);
+        assert!(!t.wants_outcome(2.0, 0.1, &s));
+        assert_eq!(t.stop(9.0, 0.1, &s), None);
+        assert_eq!(t.stop(10.0, 0.1, &s), Some(StopReason::MaxTime));
     }
 }

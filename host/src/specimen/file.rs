@@ -1,4 +1,4 @@
-//! The specimen file (`.shs`, "shatter specimen"), format version 1; the
+//! The specimen file (`.shs`, "shatter specimen"), format version 2; the
 //! layout is specified in `docs/specimen-format.md`.
 //!
 //! Little-endian throughout: a 24-byte header (magic `SHATSPEC`, version,
@@ -20,7 +20,7 @@ use super::{Error, Specimen, SpecimenParams};
 /// The first eight bytes of every specimen file.
 pub const MAGIC: [u8; 8] = *b"SHATSPEC";
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 /// Bytes before the content.
 pub const HEADER_LEN: usize = 24;
 /// Bytes of one particle record.

@@ -33,7 +33,10 @@ pub mod trim;
 pub mod vtk;
 
 pub use metrics::Metrics;
-pub use params::{CentralField, Compaction, Material, Randomise, Shape, SpecimenParams, Stiffening, Thresholds};
+pub use params::{
+    BeamLawName, CentralField, Compaction, DEFAULT_BEAM_CUTOFF, Material, Randomise, Shape, SpecimenParams, Stiffening,
+    Thresholds,
+};
 
 use std::fmt;
 use std::time::Instant;
@@ -276,7 +279,7 @@ pub fn generate_with<E: Executor>(
 
     let t0 = Instant::now();
     progress.start(Phase::Triangulate, 1);
-    let network = lattice::beams(&particles, params.max_beam_length)?;
+    let network = lattice::beams(&particles, params.beam_cutoff.map(|c| c * params.d_max))?;
     progress.advance(1);
     timed(Phase::Triangulate, t0, 0, 0.0, progress);
 

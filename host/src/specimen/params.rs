@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::Model;
-use shatter_kernel::params::{Attraction, BeamParams, ContactParams};
+use shatter_kernel::params::{Attraction, BeamLaw, BeamParams, ContactParams};
 use shatter_kernel::weibull::WeibullParams;
 
 use super::Error;
@@ -89,10 +89,41 @@ pub struct Material {
     pub particle_poisson: f64,
     /// Beam Young's modulus E_b \[Pa\].
     pub beam_modulus: f64,
-    /// Beam shear modulus G_b \[Pa\].
-    pub beam_shear_modulus: f64,
+    /// Beam Poisson ratio nu_b \[-\]: G_b = E_b/(2 (1 + nu_b)).
+    pub beam_poisson: f64,
     /// Beam diameter D_b \[m\].
     pub beam_diameter: f64,
+    /// The beam's bending law.
+    pub beam_law: BeamLawName,
+}
+
+/// The beam law, as files and the command line name it (mirrors the
+/// kernel's `BeamLaw`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum BeamLawName {
+    /// Shear-flexible Timoshenko beam (default).
+    Timoshenko,
+    /// Euler-Bernoulli beam (no shear deformation).
+    EulerBernoulli,
+}
+
+impl From<BeamLawName> for BeamLaw {
+    fn from(n: BeamLawName) -> Self {
+        match n {
+            BeamLawName::Timoshenko => BeamLaw::Timoshenko,
+            BeamLawName::EulerBernoulli => BeamLaw::EulerBernoulli,
+        }
+    }
+}
+
+impl From<BeamLaw> for BeamLawName {
+    fn from(l: BeamLaw) -> Self {
+        match l {
+            BeamLaw::Timoshenko => BeamLawName::Timoshenko,
+            BeamLaw::EulerBernoulli => BeamLawName::EulerBernoulli,
+        }
+    }
 }
 
 impl Default for Material {
@@ -103,8 +134,9 @@ impl Default for Material {
             particle_modulus: c.youngs_modulus,
             particle_poisson: c.poisson_ratio,
             beam_modulus: b.youngs_modulus,
-            beam_shear_modulus: b.shear_modulus,
+            beam_poisson: b.poisson_ratio,
             beam_diameter: b.diameter,
+            beam_law: b.law.into(),
         }
     }
 }
@@ -118,8 +150,9 @@ impl Material {
         m.contact.youngs_modulus = self.particle_modulus;
         m.contact.poisson_ratio = self.particle_poisson;
         m.beam.youngs_modulus = self.beam_modulus;
-        m.beam.shear_modulus = self.beam_shear_modulus;
+        m.beam.poisson_ratio = self.beam_poisson;
         m.beam.diameter = self.beam_diameter;
+        m.beam.law = self.beam_law.into();
         m.breaking.enabled = false;
         m
     }
@@ -199,6 +232,12 @@ impl From<WeibullParams> for Thresholds {
     }
 }
 
+/// The default beam cut-off, in units of D_max \[-\]: the plain Delaunay
+/// graph of a random packing has about 13.5 edges per particle, the paper
+/// 2 N_b/N_p = 12.35; dropping edges longer than 1.345 D_max leaves 12.37 with
+/// a mean l0 of 0.527 mm (docs/model.md, "Specimen").
+pub const DEFAULT_BEAM_CUTOFF: f64 = 1.345;
+
 /// Everything that determines a specimen: the same parameters give the same
 /// bits, for any thread count.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -224,9 +263,9 @@ pub struct SpecimenParams {
     pub compaction: Compaction,
     /// Stiffening.
     pub stiffening: Stiffening,
-    /// Longest Delaunay edge that becomes a beam \[m\] (MODEL.md A12);
-    /// `None`: every edge.
-    pub max_beam_length: Option<f64>,
+    /// Longest Delaunay edge that becomes a beam, in units of D_max \[-\];
+    /// `None`: every edge (docs/model.md, "Specimen").
+    pub beam_cutoff: Option<f64>,
     /// The shape cut from the cluster.
     pub shape: Shape,
     /// Threshold distributions.
@@ -270,7 +309,7 @@ impl SpecimenParams {
                 kinetic_energy_ratio: 1e-6,
                 max_settle_steps: 2000,
             },
-            max_beam_length: None,
+            beam_cutoff: Some(DEFAULT_BEAM_CUTOFF),
             shape: Shape::PAPER,
             thresholds: WeibullParams::default().into(),
         }
@@ -367,7 +406,12 @@ impl SpecimenParams {
             )));
         }
         positive("material.beam_modulus", m.beam_modulus)?;
-        positive("material.beam_shear_modulus", m.beam_shear_modulus)?;
+        if !(m.beam_poisson > -1.0 && m.beam_poisson < 0.5) {
+            return Err(Error::Parameter(format!(
+                "material.beam_poisson must be in (-1, 0.5), got {}",
+                m.beam_poisson
+            )));
+        }
         positive("material.beam_diameter", m.beam_diameter)?;
         non_negative("randomise.time", self.randomise.time)?;
         let c = &self.compaction;
@@ -392,8 +436,8 @@ impl SpecimenParams {
         non_negative("stiffening.damping", s.damping)?;
         positive("stiffening.dt", s.dt)?;
         positive("stiffening.kinetic_energy_ratio", s.kinetic_energy_ratio)?;
-        if let Some(l) = self.max_beam_length {
-            positive("max_beam_length", l)?;
+        if let Some(l) = self.beam_cutoff {
+            positive("beam_cutoff", l)?;
         }
         match self.shape {
             Shape::Sphere { diameter } => positive("shape.diameter", diameter)?,

@@ -133,8 +133,7 @@ impl SweepArgs {
             specimen,
             first_seed: self.seed,
             gap_m: c.gap_m,
-            quiet_time_s: c.quiet_time_s,
-            max_time_s: c.max_time_s,
+            stop: c.stop,
             dt_s: c.dt_s,
             energy_every: c.energy_every,
         };
@@ -156,8 +155,7 @@ impl SweepArgs {
         ImpactConfig {
             velocity_m_s: velocity,
             gap_m: m.gap_m,
-            quiet_time_s: m.quiet_time_s,
-            max_time_s: m.max_time_s,
+            stop: m.stop,
             dt_s: m.dt_s,
             energy_every: m.energy_every,
             checkpoint_every: None,

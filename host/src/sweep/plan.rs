@@ -6,6 +6,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::impact::ImpactStop;
 use crate::specimen::SpecimenParams;
 use crate::units;
 
@@ -107,10 +108,8 @@ pub struct Manifest {
     pub first_seed: u64,
     /// Gap between plate and specimen at the start \[m\].
     pub gap_m: f64,
-    /// Quiet time of the stopping rule \[s\].
-    pub quiet_time_s: f64,
-    /// Maximum simulated time \[s\].
-    pub max_time_s: f64,
+    /// The stopping rule, its quiet time and the maximum time.
+    pub stop: ImpactStop,
     /// Time step \[s\].
     pub dt_s: f64,
     /// Energy series interval \[steps\].
@@ -118,7 +117,7 @@ pub struct Manifest {
 }
 
 /// The manifest format written by this version.
-pub const MANIFEST_FORMAT: u32 = 1;
+pub const MANIFEST_FORMAT: u32 = 2;
 
 impl Manifest {
     /// The seed of realization `r`.
@@ -168,10 +167,8 @@ fn difference(a: &Manifest, b: &Manifest) -> &'static str {
         "seed"
     } else if a.gap_m != b.gap_m {
         "gap"
-    } else if a.quiet_time_s != b.quiet_time_s {
-        "quiet time"
-    } else if a.max_time_s != b.max_time_s {
-        "max time"
+    } else if a.stop != b.stop {
+        "stopping rule"
     } else if a.dt_s != b.dt_s {
         "time step"
     } else {
