@@ -10,6 +10,7 @@ pub mod bench;
 pub mod calibration;
 pub mod delaunay;
 pub mod impact;
+pub mod material;
 pub mod parallel;
 pub mod simulation;
 pub mod specimen;

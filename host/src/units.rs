@@ -37,6 +37,16 @@ const SPEED: Dimension =
 const TIME: Dimension =
     Dimension { name: "time", example: "2ms", units: &[("s", 0), ("ms", -3), ("us", -6), ("µs", -6), ("ns", -9)] };
 
+const PRESSURE: Dimension =
+    Dimension { name: "pressure", example: "7.4GPa", units: &[("Pa", 0), ("kPa", 3), ("MPa", 6), ("GPa", 9)] };
+
+/// A positive pressure or modulus such as `7.4GPa` or `110MPa`, in pascals
+/// \[Pa\].
+pub fn positive_pressure(text: &str) -> Result<f64, UnitError> {
+    let v = parse(text, &PRESSURE)?;
+    positive(text, v, "pressure")
+}
+
 /// Splits `text` into its number and unit and converts it to SI.
 fn parse(text: &str, dim: &Dimension) -> Result<f64, UnitError> {
     let t = text.trim();

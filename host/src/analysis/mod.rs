@@ -23,6 +23,7 @@
 
 pub mod angular;
 pub mod cli;
+pub mod damage;
 pub mod distribution;
 pub mod fits;
 pub mod fragments;

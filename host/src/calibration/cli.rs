@@ -11,6 +11,7 @@ use shatter_kernel::beam::BeamStiffness;
 
 use super::contact_time::{self, DropConfig, DropResult};
 use super::eigen::{self, EigenResult};
+use super::fit;
 use super::uniaxial::{self, Loading, UniaxialConfig, UniaxialResult};
 use super::wave::{self, WaveConfig, WaveResult};
 use super::{
@@ -18,6 +19,7 @@ use super::{
 };
 use crate::impact::ImpactSpecimen;
 use crate::impact::cli::generate_cached;
+use crate::material::MaterialFile;
 use crate::parallel::Rayon;
 use crate::specimen::{BeamLawName, Material, Shape, Specimen, SpecimenParams, shape_name, trim};
 use crate::units;
@@ -130,6 +132,26 @@ pub struct CalibrateArgs {
     /// Impact speed of the contact-time test, e.g. `115m/s`.
     #[arg(long, value_name = "SPEED", value_parser = units::speed, default_value = "115m/s")]
     pub impact_speed: f64,
+    /// A material file (beam moduli, law, thresholds) for the tests;
+    /// default: the built-in calibrated material. With `--fit`, the fit's
+    /// starting point.
+    #[arg(long, value_name = "FILE")]
+    pub material: Option<PathBuf>,
+    /// Fit E_b, nu_b and one scale on eps_0 and theta_0 (k fixed) on the bar
+    /// until E, nu and the compressive strength meet the targets; writes
+    /// `material.json` (for `--material` of every command) and `fit.json`
+    /// into `--out`, then runs the measurements with the fitted material.
+    #[arg(long)]
+    pub fit: bool,
+    /// Target Young's modulus of the fit.
+    #[arg(long, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "7.4GPa")]
+    pub target_youngs_modulus: f64,
+    /// Target Poisson's ratio of the fit.
+    #[arg(long, value_name = "NU", default_value_t = 0.2)]
+    pub target_poisson_ratio: f64,
+    /// Target compressive strength of the fit.
+    #[arg(long, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "110MPa")]
+    pub target_strength: f64,
 }
 
 impl CalibrateArgs {
@@ -234,6 +256,21 @@ fn specimen_from(
     Ok(imp)
 }
 
+/// Mass over volume of the bar's bulk: particles whose centres lie more
+/// than 2 D_max inside every face of the bounding box \[kg/m^3\].
+fn bulk_density(b: &ImpactSpecimen) -> Option<f64> {
+    let (lo, hi) = bounding_box(b);
+    let margin = 2.0 * super::largest_diameter(b);
+    let (lo, hi) = (lo.add_scalar(margin), hi.add_scalar(-margin));
+    let size = hi - lo;
+    if size.iter().any(|&s| s <= 0.0) {
+        return None;
+    }
+    let inside = |p: &shatter_kernel::math::Vec3| (0..3).all(|k| p[k] > lo[k] && p[k] < hi[k]);
+    let mass: f64 = b.particles.iter().filter(|p| inside(&p.position)).map(|p| p.mass).sum();
+    Some(mass / (size.x * size.y * size.z))
+}
+
 /// Wall time of each measurement \[s\].
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct WallTimes {
@@ -265,8 +302,22 @@ pub struct Calibration {
     pub compressive_strength_pa: Option<f64>,
     /// Density of the bar \[kg/m^3\].
     pub density_kg_m3: Option<f64>,
+    /// Density of the bar's bulk: particles whose centres lie more than 2
+    /// D_max inside every face, over that inner box \[kg/m^3\].
+    pub bulk_density_kg_m3: Option<f64>,
+    /// Beams per particle of the bar, 2 N_b/N_p \[-\].
+    pub bar_beams_per_particle: Option<f64>,
+    /// Beams per particle of the contact test's sphere, 2 N_b/N_p \[-\]
+    /// (the paper's 16 mm sphere: 12.35).
+    pub sphere_beams_per_particle: Option<f64>,
     /// p-wave speed \[m/s\].
     pub p_wave_speed_m_s: Option<f64>,
+    /// p-wave speed measured in the bulk (stations without the surface
+    /// layer) \[m/s\].
+    pub bulk_p_wave_speed_m_s: Option<f64>,
+    /// c_p = sqrt(E (1 - nu)/((1 + nu)(1 - 2 nu) rho)) of the measured E and
+    /// nu with the bulk density \[m/s\].
+    pub p_wave_speed_from_moduli_m_s: Option<f64>,
     /// Contact time with breaking on \[s\].
     pub contact_time_s: Option<f64>,
     /// Contact time with breaking off \[s\].
@@ -344,14 +395,21 @@ fn timed<T>(
     Ok((r, t0.elapsed().as_secs_f64()))
 }
 
-/// Runs `shatter calibrate` with `args`: the measurements, then
-/// `calibration.json`, the CSV curves and the plots in `--out`. Returns the
-/// results and the files written.
+/// Runs `shatter calibrate` with `args`: the fit if asked, the
+/// measurements, then `calibration.json`, the CSV curves and the plots in
+/// `--out`. Returns the results and the files written.
 pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), CalibrationError> {
     args.validate()?;
     let exec =
         Rayon::new(args.threads).map_err(|e| CalibrationError::Config(format!("cannot start the thread pool: {e}")))?;
-    let readings = args.readings();
+    let mut material = match &args.material {
+        Some(p) => MaterialFile::load(p).map_err(CalibrationError::Config)?,
+        None => MaterialFile::default(),
+    };
+    let mut readings = args.readings();
+    if args.material.is_some() || args.fit {
+        readings.weibull_shape = material.weibull_shape;
+    }
     let visible = interactive(args.quiet);
     std::fs::create_dir_all(&args.out)
         .map_err(|e| CalibrationError::Io(format!("cannot create {}: {e}", args.out.display())))?;
@@ -361,7 +419,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
         [Measurement::E, Measurement::Strength, Measurement::Wave, Measurement::Eigen, Measurement::Density]
             .iter()
             .any(|&m| args.wants(m));
-    let bar_spec = if needs_bar {
+    let mut bar_spec = if needs_bar || args.fit {
         Some(specimen_from(
             args.specimen.as_deref(),
             bar_params(args.particle_diameter, args.seed),
@@ -372,14 +430,55 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
     } else {
         None
     };
+    let mut fit_files = Vec::new();
+    if args.fit
+        && let Some(b) = &bar_spec
+    {
+        let targets = fit::Targets {
+            youngs_modulus_pa: args.target_youngs_modulus,
+            poisson_ratio: args.target_poisson_ratio,
+            compressive_strength_pa: args.target_strength,
+        };
+        let elastic = UniaxialConfig {
+            strain_rate: args.elastic_rate,
+            dt_s: args.dt,
+            ..UniaxialConfig::elastic(Loading::Tension)
+        };
+        let compression = fit::compression_test(args.strength_rate, args.max_strain, args.dt);
+        let tolerances = fit::Tolerances::default();
+        let (r, _) = timed(visible, "fit", |t| {
+            fit::fit(b, args.seed, &readings, material, targets, tolerances, &elastic, &compression, &exec, t)
+        })?;
+        material = r.material;
+        let path = args.out.join("material.json");
+        material.save(&path).map_err(CalibrationError::Io)?;
+        fit_files.push(path);
+        let text = serde_json::to_string_pretty(&r).map_err(|e| CalibrationError::Io(e.to_string()))?;
+        write_file(&args.out.join("fit.json"), &(text + "\n"), &mut fit_files)?;
+        if !r.converged {
+            warnings.push(format!(
+                "the fit did not meet every target within {} evaluations per stage (fit.json)",
+                tolerances.max_evaluations
+            ));
+        }
+    }
+    if args.material.is_some() || args.fit {
+        if let Some(b) = &mut bar_spec {
+            material.apply_specimen(b, args.seed);
+        }
+    }
     let sphere = if args.wants(Measurement::Contact) {
-        Some(specimen_from(
+        let mut s = specimen_from(
             args.sphere.as_deref(),
             sphere_params(args.particle_diameter, args.seed),
             &readings,
             args.seed,
             None,
-        )?)
+        )?;
+        if args.material.is_some() || args.fit {
+            material.apply_specimen(&mut s, args.seed);
+        }
+        Some(s)
     } else {
         None
     };
@@ -409,7 +508,12 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
         tensile_strength_pa: None,
         compressive_strength_pa: None,
         density_kg_m3: None,
+        bulk_density_kg_m3: None,
+        bar_beams_per_particle: None,
+        sphere_beams_per_particle: None,
         p_wave_speed_m_s: None,
+        bulk_p_wave_speed_m_s: None,
+        p_wave_speed_from_moduli_m_s: None,
         contact_time_s: None,
         contact_time_elastic_s: None,
         hertz_contact_time_s: None,
@@ -434,6 +538,8 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
     if let Some(b) = &bar_spec {
         if args.wants(Measurement::Density) {
             cal.density_kg_m3 = Some(density(b));
+            cal.bulk_density_kg_m3 = bulk_density(b);
+            cal.bar_beams_per_particle = Some(2.0 * b.beams.len() as f64 / b.particles.len().max(1) as f64);
         }
         if args.wants(Measurement::E) {
             let cfg = UniaxialConfig {
@@ -472,6 +578,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             let cfg = WaveConfig { dt_s: args.dt, ..WaveConfig::default() };
             let (r, s) = timed(visible, "wave", |t| wave::run(b, &readings, &cfg, &exec, t))?;
             cal.p_wave_speed_m_s = r.speed_m_s;
+            cal.bulk_p_wave_speed_m_s = r.bulk_speed_m_s;
             cal.wave = Some(r);
             wall.wave_s = Some(s);
         }
@@ -513,6 +620,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             }
             cal.drops.push(r);
         }
+        cal.sphere_beams_per_particle = Some(2.0 * s.beams.len() as f64 / s.particles.len().max(1) as f64);
         let e = cal.youngs_modulus_pa.unwrap_or(paper::YOUNGS_MODULUS_PA);
         let nu = cal.poisson_ratio.unwrap_or(paper::POISSON_RATIO);
         let radius = 0.5 * s.diameter_m();
@@ -524,9 +632,13 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
         ));
         wall.contact_s = Some(t0.elapsed().as_secs_f64());
     }
+    if let (Some(e), Some(nu), Some(rho)) = (cal.youngs_modulus_pa, cal.poisson_ratio, cal.bulk_density_kg_m3) {
+        cal.p_wave_speed_from_moduli_m_s = Some((e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * rho)).sqrt());
+    }
     cal.wall = wall;
     cal.warnings = warnings;
-    let files = write_outputs(&cal, &args.out)?;
+    let mut files = write_outputs(&cal, &args.out)?;
+    files.extend(fit_files);
     Ok((cal, files))
 }
 
@@ -663,9 +775,14 @@ pub fn table(cal: &Calibration) -> String {
         ("Young's modulus E [GPa]", f(cal.youngs_modulus_pa, 1e-9, 2), "7.4 +- 0.5"),
         ("Poisson's ratio nu", f(cal.poisson_ratio, 1.0, 3), "0.2"),
         ("density [kg/m^3]", f(cal.density_kg_m3, 1.0, 0), "1920"),
+        ("bulk density [kg/m^3]", f(cal.bulk_density_kg_m3, 1.0, 0), "1920"),
+        ("beams per particle, bar", f(cal.bar_beams_per_particle, 1.0, 2), "-"),
+        ("beams per particle, sphere", f(cal.sphere_beams_per_particle, 1.0, 2), "12.35"),
         ("tensile strength [MPa]", f(cal.tensile_strength_pa, 1e-6, 1), "-"),
         ("compressive strength [MPa]", f(cal.compressive_strength_pa, 1e-6, 1), "110 (A10)"),
         ("p-wave speed [m/s]", f(cal.p_wave_speed_m_s, 1.0, 0), "2210 +- 100"),
+        ("p-wave speed, bulk [m/s]", f(cal.bulk_p_wave_speed_m_s, 1.0, 0), "2210 +- 100"),
+        ("c_p of E, nu, bulk rho [m/s]", f(cal.p_wave_speed_from_moduli_m_s, 1.0, 0), "-"),
         ("contact time, breaking on [us]", f(cal.contact_time_s, 1e6, 2), "31.4"),
         ("contact time, breaking off [us]", f(cal.contact_time_elastic_s, 1e6, 2), "-"),
         ("Hertz contact time [us]", f(cal.hertz_contact_time_s, 1e6, 2), "37.4 (MODEL §9)"),

@@ -21,6 +21,7 @@
 pub mod cli;
 pub mod contact_time;
 pub mod eigen;
+pub mod fit;
 pub mod plots;
 pub mod uniaxial;
 pub mod wave;
@@ -111,10 +112,11 @@ impl Default for Readings {
 }
 
 /// The angle of the breaking rule (mirrors [`AngleRule`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum AngleReading {
     /// The larger end bending angle, measured from the chord.
+    #[default]
     EndBending,
     /// Bending plus half the twist.
     BendingAndTwist,
@@ -147,13 +149,23 @@ impl From<AngleRule> for AngleReading {
 }
 
 /// A5 (mirrors [`StrainRule`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum BreakingReading {
     /// Only tension breaks: eps_+ = max(eps, 0).
+    #[default]
     TensionOnly,
     /// The literal squared rule: compression breaks as well.
     Squared,
+}
+
+impl From<BreakingReading> for StrainRule {
+    fn from(b: BreakingReading) -> Self {
+        match b {
+            BreakingReading::TensionOnly => StrainRule::TensionOnly,
+            BreakingReading::Squared => StrainRule::Squared,
+        }
+    }
 }
 
 /// A6 (mirrors [`Damping`] (a) and (b) with Table 1's numbers).

@@ -75,11 +75,17 @@ pub struct Station {
 pub struct WaveResult {
     /// Wave speed from the slope \[m/s\].
     pub speed_m_s: Option<f64>,
+    /// Wave speed in the bulk: the same stations restricted to particles
+    /// more than [`BULK_MARGIN`] D_max inside the lateral faces \[m/s\].
+    pub bulk_speed_m_s: Option<f64>,
     /// Time step of the records \[s\].
     pub dt_s: f64,
     /// The stations.
     pub stations: Vec<Station>,
 }
+
+/// Depth of the surface layer left out of the bulk, in D_max \[-\].
+pub const BULK_MARGIN: f64 = 2.0;
 
 /// Runs the wave test on `specimen` (long axis x) under `readings`.
 pub fn run<E: Executor>(
@@ -115,6 +121,19 @@ pub fn run<E: Executor>(
     let mut stations: Vec<(f64, Vec<usize>)> =
         cfg.stations.iter().map(|&f| x_src + f * (far - x_src)).map(|x| (x - x_src, slab(x))).collect();
     let end = slab(far);
+    let bulk: Vec<Vec<usize>> = stations
+        .iter()
+        .map(|(_, l)| {
+            let inside = |i: &usize| {
+                let p = particles[*i].position;
+                p.y - lo.y > BULK_MARGIN * d
+                    && hi.y - p.y > BULK_MARGIN * d
+                    && p.z - lo.z > BULK_MARGIN * d
+                    && hi.z - p.z > BULK_MARGIN * d
+            };
+            l.iter().copied().filter(inside).collect()
+        })
+        .collect();
     if source.is_empty() || end.is_empty() || stations.iter().any(|s| s.1.is_empty()) {
         return Err(CalibrationError::Config("wave test: the specimen is too short for its stations".into()));
     }
@@ -124,6 +143,7 @@ pub fn run<E: Executor>(
     sim.run(0, exec)?;
     let total = (cfg.max_time_s / cfg.dt_s).ceil() as u64;
     let mut records: Vec<Vec<f64>> = vec![Vec::new(); stations.len()];
+    let mut bulk_records: Vec<Vec<f64>> = vec![Vec::new(); bulk.len()];
     let mut end_peak = 0.0f64;
     let mean_vx = |sim: &Simulation, l: &[usize]| {
         l.iter().map(|&i| sim.state.particles.velocity(i).x).sum::<f64>() / l.len() as f64
@@ -135,6 +155,11 @@ pub fn run<E: Executor>(
         sim.step(exec)?;
         for (rec, (_, l)) in records.iter_mut().zip(&stations) {
             rec.push(mean_vx(&sim, l));
+        }
+        for (rec, l) in bulk_records.iter_mut().zip(&bulk) {
+            if !l.is_empty() {
+                rec.push(mean_vx(&sim, l));
+            }
         }
         let v_end = mean_vx(&sim, &end);
         if !v_end.is_finite() {
@@ -149,6 +174,16 @@ pub fn run<E: Executor>(
             break;
         }
     }
+    let bulk_arrivals: Vec<(f64, f64)> = bulk_records
+        .iter()
+        .zip(&stations)
+        .filter(|(v, _)| !v.is_empty())
+        .filter_map(|(v, (distance, _))| {
+            let peak = v.iter().cloned().fold(0.0, f64::max);
+            Some((arrival(v, cfg.threshold * peak, cfg.dt_s)?, *distance))
+        })
+        .collect();
+    let bulk_speed = linear_fit(bulk_arrivals).map(|(c, _)| c);
     let out: Vec<Station> = stations
         .drain(..)
         .zip(records)
@@ -159,7 +194,7 @@ pub fn run<E: Executor>(
         })
         .collect();
     let speed = linear_fit(out.iter().filter_map(|s| Some((s.arrival_s?, s.distance_m)))).map(|(c, _)| c);
-    Ok(WaveResult { speed_m_s: speed, dt_s: cfg.dt_s, stations: out })
+    Ok(WaveResult { speed_m_s: speed, bulk_speed_m_s: bulk_speed, dt_s: cfg.dt_s, stations: out })
 }
 
 /// First time the record `v` (one value per step, the first at t = dt)

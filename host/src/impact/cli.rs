@@ -9,6 +9,7 @@ use super::observe::{NoObserver, Observer};
 use super::output::{self, ImpactSummary};
 use super::run::ImpactRun;
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint, pictures};
+use crate::material::MaterialFile;
 use crate::parallel::Rayon;
 use crate::specimen::{self, Shape, Specimen, SpecimenParams};
 use crate::units;
@@ -77,6 +78,19 @@ pub struct ImpactArgs {
     /// redrawn with it.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// A material file (from `shatter calibrate --fit`): beam moduli, law
+    /// and thresholds; default: the built-in calibrated material.
+    #[arg(long, value_name = "FILE")]
+    pub material: Option<PathBuf>,
+    /// The strain term of the breaking rule.
+    #[arg(long, value_enum, default_value_t = crate::calibration::Readings::default().breaking)]
+    pub breaking_rule: crate::calibration::BreakingReading,
+    /// The angle of the breaking rule: `end-bending` (the larger end angle
+    /// from the chord), `curvature` (half the ends' relative rotation),
+    /// `moment` (the larger end moment over the end stiffness) or
+    /// `bending-and-twist`.
+    #[arg(long, value_enum, default_value_t = crate::calibration::Readings::default().angle)]
+    pub angle_rule: crate::calibration::AngleReading,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "impact")]
     pub out: PathBuf,
@@ -89,7 +103,7 @@ pub struct ImpactArgs {
     /// Continue the killed run in DIR from its last checkpoint (its settings
     /// are those of the checkpoint; only `--threads`, `--checkpoint-every`
     /// and `--no-pictures` may change).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["specimen", "preset", "diameter", "velocity", "seed"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["specimen", "preset", "diameter", "velocity", "seed", "material"])]
     pub resume: Option<PathBuf>,
     /// Worker threads (0: one per core).
     #[arg(long, default_value_t = 0)]
@@ -173,7 +187,13 @@ impl ImpactArgs {
     /// The arguments of a plain `shatter impact` (clap's defaults).
     pub fn defaults() -> Self {
         // Parsed like clap parses the defaults, to the same bits.
-        Self { out: PathBuf::from("impact"), run: RunArgs::defaults(), ..Self::default() }
+        Self {
+            out: PathBuf::from("impact"),
+            run: RunArgs::defaults(),
+            breaking_rule: crate::calibration::Readings::default().breaking,
+            angle_rule: crate::calibration::Readings::default().angle,
+            ..Self::default()
+        }
     }
 
     /// The impact settings these arguments ask for (the specimen aside).
@@ -188,19 +208,29 @@ impl ImpactArgs {
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
             preset: if self.diameter.is_some() { None } else { preset },
+            strain_rule: self.breaking_rule,
+            angle_rule: self.angle_rule,
             ..ImpactConfig::default()
         })
     }
 
     /// The specimen: the file, or the preset generated (and cached).
     pub fn specimen(&self) -> Result<ImpactSpecimen, ImpactError> {
+        let material = match &self.material {
+            Some(path) => Some(MaterialFile::load(path).map_err(ImpactError::Config)?),
+            None => None,
+        };
         if let Some(path) = &self.specimen {
             let mut s = Specimen::load(path)?;
             if let Some(seed) = self.seed {
                 let t = s.params.thresholds;
                 s.redraw_thresholds(seed, t);
             }
-            return Ok(ImpactSpecimen::from_specimen(&s));
+            let mut imp = ImpactSpecimen::from_specimen(&s);
+            if let Some(m) = material {
+                m.apply_specimen(&mut imp, s.params.seed);
+            }
+            return Ok(imp);
         }
         let mut params = self.preset.unwrap_or_default().params();
         if let Some(d) = self.diameter {
@@ -208,6 +238,9 @@ impl ImpactArgs {
         }
         if let Some(seed) = self.seed {
             params.seed = seed;
+        }
+        if let Some(m) = material {
+            m.apply_params(&mut params);
         }
         Ok(ImpactSpecimen::from_specimen(&generate_cached(&params)?))
     }

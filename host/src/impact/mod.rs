@@ -45,6 +45,7 @@ use shatter_kernel::params::{BreakingParams, PlateParams};
 use shatter_kernel::sets::{BeamInit, ParticleInit};
 use shatter_kernel::{KernelError, Model};
 
+use crate::calibration::{AngleReading, BreakingReading, Readings};
 use crate::specimen::{Material, Specimen};
 
 pub use cli::{ImpactArgs, Preset};
@@ -158,6 +159,20 @@ pub struct ImpactConfig {
     pub out_dir: PathBuf,
     /// The built-in specimen, if one is used (for the record).
     pub preset: Option<Preset>,
+    /// The strain term of the breaking rule (default tension-only).
+    #[serde(default = "default_strain_rule")]
+    pub strain_rule: BreakingReading,
+    /// The angle of the breaking rule (default the end bending angle).
+    #[serde(default = "default_angle_rule")]
+    pub angle_rule: AngleReading,
+}
+
+fn default_strain_rule() -> BreakingReading {
+    Readings::default().breaking
+}
+
+fn default_angle_rule() -> AngleReading {
+    Readings::default().angle
 }
 
 impl Default for ImpactConfig {
@@ -174,6 +189,8 @@ impl Default for ImpactConfig {
             progress: true,
             out_dir: PathBuf::from("impact"),
             preset: None,
+            strain_rule: default_strain_rule(),
+            angle_rule: default_angle_rule(),
         }
     }
 }
@@ -267,8 +284,18 @@ impl ImpactSpecimen {
         (particles, com + shift)
     }
 
+    /// The kernel model of an impact on this specimen under `config`: the
+    /// specimen's materials, the default plate at z = 0, breaking on with
+    /// the config's readings, its time step.
+    pub fn impact_model(&self, config: &ImpactConfig) -> Model {
+        let mut m = self.model(config.dt_s);
+        m.breaking.strain_rule = config.strain_rule.into();
+        m.breaking.angle_rule = config.angle_rule.into();
+        m
+    }
+
     /// The kernel model of an impact on this specimen: its materials, the
-    /// default plate at z = 0, breaking on (MODEL.md defaults), time step
+    /// default plate at z = 0, breaking on (the kernel's defaults), time step
     /// `dt` \[s\].
     pub fn model(&self, dt: f64) -> Model {
         let mut m = self.material.preparation_model(dt);

@@ -13,6 +13,7 @@ use super::run::{ImpactOutcome, ImpactRun, StopReason};
 use super::termination::StopRule;
 use super::{ImpactError, Preset};
 use crate::analysis::Fragmentation;
+use crate::analysis::damage::DamageProfile;
 use crate::analysis::moments::mass_moments;
 
 /// The final energy balance \[J\] (the kernel's ledger).
@@ -122,6 +123,10 @@ pub struct ImpactSummary {
     pub specimen_centre_m: [f64; 3],
     /// Final energy balance.
     pub energy: EnergySummary,
+    /// Where the damage is: the first breaks and the beams kept per fifth
+    /// of the height.
+    #[serde(default)]
+    pub damage: DamageProfile,
     /// Break events lost by the kernel's buffer (always 0).
     pub events_lost: u64,
     /// Worker threads.
@@ -167,6 +172,7 @@ impl ImpactSummary {
             specimen_diameter_m: run.specimen.diameter_m(),
             specimen_centre_m: run.specimen.centre_m,
             energy: EnergySummary::of(&s.energy, 0.5 * run.specimen.mass_kg * v * v),
+            damage: run.damage_profile(),
             events_lost: run.events_lost,
             threads: run.config.threads as u64,
             wall_seconds: run.wall_seconds(),

@@ -120,7 +120,7 @@ impl ImpactRun {
         let mass: f64 = specimen.mass_kg();
         let (particles, centre) = specimen.placed(config.gap_m, config.velocity_m_s);
         let initial_positions = particles.iter().map(|p| p.position).collect();
-        let model = specimen.model(config.dt_s);
+        let model = specimen.impact_model(&config);
         let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
         let primed = sim.run(0, exec)?;
         let info =
@@ -256,6 +256,25 @@ impl ImpactRun {
     pub fn initial_midpoint(&self, ends: (u32, u32)) -> [f64; 3] {
         let (a, b) = (self.initial_positions[ends.0 as usize], self.initial_positions[ends.1 as usize]);
         arr(&((a + b) * 0.5))
+    }
+
+    /// Where the damage is (see [`analysis::damage`]).
+    pub fn damage_profile(&self) -> analysis::damage::DamageProfile {
+        let ends = self.beam_ends_by_id();
+        let mids: Vec<[f64; 3]> = ends.iter().map(|&e| self.initial_midpoint(e)).collect();
+        let breaks: Vec<analysis::damage::Break> = self
+            .events
+            .iter()
+            .map(|e| analysis::damage::Break {
+                time_s: e.time,
+                initial_midpoint_m: mids[e.beam as usize],
+                by_bending: e.mode == shatter_kernel::BreakMode::Bend,
+            })
+            .collect();
+        let radii = self.sim.state.particles.radii();
+        let bottom = self.initial_positions.iter().zip(radii).map(|(p, r)| p.z - r).fold(f64::INFINITY, f64::min);
+        let c = self.specimen.centre_m;
+        analysis::damage::profile(&mids, &breaks, bottom, [c[0], c[1]], self.specimen.diameter_m())
     }
 
     /// The broken beams in the analysis' form, in order of breaking.

@@ -8,7 +8,10 @@
 //! threshold distributions: the thresholds are drawn last, per beam, from
 //! the seed and the beam's id alone, so a cached packing with other
 //! threshold parameters has them redrawn on load, to the bits a fresh
-//! generation would give, instead of being generated again. A cached file
+//! generation would give, instead of being generated again. The beams'
+//! material is left out of the key for the same reason: the preparation
+//! stiffens the cluster with its own beam (`Stiffening::beam_modulus`), and
+//! the run's beam material is set on load. A cached file
 //! is used only if it loads and then holds exactly the requested
 //! parameters, else it is generated again and replaced.
 
@@ -17,7 +20,7 @@ use std::path::{Path, PathBuf};
 use shatter_kernel::Executor;
 
 use super::file::{self, fnv1a64};
-use super::{Error, NoProgress, Specimen, SpecimenParams, Thresholds, generate_with};
+use super::{Error, Material, NoProgress, Specimen, SpecimenParams, Thresholds, generate_with};
 use crate::parallel::Rayon;
 
 /// The cache directory (see the module docs), if one can be named.
@@ -30,7 +33,15 @@ pub fn default_dir() -> Option<PathBuf> {
 
 /// The file that caches `params` in `dir`.
 pub fn path_for(params: &SpecimenParams, dir: &Path) -> PathBuf {
-    let geometry = SpecimenParams { thresholds: Thresholds { eps_0: 0.0, theta_0: 0.0, shape: 0.0 }, ..*params };
+    let canonical = Material::default();
+    let material = Material {
+        beam_modulus: canonical.beam_modulus,
+        beam_poisson: canonical.beam_poisson,
+        beam_law: canonical.beam_law,
+        ..params.material
+    };
+    let geometry =
+        SpecimenParams { thresholds: Thresholds { eps_0: 0.0, theta_0: 0.0, shape: 0.0 }, material, ..*params };
     let mut key = file::VERSION.to_le_bytes().to_vec();
     key.extend(serde_json::to_vec(&geometry).expect("parameters serialise"));
     dir.join(format!("specimen-{:016x}.{}", fnv1a64(&key), file::EXTENSION))
@@ -50,6 +61,10 @@ pub fn load_or_generate_with<E: Executor>(params: &SpecimenParams, dir: &Path, e
         if s.params.thresholds != params.thresholds {
             s.redraw_thresholds(params.seed, params.thresholds);
         }
+        // The beam material is the run's, not the preparation's.
+        s.params.material.beam_modulus = params.material.beam_modulus;
+        s.params.material.beam_poisson = params.material.beam_poisson;
+        s.params.material.beam_law = params.material.beam_law;
         if s.params == *params {
             return Ok(s);
         }

@@ -207,6 +207,15 @@ pub struct Stiffening {
     pub kinetic_energy_ratio: f64,
     /// ... or for at most this many steps.
     pub max_settle_steps: u64,
+    /// Young's modulus of the beams while the cluster is stiffened \[Pa\].
+    /// The reset (recipe step 5) makes the specimen stress-free under any
+    /// beam material, so the run's material (`Material::beam_*`) is applied
+    /// on top of the prepared geometry; this preparation beam (Timoshenko,
+    /// Poisson ratio [`Self::beam_poisson`]) is part of the recipe, and a
+    /// cached packing serves every run material.
+    pub beam_modulus: f64,
+    /// Poisson ratio of the beams while stiffening \[-\].
+    pub beam_poisson: f64,
 }
 
 /// The Weibull threshold distributions (Eq. 6, §4), serialisable.
@@ -308,6 +317,8 @@ impl SpecimenParams {
                 dt: 1.0e-8,
                 kinetic_energy_ratio: 1e-6,
                 max_settle_steps: 2000,
+                beam_modulus: 6.0e9,
+                beam_poisson: 0.2,
             },
             beam_cutoff: Some(DEFAULT_BEAM_CUTOFF),
             shape: Shape::PAPER,
@@ -422,6 +433,13 @@ impl SpecimenParams {
         positive("compaction.damping", c.damping)?;
         positive("compaction.kinetic_energy_ratio", c.kinetic_energy_ratio)?;
         positive("compaction.max_time", c.max_time)?;
+        positive("stiffening.beam_modulus", self.stiffening.beam_modulus)?;
+        if !(self.stiffening.beam_poisson > -1.0 && self.stiffening.beam_poisson < 0.5) {
+            return Err(Error::Parameter(format!(
+                "stiffening.beam_poisson must be in (-1, 0.5), got {}",
+                self.stiffening.beam_poisson
+            )));
+        }
         if let Some(dt) = c.dt {
             positive("compaction.dt", dt)?;
         }

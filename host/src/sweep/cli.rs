@@ -15,6 +15,7 @@ use crate::analysis::cli::AnalyzeArgs;
 use crate::impact::cli::{DEFAULT_VELOCITY, Preset, RunArgs, finish_observed, sphere_params};
 use crate::impact::observe::NoObserver;
 use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output};
+use crate::material::MaterialFile;
 use crate::parallel::Rayon;
 use crate::specimen::{self, NoProgress, Specimen, SpecimenParams};
 use crate::units;
@@ -47,6 +48,9 @@ pub struct SweepArgs {
     /// Diameter of the generated spheres, e.g. `12mm`.
     #[arg(long, value_name = "LENGTH", value_parser = units::positive_length)]
     pub diameter: Option<f64>,
+    /// A material file (from `shatter calibrate --fit`) for every run.
+    #[arg(long, value_name = "FILE")]
+    pub material: Option<PathBuf>,
     /// How each run is set up, stopped and recorded.
     #[command(flatten)]
     pub run: RunArgs,
@@ -127,8 +131,20 @@ impl SweepArgs {
             }
             None => SpecimenSource::Generated { params: Box::new(self.recipe()) },
         };
+        let material = match &self.material {
+            Some(p) => Some(MaterialFile::load(p)?),
+            None => None,
+        };
+        let specimen = match (specimen, material) {
+            (SpecimenSource::Generated { mut params }, Some(mat)) => {
+                mat.apply_params(&mut params);
+                SpecimenSource::Generated { params }
+            }
+            (s, _) => s,
+        };
         let c = self.run.apply(ImpactConfig::default());
         let m = Manifest {
+            material,
             format: plan::MANIFEST_FORMAT,
             specimen,
             first_seed: self.seed,
@@ -164,6 +180,7 @@ impl SweepArgs {
             progress: false,
             out_dir,
             preset: (self.specimen.is_none() && self.diameter.is_none()).then(|| self.preset.unwrap_or_default()),
+            ..ImpactConfig::default()
         }
     }
 }
@@ -331,7 +348,11 @@ fn run_one(
             let mut s = s.clone();
             let t = s.params.thresholds;
             s.redraw_thresholds(seed, t);
-            ImpactSpecimen::from_specimen(&s)
+            let mut imp = ImpactSpecimen::from_specimen(&s);
+            if let Some(mat) = &m.material {
+                mat.apply_specimen(&mut imp, seed);
+            }
+            imp
         }
         None => ImpactSpecimen::from_specimen(
             &Specimen::load(&specimen_path(dir, key.realization)).map_err(|e| e.to_string())?,

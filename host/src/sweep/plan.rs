@@ -7,6 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::impact::ImpactStop;
+use crate::material::MaterialFile;
 use crate::specimen::SpecimenParams;
 use crate::units;
 
@@ -114,6 +115,10 @@ pub struct Manifest {
     pub dt_s: f64,
     /// Energy series interval \[steps\].
     pub energy_every: u64,
+    /// The material given with `--material` (for a generated specimen it is
+    /// also in the recipe).
+    #[serde(default)]
+    pub material: Option<MaterialFile>,
 }
 
 /// The manifest format written by this version.
@@ -169,6 +174,8 @@ fn difference(a: &Manifest, b: &Manifest) -> &'static str {
         "gap"
     } else if a.stop != b.stop {
         "stopping rule"
+    } else if a.material != b.material {
+        "material"
     } else if a.dt_s != b.dt_s {
         "time step"
     } else {

@@ -1,0 +1,142 @@
+//! Material files: the calibrated micro-parameters of a material, as
+//! `shatter calibrate --fit` writes them and as `specimen`, `impact`,
+//! `sweep` and `calibrate` take them (`--material FILE`).
+//!
+//! A material is what the reset specimen does not fix: the beams' Young's
+//! modulus and Poisson ratio, their law, and the threshold distributions
+//! (scales and Weibull shape). The geometry (packing, beam network, rest
+//! lengths) is the specimen's; the reset makes it stress-free under any
+//! material, so one specimen serves every material (docs/model.md,
+//! "Specimen"). The file is JSON with SI units; unknown keys are refused so
+//! that a misspelt key is an error, not a silent default.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use shatter_kernel::params::BeamParams;
+use shatter_kernel::weibull::WeibullParams;
+
+use crate::impact::ImpactSpecimen;
+use crate::specimen::{BeamLawName, SpecimenParams, Thresholds, trim};
+
+/// The material file's format version.
+pub const FORMAT: u32 = 1;
+
+/// A material: beam moduli, law and threshold distributions.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialFile {
+    /// Format version ([`FORMAT`]).
+    pub format: u32,
+    /// Beam Young's modulus E_b \[Pa\].
+    pub beam_modulus_pa: f64,
+    /// Beam Poisson ratio nu_b \[-\] (G_b = E_b/(2 (1 + nu_b))).
+    pub beam_poisson: f64,
+    /// The beam law.
+    pub beam_law: BeamLawName,
+    /// Weibull scale of the strain thresholds eps_0 \[-\].
+    pub eps_0: f64,
+    /// Weibull scale of the angle thresholds theta_0 \[rad\].
+    pub theta_0_rad: f64,
+    /// Weibull shape k \[-\].
+    pub weibull_shape: f64,
+}
+
+impl Default for MaterialFile {
+    /// The built-in defaults (the fit to Table 1, docs/calibration.md).
+    fn default() -> Self {
+        let (b, w) = (BeamParams::default(), WeibullParams::default());
+        Self {
+            format: FORMAT,
+            beam_modulus_pa: b.youngs_modulus,
+            beam_poisson: b.poisson_ratio,
+            beam_law: b.law.into(),
+            eps_0: w.eps_0,
+            theta_0_rad: w.theta_0,
+            weibull_shape: w.shape,
+        }
+    }
+}
+
+impl MaterialFile {
+    /// Checks every value; the message names the key that is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.format != FORMAT {
+            return Err(format!("format: this build reads material format {FORMAT}, got {}", self.format));
+        }
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{name} must be positive, got {v}")) }
+        };
+        positive("beam_modulus_pa", self.beam_modulus_pa)?;
+        positive("eps_0", self.eps_0)?;
+        positive("theta_0_rad", self.theta_0_rad)?;
+        positive("weibull_shape", self.weibull_shape)?;
+        if !(self.beam_poisson > -1.0 && self.beam_poisson < 0.5) {
+            return Err(format!("beam_poisson must be in (-1, 0.5), got {}", self.beam_poisson));
+        }
+        Ok(())
+    }
+
+    /// Reads and checks the material file at `path`; the error is one line
+    /// naming the file.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("cannot read material {}: {e}", path.display()))?;
+        let m: Self = serde_json::from_str(&text)
+            .map_err(|e| format!("{}: not a material file of this version ({e})", path.display()))?;
+        m.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(m)
+    }
+
+    /// Writes the file atomically.
+    pub fn save(&self, path: &Path) -> Result<(), String> {
+        let mut bytes = serde_json::to_vec_pretty(self).map_err(|e| e.to_string())?;
+        bytes.push(b'\n');
+        crate::impact::output::write_atomic(path, &bytes).map_err(|e| e.to_string())
+    }
+
+    /// The threshold distributions.
+    pub fn thresholds(&self) -> Thresholds {
+        Thresholds { eps_0: self.eps_0, theta_0: self.theta_0_rad, shape: self.weibull_shape }
+    }
+
+    /// Generation parameters with this material (the beams and thresholds).
+    pub fn apply_params(&self, p: &mut SpecimenParams) {
+        p.material.beam_modulus = self.beam_modulus_pa;
+        p.material.beam_poisson = self.beam_poisson;
+        p.material.beam_law = self.beam_law;
+        p.thresholds = self.thresholds();
+    }
+
+    /// A loaded specimen with this material: its beams' moduli and law, and
+    /// thresholds redrawn by the generation's rule under `seed`.
+    pub fn apply_specimen(&self, s: &mut ImpactSpecimen, seed: u64) {
+        s.material.beam_modulus = self.beam_modulus_pa;
+        s.material.beam_poisson = self.beam_poisson;
+        s.material.beam_law = self.beam_law;
+        trim::draw_thresholds(&mut s.beams, seed, &self.thresholds().into());
+        s.seed = seed;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_named_errors() {
+        let dir = std::env::temp_dir().join(format!("shatter-material-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.json");
+        let m = MaterialFile { beam_modulus_pa: 7.1e9, ..MaterialFile::default() };
+        m.save(&path).unwrap();
+        assert_eq!(MaterialFile::load(&path).unwrap(), m);
+        std::fs::write(&path, serde_json::to_string(&MaterialFile { beam_poisson: 0.7, ..m }).unwrap()).unwrap();
+        let e = MaterialFile::load(&path).unwrap_err();
+        assert!(e.contains("beam_poisson must be in (-1, 0.5)") && !e.contains('\n'), "{e}");
+        std::fs::write(&path, r#"{"format": 1, "beam_modulus": 1}"#).unwrap();
+        let e = MaterialFile::load(&path).unwrap_err();
+        assert!(e.contains("not a material file"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
