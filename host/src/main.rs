@@ -131,6 +131,10 @@ struct SpecimenArgs {
     /// Export particles and beams for ParaView (`.vtp` or `.vtk`).
     #[arg(long, value_name = "FILE")]
     vtk: Option<PathBuf>,
+    /// Export particles and beams as JSON for the browser page
+    /// (`viz/web/`, format `shatter-specimen-json-1`).
+    #[arg(long, value_name = "FILE")]
+    export_json: Option<PathBuf>,
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
@@ -309,6 +313,10 @@ fn run_specimen(args: &SpecimenArgs) -> Result<(), String> {
     }
     if let Some(v) = &args.vtk {
         specimen::vtk::export(&s, v).map_err(|e| e.to_string())?;
+    }
+    if let Some(j) = &args.export_json {
+        let text = specimen::web::to_json(&s)?;
+        std::fs::write(j, text).map_err(|e| format!("cannot write {}: {e}", j.display()))?;
     }
     print_summary(&s, args.json);
     Ok(())

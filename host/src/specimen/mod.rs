@@ -18,8 +18,9 @@
 //!
 //! [`metrics`] measures the result (solid fraction, coordination, fabric,
 //! Q6), [`file`](mod@file) saves and loads it in the `.shs` format
-//! (`docs/specimen-format.md`), [`vtk`] exports it for ParaView, and
-//! [`cache`] keeps generated specimens on disk.
+//! (`docs/specimen-format.md`), [`vtk`] exports it for ParaView, [`web`]
+//! as JSON for the browser page, and [`cache`] keeps generated specimens on
+//! disk.
 
 pub mod cache;
 pub mod file;
@@ -31,6 +32,7 @@ pub mod relax;
 pub mod reset;
 pub mod trim;
 pub mod vtk;
+pub mod web;
 
 pub use metrics::Metrics;
 pub use params::{CentralField, Compaction, Material, Randomise, Shape, SpecimenParams, Stiffening, Thresholds};

@@ -50,8 +50,7 @@ struct Global(UnsafeCell<Region>);
 // holding LOCK.
 unsafe impl Sync for Global {}
 
-static REGION: Global =
-    Global(UnsafeCell::new(Region { base: 0, len: 0, used: 0, measuring: true, failed: false }));
+static REGION: Global = Global(UnsafeCell::new(Region { base: 0, len: 0, used: 0, measuring: true, failed: false }));
 static LOCK: AtomicBool = AtomicBool::new(false);
 /// Set while `carve` holds LOCK: a `filled` call outside `carve` (a bug)
 /// gets an empty slice instead of racing on the region.

@@ -763,7 +763,11 @@ pub unsafe extern "C" fn shatter_sim_add_bonds(
 /// # Safety
 /// `sim` as for `shatter_sim_destroy`; `report` NULL or writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn shatter_sim_step(sim: *mut ShatterSim, steps: u64, report: *mut ShatterReport) -> ShatterStatus {
+pub unsafe extern "C" fn shatter_sim_step(
+    sim: *mut ShatterSim,
+    steps: u64,
+    report: *mut ShatterReport,
+) -> ShatterStatus {
     guard(|| {
         // SAFETY: forwarded contract.
         let s = unsafe { live(sim) }?;

@@ -137,6 +137,10 @@ fn rust_layout() -> Vec<(String, usize)> {
 
 #[test]
 fn c_program_matches_the_host() {
+    if Command::new("cc").arg("--version").output().is_err() {
+        eprintln!("SKIP: no system C compiler `cc`; the C side of the ABI test did not run");
+        return;
+    }
     let exe = compile_cube();
     let out = Command::new(&exe).arg(cube::STEPS.to_string()).output().expect("run the C cube");
     let stdout = String::from_utf8_lossy(&out.stdout);
