@@ -317,7 +317,7 @@ const MAGIC: u64 = u64::from_le_bytes(*b"shatter1");
 
 /// A simulation: model, state and stepper over the caller's buffer
 /// (`ShatterSim`, opaque in the header). `repr(C)` keeps the magic first,
-/// where [`live`] reads it before trusting the rest.
+/// where every entry point reads it before trusting the rest.
 #[repr(C)]
 pub struct ShatterSim {
     magic: u64,
