@@ -1,15 +1,13 @@
-// The impact in the page: loads the WASM kernel and specimen.json, places
-// the specimen above the plate as `shatter impact` does (centre of mass
-// over the origin, a 5 um gap, every particle at -v along z), steps it in
-// the kernel and draws a side view on a 2D canvas as it runs.
+// The impact in the page: loads the WASM kernel and specimen.json, sets up
+// the impact as `shatter impact` does (impact.mjs), steps it in the kernel
+// and draws a side view on a 2D canvas as it runs.
 //
 // Query parameters (for tests and links): `autorun=N` runs N steps at once
 // and writes the counters into <pre id="autorun"> and body[data-done];
 // `speed=V` sets the impact speed [m/s]; `colour=speed|fragment`.
 import { Shatter, Simulation } from './shatter.mjs';
+import { loadImpact } from './impact.mjs';
 
-const DT = 1e-8; // time step [s], as `shatter impact`
-const GAP = 5e-6; // plate gap [m], as `shatter impact`
 const STEPS_PER_FRAME = 50; // 0.5 us of simulated time per drawn frame
 const MAX_TIME = 200e-6; // the run pauses here [s]
 
@@ -26,48 +24,10 @@ function fail(error) {
   running = false;
 }
 
-/** The specimen's particles placed for the drop at `speed` [m/s]. */
-function placed(speed) {
-  const p = specimen.particles;
-  const n = p.radius.length;
-  let mass = 0; let cx = 0; let cy = 0; let bottom = Infinity;
-  for (let i = 0; i < n; i++) {
-    mass += p.mass[i];
-    cx += p.position[3 * i] * p.mass[i];
-    cy += p.position[3 * i + 1] * p.mass[i];
-    bottom = Math.min(bottom, p.position[3 * i + 2] - p.radius[i]);
-  }
-  const shift = [-cx / mass, -cy / mass, GAP - bottom];
-  const out = [];
-  for (let i = 0; i < n; i++) {
-    out.push({
-      position: [0, 1, 2].map((a) => p.position[3 * i + a] + shift[a]),
-      velocity: [0, 0, -speed],
-      orientation: p.orientation.slice(4 * i, 4 * i + 4),
-      radius: p.radius[i], mass: p.mass[i], inertia: p.inertia[i],
-    });
-  }
-  return out;
-}
-
 function reset() {
-  const speed = Number($('speed').value);
-  const m = specimen.material;
-  sim.create({
-    dt: DT,
-    beam_youngs_modulus: m.beam_modulus,
-    beam_diameter: m.beam_diameter,
-    contact_youngs_modulus: m.particle_modulus,
-    contact_poisson_ratio: m.particle_poisson,
-    plate_enabled: 1,
-    plate_height: 0,
-    breaking_enabled: 1,
-  });
-  sim.addParticles(placed(speed));
-  const b = specimen.beams;
-  sim.addBonds(b.i.map((i, k) => [i, b.j[k], b.eps_th[k], b.theta_th[k]]));
-  report = sim.step(0);
-  broken = { at: new Float64Array(3 * b.i.length), seen: new Uint8Array(b.i.length) };
+  report = loadImpact(sim, specimen, Number($('speed').value));
+  const beams = specimen.beams.i.length;
+  broken = { at: new Float64Array(3 * beams), seen: new Uint8Array(beams) };
   draw();
 }
 

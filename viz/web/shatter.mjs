@@ -164,6 +164,21 @@ export class Simulation {
       this.sim, this.scratch);
   }
 
+  /** Sets every particle's centre [m] (or, for `setVelocities`, velocity
+   * [m/s]) from x, y, z triples. */
+  setPositions(xyz) {
+    this.setVectors('shatter_sim_set_positions', xyz);
+  }
+
+  setVelocities(xyz) {
+    this.setVectors('shatter_sim_set_velocities', xyz);
+  }
+
+  setVectors(name, xyz) {
+    new Float64Array(this.k.x.memory.buffer, this.io, xyz.length).set(xyz);
+    check(this.k, name, this.k.x[name](this.sim, this.io, xyz.length), this.sim, this.scratch);
+  }
+
   /** Runs `steps` steps (0: only primes); returns the report. */
   step(steps) {
     const status = this.k.x.shatter_sim_step(this.sim, BigInt(steps), this.scratch);

@@ -197,6 +197,15 @@ ShatterStatus shatter_sim_positions(ShatterSim *sim, double *out, size_t len);
  * per particle). */
 ShatterStatus shatter_sim_velocities(ShatterSim *sim, double *out, size_t len);
 
+/* Moves every particle to the centres in xyz [m] (x, y, z triples, len =
+ * 3 per particle); the next step re-primes. Loading the beams first and
+ * moving after keeps references computed where a specimen was made. */
+ShatterStatus shatter_sim_set_positions(ShatterSim *sim, const double *xyz, size_t len);
+
+/* Sets every particle's velocity from xyz [m/s] (x, y, z triples, len = 3
+ * per particle); the next step re-primes. */
+ShatterStatus shatter_sim_set_velocities(ShatterSim *sim, const double *xyz, size_t len);
+
 /* One byte per beam, indexed by beam id: 1 broken, 0 intact (len >= beams). */
 ShatterStatus shatter_sim_broken(ShatterSim *sim, uint8_t *out, size_t len);
 

@@ -860,6 +860,71 @@ pub unsafe extern "C" fn shatter_sim_velocities(sim: *mut ShatterSim, out: *mut 
     })
 }
 
+/// Sets a per-particle vector from x, y, z triples in `xyz` (`len`
+/// doubles, 3 per particle: all particles at once).
+///
+/// # Safety
+/// `xyz` NULL (with `len` 0) or readable for `len` doubles.
+unsafe fn set_vectors(
+    s: &mut ShatterSim,
+    xyz: *const f64,
+    len: usize,
+    set: impl Fn(&mut ParticleSet<Bump>, usize, Vec3),
+) -> Result<(), ShatterStatus> {
+    let p = &mut s.state.particles;
+    // SAFETY: forwarded contract.
+    let xyz = unsafe { input(xyz, len) }?;
+    if xyz.len() != 3 * p.len() {
+        return Err(ShatterStatus::BadArgument);
+    }
+    if xyz.iter().any(|v| !v.is_finite()) {
+        let e = KernelError::BadParameter { name: "particle state", value: f64::NAN };
+        return s.check(Err(e));
+    }
+    for (i, v) in xyz.chunks_exact(3).enumerate() {
+        set(p, i, Vec3::new(v[0], v[1], v[2]));
+    }
+    Ok(())
+}
+
+/// Moves every particle to the centre given as x, y, z triples in `xyz`
+/// \[m\] (`len` = 3 per particle); the next step re-primes. With the
+/// beams loaded first, e.g. to place a specimen whose references were
+/// computed where it was made.
+///
+/// # Safety
+/// `sim` as for `shatter_sim_destroy`; `xyz` NULL (with `len` 0) or
+/// readable for `len` doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shatter_sim_set_positions(sim: *mut ShatterSim, xyz: *const f64, len: usize) -> ShatterStatus {
+    guard(|| {
+        // SAFETY: forwarded contract.
+        let s = unsafe { live(sim) }?;
+        // SAFETY: forwarded contract.
+        unsafe { set_vectors(s, xyz, len, |p, i, x| p.set_position(i, x)) }
+    })
+}
+
+/// Sets every particle's velocity from x, y, z triples in `xyz` \[m/s\]
+/// (`len` = 3 per particle); the next step re-primes.
+///
+/// # Safety
+/// `sim` as for `shatter_sim_destroy`; `xyz` NULL (with `len` 0) or
+/// readable for `len` doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shatter_sim_set_velocities(
+    sim: *mut ShatterSim,
+    xyz: *const f64,
+    len: usize,
+) -> ShatterStatus {
+    guard(|| {
+        // SAFETY: forwarded contract.
+        let s = unsafe { live(sim) }?;
+        // SAFETY: forwarded contract.
+        unsafe { set_vectors(s, xyz, len, |p, i, v| p.set_velocity(i, v)) }
+    })
+}
+
 /// Writes one flag per beam, indexed by beam id (loading order): 1 broken,
 /// 0 intact; `len` must be at least the number of beams.
 ///

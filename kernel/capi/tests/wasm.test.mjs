@@ -2,13 +2,18 @@
 // (`node --test`): its state hash after the steps must equal the native
 // one, which tests/wasm_node.rs computes with the host and passes in
 // SHATTER_EXPECTED_HASH (with SHATTER_WASM, the module's path, and
-// SHATTER_STEPS). Without them the test is skipped.
+// SHATTER_STEPS); and the page's impact (viz/web/specimen.json through
+// viz/web/impact.mjs, as the page runs it) must end in the hash the host
+// gets for `shatter impact`'s set-up (SHATTER_IMPACT_HASH, with
+// SHATTER_IMPACT = "speed gap dt steps"). Without them the tests skip.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFile } from 'node:fs/promises';
 import { Shatter, Simulation } from '../../../viz/web/shatter.mjs';
+import { loadImpact } from '../../../viz/web/impact.mjs';
 
 const { SHATTER_WASM: wasm, SHATTER_EXPECTED_HASH: expected, SHATTER_STEPS: steps } = process.env;
+const { SHATTER_IMPACT_HASH: impactHash, SHATTER_IMPACT: impact } = process.env;
 
 // As in cube.c and tests/cube/mod.rs.
 const N = 4;
@@ -72,3 +77,18 @@ test('errors come back as exceptions with the kernel message', { skip: !wasm && 
   assert.throws(() => sim.addParticles([p]), /capacity exceeded: arena `particles` is full/);
   assert.throws(() => sim.create({ dt: -1 }), /parameter out of range/);
 });
+
+test('the page\'s impact in WASM ends in the host\'s hash', { skip: !impactHash && 'SHATTER_IMPACT_HASH not set' },
+  async () => {
+    const kernel = await Shatter.load(await readFile(wasm));
+    const specimen = JSON.parse(await readFile(new URL('../../../viz/web/specimen.json', import.meta.url), 'utf8'));
+    const [speed, gap, dt, n] = impact.split(' ').map(Number);
+    const sim = new Simulation(kernel, specimen.particles.radius.length, specimen.beams.i.length);
+    loadImpact(sim, specimen, speed, gap, dt);
+    const report = sim.step(n);
+    const hash = sim.hash();
+    console.log(`wasm impact: ${report.step} steps at ${speed} m/s, broken ${report.broken} of ${report.beams}, ` +
+      `contacts ${report.contacts}, hash ${hash}`);
+    assert.ok(report.broken > 0);
+    assert.equal(hash, impactHash, 'the page\'s impact and the host\'s differ');
+  });
