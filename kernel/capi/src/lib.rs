@@ -440,16 +440,9 @@ impl ShatterSim {
 
     fn report(&self) -> ShatterReport {
         let (p, b) = (&self.state.particles, &self.state.beams);
-        let last = self.last.unwrap_or(StepReport {
-            step: 0,
-            time: 0.0,
-            broken: 0,
-            contacts: 0,
-            plate_contacts: 0,
-            plate_force: 0.0,
-            events_lost: 0,
-            energy: EnergyLedger::default(),
-        });
+        // Field by field, so that new fields of StepReport need nothing here.
+        let (contacts, plate_contacts, plate_force) =
+            self.last.map_or((0, 0, 0.0), |r| (r.contacts, r.plate_contacts, r.plate_force));
         ShatterReport {
             step: self.state.clock.step,
             time: self.state.clock.time,
@@ -457,9 +450,9 @@ impl ShatterSim {
             beams: b.len() as u64,
             broken: b.broken_count() as u64,
             broken_last_call: self.broken_last_call,
-            contacts: last.contacts as u64,
-            plate_contacts: last.plate_contacts as u64,
-            plate_force: last.plate_force,
+            contacts: contacts as u64,
+            plate_contacts: plate_contacts as u64,
+            plate_force,
         }
     }
 
