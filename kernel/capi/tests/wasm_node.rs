@@ -19,11 +19,12 @@ use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
 
 /// Impact speed \[m/s\], plate gap \[m\], time step \[s\] and steps of the
-/// specimen test (passed to Node).
+/// specimen test (passed to Node; the same as `scripts/test-web`'s page
+/// run, which compares its hash with the one printed here).
 const SPEED: f64 = 150.0;
 const GAP: f64 = 5e-6;
 const DT: f64 = 1e-8;
-const IMPACT_STEPS: u64 = 1000;
+const IMPACT_STEPS: u64 = 3000;
 
 /// The page's specimen as the host's impact input: beams referenced to the
 /// stored state (as the exporter guarantees).
