@@ -410,10 +410,15 @@ fn main() -> ExitCode {
                 let _ = e.print();
                 return ExitCode::from(2);
             }
-            // clap's message without its usage block: the first line.
+            // clap's message without its usage block: the first line, and
+            // the next when the first only announces it (missing arguments).
             let text = e.render().to_string();
-            let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("error: bad arguments");
-            eprintln!("{line}");
+            let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+            let line = lines.next().unwrap_or("error: bad arguments");
+            match lines.next().filter(|_| line.ends_with(':')) {
+                Some(next) => eprintln!("{line} {}", next.trim()),
+                None => eprintln!("{line}"),
+            }
             return ExitCode::from(2);
         }
     };
@@ -434,14 +439,22 @@ fn main() -> ExitCode {
                 }
             })
             .map_err(|e| e.to_string()),
-        Command::Sweep(args) => shatter_host::sweep::run(args).and_then(|r| {
-            print!("{}", r.table());
-            if r.failed.is_empty() {
-                Ok(())
-            } else {
-                Err(format!("{} of {} runs failed; run the same command again to retry them", r.failed.len(), r.total))
-            }
-        }),
+        Command::Sweep(args) => match &args.action {
+            Some(action) => shatter_host::sweep::act(action).map(|text| print!("{text}")),
+            None if args.slurm => shatter_host::sweep::run_slurm(args).map(|s| print!("{}", s.table())),
+            None => shatter_host::sweep::run(args).and_then(|r| {
+                print!("{}", r.table());
+                if r.failed.is_empty() {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "{} of {} runs failed; run the same command again to retry them",
+                        r.failed.len(),
+                        r.total
+                    ))
+                }
+            }),
+        },
         Command::Calibrate(args) => shatter_host::calibration::cli::run(args)
             .map(|(c, files)| {
                 if args.json {

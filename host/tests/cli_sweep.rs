@@ -149,3 +149,173 @@ fn bad_sweeps_fail_with_one_line() {
     }
     assert!(runs(&dir).is_empty());
 }
+
+fn shatter_text(args: &[&str]) -> String {
+    ok(&shatter(args))
+}
+
+const TASK_GRID: [&str; 6] = ["--velocities", "60,150", "--realizations", "2", "--seed", "5"];
+
+/// The three data files of every run of `a` equal those of `b`.
+fn assert_same_runs(a: &Path, b: &Path) {
+    let names = runs(a);
+    assert_eq!(names, runs(b));
+    for n in &names {
+        for f in ["fragments.csv", "broken_beams.csv", "energy.csv"] {
+            let x = std::fs::read(a.join(n).join(f)).unwrap();
+            let y = std::fs::read(b.join(n).join(f)).unwrap();
+            assert!(x == y, "{n}/{f} differs between {} and {}", a.display(), b.display());
+        }
+    }
+}
+
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|r| r.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap().trim().to_owned()
+}
+
+/// A marker of an attempt at `name` by process `pid` of this host.
+fn fake_attempt(dir: &Path, name: &str, pid: u32) -> PathBuf {
+    let slot = dir.join(".partial").join(name);
+    std::fs::create_dir_all(slot.join(format!("{}-{pid}", hostname()))).unwrap();
+    let marker = slot.join(format!("{}-{pid}.json", hostname()));
+    let text =
+        format!(r#"{{"host":"{}","pid":{pid},"proc_start":null,"started_unix_s":1,"slurm_job":"77_1"}}"#, hostname());
+    std::fs::write(&marker, text).unwrap();
+    marker
+}
+
+#[test]
+fn tasks_run_apart_and_at_once_equal_a_local_sweep() {
+    let root = tmp("tasks");
+    let (tasks, local) = (root.join("tasks"), root.join("local"));
+    let t = tasks.to_str().unwrap();
+    // The plan and the array script, without running anything.
+    let mut args = vec!["sweep", "--out", t, "--slurm", "--max-running", "2", "--time", "0:10:00"];
+    args.extend_from_slice(&COMMON);
+    args.extend_from_slice(&TASK_GRID);
+    let text = shatter_text(&args);
+    assert!(text.contains("4 tasks in the plan, 4 to do"), "{text}");
+    assert!(runs(&tasks).is_empty() && !tasks.join("specimens/r0000.shs").exists());
+    let script = std::fs::read_to_string(tasks.join("slurm/array-001.sh")).unwrap();
+    for line in ["#SBATCH --array=0-3%2", "#SBATCH --cpus-per-task=1", "#SBATCH --time=0:10:00"] {
+        assert!(script.contains(line), "{line} missing from:\n{script}");
+    }
+    assert!(script.contains(&format!("'{}' sweep run-task", env!("CARGO_BIN_EXE_shatter"))), "{script}");
+    assert_eq!(std::fs::read_to_string(tasks.join("slurm/array-001.tasks")).unwrap(), "0\n1\n2\n3\n");
+    assert!(std::fs::read_to_string(tasks.join("slurm/analyze-001.sh")).unwrap().contains("analyze"));
+
+    // Two processes at once over every task, both starting with task 0
+    // (both need specimen 0, both run task 0): each task is finished once.
+    let run_all = |order: [usize; 4]| {
+        let t = tasks.clone();
+        std::thread::spawn(move || {
+            order
+                .iter()
+                .map(|i| {
+                    let i = i.to_string();
+                    shatter_text(&["sweep", "run-task", t.to_str().unwrap(), "--index", &i, "--threads", "1"])
+                })
+                .collect::<String>()
+        })
+    };
+    let (a, b) = (run_all([0, 1, 2, 3]), run_all([0, 3, 2, 1]));
+    let out = a.join().unwrap() + &b.join().unwrap();
+    for i in 0..4 {
+        let finished = out.lines().filter(|l| l.starts_with(&format!("task {i}:")) && l.contains("finished")).count();
+        assert_eq!(finished, 1, "task {i} must be finished exactly once:\n{out}");
+    }
+    assert_eq!(entries(&tasks.join("specimens")), ["r0000.shs", "r0001.shs"], "no temporary specimen is left");
+    assert!(entries(&tasks.join(".partial")).is_empty(), "no attempt is left");
+
+    ok(&sweep(&local, &[&TASK_GRID[..], &["--no-analyze"]].concat()));
+    assert_same_runs(&tasks, &local);
+    for r in ["r0000.shs", "r0001.shs"] {
+        assert!(
+            std::fs::read(tasks.join("specimens").join(r)).unwrap()
+                == std::fs::read(local.join("specimens").join(r)).unwrap()
+        );
+    }
+    let status = shatter_text(&["sweep", "status", t]);
+    assert!(status.contains("4 tasks: 4 done, 0 running, 0 failed, 0 to do"), "{status}");
+
+    // A task run again changes nothing; nothing is left for an array.
+    let stamp = modified(&tasks.join("v0060.000-r0000/summary.json"));
+    assert!(shatter_text(&["sweep", "run-task", t, "--index", "0"]).contains("already done"));
+    assert_eq!(modified(&tasks.join("v0060.000-r0000/summary.json")), stamp);
+    assert!(shatter_text(&["sweep", "slurm", t]).contains("nothing to do"));
+
+    // Task 1 lost, with a live attempt (this test's process) and task 2
+    // lost after a failure: running and failed; an array covers task 2
+    // only; a local sweep leaves the live attempt alone.
+    let (n1, n2) = ("v0060.000-r0001", "v0150.000-r0000");
+    std::fs::remove_dir_all(tasks.join(n1)).unwrap();
+    std::fs::remove_dir_all(tasks.join(n2)).unwrap();
+    let live = fake_attempt(&tasks, n1, std::process::id());
+    std::fs::create_dir_all(tasks.join(".failed").join(n2)).unwrap();
+    std::fs::write(tasks.join(".failed").join(n2).join("failure.json"), r#"{"error":"boom"}"#).unwrap();
+    let status = shatter_text(&["sweep", "status", t]);
+    assert!(status.contains("4 tasks: 2 done, 1 running, 1 failed, 0 to do"), "{status}");
+    assert!(status.contains("Slurm job 77_1") && status.contains("boom"), "{status}");
+    assert!(shatter_text(&["sweep", "slurm", t, "--no-analyze"]).contains("4 tasks in the plan, 1 to do"));
+    assert_eq!(std::fs::read_to_string(tasks.join("slurm/array-002.tasks")).unwrap(), "2\n");
+    assert!(!tasks.join("slurm/analyze-002.sh").exists());
+    // The attempt's process gone (a dead pid): task 1 is to do, and the
+    // next attempt clears what it left.
+    std::fs::remove_file(&live).unwrap();
+    let dead = fake_attempt(&tasks, n1, u32::MAX - 1);
+    let status = shatter_text(&["sweep", "status", t, "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&status).unwrap();
+    assert_eq!((v["done"].as_u64(), v["todo"].as_u64(), v["failed"].as_u64()), (Some(2), Some(1), Some(1)), "{v}");
+    assert_eq!(v["tasks"][1]["state"], "todo");
+    assert!(shatter_text(&["sweep", "run-task", t, "--task", "1"]).contains("finished"));
+    assert!(!dead.exists() && !dead.with_extension("").exists());
+    let live = fake_attempt(&tasks, n2, std::process::id());
+    let mut args = vec!["--quiet", "--no-analyze"];
+    args.extend_from_slice(&TASK_GRID);
+    let text = ok(&sweep(&tasks, &args));
+    assert!(text.contains("4 runs: 1 finished now, 3 already done"), "{text}");
+    assert!(live.exists() && live.with_extension("").is_dir(), "a live attempt is never cleared");
+    assert_same_runs(&tasks, &local);
+}
+
+#[test]
+fn bad_tasks_fail_with_one_line() {
+    let dir = tmp("bad-tasks");
+    let d = dir.to_str().unwrap();
+    let mut args = vec!["sweep", "--out", d, "--slurm", "--no-analyze"];
+    args.extend_from_slice(&COMMON);
+    args.extend_from_slice(&["--velocities", "100"]);
+    ok(&shatter(&args));
+    let nowhere = dir.join("nowhere");
+    let cases: [(&[&str], &str); 7] = [
+        (&["sweep", "run-task", nowhere.to_str().unwrap(), "--index", "0"], "not a sweep folder"),
+        (&["sweep", "status", nowhere.to_str().unwrap()], "not a sweep folder"),
+        (&["sweep", "run-task", d, "--index", "1"], "no such task"),
+        (&["sweep", "run-task", d], "--index"),
+        (&["sweep", "slurm", d, "--time", "2h"], "--time"),
+        (&["sweep", "slurm", d, "--cpus-per-task", "0"], "--cpus-per-task"),
+        (&["sweep", "--out", d, "--velocities", "100", "--submit"], "go with --slurm"),
+    ];
+    for (args, needle) in cases {
+        let o = shatter(args);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} must fail");
+        assert!(e.contains(needle) && e.trim().lines().count() == 1 && !e.contains("panicked"), "{args:?}: {e}");
+    }
+    // No sbatch on PATH: one line, the scripts are written.
+    let o = Command::new(env!("CARGO_BIN_EXE_shatter"))
+        .args(["sweep", "slurm", d, "--submit"])
+        .env("PATH", dir.join("empty"))
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("sbatch not found") && e.trim().lines().count() == 1, "{e}");
+}

@@ -1,4 +1,5 @@
-//! The arguments of `shatter sweep` and the function that runs them.
+//! The arguments of `shatter sweep` (and of its subcommands `run-task`,
+//! `status` and `slurm`) and the functions that run them.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -7,25 +8,32 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use shatter_kernel::{Executor, Serial};
 
-use super::plan::{self, Manifest, RunKey, SpecimenSource};
-use super::{FAILED_DIR, PARTIAL_DIR, SPECIMEN_DIR};
+use super::plan::{self, Manifest, Plan, RunKey, SpecimenSource};
+use super::slurm::{self, SlurmArgs, Submission};
+use super::task::{self, Outcome, RunSettings, Runner, TaskState};
+use super::{PARTIAL_DIR, SPECIMEN_DIR};
 use crate::analysis::cli::AnalyzeArgs;
-use crate::impact::cli::{DEFAULT_VELOCITY, Preset, RunArgs, finish_observed, sphere_params};
-use crate::impact::observe::NoObserver;
-use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output};
+use crate::impact::cli::{DEFAULT_VELOCITY, Preset, RunArgs, sphere_params};
+use crate::impact::{ImpactConfig, output};
 use crate::parallel::Rayon;
-use crate::specimen::{self, NoProgress, Specimen, SpecimenParams};
+use crate::specimen::SpecimenParams;
 use crate::units;
 
-/// `shatter sweep`: every (velocity, realization) pair, in parallel.
+pub use super::task::{is_finished, run_dir};
+
+/// `shatter sweep`: every (velocity, realization) pair, in parallel (or,
+/// with `--slurm`, as a Slurm job array).
 #[derive(Clone, Debug, PartialEq, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct SweepArgs {
+    /// Run one task, show where a sweep stands, or write its Slurm array.
+    #[command(subcommand)]
+    pub action: Option<SweepAction>,
     /// Impact speeds: `START:STOP:STEP` (STOP included) or a list, e.g.
     /// `100:150:5`, `100,120,140`, `100m/s:150m/s:10m/s`.
-    #[arg(long, value_name = "SPEEDS", allow_hyphen_values = true)]
-    pub velocities: String,
+    #[arg(long, value_name = "SPEEDS", allow_hyphen_values = true, required = true)]
+    pub velocities: Option<String>,
     /// Realizations per velocity; realization r has its own specimen and
     /// thresholds, drawn with seed `--seed + r`, the same at every velocity.
     #[arg(long, value_name = "N", default_value_t = 1)]
@@ -34,7 +42,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// The sweep folder: one subfolder per finished run, `sweep.json`,
-    /// the specimens, and the analysis.
+    /// `plan.json`, the specimens, and the analysis.
     #[arg(long, value_name = "DIR", default_value = "sweep")]
     pub out: PathBuf,
     /// One specimen file for all realizations (each redraws the thresholds
@@ -58,12 +66,21 @@ pub struct SweepArgs {
     /// read through `shatter analyze`).
     #[arg(long)]
     pub pictures: bool,
-    /// Do not run `shatter analyze` on the folder at the end.
+    /// Do not run `shatter analyze` on the folder at the end (with
+    /// `--slurm`: write and submit no analysis job).
     #[arg(long)]
     pub no_analyze: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Run nothing here: bind the folder, write its plan and an sbatch
+    /// script for a Slurm job array over the runs still to do (into
+    /// `DIR/slurm/`), and with `--submit` submit it.
+    #[arg(long)]
+    pub slurm: bool,
+    /// How the Slurm array is submitted (with `--slurm`).
+    #[command(flatten)]
+    pub slurm_args: SlurmArgs,
     /// The Rerun options (`--spawn`, `--connect`, `--save FILE.rrd`) for
     /// one run of the sweep, chosen by `--viz-run`.
     #[cfg(feature = "viz")]
@@ -74,6 +91,57 @@ pub struct SweepArgs {
     #[cfg(feature = "viz")]
     #[arg(long, value_name = "NAME")]
     pub viz_run: Option<String>,
+}
+
+/// The subcommands of `shatter sweep`, on a sweep folder made by `shatter
+/// sweep` (or `shatter sweep --slurm`).
+#[derive(Clone, Debug, PartialEq, clap::Subcommand)]
+pub enum SweepAction {
+    /// Run task I of the plan (one run) into the folder; safe to run at
+    /// the same time as other tasks, on other machines, or twice.
+    RunTask(RunTaskArgs),
+    /// Show how many tasks are done, running, failed and still to do.
+    Status(StatusArgs),
+    /// Write (and with `--submit` submit) a Slurm job array over the tasks
+    /// of the plan still to do.
+    Slurm(SlurmDirArgs),
+}
+
+/// `shatter sweep run-task DIR --index I`.
+#[derive(Clone, Debug, PartialEq, clap::Args)]
+pub struct RunTaskArgs {
+    /// The sweep folder.
+    pub dir: PathBuf,
+    /// The task's index in the plan (`plan.json`), from 0.
+    #[arg(long, visible_alias = "task", value_name = "I")]
+    pub index: usize,
+    /// Threads for the run (0: one per core); the result does not depend
+    /// on them.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+/// `shatter sweep status DIR`.
+#[derive(Clone, Debug, PartialEq, clap::Args)]
+pub struct StatusArgs {
+    /// The sweep folder.
+    pub dir: PathBuf,
+    /// One JSON object (counts and every task's state) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `shatter sweep slurm DIR`.
+#[derive(Clone, Debug, PartialEq, clap::Args)]
+pub struct SlurmDirArgs {
+    /// The sweep folder.
+    pub dir: PathBuf,
+    /// How the array is submitted.
+    #[command(flatten)]
+    pub slurm: SlurmArgs,
+    /// Write and submit no analysis job.
+    #[arg(long)]
+    pub no_analyze: bool,
 }
 
 /// What a sweep did.
@@ -139,7 +207,9 @@ impl SweepArgs {
             energy_every: c.energy_every,
         };
         // The same checks as a single impact, before any time is spent.
-        self.config(&m, DEFAULT_VELOCITY, PathBuf::new(), 1).validate().map_err(|e| e.to_string())?;
+        task::impact_config(&m, &self.settings(), DEFAULT_VELOCITY, PathBuf::new(), 1)
+            .validate()
+            .map_err(|e| e.to_string())?;
         Ok(m)
     }
 
@@ -152,65 +222,65 @@ impl SweepArgs {
         SpecimenParams { seed: 0, ..params }
     }
 
-    fn config(&self, m: &Manifest, velocity: f64, out_dir: PathBuf, threads: usize) -> ImpactConfig {
-        ImpactConfig {
-            velocity_m_s: velocity,
-            gap_m: m.gap_m,
-            quiet_time_s: m.quiet_time_s,
-            max_time_s: m.max_time_s,
-            dt_s: m.dt_s,
-            energy_every: m.energy_every,
-            checkpoint_every: None,
-            threads,
-            pictures: self.pictures,
-            progress: false,
-            out_dir,
+    /// The per-run settings that are not physics.
+    fn settings(&self) -> RunSettings {
+        RunSettings {
             preset: (self.specimen.is_none() && self.diameter.is_none()).then(|| self.preset.unwrap_or_default()),
+            pictures: self.pictures,
         }
     }
+
+    /// The grid these arguments ask for, velocity-major.
+    fn keys(&self) -> Result<Vec<RunKey>, String> {
+        let velocities = plan::parse_velocities(self.velocities.as_deref().unwrap_or_default())?;
+        if self.realizations == 0 {
+            return Err("--realizations must be at least 1".into());
+        }
+        Ok(velocities
+            .iter()
+            .flat_map(|&v| (0..self.realizations).map(move |r| RunKey { velocity_m_s: v, realization: r }))
+            .collect())
+    }
+
+    /// Binds the folder to these arguments and merges their runs into its
+    /// plan; returns the manifest, the plan, and this command's runs.
+    fn bind(&self) -> Result<(Manifest, Plan, Vec<RunKey>), String> {
+        let keys = self.keys()?;
+        let manifest = self.manifest()?;
+        let dir = &self.out;
+        output::prepare_dir(dir).map_err(|e| e.to_string())?;
+        plan::bind(dir, &manifest)?;
+        let specimen_file = match &self.specimen {
+            Some(p) => Some(std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()))?),
+            None => None,
+        };
+        let settings = self.settings();
+        let fresh = Plan {
+            format: plan::PLAN_FORMAT,
+            tasks: keys.clone(),
+            specimen_file,
+            preset: settings.preset,
+            pictures: settings.pictures,
+        };
+        Ok((manifest, fresh.merge_into(dir)?, keys))
+    }
 }
 
-/// The folder of finished run `key`.
-pub fn run_dir(dir: &Path, key: &RunKey) -> PathBuf {
-    dir.join(key.name())
-}
-
-/// Whether run `key` has finished: its folder holds a summary (the last
-/// file a run writes, and the folder appears only by a rename once the run
-/// is complete).
-pub fn is_finished(dir: &Path, key: &RunKey) -> bool {
-    run_dir(dir, key).join("summary.json").is_file()
-}
-
-/// The specimen file of realization `r`.
-fn specimen_path(dir: &Path, r: u32) -> PathBuf {
-    dir.join(SPECIMEN_DIR).join(format!("r{r:04}.{}", specimen::file::EXTENSION))
-}
-
-/// Runs `shatter sweep` with `args`.
+/// Runs `shatter sweep` with `args` on this machine.
 pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     let start = Instant::now();
-    let velocities = plan::parse_velocities(&args.velocities)?;
-    if args.realizations == 0 {
-        return Err("--realizations must be at least 1".into());
+    if args.slurm_args != SlurmArgs::default() {
+        return Err("--cpus-per-task, --time, --partition, --max-running and --submit go with --slurm".into());
     }
-    let manifest = args.manifest()?;
+    let (manifest, _, keys) = args.bind()?;
     let dir = &args.out;
-    output::prepare_dir(dir).map_err(|e| e.to_string())?;
-    plan::bind(dir, &manifest)?;
-    // Runs killed in flight left only partial folders: start them afresh.
-    let partial = dir.join(PARTIAL_DIR);
-    if partial.exists() {
-        std::fs::remove_dir_all(&partial).map_err(|e| format!("{}: {e}", partial.display()))?;
-    }
-    for sub in [&partial, &dir.join(SPECIMEN_DIR)] {
+    // Attempts killed in flight left only partial folders: start them
+    // afresh. Live ones (a Slurm task sharing the folder) are left alone.
+    task::clear_all_stale(dir)?;
+    for sub in [&dir.join(PARTIAL_DIR), &dir.join(SPECIMEN_DIR)] {
         std::fs::create_dir_all(sub).map_err(|e| format!("{}: {e}", sub.display()))?;
     }
 
-    let keys: Vec<RunKey> = velocities
-        .iter()
-        .flat_map(|&v| (0..args.realizations).map(move |r| RunKey { velocity_m_s: v, realization: r }))
-        .collect();
     let pending: Vec<RunKey> = keys.iter().copied().filter(|k| !is_finished(dir, k)).collect();
     let mut report = SweepReport { total: keys.len(), skipped: keys.len() - pending.len(), ..Default::default() };
 
@@ -218,19 +288,11 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
         if args.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { args.threads };
     // A one-off file specimen is read once; generated ones are made (in
     // parallel, one thread each) before the runs that need them.
-    let file_specimen = match &args.specimen {
-        Some(path) => Some(Specimen::load(path).map_err(|e| e.to_string())?),
-        None => None,
-    };
+    let runner = Runner::new(dir, manifest, args.settings(), args.specimen.as_deref())?;
     let mut needed: Vec<u32> = pending.iter().map(|k| k.realization).collect();
     needed.sort_unstable();
     needed.dedup();
-    let missing: Vec<u32> = match &manifest.specimen {
-        SpecimenSource::Generated { .. } => {
-            needed.iter().copied().filter(|&r| Specimen::load(&specimen_path(dir, r)).is_err()).collect()
-        }
-        SpecimenSource::File { .. } => Vec::new(),
-    };
+    let missing: Vec<u32> = needed.into_iter().filter(|&r| runner.needs_specimen(r)).collect();
 
     let bar = progress_bar(!args.quiet, (missing.len() + pending.len()) as u64);
     let jobs = threads.min(pending.len().max(missing.len())).max(1);
@@ -240,21 +302,22 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
             .par_iter()
             .with_max_len(1)
             .map(|&r| {
-                let out = generate(&manifest, dir, r);
+                let out = runner.ensure_specimen(r);
                 bar.inc(1);
                 out
             })
             .collect::<Vec<_>>()
     });
     for result in generated {
-        result?;
-        report.specimens_generated += 1;
+        if result? {
+            report.specimens_generated += 1;
+        }
     }
 
     #[cfg(feature = "viz")]
     let streamed = Mutex::new(open_stream(args, &pending)?);
     #[cfg(not(feature = "viz"))]
-    let streamed = Mutex::new(None::<(String, ())>);
+    let streamed = Mutex::new(None::<(String, task::Stream<'_>)>);
     // Threads left over when there are fewer runs than threads go to the
     // runs themselves; the results do not depend on it.
     let per_run = (threads / pending.len().max(1)).max(1);
@@ -267,8 +330,8 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
                 let mut s = streamed.lock().expect("no panics while held");
                 if s.as_ref().is_some_and(|(n, _)| *n == name) { s.take().map(|(_, st)| st) } else { None }
             };
-            match run_one(args, &manifest, dir, key, file_specimen.as_ref(), per_run, stream) {
-                Ok(()) => finished.lock().expect("no panics while held").push(name),
+            match runner.run(key, per_run, stream) {
+                Ok(_) => finished.lock().expect("no panics while held").push(name),
                 Err(e) => failed.lock().expect("no panics while held").push((name, e)),
             }
             bar.inc(1);
@@ -276,7 +339,7 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     });
     bar.finish_and_clear();
     // Only when empty: nothing is in flight any more.
-    let _ = std::fs::remove_dir(&partial);
+    let _ = std::fs::remove_dir(dir.join(PARTIAL_DIR));
     report.finished = finished.into_inner().unwrap_or_default();
     report.finished.sort();
     report.failed = failed.into_inner().unwrap_or_default();
@@ -290,6 +353,85 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     Ok(report)
 }
 
+/// `shatter sweep --slurm`: binds the folder and writes its plan as a local
+/// sweep would, runs nothing, and writes (and submits) the Slurm array.
+pub fn run_slurm(args: &SweepArgs) -> Result<Submission, String> {
+    let (_, plan, _) = args.bind()?;
+    slurm::prepare(&args.out, &plan, &args.slurm_args, !args.no_analyze)
+}
+
+/// Runs a subcommand of `shatter sweep`; returns what to print.
+pub fn act(action: &SweepAction) -> Result<String, String> {
+    match action {
+        SweepAction::RunTask(a) => run_task(a),
+        SweepAction::Status(a) => status(&a.dir, a.json),
+        SweepAction::Slurm(a) => {
+            let plan = Plan::load(&a.dir)?;
+            plan::load_manifest(&a.dir)?;
+            slurm::prepare(&a.dir, &plan, &a.slurm, !a.no_analyze).map(|s| s.table())
+        }
+    }
+}
+
+/// `shatter sweep run-task`: the same runner as the local sweep, on one
+/// task.
+fn run_task(a: &RunTaskArgs) -> Result<String, String> {
+    let start = Instant::now();
+    let (runner, plan) = Runner::open(&a.dir)?;
+    let key = plan.task(a.index)?;
+    let threads = if a.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { a.threads };
+    let name = key.name();
+    match runner.run(&key, threads, None) {
+        Ok(Outcome::Finished) => {
+            Ok(format!("task {}: {name} finished in {:.1} s\n", a.index, start.elapsed().as_secs_f64()))
+        }
+        Ok(Outcome::AlreadyDone) => Ok(format!("task {}: {name} was already done\n", a.index)),
+        Err(e) => {
+            Err(format!("task {}: {name} failed: {e} (what it recorded is in {}/{name})", a.index, super::FAILED_DIR))
+        }
+    }
+}
+
+/// `shatter sweep status`.
+fn status(dir: &Path, json: bool) -> Result<String, String> {
+    plan::load_manifest(dir)?;
+    let plan = Plan::load(dir)?;
+    let states: Vec<TaskState> = plan.tasks.iter().map(|k| TaskState::of(dir, k)).collect();
+    let count = |label: &str| states.iter().filter(|s| s.label() == label).count();
+    let (done, running, failed, todo) = (count("done"), count("running"), count("failed"), count("todo"));
+    if json {
+        let tasks: Vec<serde_json::Value> = plan
+            .tasks
+            .iter()
+            .zip(&states)
+            .enumerate()
+            .map(|(i, (k, s))| serde_json::json!({"index": i, "name": k.name(), "state": s.label()}))
+            .collect();
+        let v = serde_json::json!({
+            "total": plan.tasks.len(), "done": done, "running": running, "failed": failed, "todo": todo, "tasks": tasks
+        });
+        return Ok(format!("{v}\n"));
+    }
+    let mut s = format!(
+        "{}: {} tasks: {done} done, {running} running, {failed} failed, {todo} to do\n",
+        dir.display(),
+        plan.tasks.len()
+    );
+    for (i, (k, st)) in plan.tasks.iter().zip(&states).enumerate() {
+        match st {
+            TaskState::Running(attempts) => {
+                for a in attempts {
+                    let job = a.slurm_job.as_ref().map_or_else(String::new, |j| format!(", Slurm job {j}"));
+                    s.push_str(&format!("  running {i} {}: on {} (pid {}{job})\n", k.name(), a.host, a.pid));
+                }
+            }
+            TaskState::Failed(e) => s.push_str(&format!("  failed  {i} {}: {e}\n", k.name())),
+            _ => {}
+        }
+    }
+    Ok(s)
+}
+
 fn progress_bar(wanted: bool, total: u64) -> ProgressBar {
     let show = wanted && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
     let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
@@ -301,77 +443,11 @@ fn progress_bar(wanted: bool, total: u64) -> ProgressBar {
     bar
 }
 
-/// Generates realization `r`'s specimen into the sweep's specimen folder
-/// (written to a temporary name, then renamed).
-fn generate(m: &Manifest, dir: &Path, r: u32) -> Result<(), String> {
-    let SpecimenSource::Generated { params } = &m.specimen else {
-        return Ok(());
-    };
-    let params = SpecimenParams { seed: m.seed(r), ..**params };
-    let s = specimen::generate_with(&params, &Serial, &mut NoProgress)
-        .map_err(|e| format!("specimen of realization {r}: {e}"))?;
-    let path = specimen_path(dir, r);
-    let tmp = dir.join(PARTIAL_DIR).join(format!("specimen-r{r:04}.tmp"));
-    s.save(&tmp).map_err(|e| e.to_string())?;
-    std::fs::rename(&tmp, &path).map_err(|e| format!("{}: {e}", path.display()))
-}
-
-/// Runs one impact in a partial folder and renames it into place when all
-/// its files are written.
-fn run_one(
-    args: &SweepArgs,
-    m: &Manifest,
-    dir: &Path,
-    key: &RunKey,
-    file_specimen: Option<&Specimen>,
-    threads: usize,
-    stream: Option<Stream>,
-) -> Result<(), String> {
-    let seed = m.seed(key.realization);
-    let specimen = match file_specimen {
-        Some(s) => {
-            let mut s = s.clone();
-            let t = s.params.thresholds;
-            s.redraw_thresholds(seed, t);
-            ImpactSpecimen::from_specimen(&s)
-        }
-        None => ImpactSpecimen::from_specimen(
-            &Specimen::load(&specimen_path(dir, key.realization)).map_err(|e| e.to_string())?,
-        ),
-    };
-    let partial = dir.join(PARTIAL_DIR).join(key.name());
-    output::prepare_dir(&partial).map_err(|e| e.to_string())?;
-    let config = args.config(m, key.velocity_m_s, partial.clone(), threads);
-    let result = if threads > 1 {
-        let exec = Rayon::new(threads).map_err(|e| format!("cannot start {threads} threads: {e}"))?;
-        impact(config, &specimen, &exec, args, stream)
-    } else {
-        impact(config, &specimen, &Serial, args, stream)
-    };
-    if let Err(e) = result {
-        // What a failed run recorded goes to `.failed/<name>/` (replaced
-        // when it fails again); the run itself stays to do.
-        let failed = dir.join(FAILED_DIR).join(key.name());
-        let _ = std::fs::remove_dir_all(&failed);
-        let _ = std::fs::create_dir_all(dir.join(FAILED_DIR));
-        let _ = std::fs::rename(&partial, &failed);
-        return Err(e);
-    }
-    let target = run_dir(dir, key);
-    std::fs::rename(&partial, &target).map_err(|e| format!("{}: {e}", target.display()))
-}
-
-/// An open Rerun recording for one run.
-#[cfg(feature = "viz")]
-type Stream = (shatter_viz::rerun::RecordingStream, shatter_viz::rerun::clap::ServeGuard);
-#[cfg(not(feature = "viz"))]
-type Stream = ();
-
 /// The recording of `--viz-run` (or of the first run to do) when a Rerun
 /// option is given, opened before any run starts.
 #[cfg(feature = "viz")]
-fn open_stream(args: &SweepArgs, pending: &[RunKey]) -> Result<Option<(String, Stream)>, String> {
-    let Some(stream) = args.viz.open().map_err(|e| e.to_string())? else {
+fn open_stream<'a>(args: &'a SweepArgs, pending: &[RunKey]) -> Result<Option<(String, task::Stream<'a>)>, String> {
+    let Some((stream, guard)) = args.viz.open().map_err(|e| e.to_string())? else {
         return Ok(None);
     };
     let name = match &args.viz_run {
@@ -382,24 +458,5 @@ fn open_stream(args: &SweepArgs, pending: &[RunKey]) -> Result<Option<(String, S
             None => return Ok(None),
         },
     };
-    Ok(Some((name, stream)))
-}
-
-fn impact<E: Executor>(
-    config: ImpactConfig,
-    s: &ImpactSpecimen,
-    exec: &E,
-    args: &SweepArgs,
-    stream: Option<Stream>,
-) -> Result<(), String> {
-    let mut run = ImpactRun::new(config, s, exec).map_err(|e| e.to_string())?;
-    #[cfg(feature = "viz")]
-    if let Some(stream) = stream {
-        let mut observer =
-            crate::impact::viz::RerunObserver::new(stream, &args.viz, &run).map_err(|e| e.to_string())?;
-        finish_observed(&mut run, exec, &mut observer).map_err(|e| e.to_string())?;
-        return observer.into_result().map_err(|e| e.to_string());
-    }
-    let _ = (args, stream);
-    finish_observed(&mut run, exec, &mut NoObserver).map(|_| ()).map_err(|e| e.to_string())
+    Ok(Some((name, (stream, guard, &args.viz))))
 }

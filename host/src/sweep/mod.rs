@@ -22,6 +22,16 @@
 //! recorded is kept in `.failed/<name>/`; it is tried again by the next
 //! start.
 //!
+//! # Tasks, and Slurm
+//! The folder also holds its plan (`plan.json`, [`plan::Plan`]): every run
+//! asked for, in a fixed order, so that task `i` can run by itself
+//! (`shatter sweep run-task DIR --index I`) on any machine sharing the
+//! folder, at the same time as any other task. The local sweep runs its
+//! runs through the same [`task::Runner`]; [`task`] says why concurrent and
+//! repeated attempts are safe. `shatter sweep --slurm` writes the plan and
+//! a Slurm job array over the tasks still to do ([`slurm`]), `shatter sweep
+//! status DIR` shows done / running / failed / to do.
+//!
 //! # Threads
 //! Runs go in parallel on a Rayon pool, one thread each; when there are
 //! fewer runs left than threads, each run gets several. Every run's result
@@ -30,13 +40,17 @@
 
 pub mod cli;
 pub mod plan;
+pub mod slurm;
+pub mod task;
 
-pub use cli::{SweepArgs, SweepReport, run};
-pub use plan::{Manifest, RunKey, parse_velocities};
+pub use cli::{SweepAction, SweepArgs, SweepReport, act, run, run_slurm};
+pub use plan::{Manifest, Plan, RunKey, parse_velocities};
 
 /// The manifest file in a sweep folder.
 pub const MANIFEST_FILE: &str = "sweep.json";
-/// Where runs in flight write.
+/// The plan file in a sweep folder: its tasks, in order.
+pub const PLAN_FILE: &str = "plan.json";
+/// Where runs in flight write (`.partial/<name>/<host>-<pid>/`).
 pub const PARTIAL_DIR: &str = ".partial";
 /// Where what failed runs recorded is kept (energy series, broken beams,
 /// `failure.json`).

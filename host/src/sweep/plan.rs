@@ -2,10 +2,11 @@
 //! the folder name of each run, and the manifest (`sweep.json`) that ties
 //! a sweep folder to one set of settings.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::impact::cli::Preset;
 use crate::specimen::SpecimenParams;
 use crate::units;
 
@@ -57,7 +58,7 @@ pub fn parse_velocities(text: &str) -> Result<Vec<f64>, String> {
 }
 
 /// One run of a sweep.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunKey {
     /// Impact speed \[m/s\].
     pub velocity_m_s: f64,
@@ -156,6 +157,90 @@ pub fn bind(dir: &Path, manifest: &Manifest) -> Result<(), String> {
         }
         Err(e) => Err(format!("{}: {e}", path.display())),
     }
+}
+
+/// The tasks of a sweep folder (`plan.json`) and what a task needs besides
+/// the manifest to run by itself (`shatter sweep run-task DIR --index I`).
+/// Task `i` is `tasks[i]`: a sweep that is extended appends its new runs,
+/// so an index names the same run for the life of the folder (a Slurm
+/// array written earlier stays valid).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Plan format version.
+    pub format: u32,
+    /// Every run asked for so far, in the order first asked.
+    pub tasks: Vec<RunKey>,
+    /// The specimen file of a [`SpecimenSource::File`] sweep, absolute (a
+    /// task may run in another working directory, on another machine
+    /// sharing the file system); checked against the manifest's hash.
+    pub specimen_file: Option<PathBuf>,
+    /// The preset each run's summary names (none for `--diameter` or
+    /// `--specimen`).
+    pub preset: Option<Preset>,
+    /// Whether each run draws its pictures.
+    pub pictures: bool,
+}
+
+/// The plan format written by this version.
+pub const PLAN_FORMAT: u32 = 1;
+
+impl Plan {
+    /// Reads `DIR/plan.json`.
+    pub fn load(dir: &Path) -> Result<Plan, String> {
+        let path = dir.join(super::PLAN_FILE);
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                format!("{} is not a sweep folder (no {})", dir.display(), super::PLAN_FILE)
+            } else {
+                format!("{}: {e}", path.display())
+            }
+        })?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: not a sweep plan of this version ({e})", path.display()))
+    }
+
+    /// Merges `keys` into the plan of `dir` (appending the runs it does not
+    /// hold yet, by folder name) with `self`'s settings, and writes it;
+    /// returns the merged plan.
+    pub fn merge_into(mut self, dir: &Path) -> Result<Plan, String> {
+        let path = dir.join(super::PLAN_FILE);
+        let keys = std::mem::take(&mut self.tasks);
+        if path.exists() {
+            self.tasks = Plan::load(dir)?.tasks;
+        }
+        for k in keys {
+            if !self.tasks.iter().any(|t| t.name() == k.name()) {
+                self.tasks.push(k);
+            }
+        }
+        let mut bytes = serde_json::to_vec_pretty(&self).map_err(|e| format!("{}: {e}", super::PLAN_FILE))?;
+        bytes.push(b'\n');
+        crate::impact::output::write_atomic(&path, &bytes).map_err(|e| e.to_string())?;
+        Ok(self)
+    }
+
+    /// Task `index`, or a one-line error.
+    pub fn task(&self, index: usize) -> Result<RunKey, String> {
+        self.tasks.get(index).copied().ok_or_else(|| {
+            format!(
+                "task {index}: no such task (the plan has {} tasks, 0 to {})",
+                self.tasks.len(),
+                self.tasks.len().saturating_sub(1)
+            )
+        })
+    }
+}
+
+/// Reads the manifest of the sweep folder `dir`.
+pub fn load_manifest(dir: &Path) -> Result<Manifest, String> {
+    let path = dir.join(super::MANIFEST_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            format!("{} is not a sweep folder (no {})", dir.display(), super::MANIFEST_FILE)
+        } else {
+            format!("{}: {e}", path.display())
+        }
+    })?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: not a sweep manifest of this version ({e})", path.display()))
 }
 
 /// The first setting in which `a` and `b` differ, for the error message.
