@@ -190,7 +190,12 @@ impl Plan {
         let path = dir.join(super::PLAN_FILE);
         let text = std::fs::read_to_string(&path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::NotFound {
-                format!("{} is not a sweep folder (no {})", dir.display(), super::PLAN_FILE)
+                format!(
+                    "{} has no {} (not a sweep folder, or one from before plans: the same `shatter sweep` \
+                     command with --slurm writes it)",
+                    dir.display(),
+                    super::PLAN_FILE
+                )
             } else {
                 format!("{}: {e}", path.display())
             }
