@@ -302,7 +302,7 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
             .par_iter()
             .with_max_len(1)
             .map(|&r| {
-                let out = runner.ensure_specimen(r);
+                let out = runner.generated_specimen(r).map(|s| s.is_some_and(|(_, now)| now));
                 bar.inc(1);
                 out
             })
@@ -323,6 +323,8 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     let per_run = (threads / pending.len().max(1)).max(1);
     let failed = Mutex::new(Vec::new());
     let finished = Mutex::new(Vec::new());
+    // Finished meanwhile by another process sharing the folder.
+    let done_elsewhere = std::sync::atomic::AtomicUsize::new(0);
     pool.install(|| {
         pending.par_iter().with_max_len(1).for_each(|key| {
             let name = key.name();
@@ -331,7 +333,10 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
                 if s.as_ref().is_some_and(|(n, _)| *n == name) { s.take().map(|(_, st)| st) } else { None }
             };
             match runner.run(key, per_run, stream) {
-                Ok(_) => finished.lock().expect("no panics while held").push(name),
+                Ok(Outcome::Finished) => finished.lock().expect("no panics while held").push(name),
+                Ok(Outcome::AlreadyDone) => {
+                    done_elsewhere.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
                 Err(e) => failed.lock().expect("no panics while held").push((name, e)),
             }
             bar.inc(1);
@@ -340,6 +345,7 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     bar.finish_and_clear();
     // Only when empty: nothing is in flight any more.
     let _ = std::fs::remove_dir(dir.join(PARTIAL_DIR));
+    report.skipped += done_elsewhere.into_inner();
     report.finished = finished.into_inner().unwrap_or_default();
     report.finished.sort();
     report.failed = failed.into_inner().unwrap_or_default();

@@ -14,9 +14,11 @@
 //! The folder is bound to its settings by `sweep.json` ([`plan::Manifest`]);
 //! the same command, or one with more velocities or realizations, resumes
 //! it, a command with other physics is refused. A run is written into
-//! `.partial/<name>/` and renamed to `<name>/` once every file is complete,
-//! so a finished run is never redone and a killed sweep loses only the
-//! runs in flight (their partial folders are cleared on the next start).
+//! `.partial/<name>/<host>-<pid>/` and renamed to `<name>/` once every file
+//! is complete, so a finished run is never redone and a killed sweep loses
+//! only the runs in flight (what dead processes left is cleared on the next
+//! start; what live ones write, e.g. Slurm tasks sharing the folder, is
+//! left alone).
 //! Specimens are kept in `specimens/` (written, then renamed) and reused.
 //! A run that fails (the kernel refuses a step) is reported, and what it
 //! recorded is kept in `.failed/<name>/`; it is tried again by the next

@@ -136,27 +136,34 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 /// Binds `dir` to `manifest`: writes `sweep.json` in a new sweep folder, or
 /// checks that an existing one holds the same settings.
 pub fn bind(dir: &Path, manifest: &Manifest) -> Result<(), String> {
-    let path = dir.join(super::MANIFEST_FILE);
+    match read_json::<Manifest>(dir, super::MANIFEST_FILE, "sweep manifest")? {
+        Some(old) if &old != manifest => Err(format!(
+            "{} holds a sweep with other settings ({}); use another --out or the same settings",
+            dir.display(),
+            difference(&old, manifest)
+        )),
+        Some(_) => Ok(()),
+        None => write_json(dir, super::MANIFEST_FILE, manifest),
+    }
+}
+
+/// Reads `dir/file`, a `what` of this version; `None` when it is not there.
+fn read_json<T: serde::de::DeserializeOwned>(dir: &Path, file: &str, what: &str) -> Result<Option<T>, String> {
+    let path = dir.join(file);
     match std::fs::read_to_string(&path) {
-        Ok(text) => {
-            let old: Manifest = serde_json::from_str(&text)
-                .map_err(|e| format!("{}: not a sweep manifest of this version ({e})", path.display()))?;
-            if &old != manifest {
-                return Err(format!(
-                    "{} holds a sweep with other settings ({}); use another --out or the same settings",
-                    dir.display(),
-                    difference(&old, manifest)
-                ));
-            }
-            Ok(())
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            let mut bytes = serde_json::to_vec_pretty(manifest).map_err(|e| format!("sweep.json: {e}"))?;
-            bytes.push(b'\n');
-            crate::impact::output::write_atomic(&path, &bytes).map_err(|e| e.to_string())
-        }
+        Ok(text) => serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| format!("{}: not a {what} of this version ({e})", path.display())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(format!("{}: {e}", path.display())),
     }
+}
+
+/// Writes `value` to `dir/file` (pretty JSON, through a rename).
+fn write_json<T: Serialize>(dir: &Path, file: &str, value: &T) -> Result<(), String> {
+    let mut bytes = serde_json::to_vec_pretty(value).map_err(|e| format!("{file}: {e}"))?;
+    bytes.push(b'\n');
+    crate::impact::output::write_atomic(&dir.join(file), &bytes).map_err(|e| e.to_string())
 }
 
 /// The tasks of a sweep folder (`plan.json`) and what a task needs besides
@@ -187,39 +194,30 @@ pub const PLAN_FORMAT: u32 = 1;
 impl Plan {
     /// Reads `DIR/plan.json`.
     pub fn load(dir: &Path) -> Result<Plan, String> {
-        let path = dir.join(super::PLAN_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            if e.kind() == std::io::ErrorKind::NotFound {
-                format!(
-                    "{} has no {} (not a sweep folder, or one from before plans: the same `shatter sweep` \
-                     command with --slurm writes it)",
-                    dir.display(),
-                    super::PLAN_FILE
-                )
-            } else {
-                format!("{}: {e}", path.display())
-            }
-        })?;
-        serde_json::from_str(&text).map_err(|e| format!("{}: not a sweep plan of this version ({e})", path.display()))
+        read_json(dir, super::PLAN_FILE, "sweep plan")?.ok_or_else(|| {
+            format!(
+                "{} has no {} (not a sweep folder, or one from before plans: the same `shatter sweep` command \
+                 with --slurm writes it)",
+                dir.display(),
+                super::PLAN_FILE
+            )
+        })
     }
 
-    /// Merges `keys` into the plan of `dir` (appending the runs it does not
-    /// hold yet, by folder name) with `self`'s settings, and writes it;
-    /// returns the merged plan.
+    /// Merges `self.tasks` into the plan of `dir` (appending the runs it
+    /// does not hold yet, by folder name) with `self`'s settings, and
+    /// writes it; returns the merged plan.
     pub fn merge_into(mut self, dir: &Path) -> Result<Plan, String> {
-        let path = dir.join(super::PLAN_FILE);
         let keys = std::mem::take(&mut self.tasks);
-        if path.exists() {
-            self.tasks = Plan::load(dir)?.tasks;
+        if let Some(old) = read_json::<Plan>(dir, super::PLAN_FILE, "sweep plan")? {
+            self.tasks = old.tasks;
         }
         for k in keys {
             if !self.tasks.iter().any(|t| t.name() == k.name()) {
                 self.tasks.push(k);
             }
         }
-        let mut bytes = serde_json::to_vec_pretty(&self).map_err(|e| format!("{}: {e}", super::PLAN_FILE))?;
-        bytes.push(b'\n');
-        crate::impact::output::write_atomic(&path, &bytes).map_err(|e| e.to_string())?;
+        write_json(dir, super::PLAN_FILE, &self)?;
         Ok(self)
     }
 
@@ -237,15 +235,8 @@ impl Plan {
 
 /// Reads the manifest of the sweep folder `dir`.
 pub fn load_manifest(dir: &Path) -> Result<Manifest, String> {
-    let path = dir.join(super::MANIFEST_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            format!("{} is not a sweep folder (no {})", dir.display(), super::MANIFEST_FILE)
-        } else {
-            format!("{}: {e}", path.display())
-        }
-    })?;
-    serde_json::from_str(&text).map_err(|e| format!("{}: not a sweep manifest of this version ({e})", path.display()))
+    read_json(dir, super::MANIFEST_FILE, "sweep manifest")?
+        .ok_or_else(|| format!("{} is not a sweep folder (no {})", dir.display(), super::MANIFEST_FILE))
 }
 
 /// The first setting in which `a` and `b` differ, for the error message.

@@ -310,20 +310,21 @@ impl Runner {
             && Specimen::load(&specimen_path(&self.dir, r)).is_err()
     }
 
-    /// Generates realization `r`'s specimen unless it is there; returns
-    /// whether it generated it. Written to a name of this attempt, then
-    /// renamed into place (see the module doc).
-    pub fn ensure_specimen(&self, r: u32) -> Result<bool, String> {
+    /// Realization `r`'s specimen of a generated sweep, read, or generated
+    /// when it is not there yet (written to a name of this attempt, then
+    /// renamed into place: see the module doc); `None` for a file-specimen
+    /// sweep. The flag says whether it was generated now.
+    pub fn generated_specimen(&self, r: u32) -> Result<Option<(Specimen, bool)>, String> {
         let SpecimenSource::Generated { params } = &self.manifest.specimen else {
-            return Ok(false);
+            return Ok(None);
         };
-        if !self.needs_specimen(r) {
-            return Ok(false);
+        let path = specimen_path(&self.dir, r);
+        if let Ok(s) = Specimen::load(&path) {
+            return Ok(Some((s, false)));
         }
         let params = SpecimenParams { seed: self.manifest.seed(r), ..**params };
         let s = specimen::generate_with(&params, &Serial, &mut NoProgress)
             .map_err(|e| format!("specimen of realization {r}: {e}"))?;
-        let path = specimen_path(&self.dir, r);
         let folder = self.dir.join(SPECIMEN_DIR);
         std::fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
         let tmp = folder.join(format!(".r{r:04}.{}.tmp", Attempt::current().id()));
@@ -332,7 +333,7 @@ impl Runner {
             let _ = std::fs::remove_file(&tmp);
             format!("{}: {e}", path.display())
         })?;
-        Ok(true)
+        Ok(Some((s, true)))
     }
 
     /// Runs `key` on `threads` threads (the result does not depend on
@@ -344,18 +345,15 @@ impl Runner {
         if is_finished(&self.dir, key) {
             return Ok(Outcome::AlreadyDone);
         }
-        self.ensure_specimen(key.realization)?;
-        let seed = self.manifest.seed(key.realization);
-        let specimen = match &self.file_specimen {
-            Some(s) => {
+        let specimen = match (&self.file_specimen, self.generated_specimen(key.realization)?) {
+            (_, Some((s, _))) => ImpactSpecimen::from_specimen(&s),
+            (Some(s), None) => {
                 let mut s = s.clone();
                 let t = s.params.thresholds;
-                s.redraw_thresholds(seed, t);
+                s.redraw_thresholds(self.manifest.seed(key.realization), t);
                 ImpactSpecimen::from_specimen(&s)
             }
-            None => ImpactSpecimen::from_specimen(
-                &Specimen::load(&specimen_path(&self.dir, key.realization)).map_err(|e| e.to_string())?,
-            ),
+            (None, None) => return Err("this sweep's specimen file was not read".into()),
         };
 
         let name = key.name();
@@ -365,11 +363,9 @@ impl Runner {
         let work = slot.join(attempt.id());
         // The marker goes first: a folder without a live marker is a dead
         // attempt's, and another process may clear it.
-        create_slot(&slot)?;
-        clear_stale(&slot);
         let mut bytes = serde_json::to_vec_pretty(&attempt).map_err(|e| e.to_string())?;
         bytes.push(b'\n');
-        output::write_atomic(&marker, &bytes).map_err(|e| e.to_string())?;
+        announce(&slot, &marker, &bytes)?;
         let _ = std::fs::remove_dir_all(&work);
         let result = output::prepare_dir(&work).map_err(|e| e.to_string()).and_then(|()| {
             let _heartbeat = Heartbeat::start(marker.clone());
@@ -442,17 +438,22 @@ pub(crate) fn impact_config(
     }
 }
 
-/// Creates the run slot `slot`; a concurrent attempt may remove an empty
-/// slot between the steps of `create_dir_all`, so it is tried again.
-fn create_slot(slot: &Path) -> Result<(), String> {
-    let mut last = None;
+/// Creates the run slot `slot`, clears what dead attempts left in it, and
+/// writes the marker `marker`. Another attempt that ends removes the slot
+/// when it is empty, perhaps between those steps, so they are tried again.
+fn announce(slot: &Path, marker: &Path, bytes: &[u8]) -> Result<(), String> {
+    let mut last = String::new();
     for _ in 0..10 {
-        match std::fs::create_dir_all(slot) {
+        let written = std::fs::create_dir_all(slot).map_err(|e| format!("{}: {e}", slot.display())).and_then(|()| {
+            clear_stale(slot);
+            output::write_atomic(marker, bytes).map_err(|e| e.to_string())
+        });
+        match written {
             Ok(()) => return Ok(()),
-            Err(e) => last = Some(e),
+            Err(e) => last = e,
         }
     }
-    Err(format!("{}: {}", slot.display(), last.map_or_else(String::new, |e| e.to_string())))
+    Err(last)
 }
 
 /// An open Rerun recording for one run, and the options it was opened with.
@@ -524,5 +525,41 @@ impl TaskState {
             TaskState::Failed(_) => "failed",
             TaskState::ToDo => "todo",
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn marker(dir: &Path, name: &str, a: &Attempt, age: Duration) -> PathBuf {
+        let path = dir.join(name);
+        std::fs::write(&path, serde_json::to_vec(a).unwrap()).unwrap();
+        let f = std::fs::File::options().write(true).open(&path).unwrap();
+        f.set_modified(SystemTime::now() - age).unwrap();
+        path
+    }
+
+    #[test]
+    fn an_attempt_lives_with_its_process_or_its_heartbeat() {
+        let dir = std::env::temp_dir().join(format!("shatter-task-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let me = Attempt::current();
+        assert!(me.proc_start.is_some(), "this process's start time is readable");
+        let old = Duration::from_secs(600);
+        // Same host: the process decides, whatever the marker's age.
+        assert!(Attempt::is_live(&marker(&dir, "me.json", &me, old)));
+        let dead = Attempt { pid: u32::MAX - 1, ..me.clone() };
+        assert!(!Attempt::is_live(&marker(&dir, "dead.json", &dead, Duration::ZERO)));
+        let reused = Attempt { proc_start: me.proc_start.map(|s| s + 1), ..me.clone() };
+        assert!(!Attempt::is_live(&marker(&dir, "reused.json", &reused, Duration::ZERO)), "a reused pid is not live");
+        // Another host: the heartbeat decides.
+        let far = Attempt { host: "elsewhere".into(), ..me.clone() };
+        assert!(Attempt::is_live(&marker(&dir, "fresh.json", &far, HEARTBEAT)));
+        assert!(!Attempt::is_live(&marker(&dir, "stale.json", &far, STALE_AFTER + HEARTBEAT)));
+        assert!(!Attempt::is_live(&dir.join("missing.json")));
+        std::fs::write(dir.join("junk.json"), "{").unwrap();
+        assert!(!Attempt::is_live(&dir.join("junk.json")));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
