@@ -45,6 +45,16 @@ fn runs(dir: &Path) -> Vec<String> {
     v
 }
 
+/// Each command fails with one line on stderr that holds its needle.
+fn fails_with_one_line(cases: &[(&[&str], &str)]) {
+    for &(args, needle) in cases {
+        let o = shatter(args);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} must fail");
+        assert!(e.contains(needle) && e.trim().lines().count() == 1 && !e.contains("panicked"), "{args:?}: {e}");
+    }
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -141,12 +151,7 @@ fn bad_sweeps_fail_with_one_line() {
         (&["sweep", "--out", d, "--velocities", "100", "--specimen", "/no/such.shs"], "cannot read"),
         (&["sweep", "--out", d, "--velocities", "100", "--bogus"], "--bogus"),
     ];
-    for (args, needle) in cases {
-        let o = shatter(args);
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success(), "{args:?} must fail");
-        assert!(e.contains(needle) && e.trim().lines().count() == 1 && !e.contains("panicked"), "{args:?}: {e}");
-    }
+    fails_with_one_line(&cases);
     assert!(runs(&dir).is_empty());
 }
 
@@ -304,12 +309,7 @@ fn bad_tasks_fail_with_one_line() {
         (&["sweep", "slurm", d, "--cpus-per-task", "0"], "--cpus-per-task"),
         (&["sweep", "--out", d, "--velocities", "100", "--submit"], "go with --slurm"),
     ];
-    for (args, needle) in cases {
-        let o = shatter(args);
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success(), "{args:?} must fail");
-        assert!(e.contains(needle) && e.trim().lines().count() == 1 && !e.contains("panicked"), "{args:?}: {e}");
-    }
+    fails_with_one_line(&cases);
     // No sbatch on PATH: one line, the scripts are written.
     let o = Command::new(env!("CARGO_BIN_EXE_shatter"))
         .args(["sweep", "slurm", d, "--submit"])
