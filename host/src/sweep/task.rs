@@ -345,30 +345,22 @@ impl Runner {
         if is_finished(&self.dir, key) {
             return Ok(Outcome::AlreadyDone);
         }
-        let specimen = match (&self.file_specimen, self.generated_specimen(key.realization)?) {
-            (_, Some((s, _))) => ImpactSpecimen::from_specimen(&s),
-            (Some(s), None) => {
-                let mut s = s.clone();
-                let t = s.params.thresholds;
-                s.redraw_thresholds(self.manifest.seed(key.realization), t);
-                ImpactSpecimen::from_specimen(&s)
-            }
-            (None, None) => return Err("this sweep's specimen file was not read".into()),
-        };
-
         let name = key.name();
         let slot = self.dir.join(PARTIAL_DIR).join(&name);
         let attempt = Attempt::current();
         let marker = slot.join(format!("{}.json", attempt.id()));
         let work = slot.join(attempt.id());
         // The marker goes first: a folder without a live marker is a dead
-        // attempt's, and another process may clear it.
+        // attempt's, and another process may clear it. It goes before the
+        // specimen too, so that a task generating one (minutes at the
+        // paper's size) shows as running and is not submitted again.
         let mut bytes = serde_json::to_vec_pretty(&attempt).map_err(|e| e.to_string())?;
         bytes.push(b'\n');
         announce(&slot, &marker, &bytes)?;
-        let _ = std::fs::remove_dir_all(&work);
-        let result = output::prepare_dir(&work).map_err(|e| e.to_string()).and_then(|()| {
-            let _heartbeat = Heartbeat::start(marker.clone());
+        let heartbeat = Heartbeat::start(marker.clone());
+        let result = self.specimen(key).and_then(|specimen| {
+            let _ = std::fs::remove_dir_all(&work);
+            output::prepare_dir(&work).map_err(|e| e.to_string())?;
             let config = self.config(key.velocity_m_s, work.clone(), threads);
             if threads > 1 {
                 let exec = Rayon::new(threads).map_err(|e| format!("cannot start {threads} threads: {e}"))?;
@@ -377,6 +369,7 @@ impl Runner {
                 impact(config, &specimen, &Serial, stream)
             }
         });
+        drop(heartbeat);
         let outcome = match result {
             Ok(()) => {
                 let target = run_dir(&self.dir, key);
@@ -389,6 +382,7 @@ impl Runner {
                     Err(e) => Err(format!("{}: {e}", target.display())),
                 }
             }
+            Err(e) if !work.is_dir() => Err(e),
             Err(e) => {
                 // What a failed run recorded goes to `.failed/<name>/`
                 // (replaced when it fails again); the run itself stays to do.
@@ -406,6 +400,20 @@ impl Runner {
         let _ = std::fs::remove_dir(&slot);
         let _ = std::fs::remove_dir(self.dir.join(PARTIAL_DIR));
         outcome
+    }
+
+    /// The specimen of `key`'s realization, with its thresholds.
+    fn specimen(&self, key: &RunKey) -> Result<ImpactSpecimen, String> {
+        match (&self.file_specimen, self.generated_specimen(key.realization)?) {
+            (_, Some((s, _))) => Ok(ImpactSpecimen::from_specimen(&s)),
+            (Some(s), None) => {
+                let mut s = s.clone();
+                let t = s.params.thresholds;
+                s.redraw_thresholds(self.manifest.seed(key.realization), t);
+                Ok(ImpactSpecimen::from_specimen(&s))
+            }
+            (None, None) => Err("this sweep's specimen file was not read".into()),
+        }
     }
 
     fn config(&self, velocity: f64, out_dir: PathBuf, threads: usize) -> ImpactConfig {
