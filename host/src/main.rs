@@ -123,6 +123,10 @@ struct SpecimenArgs {
     /// Seed of sizes, velocities and thresholds.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// A material file (from `shatter calibrate --fit`): the beams' moduli
+    /// and law and the threshold distributions stored with the specimen.
+    #[arg(long, value_name = "FILE")]
+    material: Option<PathBuf>,
     /// Threads (0: one per core); the result does not depend on it.
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -232,6 +236,9 @@ impl SpecimenArgs {
             }
         };
         p.validate().map_err(|e| e.to_string())?;
+        if let Some(path) = &self.material {
+            shatter_host::material::MaterialFile::load(path)?.apply_params(&mut p);
+        }
         Ok(p)
     }
 }

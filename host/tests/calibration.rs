@@ -281,3 +281,66 @@ fn calibrate_on_a_tiny_bar_prints_json_and_writes_its_files() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The fit recovers a known material: the tiny bar measured under E_b =
+/// 4.5 GPa, nu_b = 0.05 and thresholds 0.6 times the defaults gives the
+/// targets; `--fit` from the built-in material must find that material
+/// again (E and nu depend smoothly on E_b and nu_b, the strength on the
+/// scale).
+#[test]
+fn fit_recovers_a_known_material() {
+    let dir = std::env::temp_dir().join(format!("shatter-fit-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let shs = dir.join("bar.shs");
+    #[rustfmt::skip]
+    let made = shatter(&[
+        "specimen", "--lattice", "8", "--shape", "bar", "--size", "3x2x2mm", "--randomise-time", "0.1ms",
+        "--max-compaction-time", "0.4ms", "--stiffening-steps", "200", "--seed", "5", "--threads", "1",
+        "--quiet", "--out", shs.to_str().unwrap(),
+    ]);
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let known = shatter_host::material::MaterialFile {
+        beam_modulus_pa: 4.5e9,
+        beam_poisson: 0.05,
+        // Weak enough to fail within the tests' 2 % strain.
+        eps_0: 0.012,
+        theta_0_rad: 0.6 * 3f64.to_radians(),
+        ..Default::default()
+    };
+    let known_path = dir.join("known.json");
+    known.save(&known_path).unwrap();
+    let bar = shs.to_str().unwrap();
+    let common = ["--specimen", bar, "--threads", "1", "--json", "--max-strain", "0.02", "--only", "e,strength"];
+    let measure = |extra: &[&str], out: &str| {
+        let mut args = vec!["calibrate"];
+        args.extend_from_slice(&common);
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out]);
+        let run = shatter(&args);
+        assert!(run.status.success(), "stderr: {}", String::from_utf8_lossy(&run.stderr));
+        serde_json::from_slice::<serde_json::Value>(&run.stdout).unwrap()
+    };
+    let truth = measure(&["--material", known_path.to_str().unwrap()], dir.join("known").to_str().unwrap());
+    let (e, nu, sigma) = (
+        truth["youngs_modulus_pa"].as_f64().unwrap(),
+        truth["poisson_ratio"].as_f64().unwrap(),
+        truth["compressive_strength_pa"].as_f64().unwrap(),
+    );
+    let fit_dir = dir.join("fit");
+    let (e_s, nu_s, sigma_s) = (format!("{e}Pa"), nu.to_string(), format!("{sigma}Pa"));
+    let fitted = measure(
+        &["--fit", "--target-youngs-modulus", &e_s, "--target-poisson-ratio", &nu_s, "--target-strength", &sigma_s],
+        fit_dir.to_str().unwrap(),
+    );
+    assert!(fitted["warnings"].as_array().unwrap().is_empty(), "{}", fitted["warnings"]);
+    assert!((fitted["youngs_modulus_pa"].as_f64().unwrap() / e - 1.0).abs() < 0.011);
+    assert!((fitted["poisson_ratio"].as_f64().unwrap() - nu).abs() < 0.0051);
+    assert!((fitted["compressive_strength_pa"].as_f64().unwrap() / sigma - 1.0).abs() < 0.021);
+    let m = shatter_host::material::MaterialFile::load(&fit_dir.join("material.json")).unwrap();
+    assert!((m.beam_modulus_pa / known.beam_modulus_pa - 1.0).abs() < 0.05, "E_b {}", m.beam_modulus_pa);
+    assert!((m.beam_poisson - known.beam_poisson).abs() < 0.05, "nu_b {}", m.beam_poisson);
+    assert!((m.eps_0 / known.eps_0 - 1.0).abs() < 0.1, "eps_0 {}", m.eps_0);
+    assert!(fit_dir.join("fit.json").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
