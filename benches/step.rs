@@ -20,13 +20,13 @@ use shatter_host::simulation::Simulation;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::StrainRule;
 use shatter_kernel::sets::{BeamInit, ParticleInit};
-use shatter_kernel::weibull::WeibullParams;
+use shatter_kernel::weibull::{self, WeibullParams};
 
 /// The thresholds and breaking rule of the figures in BENCHMARKS.md (k = 0.3,
 /// tension only: the defaults before the calibration), kept so that the
 /// figures stay comparable.
 fn bench_thresholds() -> WeibullParams {
-    WeibullParams { shape: 0.3, ..WeibullParams::default() }
+    WeibullParams { eps_0: weibull::TABLE_EPS_0, theta_0: weibull::TABLE_THETA_0, shape: 0.3 }
 }
 use shatter_kernel::{Executor, Model, Serial, StepReport};
 use shatter_suite::{L0, fcc_block};

@@ -28,7 +28,7 @@ fn thresholds_follow_the_weibull_cdf() {
 
 #[test]
 fn quantiles_match_model_md_for_k_0_3() {
-    let p = WeibullParams { shape: 0.3, ..WeibullParams::default() };
+    let p = WeibullParams { eps_0: weibull::TABLE_EPS_0, theta_0: weibull::TABLE_THETA_0, shape: 0.3 };
     let mut e: Vec<f64> = (0..200_000u64).map(|b| weibull::thresholds_for(1, b, &p).0).collect();
     e.sort_by(f64::total_cmp);
     let q = |f: f64| e[(f * e.len() as f64) as usize];

@@ -20,9 +20,18 @@ pub struct WeibullParams {
     pub shape: f64,
 }
 
+/// Table 1's strain scale eps_0 \[-\].
+pub const TABLE_EPS_0: f64 = 0.02;
+/// Table 1's angle scale theta_0 = 3 deg \[rad\].
+pub const TABLE_THETA_0: f64 = 0.05235987755982989;
+
 impl Default for WeibullParams {
+    /// k = 3 and Table 1's scales times s = 0.7423, the scale that
+    /// `shatter calibrate --fit` found for Table 1's compressive strength of
+    /// 110 MPa on the 16 x 8 x 8 mm bar (docs/calibration.md); the values are
+    /// the fit's `material.json`, to the bit.
     fn default() -> Self {
-        Self { eps_0: 0.02, theta_0: 3.0f64.to_radians(), shape: 3.0 }
+        Self { eps_0: 0.014845197055545123, theta_0: 0.038864635008994494, shape: 3.0 }
     }
 }
 

@@ -149,6 +149,9 @@ pub struct CalibrateArgs {
     /// Target Poisson's ratio of the fit.
     #[arg(long, value_name = "NU", default_value_t = 0.2)]
     pub target_poisson_ratio: f64,
+    /// Tolerance of the fit on Poisson's ratio (absolute).
+    #[arg(long, value_name = "NU", default_value_t = fit::Tolerances::default().poisson_ratio)]
+    pub fit_poisson_tolerance: f64,
     /// Target compressive strength of the fit.
     #[arg(long, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "110MPa")]
     pub target_strength: f64,
@@ -445,7 +448,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             ..UniaxialConfig::elastic(Loading::Tension)
         };
         let compression = fit::compression_test(args.strength_rate, args.max_strain, args.dt);
-        let tolerances = fit::Tolerances::default();
+        let tolerances = fit::Tolerances { poisson_ratio: args.fit_poisson_tolerance, ..fit::Tolerances::default() };
         let (r, _) = timed(visible, "fit", |t| {
             fit::fit(b, args.seed, &readings, material, targets, tolerances, &elastic, &compression, &exec, t)
         })?;

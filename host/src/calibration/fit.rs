@@ -62,8 +62,12 @@ pub struct Tolerances {
 }
 
 impl Default for Tolerances {
+    /// E within 1 %, the strength within 2 %, nu within 0.02: nu is a weak
+    /// function of nu_b (on the paper's bar 0.183 at nu_b = 0.2 and 0.191 at
+    /// nu_b = 0.499, docs/calibration.md), so a tighter band would drive nu_b
+    /// to the edge of its physical range for a few thousandths of nu.
     fn default() -> Self {
-        Self { youngs_modulus: 0.01, poisson_ratio: 0.005, strength: 0.02, max_evaluations: 6 }
+        Self { youngs_modulus: 0.01, poisson_ratio: 0.02, strength: 0.02, max_evaluations: 6 }
     }
 }
 
@@ -170,8 +174,15 @@ pub fn fit<E: Executor>(
             // nu rises with nu_b (a softer shear): probe in that direction.
             _ => m.beam_poisson - miss.signum() * 0.1,
         };
+        let clamped = next.clamp(-0.9, 0.499);
+        if last.is_some_and(|(nb, _)| nb == clamped) && clamped == m.beam_poisson {
+            // The target lies beyond nu_b's physical range: E_b is still
+            // solved at the edge, but nu stays where it is.
+            last = Some((m.beam_poisson, miss));
+            continue;
+        }
         last = Some((m.beam_poisson, miss));
-        m.beam_poisson = next.clamp(-0.9, 0.499);
+        m.beam_poisson = clamped;
     }
 
     // Stage 2: the threshold scale.
