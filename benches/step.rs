@@ -2,7 +2,7 @@
 //!
 //! A seeded, jittered FCC block of 17 x 17 x 17 cells (19,652 particles,
 //! every particle bonded to its 12 FCC neighbours, about 6 beams per
-//! particle, Weibull thresholds of MODEL.md §4) falls onto the plate at
+//! particle, Weibull thresholds of docs/model.md, "Breaking") falls onto the plate at
 //! 120 m/s. Untimed warm-up steps run until the block touches the plate;
 //! then a fixed number of steps (`SHATTER_BENCH_STEPS`, default 300) is
 //! timed with the serial executor and with rayon pools of 1 and 2 threads,

@@ -1,4 +1,4 @@
-//! MODEL.md §4: the breaking rule on single beams, the events it reports,
+//! docs/model.md, "Breaking": the breaking rule on single beams, the events it reports,
 //! and what a broken beam leaves behind (no force, its initial overlap).
 
 use shatter_host::simulation::Simulation;

@@ -1,4 +1,4 @@
-//! `shatter_host::delaunay` (MODEL.md §8.3): the same edge set as TetGen on
+//! `shatter_host::delaunay` (docs/model.md, "Specimen", step 3): the same edge set as TetGen on
 //! points in general position, empty circumspheres, positively oriented
 //! tetrahedra that tile the convex hull exactly, and clear errors.
 

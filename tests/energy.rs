@@ -1,4 +1,4 @@
-//! Energy bookkeeping (MODEL.md §3.3 item 6 and §7): Gear-6 loses a little
+//! Energy bookkeeping (docs/model.md, "Checks" and "Time step"): Gear-6 loses a little
 //! energy every step, 2 (1 - rho) per step for a mode whose amplification
 //! matrix has spectral radius rho, so the tests compare the measured decay
 //! with that prediction rather than with zero.
@@ -34,7 +34,7 @@ fn gear_loss(wdt: f64, steps: u64) -> f64 {
 
 #[test]
 fn predicted_gear_losses_match_model_md() {
-    // MODEL.md §3.3: over 1e5 steps at dt = 1e-8 s the axial mode loses
+    // docs/model.md, "Checks": over 1e5 steps at dt = 1e-8 s the axial mode loses
     // 2.5e-5, torsion 5.0e-5, the top bending mode 4.2e-4.
     for (w, expected) in [(4.90e6, 2.5e-5), (5.48e6, 5.0e-5), (7.94e6, 4.2e-4)] {
         let loss = gear_loss(w * 1e-8, 100_000);
@@ -147,7 +147,7 @@ fn undamped_cluster_decays_no_faster_than_the_top_mode() {
     let steps = 15_000;
     let e1 = sim.run(steps, &Serial).unwrap().energy.total();
     let decay = 1.0 - e1 / e0;
-    // MODEL.md §7: w_max dt is about 0.20 for this lattice, up to 0.28 in
+    // docs/model.md, "Time step": w_max dt is about 0.20 for this lattice, up to 0.28 in
     // disordered specimens; bound by 0.25 and require no growth.
     let bound = gear_loss(0.25, steps);
     assert!(decay > -1e-6, "energy grew: {decay:e}");
@@ -197,7 +197,7 @@ fn energy_balance_closes_with_damping_and_breaking() {
     assert!(drift < 1e-5, "damped without breaking: off by {drift:e}");
 }
 
-/// MODEL.md §3.3 item 7: the free pair's axial mode at sqrt(2 EA/(l0 m)) =
+/// docs/model.md, "Checks" (beam, item 7): the free pair's axial mode at sqrt(2 EA/(l0 m)) =
 /// 4.90e6 rad/s and its highest coupled bending/rotation mode at 7.94e6
 /// rad/s, measured from the simulated motion (zero crossings of the mode's
 /// coordinate).
@@ -206,7 +206,7 @@ fn two_particle_eigenfrequencies() {
     for (mode, expected) in [(Mode::Axial, 4.90e6), (Mode::TopBending, 7.94e6)] {
         let dt = 1e-10;
         let (mut sim, w) = vibrating_pair(&mode, 1e-6, dt);
-        assert!((w / expected - 1.0).abs() < 2e-3, "analytic {w:e} vs MODEL.md {expected:e}");
+        assert!((w / expected - 1.0).abs() < 2e-3, "analytic {w:e} vs docs/model.md {expected:e}");
         sim.run(0, &Serial).unwrap();
         let coord = |s: &Simulation| match mode {
             Mode::Axial => (s.state.particles.position(1) - s.state.particles.position(0)).norm() - L0,

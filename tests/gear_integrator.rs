@@ -1,4 +1,4 @@
-//! MODEL.md §6: the Gear-6 predictor-corrector: error order on the harmonic
+//! docs/model.md, "Integrator": the Gear-6 predictor-corrector: error order on the harmonic
 //! oscillator, stability, and the quaternion path (constant torque, free
 //! rotation with the Taylor start).
 
@@ -32,7 +32,7 @@ fn harmonic_oscillator_error_is_fifth_order() {
     let (e2, _) = oscillator(200, 1); // w dt = 0.0314
     let slope = (e1 / e2).log2();
     assert!((4.8..5.3).contains(&slope), "slope {slope} ({e1:e}, {e2:e})");
-    // The values MODEL.md quotes: 6.7e-8 and 2.0e-9.
+    // The values docs/model.md, "Checks", quotes: 6.7e-8 and 2.0e-9.
     assert!((e1 / 6.7e-8 - 1.0).abs() < 0.1, "{e1:e}");
     assert!((e2 / 2.0e-9 - 1.0).abs() < 0.1, "{e2:e}");
 }
@@ -81,8 +81,8 @@ fn angle_between(a: &Quat, b: &Quat) -> f64 {
 
 #[test]
 fn free_rotation_stays_on_the_exact_orientation() {
-    // MODEL.md §6 asks for < 1e-8 rad but its own verified figure at
-    // w dt = 1e-2 is 1.5e-8 rad; the bounds follow the verified figures.
+    // The verified figure at w dt = 1e-2 is 1.5e-8 rad (docs/model.md,
+    // "Checks"); the bounds follow the verified figures.
     for (wdt, bound) in [(1e-4, 1e-12), (1e-3, 1e-10), (1e-2, 2e-8)] {
         let dt = 1e-8;
         let omega = Vec3::new(1.0, 2.0, -0.5).normalize() * (wdt / dt);

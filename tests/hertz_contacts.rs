@@ -1,4 +1,4 @@
-//! MODEL.md §5.5: Hertz collisions of two particles and of a particle with
+//! docs/model.md, "Checks" (contacts): Hertz collisions of two particles and of a particle with
 //! the plate, elastic and viscoelastic.
 
 use shatter_host::simulation::Simulation;
@@ -68,7 +68,7 @@ fn viscoelastic_restitution_matches_pade() {
     for (v, expected) in [(0.1, 0.9410), (1.0, 0.9086), (10.0, 0.8604)] {
         let c = head_on(v, model);
         let p = pade(v, a, model.contact.pair_modulus(), RADIUS / 2.0, m / 2.0);
-        assert!((p - expected).abs() < 1e-4, "Padé {p} vs MODEL.md {expected}");
+        assert!((p - expected).abs() < 1e-4, "Padé {p} vs docs/model.md {expected}");
         assert!((c.restitution - expected).abs() < 5e-4, "v = {v}: restitution {} vs {expected}", c.restitution);
     }
 }
@@ -100,7 +100,7 @@ fn particle_rebounds_elastically_from_the_plate() {
     let xi_max = (15.0 * p.mass * v * v / (16.0 * e_star * RADIUS.sqrt())).powf(0.4);
     assert!((overlap / xi_max - 1.0).abs() < 1e-3, "overlap {overlap:e} vs {xi_max:e}");
     assert!((t_c / (2.9433 * xi_max / v) - 1.0).abs() < 2e-3, "contact time {t_c:e}");
-    assert!((t_c / 1.9e-6 - 1.0).abs() < 0.03 && (overlap / 9.0e-5 - 1.0).abs() < 0.03, "MODEL.md: 1.9 us, 90 um");
+    assert!((t_c / 1.9e-6 - 1.0).abs() < 0.03 && (overlap / 9.0e-5 - 1.0).abs() < 0.03, "docs/model.md: 1.9 us, 90 um");
     let vz = sim.state.particles.velocity(0).z;
     assert!((vz / v - 1.0).abs() < 1e-6, "rebound {vz} vs incidence {v}");
 }

@@ -1,4 +1,4 @@
-//! A small specimen made by the whole recipe (MODEL.md §8): lattice,
+//! A small specimen made by the whole recipe (docs/model.md, "Specimen"): lattice,
 //! randomisation, compaction, Delaunay beams, stiffening, reset, trim. One
 //! specimen is generated once and shared by the tests of this file.
 //!

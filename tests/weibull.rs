@@ -1,4 +1,4 @@
-//! MODEL.md §4: Weibull thresholds by inverse CDF, per beam from a seed.
+//! docs/model.md, "Breaking": Weibull thresholds by inverse CDF, per beam from a seed.
 
 use shatter_kernel::weibull::{self, WeibullParams};
 

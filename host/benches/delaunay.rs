@@ -1,5 +1,5 @@
 //! Wall time of `shatter_host::delaunay::tetrahedralize` on specimen-sized
-//! inputs (MODEL.md §8: 27,000 centres; budget 2 s each).
+//! inputs (docs/model.md, "Specimen": 27,000 centres; budget 2 s each).
 //!
 //! `cargo bench -p shatter-host --bench delaunay`
 

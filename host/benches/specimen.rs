@@ -1,4 +1,4 @@
-//! Wall time of the paper-size specimen generation (MODEL.md §8) per phase,
+//! Wall time of the paper-size specimen generation (docs/model.md, "Specimen") per phase,
 //! and the specimen's figures beside the paper's (budget: 5 minutes).
 //!
 //! `cargo bench -p shatter-host --bench specimen`
@@ -20,7 +20,7 @@ const BUDGET: Duration = Duration::from_secs(300);
 /// The paper's counts (\[W08\] Table 1).
 const PAPER_PARTICLES: f64 = 22_013.0;
 const PAPER_BEAMS: f64 = 135_948.0;
-/// The optional cut-off of MODEL.md A12, in units of D_max.
+/// The beam cut-off of docs/model.md, "Specimen", in units of D_max.
 const CUT_OFF: f64 = 1.36;
 
 fn env<T: std::str::FromStr>(key: &str, default: T) -> T {

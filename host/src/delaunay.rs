@@ -1,5 +1,5 @@
 //! 3D Delaunay tetrahedralisation of a point set: specimen generation turns
-//! every Delaunay edge between particle centres into a beam (MODEL.md §8.3).
+//! every Delaunay edge between particle centres into a beam (docs/model.md, "Specimen", step 3).
 //!
 //! # Why our own
 //! The crates tried (CRATES.md) each fail one requirement: `tritet`'s TetGen

@@ -2,7 +2,7 @@
 //!
 //! `shatter impact` runs a specimen against the plate (the main job; a
 //! built-in small default without arguments), `shatter specimen` generates a
-//! specimen by the paper's recipe (MODEL.md §8), `shatter bench` times a
+//! specimen by the paper's recipe (docs/model.md, "Specimen"), `shatter bench` times a
 //! fixed number of impact steps, `shatter analyze` analyses run folders;
 //! later subcommands (`calibrate`, `sweep`) join the [`Command`] enum. Errors are one line on
 //! stderr (`error: ...`) and a non-zero exit status; nothing panics on bad
@@ -54,11 +54,11 @@ enum Command {
     /// one folder (resumable), then analyse it.
     Sweep(SweepArgs),
     /// Generate a specimen: lattice, compaction, Delaunay beams, stiffening,
-    /// reset and trim (MODEL.md §8).
+    /// reset and trim (docs/model.md, "Specimen").
     Specimen(SpecimenArgs),
     /// Measure the specimen's macroscopic properties (E, nu, strength,
     /// density, p-wave speed, contact time, omega_max dt) against the
-    /// paper's Table 1 (MODEL.md §9).
+    /// paper's Table 1 (docs/model.md, "Calibration").
     Calibrate(CalibrateArgs),
 }
 

@@ -1,4 +1,4 @@
-//! `g(theta)` of broken-beam azimuths (MODEL.md §10): no correlation gives
+//! `g(theta)` of broken-beam azimuths (docs/model.md, "Analysis"): no correlation gives
 //! 1, meridional crack planes give peaks at the angles between them.
 
 use rand::{RngExt, SeedableRng};

@@ -1,4 +1,4 @@
-//! The estimators of MODEL.md §10 on synthetic samples with known answers:
+//! The estimators of docs/model.md, "Analysis", on synthetic samples with known answers:
 //! power-law `tau` (least squares and discrete maximum likelihood, with
 //! bootstrap intervals), Eq. 7 and Eq. 8 on `F(m)`, and both Weibull fits of
 //! `Q3(s)`. Seeded generators; each case runs in well under a second.

@@ -1,5 +1,5 @@
 //! Fragments as connected components over intact beams, and the mass
-//! moments, on constructed cases with known answers (MODEL.md §10).
+//! moments, on constructed cases with known answers (docs/model.md, "Analysis").
 
 use shatter_host::analysis::moments::{mass_moments, moment};
 use shatter_host::analysis::{AnalysisError, FragmentInput, find_fragments};

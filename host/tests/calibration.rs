@@ -142,7 +142,7 @@ fn single_sphere_on_the_plate_matches_hertz() {
 
 #[test]
 fn beam_pair_highest_frequency_is_the_coupled_bending_mode() {
-    // MODEL.md §3.3 test 7: a free pair (D = l0 = 0.5 mm) has its highest
+    // docs/model.md, "Checks" (beam, item 7): a free pair (D = l0 = 0.5 mm) has its highest
     // mode, coupled bending and rotation, at 7.94e6 rad/s; its axial mode
     // is sqrt(2 EA/(l0 m)) = 4.90e6 rad/s.
     let pair = lattice(&[[0, 0, 0], [1, 0, 0]]);

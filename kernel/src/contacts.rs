@@ -8,7 +8,7 @@
 //! so the contacts and every sum over them come out the same whenever the
 //! list was built; a restored run matches the unbroken one bit for bit.
 //!
-//! Contacts act between all overlapping pairs, bonded or not (§5.4, A7). A
+//! Contacts act between all overlapping pairs, bonded or not (docs/model.md, "Contacts"). A
 //! bonded pair's initial overlap xi0 (stored with its beam, kept after the
 //! beam breaks) is subtracted for the whole run, so the reference state is
 //! force-free. With the history-free Haff-Werner friction the contact list

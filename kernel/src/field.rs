@@ -1,5 +1,5 @@
 //! The central attraction and global viscous damping used while compacting
-//! and relaxing a specimen (MODEL.md §8 steps 2 and 4). Off in impacts.
+//! and relaxing a specimen (docs/model.md, "Field" and "Specimen"). Off in impacts.
 
 use crate::math::Vec3;
 use crate::params::{Attraction, FieldParams};

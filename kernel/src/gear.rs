@@ -1,12 +1,12 @@
 //! The 6-value Gear predictor-corrector (Gear 1971; Allen & Tildesley 1987,
-//! App. E), MODEL.md §6, on scaled Nordsieck vectors r_k = dt^k/k! d^k x/dt^k.
+//! App. E), docs/model.md, "Integrator", on scaled Nordsieck vectors r_k = dt^k/k! d^k x/dt^k.
 //! Translation and the four quaternion components use the same scheme
 //! (Rapaport's second-order quaternion form).
 
 use core::ops::{Add, Mul};
 
 /// Corrector coefficients c_1..c_5 of the second-order 6-value scheme; c_0
-/// is a parameter ([`crate::Model::gear_c0`], 3/16 by default, A14).
+/// is a parameter ([`crate::Model::gear_c0`], 3/16 by default: docs/model.md, "Integrator").
 pub const CORRECTOR: [f64; 6] = [3.0 / 16.0, 251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0];
 
 /// A value the scheme can integrate.

@@ -1,11 +1,11 @@
 //! Hertz contact with viscoelastic damping and Coulomb-capped tangential
-//! friction (MODEL.md §5), for particle pairs and, through [`crate::plate`],
+//! friction (docs/model.md, "Contacts"), for particle pairs and, through [`crate::plate`],
 //! for the plate.
 //!
 //! Normal force F_n = max(0, F_el + F_d) with F_el = (4/3) E* sqrt(R_eff)
 //! xi^(3/2); the max() removes the artificial attraction at the end of a
-//! collision. The damping F_d follows the chosen reading of gamma_n (A6).
-//! Tangential force (Haff & Werner, the recommended form of §5.2, which keeps
+//! collision. The damping F_d follows the chosen reading of gamma_n ([`Damping`]).
+//! Tangential force (Haff & Werner, the default form, which keeps
 //! no history): F_t = -min(gamma_t' |v_t|, mu F_n) v_t/|v_t|.
 
 use crate::math::Vec3;

@@ -2,17 +2,19 @@
 //!
 //! The allocation-free heart of shatter: a 3D bonded-sphere Discrete Element
 //! Method for brittle fragmentation after Wittel, Carmona, Kun & Herrmann
-//! (Int. J. Fract. 2008). The model is specified in `shared/MODEL.md`; every
-//! section number in these docs refers to it.
+//! (Int. J. Fract. 2008). The model, its equations, units and the reading
+//! chosen wherever the paper is open, is `docs/model.md`; the docs here cite
+//! its sections by title.
 //!
 //! * `#!\[no_std\]`, no `alloc`: all state lives in *sets* over arenas that the
 //!   caller preallocates ([`Storage`]); the [`Stepper`] owns only scratch.
-//! * One force law per module: [`beam`] (co-rotational Euler-Bernoulli beam,
-//!   §3), [`breaking`] (Eq. 5, §4), [`weibull`] (thresholds, Eq. 6),
-//!   [`hertz`] (viscoelastic Hertz contact with Coulomb-capped friction, §5),
-//!   [`plate`] (the rigid target, §5.4), [`field`] (the central field and global
-//!   damping used while preparing specimens, §8), [`gear`] (the 6-value Gear
-//!   predictor-corrector with quaternions, §6).
+//! * One force law per module: [`beam`] (co-rotational shear-flexible beam,
+//!   "Beam"), [`breaking`] (Eq. 5, "Breaking"), [`weibull`] (thresholds,
+//!   Eq. 6), [`hertz`] (Hertz contact with damping and Coulomb-capped
+//!   friction, "Contacts"), [`plate`] (the rigid target, "Plate"), [`field`]
+//!   (the central field and global damping used while preparing specimens,
+//!   "Field"), [`gear`] (the 6-value Gear predictor-corrector with
+//!   quaternions, "Integrator").
 //! * Errors are values ([`KernelError`]): a full arena, a bad parameter or a
 //!   non-finite state never panics.
 //! * Parallel without std: the step runs in phases over index ranges through

@@ -1,5 +1,5 @@
 //! Small geometric helpers shared by the force laws: rotation vectors between
-//! unit vectors and the minimal rotation that takes one onto another (§3.1).
+//! unit vectors and the minimal rotation that takes one onto another (docs/model.md, "Beam").
 
 /// A lab- or body-frame vector (m, m/s, N, N m, … as documented at each use).
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -1,12 +1,12 @@
 //! The model's parameters (Table 1 of \[W08\], SI units) and the switches for
-//! every open reading of MODEL.md §11. Defaults follow the recommendations,
-//! except A5 (and A4, in `weibull`), which the calibration against Table 1
-//! settled (`docs/calibration.md`).
+//! every open reading of the paper (docs/model.md, "Readings", which says
+//! why each default was chosen; the strain term and the Weibull shape were
+//! settled by the calibration against Table 1, `docs/calibration.md`).
 
 use crate::KernelError;
 use crate::math::Vec3;
 
-/// Beam (bond) material and cross-section, §3.
+/// Beam (bond) material and cross-section (docs/model.md, "Beam").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamParams {
     /// Young's modulus of the beams E_b \[Pa\].
@@ -130,7 +130,7 @@ impl Default for BreakingParams {
     }
 }
 
-/// The reading of the damping constants gamma_n, gamma_t of Table 1 (A6, §5.3).
+/// The reading of the damping constants gamma_n, gamma_t of Table 1 (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Damping {
     /// (a) Rates per unit reduced mass: F_n^diss = gamma_n m_eff xi_dot,
@@ -160,7 +160,7 @@ pub enum Damping {
     },
 }
 
-/// The prefactor of Hertz's law between two particles (A8).
+/// The prefactor of Hertz's law between two particles (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum HertzPrefactor {
     /// Standard Hertz: 1/E* = (1 - nu_i^2)/E_i + (1 - nu_j^2)/E_j (default).
@@ -170,12 +170,12 @@ pub enum HertzPrefactor {
     Literal,
 }
 
-/// Particle-particle contacts, §5.
+/// Particle-particle contacts (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactParams {
     /// Particle Young's modulus E_p \[Pa\].
     pub youngs_modulus: f64,
-    /// Particle Poisson ratio nu_p \[-\] (A9: 0.2).
+    /// Particle Poisson ratio nu_p \[-\] (0.2: not given by \[W08\]).
     pub poisson_ratio: f64,
     /// Coulomb friction coefficient mu \[-\].
     pub friction: f64,
@@ -208,14 +208,14 @@ impl ContactParams {
     }
 }
 
-/// The rigid, immovable target plate z = `height` with normal +z (§5.4).
+/// The rigid, immovable target plate z = `height` with normal +z (docs/model.md, "Plate").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlateParams {
     /// Height of the plate surface z_w \[m\].
     pub height: f64,
     /// Plate Young's modulus E_w \[Pa\].
     pub youngs_modulus: f64,
-    /// Plate Poisson ratio nu_w \[-\] (A9: 0.25).
+    /// Plate Poisson ratio nu_w \[-\] (0.25: not given by \[W08\]).
     pub poisson_ratio: f64,
 }
 
@@ -226,7 +226,7 @@ impl Default for PlateParams {
 }
 
 /// The central field and global damping used to compact and relax a
-/// specimen (§8); off in impacts.
+/// specimen (docs/model.md, "Field"); off in impacts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FieldParams {
     /// Centre of attraction \[m\].
@@ -306,7 +306,7 @@ pub struct Model {
     pub field: FieldParams,
     /// Motion of groups 1..GROUPS (entry 0 is ignored: group 0 is free).
     pub groups: [GroupMotion; GROUPS],
-    /// Gear corrector coefficient c0 \[-\] (A14: 3/16 for velocity-dependent
+    /// Gear corrector coefficient c0 \[-\] (docs/model.md, "Integrator": 3/16 for velocity-dependent
     /// forces; 3/20 for purely positional ones).
     pub gear_c0: f64,
     /// Skin of the contact neighbour list, as a fraction of the largest

@@ -1,4 +1,4 @@
-//! The rigid, immovable target plate z = z_w with normal +z (MODEL.md §5.4):
+//! The rigid, immovable target plate z = z_w with normal +z (docs/model.md, "Plate"):
 //! the Hertz law of [`crate::hertz`] with R_eff = R_i, m_eff = m_i and the
 //! plate's own modulus.
 

@@ -1,4 +1,4 @@
-//! Weibull breaking thresholds (Eq. 6, §4), drawn by inverse CDF:
+//! Weibull breaking thresholds (Eq. 6; docs/model.md, "Breaking"), drawn by inverse CDF:
 //! x_th = x_0 (-ln(1 - U))^(1/k), U uniform in [0, 1).
 //!
 //! Thresholds are drawn per beam from a counter-based stream
@@ -15,7 +15,7 @@ pub struct WeibullParams {
     pub eps_0: f64,
     /// Bending-angle scale theta_0 \[rad\].
     pub theta_0: f64,
-    /// Shape k \[-\] (A4: default 3, the reading that reproduces the paper's
+    /// Shape k \[-\] (docs/model.md, "Breaking": default 3, the reading that reproduces the paper's
     /// strength, `docs/calibration.md`; 0.3 as printed).
     pub shape: f64,
 }

@@ -1,5 +1,5 @@
 //! `g(theta)`: the angular pair distribution of broken-beam azimuths about
-//! the vertical axis through the specimen centre (MODEL.md §10).
+//! the vertical axis through the specimen centre (docs/model.md, "Analysis").
 //!
 //! The azimuths `phi = atan2(y, x)` are binned into `B` equal bins over the
 //! full circle; the ordered pairs of distinct beams at bin lag `d` are the
@@ -46,7 +46,7 @@ pub enum AngularZone {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MidpointAt {
-    /// The midpoint at the time of breaking (MODEL.md §10).
+    /// The midpoint at the time of breaking (docs/model.md, "Analysis").
     Breaking,
     /// The midpoint in the initial configuration.
     Initial,

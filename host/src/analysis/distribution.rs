@@ -1,5 +1,5 @@
 //! The fragment mass distribution `F(m)` on logarithmic bins and the
-//! mass-weighted cumulative size distribution `Q3(s)` (MODEL.md §10).
+//! mass-weighted cumulative size distribution `Q3(s)` (docs/model.md, "Analysis").
 //!
 //! Masses here are mass fractions `m = m_f / M_tot`. The bin edges are
 //! `m_p 10^(b/n)` with `m_p` the mean particle mass fraction and `n` bins per

@@ -1,4 +1,4 @@
-//! Nonlinear fits to `F(m)` and Weibull fits to `Q3(s)` (MODEL.md §10).
+//! Nonlinear fits to `F(m)` and Weibull fits to `Q3(s)` (docs/model.md, "Analysis").
 //!
 //! - Eq. 7, `F(m) = A [(1 - beta) m^-tau exp(-m/m0) + beta exp(-m/m1)]`, by
 //!   Levenberg-Marquardt on `ln F`. `F` here is a normalised density, so the

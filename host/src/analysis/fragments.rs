@@ -1,5 +1,5 @@
 //! Fragments: connected components of particles over the intact beams
-//! (MODEL.md §10). Contacts do not join particles; a particle without intact
+//! (docs/model.md, "Analysis"). Contacts do not join particles; a particle without intact
 //! beams is a fragment of its own.
 
 use serde::{Deserialize, Serialize};

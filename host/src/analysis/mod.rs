@@ -1,4 +1,4 @@
-//! Fragment analysis of impacts and velocity sweeps (MODEL.md §10): what
+//! Fragment analysis of impacts and velocity sweeps (docs/model.md, "Analysis"): what
 //! `shatter analyze` computes and plots.
 //!
 //! The impact pipeline turns each finished run into a [`Realization`]: its
@@ -162,7 +162,7 @@ impl Realization {
     }
 }
 
-/// Settings of [`analyze`]; the defaults follow MODEL.md §10.
+/// Settings of [`analyze`]; the defaults follow docs/model.md, "Analysis".
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct AnalysisConfig {

@@ -1,5 +1,5 @@
 //! Largest masses and moments of the fragment masses of one realization
-//! (MODEL.md §10): `M_max`, the second largest, and
+//! (docs/model.md, "Analysis"): `M_max`, the second largest, and
 //! `M_k = sum_i m_i^k - m_max^k` (largest fragment excluded).
 
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! The power-law exponent `tau` of `F(m) ~ m^-tau` (MODEL.md §10): least
+//! The power-law exponent `tau` of `F(m) ~ m^-tau` (docs/model.md, "Analysis"): least
 //! squares of `ln F` against `ln m` over the binned distribution, and the
 //! discrete power-law maximum likelihood of Clauset, Shalizi & Newman (SIAM
 //! Review 51, 661, 2009) over fragment particle counts `k` in

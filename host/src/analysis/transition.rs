@@ -1,5 +1,5 @@
 //! The damage-to-fragmentation transition velocity `v_th`, located from a
-//! velocity sweep (MODEL.md §10): below it one piece keeps most of the mass
+//! velocity sweep (docs/model.md, "Analysis"): below it one piece keeps most of the mass
 //! (`M_max / M_tot ~ 1`, `M_2nd` and `M_2 / M_1` small); at it the remaining
 //! piece breaks up, so `M_2nd` and `M_2 / M_1` peak (as the susceptibility
 //! does at a percolation threshold), and above it all fragments are small.

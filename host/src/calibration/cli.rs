@@ -24,7 +24,7 @@ use crate::parallel::Rayon;
 use crate::specimen::{BeamLawName, Material, Shape, Specimen, SpecimenParams, shape_name, trim};
 use crate::units;
 
-/// \[W08\] Table 1 and the checks of MODEL.md §1, §9.
+/// \[W08\] Table 1 and the checks of docs/model.md, "Parameters" and "Checks".
 pub mod paper {
     /// Young's modulus \[Pa\] (+- 0.5e9).
     pub const YOUNGS_MODULUS_PA: f64 = 7.4e9;
@@ -32,7 +32,7 @@ pub mod paper {
     pub const POISSON_RATIO: f64 = 0.2;
     /// Density \[kg/m^3\].
     pub const DENSITY_KG_M3: f64 = 1920.0;
-    /// "System strength" sigma_c \[Pa\] (A10: read as compressive).
+    /// "System strength" sigma_c \[Pa\] (read as compressive: docs/model.md, "Readings").
     pub const STRENGTH_PA: f64 = 1.1e8;
     /// p-wave speed \[m/s\] (+- 100).
     pub const P_WAVE_SPEED_M_S: f64 = 2210.0;
@@ -102,7 +102,7 @@ pub struct CalibrateArgs {
     /// Time step, e.g. `10ns`.
     #[arg(long, value_name = "TIME", value_parser = units::positive_time, default_value = "10ns")]
     pub dt: f64,
-    /// A4: Weibull shape k of the thresholds.
+    /// Weibull shape k of the thresholds.
     #[arg(long, value_name = "K", default_value_t = Readings::default().weibull_shape)]
     pub weibull_shape: f64,
     /// The beam law.
@@ -111,13 +111,13 @@ pub struct CalibrateArgs {
     /// The angle of the breaking rule.
     #[arg(long, value_enum, default_value_t = Readings::default().angle)]
     pub angle_rule: AngleReading,
-    /// A5: strain term of the breaking rule.
+    /// Strain term of the breaking rule.
     #[arg(long, value_enum, default_value_t = Readings::default().breaking)]
     pub breaking_rule: BreakingReading,
-    /// A6: reading of gamma_n, gamma_t.
+    /// Reading of gamma_n, gamma_t.
     #[arg(long, value_enum, default_value_t = DampingReading::Rate)]
     pub damping: DampingReading,
-    /// A8: Hertz prefactor between particles.
+    /// Hertz prefactor between particles.
     #[arg(long, value_enum, default_value_t = PrefactorReading::Standard)]
     pub hertz_prefactor: PrefactorReading,
     /// Nominal strain rate of the strength tests \[1/s\].
@@ -589,7 +589,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             })?;
             if r.warning {
                 warnings.push(format!(
-                    "omega_max dt = {:.3} exceeds {} (MODEL.md §7): use a smaller time step",
+                    "omega_max dt = {:.3} exceeds {} (docs/model.md, \"Time step\"): use a smaller time step",
                     r.omega_max_dt,
                     eigen::OMEGA_DT_LIMIT
                 ));
@@ -779,15 +779,15 @@ pub fn table(cal: &Calibration) -> String {
         ("beams per particle, bar", f(cal.bar_beams_per_particle, 1.0, 2), "-"),
         ("beams per particle, sphere", f(cal.sphere_beams_per_particle, 1.0, 2), "12.35"),
         ("tensile strength [MPa]", f(cal.tensile_strength_pa, 1e-6, 1), "-"),
-        ("compressive strength [MPa]", f(cal.compressive_strength_pa, 1e-6, 1), "110 (A10)"),
+        ("compressive strength [MPa]", f(cal.compressive_strength_pa, 1e-6, 1), "110"),
         ("p-wave speed [m/s]", f(cal.p_wave_speed_m_s, 1.0, 0), "2210 +- 100"),
         ("p-wave speed, bulk [m/s]", f(cal.bulk_p_wave_speed_m_s, 1.0, 0), "2210 +- 100"),
         ("c_p of E, nu, bulk rho [m/s]", f(cal.p_wave_speed_from_moduli_m_s, 1.0, 0), "-"),
         ("contact time, breaking on [us]", f(cal.contact_time_s, 1e6, 2), "31.4"),
         ("contact time, breaking off [us]", f(cal.contact_time_elastic_s, 1e6, 2), "-"),
-        ("Hertz contact time [us]", f(cal.hertz_contact_time_s, 1e6, 2), "37.4 (MODEL §9)"),
+        ("Hertz contact time [us]", f(cal.hertz_contact_time_s, 1e6, 2), "37.4"),
         ("omega_max [rad/s]", f(cal.omega_max_rad_s, 1.0, 0), "-"),
-        ("omega_max dt", f(cal.omega_max_dt, 1.0, 3), "<= 0.25 (§7)"),
+        ("omega_max dt", f(cal.omega_max_dt, 1.0, 3), "<= 0.25"),
     ];
     for (name, value, paper) in rows {
         s.push_str(&format!("  {name:<34} {value:>12}   {paper:<18}\n"));

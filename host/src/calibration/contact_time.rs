@@ -1,4 +1,4 @@
-//! The specimen dropped on the plate (MODEL.md §9): its contact time beside
+//! The specimen dropped on the plate (docs/model.md, "Calibration"): its contact time beside
 //! Hertz's quasi-static sphere-on-plate formula.
 //!
 //! The specimen is placed as in `shatter impact` (centre of mass on the
@@ -135,8 +135,8 @@ fn force_end(force: &[f64]) -> Option<usize> {
     force[k_peak..].iter().position(|&f| f < 0.01 * peak).map(|k| k + k_peak)
 }
 
-/// Hertz's duration of an elastic sphere-on-plate impact \[s\] (MODEL.md
-/// §5.5, §9): t_c = 2.9433 xi_max/v with xi_max = (15 m v^2/(16 E*
+/// Hertz's duration of an elastic sphere-on-plate impact \[s\] (docs/model.md,
+/// "Checks"): t_c = 2.9433 xi_max/v with xi_max = (15 m v^2/(16 E*
 /// sqrt(R)))^(2/5), for mass `mass` \[kg\], radius `radius` \[m\], speed `speed`
 /// \[m/s\] and effective modulus `e_star` \[Pa\].
 pub fn hertz_contact_time(mass: f64, radius: f64, speed: f64, e_star: f64) -> f64 {

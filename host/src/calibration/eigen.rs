@@ -1,4 +1,4 @@
-//! The highest natural frequency of a specimen (MODEL.md §7): the largest
+//! The highest natural frequency of a specimen (docs/model.md, "Time step"): the largest
 //! eigenvalue of M^-1 K over all 6 degrees of freedom per particle
 //! (translations with the mass m, rotations with the inertia I_p), found
 //! by Lanczos iteration on the symmetric M^-1/2 K M^-1/2 with full
@@ -26,7 +26,7 @@ use shatter_kernel::sets::{BeamInit, ParticleInit};
 
 use super::CalibrationError;
 
-/// The warning level of omega_max dt (MODEL.md §7, A13) \[-\].
+/// The warning level of omega_max dt (docs/model.md, "Time step") \[-\].
 pub const OMEGA_DT_LIMIT: f64 = 0.25;
 
 /// The result of the eigenvalue search.

@@ -1,5 +1,5 @@
 //! `shatter calibrate`: the specimen's macroscopic properties against
-//! \[W08\] Table 1 (MODEL.md §9), measured with the kernel itself.
+//! \[W08\] Table 1 (docs/model.md, "Calibration"), measured with the kernel itself.
 //!
 //! * [`uniaxial`]: quasi-static uniaxial tests of a bar between two
 //!   prescribed-velocity boundary layers: Young's modulus and Poisson's
@@ -10,11 +10,11 @@
 //! * [`contact_time`]: a specimen dropped on the plate, its contact time
 //!   beside Hertz's;
 //! * [`eigen`]: the highest natural frequency of the beam network (Lanczos)
-//!   and omega_max dt (MODEL.md §7);
+//!   and omega_max dt (docs/model.md, "Time step");
 //! * [`plots`]: stress-strain curves and the wave arrival plot (PNG, SVG);
 //! * [`cli`]: the `clap` arguments, the run and its table.
 //!
-//! The open readings of MODEL.md §11 that the measurements compare are the
+//! The open readings (docs/model.md, "Readings") that the measurements compare are the
 //! [`Readings`]; every measurement takes its model from
 //! [`Readings::model`].
 
@@ -76,7 +76,7 @@ pub type Tick<'a> = &'a dyn Fn(u64, u64);
 /// A [`Tick`] that reports nothing.
 pub fn no_tick(_: u64, _: u64) {}
 
-/// The readings of the open points of MODEL.md §11 that change a measured
+/// The readings of the open points (docs/model.md, "Readings") that change a measured
 /// property; everything else is the kernel's default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Readings {
@@ -84,18 +84,18 @@ pub struct Readings {
     pub beam_law: BeamLawName,
     /// The angle of the breaking rule.
     pub angle: AngleReading,
-    /// A4: Weibull shape k of the thresholds \[-\].
+    /// Weibull shape k of the thresholds \[-\].
     pub weibull_shape: f64,
-    /// A5: the strain term of the breaking rule.
+    /// The strain term of the breaking rule.
     pub breaking: BreakingReading,
-    /// A6: the reading of gamma_n, gamma_t.
+    /// The reading of gamma_n, gamma_t.
     pub damping: DampingReading,
-    /// A8: the Hertz prefactor between particles.
+    /// The Hertz prefactor between particles.
     pub prefactor: PrefactorReading,
 }
 
 impl Default for Readings {
-    /// The kernel's (and MODEL.md's recommended) defaults.
+    /// The kernel's defaults (docs/model.md, "Readings").
     fn default() -> Self {
         Self {
             beam_law: BeamParams::default().law.into(),
@@ -148,7 +148,7 @@ impl From<AngleRule> for AngleReading {
     }
 }
 
-/// A5 (mirrors [`StrainRule`]).
+/// The strain term of the breaking rule (mirrors [`StrainRule`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum BreakingReading {
@@ -168,7 +168,7 @@ impl From<BreakingReading> for StrainRule {
     }
 }
 
-/// A6 (mirrors [`Damping`] (a) and (b) with Table 1's numbers).
+/// The reading of gamma_n, gamma_t (mirrors [`Damping`] (a) and (b) with Table 1's numbers).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum DampingReading {
@@ -178,7 +178,7 @@ pub enum DampingReading {
     Ratio,
 }
 
-/// A8 (mirrors [`HertzPrefactor`]).
+/// The Hertz prefactor (mirrors [`HertzPrefactor`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum PrefactorReading {
@@ -214,7 +214,7 @@ impl Readings {
     }
 
     /// Draws every beam's thresholds again with this reading's Weibull
-    /// shape (scales of MODEL.md §1) under `seed`, by the rule of
+    /// shape (scales of docs/model.md, "Parameters") under `seed`, by the rule of
     /// generation (beam k gets `thresholds_for(seed, k, ..)`).
     pub fn redraw_thresholds(&self, specimen: &mut ImpactSpecimen, seed: u64) {
         let p = WeibullParams { shape: self.weibull_shape, ..WeibullParams::default() };

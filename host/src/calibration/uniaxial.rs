@@ -1,4 +1,4 @@
-//! The quasi-static uniaxial test of MODEL.md §9: the particles within one
+//! The quasi-static uniaxial test of docs/model.md, "Calibration": the particles within one
 //! D_max of each end face (along x) form two boundary layers whose
 //! x-velocity is prescribed (ramped linearly from zero to +-v over
 //! [`UniaxialConfig::ramp_time_s`]); the lateral faces are free, there is no
@@ -83,7 +83,7 @@ impl UniaxialConfig {
     }
 
     /// The strength test: breaking on, 62.5/s (+-0.5 m/s on a 16 mm bar,
-    /// MODEL.md §9) after a 20 µs ramp, up to eps = 4 % or failure.
+    /// docs/model.md, "Calibration") after a 20 µs ramp, up to eps = 4 % or failure.
     pub fn strength(loading: Loading) -> Self {
         Self {
             strain_rate: 62.5,

@@ -1,4 +1,4 @@
-//! The wave-transit test of MODEL.md §9: the boundary layer at the x_min
+//! The wave-transit test of docs/model.md, "Calibration": the boundary layer at the x_min
 //! face (particles within one D_max of it) gets a short x-velocity pulse,
 //! v(t) = v_0 sin^2(pi t/t_p) for t < t_p, and is held at rest after it;
 //! no plate, breaking off.

@@ -1,5 +1,5 @@
-//! `shatter impact`: one specimen dropped onto the rigid plate (MODEL.md §7,
-//! §10).
+//! `shatter impact`: one specimen dropped onto the rigid plate (docs/model.md,
+//! "Impact", "Run length" and "Analysis").
 //!
 //! The specimen is placed a small gap above the plate (z = 0; its lowest
 //! particle bottom at z = [`ImpactConfig::gap_m`]), every particle gets the
@@ -140,7 +140,7 @@ pub struct ImpactConfig {
     /// When the run is over: the rule, the quiet time (default 50 µs) and
     /// the maximum time (default 400 µs).
     pub stop: ImpactStop,
-    /// Time step \[s\]. Default 1e-8 s (MODEL.md §7).
+    /// Time step \[s\]. Default 1e-8 s (docs/model.md, "Time step").
     pub dt_s: f64,
     /// One row of the energy series every this many steps (and at the end).
     /// Default 100.

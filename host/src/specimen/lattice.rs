@@ -1,8 +1,8 @@
-//! The beam network (MODEL.md §8 step 3): every edge of the Delaunay
-//! tetrahedralisation of the particle centres becomes a beam, not only the
+//! The beam network (docs/model.md, "Specimen", step 3): every edge of the
+//! Delaunay tetrahedralisation of the particle centres becomes a beam, not only the
 //! touching pairs. With a size ratio of 0.95 a weighted (power) diagram is
-//! unnecessary. An optional cut-off drops edges longer than a given length
-//! (A12; off by default).
+//! unnecessary. A cut-off drops edges longer than a given length (by default
+//! 1.345 D_max, `SpecimenParams::beam_cutoff`).
 
 use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
 

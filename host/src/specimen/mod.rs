@@ -1,4 +1,4 @@
-//! Specimens made by the paper's recipe (MODEL.md §8), every step simulated
+//! Specimens made by the paper's recipe (docs/model.md, "Specimen"), every step simulated
 //! by the kernel:
 //!
 //! 1. [`packing`]: equal numbers of D_max and D_min spheres on a cubic
@@ -231,7 +231,7 @@ impl Specimen {
     }
 
     /// Draws new thresholds for every beam from `thresholds` under `seed`
-    /// (e.g. for another Weibull shape, MODEL.md A4), with the same rule as
+    /// (e.g. for another Weibull shape, docs/model.md, "Breaking"), with the same rule as
     /// generation: beam k gets `thresholds_for(seed, k, ..)`.
     pub fn redraw_thresholds(&mut self, seed: u64, thresholds: Thresholds) {
         self.params.seed = seed;

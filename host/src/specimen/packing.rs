@@ -1,4 +1,4 @@
-//! The random dense cluster (MODEL.md §8 steps 1-2): a bidisperse cubic
+//! The random dense cluster (docs/model.md, "Specimen", steps 1-2): a bidisperse cubic
 //! lattice with random velocities, a randomisation with contacts only, and
 //! a compaction by a central field with global damping, all run by the
 //! kernel.
@@ -22,7 +22,7 @@
 //! (less outwards).
 //!
 //! The kinetic energy does not then decay as exp(-2 gamma t): a frictionless
-//! (the contact law of §5.3 (a) has practically no tangential force) packing
+//! (the default contact damping of docs/model.md, "Contacts", has practically no tangential force) packing
 //! near jamming keeps rearranging and creeping for a long time, with the
 //! field feeding the motion as the cluster consolidates. In trials with
 //! 1,000-3,375 particles the ratio to the peak fell to 1e-2 within ~1 ms

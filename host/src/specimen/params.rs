@@ -1,4 +1,4 @@
-//! Every choice of the specimen recipe (MODEL.md §8) as a parameter in SI
+//! Every choice of the specimen recipe (docs/model.md, "Specimen") as a parameter in SI
 //! units, with the defaults that make the paper's specimen.
 
 use serde::{Deserialize, Serialize};
@@ -8,7 +8,7 @@ use shatter_kernel::weibull::WeibullParams;
 
 use super::Error;
 
-/// The final shape cut from the relaxed cluster (§8 step 6).
+/// The final shape cut from the relaxed cluster (docs/model.md, "Specimen", step 6).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Shape {
@@ -31,7 +31,7 @@ pub enum Shape {
 impl Shape {
     /// The paper's specimen: a sphere of 16 mm.
     pub const PAPER: Self = Self::Sphere { diameter: 0.016 };
-    /// The calibration bar of MODEL.md §9: 16 x 8 x 8 mm.
+    /// The calibration bar of docs/model.md, "Calibration": 16 x 8 x 8 mm.
     pub const BAR: Self = Self::Bar { size: [0.016, 0.008, 0.008] };
 
     /// The shape's volume \[m^3\].
@@ -43,7 +43,7 @@ impl Shape {
     }
 }
 
-/// The central attraction of the compaction (§8 step 2).
+/// The central attraction of the compaction (docs/model.md, "Specimen", step 2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum CentralField {
@@ -78,7 +78,7 @@ impl CentralField {
     }
 }
 
-/// Particle and beam materials (Table 1 of \[W08\], MODEL.md §1).
+/// Particle and beam materials (Table 1 of \[W08\]; docs/model.md, "Parameters").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Material {
     /// Particle density rho_p \[kg/m^3\].
@@ -143,7 +143,7 @@ impl Default for Material {
 
 impl Material {
     /// The kernel model of the preparation: these materials, the default
-    /// contact law (practically undamped, §5.3 (a)), no plate, no breaking,
+    /// contact law (practically undamped; docs/model.md, "Contacts"), no plate, no breaking,
     /// the field off.
     pub fn preparation_model(&self, dt: f64) -> Model {
         let mut m = Model { dt, plate: None, ..Default::default() };
@@ -158,14 +158,14 @@ impl Material {
     }
 }
 
-/// Randomisation: contacts only, no field, no damping (§8 step 2).
+/// Randomisation: contacts only, no field, no damping (docs/model.md, "Specimen", step 2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Randomise {
     /// How long the lattice gas runs before the field is switched on \[s\].
     pub time: f64,
 }
 
-/// Compaction by the central field with global damping (§8 step 2).
+/// Compaction by the central field with global damping (docs/model.md, "Specimen", step 2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Compaction {
     /// The attraction towards the lattice centre.
@@ -186,7 +186,7 @@ pub struct Compaction {
     pub contact_resolution: f64,
 }
 
-/// Stiffening: beams ramped in while the field is ramped out (§8 step 4).
+/// Stiffening: beams ramped in while the field is ramped out (docs/model.md, "Specimen", step 4).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Stiffening {
     /// Stiffness scale of the beams at the start of the ramp \[-\] (the ramp
@@ -218,7 +218,7 @@ pub struct Stiffening {
     pub beam_poisson: f64,
 }
 
-/// The Weibull threshold distributions (Eq. 6, §4), serialisable.
+/// The Weibull threshold distributions (Eq. 6; docs/model.md, "Breaking"), serialisable.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Thresholds {
     /// Strain scale eps_0 \[-\].
@@ -353,7 +353,7 @@ impl SpecimenParams {
     }
 
     /// Duration of an elastic Hertz collision of two D_min spheres meeting
-    /// at `speed` \[m/s\] (MODEL.md §5.5: t_c = 2.9433 xi_max/v with
+    /// at `speed` \[m/s\] (docs/model.md, "Checks": t_c = 2.9433 xi_max/v with
     /// xi_max = (15 m_eff v^2/(16 E* sqrt(R_eff)))^(2/5)) \[s\].
     pub fn contact_time(&self, speed: f64) -> f64 {
         let r = 0.5 * self.d_min();

@@ -1,4 +1,4 @@
-//! Stiffening (MODEL.md §8 step 4): the beams, created stress-free on the
+//! Stiffening (docs/model.md, "Specimen", step 4): the beams, created stress-free on the
 //! compacted geometry, are ramped in from a small stiffness scale to 1 while
 //! the central field is ramped out, with global damping; then the cluster
 //! settles at full stiffness without field until it is at rest. Breaking is
@@ -12,7 +12,7 @@
 //! of the network's modes at every stage of the ramp.
 //!
 //! Defaults: 1,200 ramp steps from s = 1e-3; dt_full = 1e-8 s, the paper's
-//! step (MODEL.md §7); gamma_full = 1e6 1/s, about 0.6 of critical damping
+//! step (docs/model.md, "Time step"); gamma_full = 1e6 1/s, about 0.6 of critical damping
 //! for the lowest (breathing) mode of the paper's cluster, omega ~ pi c_p/R
 //! ~ 8e5 rad/s, and far below the stiffest modes (2e7 rad/s), whose
 //! gamma dt = 0.01 the integrator takes easily; the settle runs until the

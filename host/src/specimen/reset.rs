@@ -1,10 +1,10 @@
-//! Reset (MODEL.md §8 step 5): the relaxed cluster becomes the reference
+//! Reset (docs/model.md, "Specimen", step 5): the relaxed cluster becomes the reference
 //! state. The cluster is moved so that its centre of mass is the origin (a
 //! rigid translation, done first so that the stored rest lengths are the
 //! exact lengths of the stored positions), velocities are zeroed, and every
 //! beam gets l0 = |x_j - x_i|, body-frame directions b_i, b_j, c_i, c_j
-//! from the current orientations (§3.1) and xi0 = max(0, R_i + R_j - l0)
-//! (§5.4): the state is force-free.
+//! from the current orientations (docs/model.md, "Beam") and xi0 = max(0, R_i + R_j - l0)
+//! ("Contacts"): the state is force-free.
 
 use shatter_kernel::math::{Quat, Vec3, normalized};
 use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};

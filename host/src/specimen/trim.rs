@@ -1,4 +1,4 @@
-//! Trim (MODEL.md §8 step 6): the specimen is cut from the reset cluster,
+//! Trim (docs/model.md, "Specimen", step 6): the specimen is cut from the reset cluster,
 //! whose centre of mass is at the origin. A particle stays when it lies
 //! wholly inside the shape (|x| <= D/2 - R_p for the sphere, |x_k| <=
 //! L_k/2 - R_p on every axis for the bar); beams to removed particles go.

@@ -2,7 +2,7 @@
 //! loads it into the WASM kernel: `shatter specimen --export-json FILE`.
 //!
 //! Particles and beams are columns of plain arrays. Beams carry no
-//! reference frames: a generated specimen is reset (§8 step 5), so every
+//! reference frames: a generated specimen is reset (docs/model.md, "Specimen", step 5), so every
 //! beam's reference is `BeamReference::from_state` of the stored particles,
 //! which the page's kernel recomputes bit for bit (`shatter_sim_add_bonds`);
 //! [`to_json`] checks that this holds and refuses a specimen where it does

@@ -81,7 +81,7 @@ impl RunKey {
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum SpecimenSource {
     /// Generated afresh for each realization by the recipe of `params`
-    /// (MODEL.md §8), with the realization's seed in place of
+    /// (docs/model.md, "Specimen"), with the realization's seed in place of
     /// `params.seed`: every realization has its own packing, lattice and
     /// thresholds.
     Generated {

@@ -25,7 +25,7 @@ pub struct BeamArena<S: Storage> {
     pub eps_th: S::Buf<f64>,
     /// Weibull bending-angle threshold theta_th \[rad\].
     pub theta_th: S::Buf<f64>,
-    /// Initial overlap xi0 = max(0, R_i + R_j - l0) \[m\] (§5.4).
+    /// Initial overlap xi0 = max(0, R_i + R_j - l0) \[m\] (docs/model.md, "Contacts").
     pub xi0: S::Buf<f64>,
     /// 1 once broken.
     pub broken: S::Buf<u8>,
@@ -95,7 +95,7 @@ impl<S: Storage> BeamArena<S> {
     }
 }
 
-/// The reference (stress-free) state of a beam, §3.1 and §5.4.
+/// The reference (stress-free) state of a beam (docs/model.md, "Beam" and "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamReference {
     /// Rest length \[m\].

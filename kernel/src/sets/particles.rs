@@ -7,7 +7,7 @@ use crate::storage::{Allocate, Storage};
 ///
 /// `x\[k\]\[i\]` is particle i's scaled Nordsieck vector of position,
 /// dt^k/k! d^k x/dt^k \[m\]; `q\[k\]\[i\]` the same for its orientation quaternion
-/// (§6). Both are kept in the scaling of the set's `dt`.
+/// (docs/model.md, "Integrator"). Both are kept in the scaling of the set's `dt`.
 pub struct ParticleArena<S: Storage> {
     /// Scaled position derivatives r_0..r_5 \[m\].
     pub x: [S::Buf<Vec3>; 6],
