@@ -1,12 +1,17 @@
 //! The `shatter` command line.
 //!
 //! `shatter impact` runs a specimen against the plate (the main job; a
-//! built-in small default without arguments), `shatter specimen` generates a
-//! specimen by the paper's recipe (docs/model.md, "Specimen"), `shatter bench` times a
-//! fixed number of impact steps, `shatter analyze` analyses run folders;
-//! later subcommands (`calibrate`, `sweep`) join the [`Command`] enum. Errors are one line on
-//! stderr (`error: ...`) and a non-zero exit status; nothing panics on bad
-//! input.
+//! built-in small default without arguments), `shatter sweep` runs impacts
+//! over velocities and realizations, `shatter analyze` analyses run folders,
+//! `shatter specimen` generates a specimen by the paper's recipe
+//! (docs/model.md, "Specimen"), `shatter calibrate` measures its
+//! macroscopic properties and `shatter bench` times a fixed number of impact
+//! steps. Errors are one line on stderr (`error: ...`) and a non-zero exit
+//! status; nothing panics on bad input.
+//!
+//! clap shows the doc comments of the argument structs, their fields and
+//! value enums as `--help`: they are plain text (no intra-doc links, no
+//! escaped brackets), which `host/tests/cli_help.rs` checks.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;

@@ -120,10 +120,10 @@ pub struct CalibrateArgs {
     /// Hertz prefactor between particles.
     #[arg(long, value_enum, default_value_t = PrefactorReading::Standard)]
     pub hertz_prefactor: PrefactorReading,
-    /// Nominal strain rate of the strength tests \[1/s\].
+    /// Nominal strain rate of the strength tests, in 1/s.
     #[arg(long, value_name = "RATE", default_value_t = 62.5)]
     pub strength_rate: f64,
-    /// Nominal strain rate of the elastic test \[1/s\].
+    /// Nominal strain rate of the elastic test, in 1/s.
     #[arg(long, value_name = "RATE", default_value_t = 10.0)]
     pub elastic_rate: f64,
     /// Largest strain of the strength tests.

@@ -15,16 +15,18 @@ use crate::specimen::{self, Shape, Specimen, SpecimenParams};
 use crate::units;
 use shatter_kernel::Executor;
 
-/// The built-in specimens.
+/// The built-in specimens, [`SpecimenParams::small`] and
+/// [`SpecimenParams::paper`]. The variants' doc comments are their `--help`
+/// text, so they hold no links.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
-    /// An 8 mm sphere from a 15 x 15 x 15 lattice (about 2,400 particles,
-    /// [`SpecimenParams::small`]); generated once, then cached.
+    /// An 8 mm sphere from a 15 x 15 x 15 lattice (about 2,400 particles);
+    /// generated once, then cached.
     #[default]
     Default,
-    /// The paper's 16 mm sphere (about 22,000 particles,
-    /// [`SpecimenParams::paper`]); generated once, then cached.
+    /// The paper's 16 mm sphere (about 22,000 particles); generated once,
+    /// then cached.
     Paper,
 }
 
