@@ -98,7 +98,7 @@ struct SpecimenArgs {
     #[arg(long, value_name = "SIZE", allow_hyphen_values = true, value_parser = units::size3)]
     size: Option<[f64; 3]>,
     /// Lattice sites, `N` or `NxNxN`.
-    #[arg(long, value_name = "N", value_parser = units::lattice)]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", value_parser = units::lattice)]
     lattice: Option<[u32; 3]>,
     /// Larger particle diameter D_max, e.g. `0.5mm`.
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = units::positive_length)]
@@ -118,7 +118,7 @@ struct SpecimenArgs {
     max_compaction_time: Option<f64>,
     /// Steps of the stiffening ramp (the settle after it takes at most as
     /// many more).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     stiffening_steps: Option<u64>,
     /// Longest Delaunay edge kept as a beam: a number in units of D_max
     /// (e.g. `1.36`), a length (e.g. `0.68mm`), or `all` for every edge;
@@ -126,10 +126,10 @@ struct SpecimenArgs {
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = beam_length)]
     max_beam_length: Option<BeamLength>,
     /// Seed of sizes, velocities and thresholds.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
     seed: u64,
     /// Threads (0: one per core); the result does not depend on it.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     threads: usize,
     /// Write the specimen to this file (extension `.shs`).
     #[arg(long, value_name = "FILE")]
@@ -317,6 +317,13 @@ fn run_specimen(args: &SpecimenArgs) -> Result<(), String> {
     {
         return Err(format!("--vtk `{}` must end in .vtp or .vtk", v.display()));
     }
+    // Generation takes minutes: an output that cannot be written is refused
+    // before it, not after.
+    for (flag, path) in [("--out", &args.out), ("--vtk", &args.vtk), ("--export-json", &args.export_json)] {
+        if let Some(p) = path {
+            writable_folder_of(p).map_err(|e| format!("{flag} `{}`: {e}", p.display()))?;
+        }
+    }
     let exec = Rayon::new(args.threads).map_err(|e| format!("cannot start {} threads: {e}", args.threads))?;
     let mut bars = Bars::new(!args.quiet && interactive());
     let s = specimen::generate_with(&params, &exec, &mut bars).map_err(|e| e.to_string())?;
@@ -331,6 +338,23 @@ fn run_specimen(args: &SpecimenArgs) -> Result<(), String> {
         std::fs::write(j, text).map_err(|e| format!("cannot write {}: {e}", j.display()))?;
     }
     print_summary(&s, args.json);
+    Ok(())
+}
+
+/// Whether a file can be created beside `path`: its folder exists, is a
+/// folder, and takes a new file (a probe, removed at once; permissions
+/// alone do not tell, e.g. for root or on a read-only mount).
+fn writable_folder_of(path: &std::path::Path) -> Result<(), String> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    if !folder.is_dir() {
+        return Err(format!("the folder {} does not exist or is not a folder", folder.display()));
+    }
+    let probe = folder.join(format!(".shatter-probe-{}", std::process::id()));
+    std::fs::File::create(&probe).map_err(|e| format!("cannot write into {}: {e}", folder.display()))?;
+    let _ = std::fs::remove_file(&probe);
     Ok(())
 }
 

@@ -61,6 +61,10 @@ fn parse(text: &str, dim: &Dimension) -> Result<f64, UnitError> {
             dim.example
         ))
     };
+    let lower = t.trim_start_matches(['+', '-']).to_ascii_lowercase();
+    if lower.starts_with("nan") || lower.starts_with("inf") {
+        return Err(UnitError(format!("{} `{text}` is not finite", dim.name)));
+    }
     let _: f64 = number.parse().map_err(|_| bad())?;
     if unit.is_empty() {
         return Err(UnitError(format!("{} `{text}` has no unit: write e.g. `{}`", dim.name, dim.example)));
@@ -221,6 +225,9 @@ mod tests {
         assert!(non_negative_speed("-1m/s").is_err());
         assert!(time("5").is_err());
         assert!(length("1e999mm").unwrap_err().to_string().contains("not finite"));
+        for text in ["NaNmm", "-infmm", "inf", "+NaN m/s"] {
+            assert!(length(text).unwrap_err().to_string().contains("not finite"), "{text}");
+        }
         assert!(size3("16x8mm").is_err());
         assert!(size3("16x8x8").is_err());
         assert!(size3("16x-8x8mm").unwrap_err().to_string().contains("must be positive"));

@@ -74,15 +74,15 @@ pub struct CalibrateArgs {
     /// `--specimen` before testing it (e.g. from the paper's 16 mm sphere, to
     /// test at the paper's particle size without generating a larger
     /// cluster).
-    #[arg(long, value_name = "SIZE", value_parser = units::size3, requires = "specimen")]
+    #[arg(long, allow_hyphen_values = true, value_name = "SIZE", value_parser = units::size3, requires = "specimen")]
     pub cut: Option<[f64; 3]>,
     /// Seed of generated specimens and of the thresholds (redrawn with the
     /// `--weibull-shape`).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
     pub seed: u64,
     /// D_max of generated specimens, e.g. `1mm`; the lattice, the spacing
     /// and the beam diameter scale with it (same physics per bond).
-    #[arg(long, value_name = "LENGTH", value_parser = units::positive_length, default_value = "0.5mm")]
+    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::positive_length, default_value = "0.5mm")]
     pub particle_diameter: f64,
     /// Run only these measurements (comma-separated).
     #[arg(long, value_enum, value_delimiter = ',')]
@@ -94,16 +94,16 @@ pub struct CalibrateArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (0: one per core).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     pub threads: usize,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
     /// Time step, e.g. `10ns`.
-    #[arg(long, value_name = "TIME", value_parser = units::positive_time, default_value = "10ns")]
+    #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::positive_time, default_value = "10ns")]
     pub dt: f64,
     /// Weibull shape k of the thresholds.
-    #[arg(long, value_name = "K", default_value_t = Readings::default().weibull_shape)]
+    #[arg(long, allow_hyphen_values = true, value_name = "K", default_value_t = Readings::default().weibull_shape)]
     pub weibull_shape: f64,
     /// The beam law.
     #[arg(long, value_enum, default_value_t = Readings::default().beam_law)]
@@ -121,16 +121,16 @@ pub struct CalibrateArgs {
     #[arg(long, value_enum, default_value_t = PrefactorReading::Standard)]
     pub hertz_prefactor: PrefactorReading,
     /// Nominal strain rate of the strength tests, in 1/s.
-    #[arg(long, value_name = "RATE", default_value_t = 62.5)]
+    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = 62.5)]
     pub strength_rate: f64,
     /// Nominal strain rate of the elastic test, in 1/s.
-    #[arg(long, value_name = "RATE", default_value_t = 10.0)]
+    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = 10.0)]
     pub elastic_rate: f64,
     /// Largest strain of the strength tests.
-    #[arg(long, value_name = "STRAIN", default_value_t = 0.04)]
+    #[arg(long, allow_hyphen_values = true, value_name = "STRAIN", default_value_t = 0.04)]
     pub max_strain: f64,
     /// Impact speed of the contact-time test, e.g. `115m/s`.
-    #[arg(long, value_name = "SPEED", value_parser = units::speed, default_value = "115m/s")]
+    #[arg(long, allow_hyphen_values = true, value_name = "SPEED", value_parser = units::speed, default_value = "115m/s")]
     pub impact_speed: f64,
     /// A material file (beam moduli, law, thresholds) for the tests;
     /// default: the built-in calibrated material. With `--fit`, the fit's
@@ -144,13 +144,13 @@ pub struct CalibrateArgs {
     #[arg(long)]
     pub fit: bool,
     /// Target Young's modulus of the fit.
-    #[arg(long, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "7.4GPa")]
+    #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "7.4GPa")]
     pub target_youngs_modulus: f64,
     /// Target Poisson's ratio of the fit.
-    #[arg(long, value_name = "NU", default_value_t = 0.2)]
+    #[arg(long, allow_hyphen_values = true, value_name = "NU", default_value_t = 0.2)]
     pub target_poisson_ratio: f64,
     /// Target compressive strength of the fit.
-    #[arg(long, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "110MPa")]
+    #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "110MPa")]
     pub target_strength: f64,
 }
 
@@ -199,6 +199,11 @@ impl CalibrateArgs {
         }
         if self.impact_speed <= 0.0 {
             return bad(format!("--impact-speed must be positive, got {} m/s", self.impact_speed));
+        }
+        // The targets are checked whatever is measured, so that a typo is
+        // refused before minutes of measurement rather than at the fit.
+        if !(self.target_poisson_ratio > -1.0 && self.target_poisson_ratio < 0.5) {
+            return bad(format!("--target-poisson-ratio must be in (-1, 0.5), got {}", self.target_poisson_ratio));
         }
         if self.particle_diameter > 4e-3 {
             return bad(format!("--particle-diameter {} m is too coarse for an 8 mm wide bar", self.particle_diameter));

@@ -70,7 +70,7 @@ pub struct ImpactArgs {
     pub preset: Option<Preset>,
     /// Diameter of a generated sphere, e.g. `12mm` (the lattice is scaled
     /// from the paper's 30 sites per 16 mm).
-    #[arg(long, value_name = "LENGTH", value_parser = units::positive_length)]
+    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::positive_length)]
     pub diameter: Option<f64>,
     /// Impact speed, e.g. `120m/s` (default: 200 m/s for the default 8 mm
     /// sphere, 120 m/s otherwise).
@@ -78,7 +78,7 @@ pub struct ImpactArgs {
     pub velocity: Option<f64>,
     /// Seed of the generated specimen; with `--specimen`, the thresholds are
     /// redrawn with it.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seed: Option<u64>,
     /// A material file (from `shatter calibrate --fit`): beam moduli, law
     /// and thresholds; default: the built-in calibrated material.
@@ -100,7 +100,7 @@ pub struct ImpactArgs {
     #[command(flatten)]
     pub run: RunArgs,
     /// Write a checkpoint to DIR/checkpoint every N steps (off by default).
-    #[arg(long, value_name = "N")]
+    #[arg(long, allow_hyphen_values = true, value_name = "N")]
     pub checkpoint_every: Option<u64>,
     /// Continue the killed run in DIR from its last checkpoint (its settings
     /// are those of the checkpoint; only `--threads`, `--checkpoint-every`
@@ -108,7 +108,7 @@ pub struct ImpactArgs {
     #[arg(long, value_name = "DIR", conflicts_with_all = ["specimen", "preset", "diameter", "velocity", "seed", "material"])]
     pub resume: Option<PathBuf>,
     /// Worker threads (0: one per core).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     pub threads: usize,
     /// Skip the pictures.
     #[arg(long)]
@@ -124,7 +124,7 @@ pub struct ImpactArgs {
 #[derive(Clone, Debug, Default, PartialEq, clap::Args)]
 pub struct RunArgs {
     /// Stop at this simulated time at the latest, e.g. `400us`.
-    #[arg(long, value_name = "TIME", value_parser = units::time)]
+    #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::time)]
     pub max_time: Option<f64>,
     /// What ends a run before the maximum time, once the specimen has left
     /// the plate: `settled` (the two largest fragment masses changed by less
@@ -135,21 +135,21 @@ pub struct RunArgs {
     pub stop_rule: StopRule,
     /// How long the outcome must stay settled (or no beam break, under
     /// `--stop-rule quiet`).
-    #[arg(long, value_name = "TIME", value_parser = units::time, default_value = "50us")]
+    #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::time, default_value = "50us")]
     pub quiet_time: f64,
     /// Largest relative change of each of the two largest fragment masses
     /// that counts as settled.
-    #[arg(long, value_name = "FRACTION", default_value_t = ImpactStop::default().mass_tolerance)]
+    #[arg(long, allow_hyphen_values = true, value_name = "FRACTION", default_value_t = ImpactStop::default().mass_tolerance)]
     pub settle_tolerance: f64,
     /// Smallest fragment (in particles) whose appearance unsettles the
     /// outcome.
-    #[arg(long, value_name = "PARTICLES", default_value_t = ImpactStop::default().resolution_particles)]
+    #[arg(long, allow_hyphen_values = true, value_name = "PARTICLES", default_value_t = ImpactStop::default().resolution_particles)]
     pub resolution: u64,
     /// Gap between the plate and the specimen's lowest point at the start.
-    #[arg(long, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
+    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
     pub gap: f64,
     /// One row of `energy.csv` every N steps.
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = 100)]
     pub energy_every: u64,
 }
 

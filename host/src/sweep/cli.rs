@@ -37,10 +37,10 @@ pub struct SweepArgs {
     pub velocities: Option<String>,
     /// Realizations per velocity; realization r has its own specimen and
     /// thresholds, drawn with seed `--seed + r`, the same at every velocity.
-    #[arg(long, value_name = "N", default_value_t = 1)]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = 1)]
     pub realizations: u32,
     /// Seed of realization 0.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
     pub seed: u64,
     /// The sweep folder: one subfolder per finished run, `sweep.json`,
     /// `plan.json`, the specimens, and the analysis.
@@ -54,7 +54,7 @@ pub struct SweepArgs {
     #[arg(long, value_enum)]
     pub preset: Option<Preset>,
     /// Diameter of the generated spheres, e.g. `12mm`.
-    #[arg(long, value_name = "LENGTH", value_parser = units::positive_length)]
+    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::positive_length)]
     pub diameter: Option<f64>,
     /// A material file (from `shatter calibrate --fit`) for every run.
     #[arg(long, value_name = "FILE")]
@@ -64,7 +64,7 @@ pub struct SweepArgs {
     pub run: RunArgs,
     /// Worker threads for the whole sweep (0: one per core). Runs go in
     /// parallel, one thread each while there are more runs than threads.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     pub threads: usize,
     /// Draw each run's pictures (off by default: a sweep's many runs are
     /// read through `shatter analyze`).
@@ -117,11 +117,11 @@ pub struct RunTaskArgs {
     /// The sweep folder.
     pub dir: PathBuf,
     /// The task's index in the plan (`plan.json`), from 0.
-    #[arg(long, visible_alias = "task", value_name = "I")]
+    #[arg(long, allow_hyphen_values = true, visible_alias = "task", value_name = "I")]
     pub index: usize,
     /// Threads for the run (0: one per core); the result does not depend
     /// on them.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     pub threads: usize,
 }
 

@@ -23,7 +23,7 @@ pub const SLURM_DIR: &str = "slurm";
 pub struct SlurmArgs {
     /// CPU cores per array task (sbatch `--cpus-per-task`; each run uses
     /// them all; default 1: the cluster runs many runs at once).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub cpus_per_task: Option<u32>,
     /// Wall-time limit per task in Slurm's format (sbatch `--time`, e.g.
     /// `2:00:00`, `1-00:00:00`); default: the partition's.
@@ -33,7 +33,7 @@ pub struct SlurmArgs {
     #[arg(long, value_name = "NAME")]
     pub partition: Option<String>,
     /// At most this many tasks at once (the `%M` of `--array=0-N%M`).
-    #[arg(long, value_name = "M", value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, allow_hyphen_values = true, value_name = "M", value_parser = clap::value_parser!(u32).range(1..))]
     pub max_running: Option<u32>,
     /// Submit the scripts with `sbatch` (the array, then the analysis job
     /// depending on it); without it they are only written.
