@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod bench;
 pub mod calibration;
 pub mod delaunay;
+pub mod files;
 pub mod impact;
 pub mod material;
 pub mod parallel;

@@ -335,7 +335,8 @@ fn run_specimen(args: &SpecimenArgs) -> Result<(), String> {
     }
     if let Some(j) = &args.export_json {
         let text = specimen::web::to_json(&s)?;
-        std::fs::write(j, text).map_err(|e| format!("cannot write {}: {e}", j.display()))?;
+        shatter_host::files::write_atomic(j, text.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", j.display()))?;
     }
     print_summary(&s, args.json);
     Ok(())

@@ -79,7 +79,7 @@ impl Simulation {
 
 /// See [`Simulation::state_hash`].
 pub fn state_hash(state: &State<VecStorage>) -> u64 {
-    let mut h = Fnv::default();
+    let mut h = crate::files::Fnv1a::default();
     let p = state.particles.arena();
     let n = state.particles.len();
     for k in 0..6 {
@@ -98,27 +98,5 @@ pub fn state_hash(state: &State<VecStorage>) -> u64 {
     }
     h.bytes(&state.clock.step.to_le_bytes());
     h.f64s(&[state.clock.time]);
-    h.0
-}
-
-struct Fnv(u64);
-
-impl Default for Fnv {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv {
-    fn bytes(&mut self, b: &[u8]) {
-        for &x in b {
-            self.0 ^= x as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    fn f64s(&mut self, v: &[f64]) {
-        for x in v {
-            self.bytes(&x.to_bits().to_le_bytes());
-        }
-    }
+    h.finish()
 }

@@ -66,10 +66,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<(Analysis, Vec<PathBuf>), String> {
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let json = serde_json::to_string_pretty(&analysis).map_err(|e| format!("analysis.json: {e}"))?;
     let target = out.join("analysis.json");
-    let tmp = out.join(".analysis.json.tmp");
-    std::fs::write(&tmp, json)
-        .and_then(|()| std::fs::rename(&tmp, &target))
-        .map_err(|e| format!("{}: {e}", target.display()))?;
+    crate::files::write_atomic(&target, json.as_bytes()).map_err(|e| format!("{}: {e}", target.display()))?;
     let mut files = vec![target];
     if !args.no_plots {
         files.extend(

@@ -648,9 +648,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
 }
 
 fn write_file(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), CalibrationError> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text)
-        .and_then(|_| std::fs::rename(&tmp, path))
+    crate::files::write_atomic(path, text.as_bytes())
         .map_err(|e| CalibrationError::Io(format!("cannot write {}: {e}", path.display())))?;
     files.push(path.to_path_buf());
     Ok(())

@@ -29,8 +29,8 @@ use shatter_kernel::{BeamSet, BreakEvent, BreakMode, Capacity, EnergyLedger, Mod
 use super::run::{EnergySample, ImpactRun, SpecimenInfo};
 use super::termination::{Outcome, Termination};
 use super::{ImpactConfig, ImpactError};
+use crate::files::{self, Writer, fnv1a64};
 use crate::simulation::Simulation;
-use crate::specimen::file::fnv1a64;
 use crate::storage::VecStorage;
 
 /// The checkpoint folder inside a run's output folder.
@@ -69,8 +69,8 @@ pub fn load(out_dir: &Path) -> Result<ImpactRun, ImpactError> {
 
 /// The bytes of a checkpoint of `run`.
 pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
-    let mut w = Writer(Vec::new());
-    w.0.extend_from_slice(MAGIC);
+    let mut w = Writer::default();
+    w.raw(MAGIC);
     w.u32(VERSION);
     w.blob(&serde_json::to_vec(&run.config).expect("the configuration serialises"));
     write_model(&mut w, &run.sim.model);
@@ -88,7 +88,7 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
     pa.radius[..n].iter().for_each(|&v| w.f64(v));
     pa.mass[..n].iter().for_each(|&v| w.f64(v));
     pa.inertia[..n].iter().for_each(|&v| w.f64(v));
-    w.0.extend_from_slice(&pa.group[..n]);
+    w.raw(&pa.group[..n]);
 
     let bs = &run.sim.state.beams;
     let (nb, ba) = (bs.len(), bs.arena());
@@ -104,7 +104,7 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
     for buf in [&ba.b_i, &ba.b_j, &ba.c_i, &ba.c_j] {
         buf[..nb].iter().for_each(|v| w.vec3(v));
     }
-    w.0.extend_from_slice(&ba.broken[..nb]);
+    w.raw(&ba.broken[..nb]);
 
     let clock = run.sim.state.clock;
     w.u64(clock.step);
@@ -160,9 +160,7 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
     w.opt_f64(t.last_check_s);
     w.f64(run.wall_seconds());
 
-    let hash = fnv1a64(&w.0);
-    w.u64(hash);
-    w.0
+    w.finish_with_checksum()
 }
 
 /// The run saved in `bytes`; the error says what is wrong, in one line.
@@ -178,7 +176,7 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
     if fnv1a64(body) != u64::from_le_bytes(tail.try_into().expect("8 bytes")) {
         return Err("checksum mismatch (truncated or corrupted file)".into());
     }
-    let mut r = Reader { b: body, pos: 12 };
+    let mut r = Reader(files::Reader::new(body, 12));
     let config: ImpactConfig =
         serde_json::from_slice(r.blob()?).map_err(|e| format!("bad configuration in checkpoint: {e}"))?;
     let model = read_model(&mut r)?;
@@ -307,8 +305,8 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
         last_check_s: r.opt_f64()?,
     };
     let wall = r.f64()?;
-    if r.pos != r.b.len() {
-        return Err(format!("{} unexpected bytes at the end", r.b.len() - r.pos));
+    if r.0.remaining() != 0 {
+        return Err(format!("{} unexpected bytes at the end", r.0.remaining()));
     }
 
     let mut state = State::new(particles, beams);
@@ -327,82 +325,49 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
     Ok(run)
 }
 
-struct Writer(Vec<u8>);
+/// The checkpoint's fields: [`files::Reader`] with the format's messages,
+/// and counts bounded by the file's size.
+struct Reader<'a>(files::Reader<'a>);
 
-impl Writer {
-    fn u8(&mut self, v: u8) {
-        self.0.push(v);
-    }
-    fn u32(&mut self, v: u32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_bits().to_le_bytes());
-    }
-    fn opt_f64(&mut self, v: Option<f64>) {
-        self.u8(v.is_some() as u8);
-        self.f64(v.unwrap_or(0.0));
-    }
-    fn vec3(&mut self, v: &Vec3) {
-        v.iter().for_each(|&x| self.f64(x));
-    }
-    fn quat(&mut self, q: &Quat) {
-        q.coords.iter().for_each(|&x| self.f64(x));
-    }
-    fn blob(&mut self, b: &[u8]) {
-        self.u64(b.len() as u64);
-        self.0.extend_from_slice(b);
-    }
-}
-
-struct Reader<'a> {
-    b: &'a [u8],
-    pos: usize,
+fn truncated(_: files::Truncated) -> String {
+    "truncated file".into()
 }
 
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        let end = self.pos.checked_add(n).filter(|&e| e <= self.b.len()).ok_or("truncated file")?;
-        let s = &self.b[self.pos..end];
-        self.pos = end;
-        Ok(s)
+        self.0.take(n).map_err(truncated)
     }
     fn u8(&mut self) -> Result<u8, String> {
-        Ok(self.take(1)?[0])
+        self.0.u8().map_err(truncated)
     }
     fn u32(&mut self) -> Result<u32, String> {
-        Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
+        self.0.u32().map_err(truncated)
     }
     fn u64(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+        self.0.u64().map_err(truncated)
     }
-    /// A length or count, bounded by the bytes left (so a corrupt length
-    /// cannot ask for a huge allocation).
+    /// A length or count, bounded by the file's size (so a corrupt length
+    /// cannot ask for a huge allocation; capacities may exceed what the
+    /// file holds, hence 8 per byte rather than the bytes left).
     fn len(&mut self) -> Result<usize, String> {
         let v = self.u64()?;
-        if v > self.b.len() as u64 * 8 {
+        let limit = (self.0.position() + self.0.remaining()) as u64 * 8;
+        if v > limit {
             return Err(format!("implausible length {v}"));
         }
         Ok(v as usize)
     }
     fn f64(&mut self) -> Result<f64, String> {
-        Ok(f64::from_bits(self.u64()?))
+        self.0.f64().map_err(truncated)
     }
     fn opt_f64(&mut self) -> Result<Option<f64>, String> {
-        let some = self.u8()? != 0;
-        let v = self.f64()?;
-        Ok(some.then_some(v))
+        self.0.opt_f64().map_err(truncated)
     }
     fn vec3(&mut self) -> Result<Vec3, String> {
-        Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))
+        self.0.vec3().map_err(truncated)
     }
     fn quat(&mut self) -> Result<Quat, String> {
-        // nalgebra stores (i, j, k, w).
-        let (i, j, k, w) = (self.f64()?, self.f64()?, self.f64()?, self.f64()?);
-        Ok(Quat::new(w, i, j, k))
+        self.0.quat().map_err(truncated)
     }
     fn blob(&mut self) -> Result<&'a [u8], String> {
         let n = self.len()?;

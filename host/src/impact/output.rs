@@ -218,16 +218,9 @@ impl ImpactSummary {
     }
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder
-/// and a rename.
+/// [`crate::files::write_atomic`], its error naming `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ImpactError> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| ImpactError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        ImpactError::io(path, e)
-    })
+    crate::files::write_atomic(path, bytes).map_err(|e| ImpactError::io(path, e))
 }
 
 /// Creates `dir` and checks that a file can be written there, before a run

@@ -293,14 +293,13 @@ fn render(kind: Kind, scene: &Scene, path: &Path) -> Result<(), ImpactError> {
         write_atomic(path, svg.as_bytes())
     } else {
         // The encoder picks the format by extension: keep `.png` last.
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let tmp = path.with_file_name(format!(".{name}.tmp{}.png", std::process::id()));
+        let tmp = crate::files::temporary_beside(path, ".png");
         let drawn = kind.draw(scene, &BitMapBackend::new(&tmp, SIZE).into_drawing_area());
         if let Err(m) = drawn {
             let _ = std::fs::remove_file(&tmp);
             return Err(fail(m));
         }
-        std::fs::rename(&tmp, path).map_err(|e| ImpactError::io(path, e))
+        crate::files::rename_into_place(&tmp, path).map_err(|e| ImpactError::io(path, e))
     }
 }
 

@@ -72,10 +72,8 @@ pub fn load_or_generate_with<E: Executor>(params: &SpecimenParams, dir: &Path, e
     let specimen = generate_with(params, exec, &mut NoProgress)?;
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("cannot create {}: {e}", dir.display()))))?;
-    // Write beside and rename, so a concurrent reader never sees half a file.
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    file::save(&specimen, &tmp)?;
-    std::fs::rename(&tmp, &path)
+    // Written beside and renamed, so a concurrent reader never sees half a file.
+    crate::files::write_atomic(&path, &file::to_bytes(&specimen))
         .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))))?;
     Ok(specimen)
 }

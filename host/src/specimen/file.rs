@@ -16,6 +16,7 @@ use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
 
 use super::{Error, Specimen, SpecimenParams};
+use crate::files::{Reader, Truncated, Writer};
 
 /// The first eight bytes of every specimen file.
 pub const MAGIC: [u8; 8] = *b"SHATSPEC";
@@ -30,87 +31,41 @@ pub const BEAM_LEN: usize = 3 * 4 + 16 * 8;
 /// The file name extension.
 pub const EXTENSION: &str = "shs";
 
-/// The 64-bit FNV-1a hash of `bytes`.
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-fn put_f64s(out: &mut Vec<u8>, values: &[f64]) {
-    for v in values {
-        out.extend_from_slice(&v.to_bits().to_le_bytes());
-    }
-}
-
-fn put_vec3(out: &mut Vec<u8>, v: &Vec3) {
-    put_f64s(out, &[v.x, v.y, v.z]);
-}
+pub use crate::files::fnv1a64;
 
 /// The file's bytes for `specimen`.
 pub fn to_bytes(specimen: &Specimen) -> Vec<u8> {
     let params = serde_json::to_vec(&specimen.params).expect("parameters serialise");
     let (np, nb) = (specimen.particles.len(), specimen.beams.len());
     let content_len = 4 + params.len() + 16 + np * PARTICLE_LEN + nb * BEAM_LEN;
-    let mut out = Vec::with_capacity(HEADER_LEN + content_len + 8);
-    out.extend_from_slice(&MAGIC);
-    out.extend_from_slice(&VERSION.to_le_bytes());
-    out.extend_from_slice(&0u32.to_le_bytes());
-    out.extend_from_slice(&(content_len as u64).to_le_bytes());
-    out.extend_from_slice(&(params.len() as u32).to_le_bytes());
-    out.extend_from_slice(&params);
-    out.extend_from_slice(&(np as u64).to_le_bytes());
-    out.extend_from_slice(&(nb as u64).to_le_bytes());
+    let mut w = Writer::with_capacity(HEADER_LEN + content_len + 8);
+    w.raw(&MAGIC);
+    w.u32(VERSION);
+    w.u32(0);
+    w.u64(content_len as u64);
+    w.u32(params.len() as u32);
+    w.raw(&params);
+    w.u64(np as u64);
+    w.u64(nb as u64);
     for p in &specimen.particles {
         let q = &p.orientation;
-        put_vec3(&mut out, &p.position);
-        put_f64s(&mut out, &[q.w, q.i, q.j, q.k, p.radius, p.mass, p.inertia]);
+        w.vec3(&p.position);
+        // (w, i, j, k), as docs/specimen-format.md specifies.
+        w.f64s(&[q.w, q.i, q.j, q.k, p.radius, p.mass, p.inertia]);
     }
     for (k, b) in specimen.beams.iter().enumerate() {
         let r = &b.reference;
-        out.extend_from_slice(&b.i.to_le_bytes());
-        out.extend_from_slice(&b.j.to_le_bytes());
-        out.extend_from_slice(&(k as u32).to_le_bytes());
-        put_f64s(&mut out, &[r.l0]);
+        w.u32(b.i);
+        w.u32(b.j);
+        w.u32(k as u32);
+        w.f64(r.l0);
         for v in [&r.b_i, &r.b_j, &r.c_i, &r.c_j] {
-            put_vec3(&mut out, v);
+            w.vec3(v);
         }
-        put_f64s(&mut out, &[b.eps_th, b.theta_th, r.xi0]);
+        w.f64s(&[b.eps_th, b.theta_th, r.xi0]);
     }
-    debug_assert_eq!(out.len(), HEADER_LEN + content_len);
-    let sum = fnv1a64(&out);
-    out.extend_from_slice(&sum.to_le_bytes());
-    out
-}
-
-/// Reads fixed-size fields from the checked content.
-struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
-}
-
-impl Reader<'_> {
-    fn take<const N: usize>(&mut self) -> Result<[u8; N], Error> {
-        let end = self.at + N;
-        let b = self.bytes.get(self.at..end).ok_or_else(|| invalid("records run past the content"))?;
-        self.at = end;
-        Ok(b.try_into().expect("N bytes"))
-    }
-    fn u32(&mut self) -> Result<u32, Error> {
-        Ok(u32::from_le_bytes(self.take()?))
-    }
-    fn u64(&mut self) -> Result<u64, Error> {
-        Ok(u64::from_le_bytes(self.take()?))
-    }
-    fn f64(&mut self) -> Result<f64, Error> {
-        Ok(f64::from_bits(self.u64()?))
-    }
-    fn vec3(&mut self) -> Result<Vec3, Error> {
-        Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))
-    }
+    debug_assert_eq!(w.as_bytes().len(), HEADER_LEN + content_len);
+    w.finish_with_checksum()
 }
 
 fn invalid(what: impl std::fmt::Display) -> Error {
@@ -163,15 +118,36 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Specimen, Error> {
     parse_content(&body[HEADER_LEN..])
 }
 
+/// The content's fields; running past its end is an [`Error::Format`].
+struct Records<'a>(Reader<'a>);
+
+impl Records<'_> {
+    fn u32(&mut self) -> Result<u32, Error> {
+        self.0.u32().map_err(past_the_end)
+    }
+    fn u64(&mut self) -> Result<u64, Error> {
+        self.0.u64().map_err(past_the_end)
+    }
+    fn f64(&mut self) -> Result<f64, Error> {
+        self.0.f64().map_err(past_the_end)
+    }
+    fn vec3(&mut self) -> Result<Vec3, Error> {
+        self.0.vec3().map_err(past_the_end)
+    }
+}
+
+fn past_the_end(_: Truncated) -> Error {
+    invalid("records run past the content")
+}
+
 fn parse_content(content: &[u8]) -> Result<Specimen, Error> {
-    let mut r = Reader { bytes: content, at: 0 };
+    let mut r = Records(Reader::new(content, 0));
     let params_len = r.u32()? as usize;
-    let json = content.get(4..4 + params_len).ok_or_else(|| invalid("parameters run past the content"))?;
+    let json = r.0.take(params_len).map_err(|_| invalid("parameters run past the content"))?;
     let params: SpecimenParams = serde_json::from_slice(json).map_err(|e| invalid(format_args!("parameters: {e}")))?;
-    r.at += params_len;
     let np = r.u64()?;
     let nb = r.u64()?;
-    let rest = (content.len() - r.at) as u64;
+    let rest = r.0.remaining() as u64;
     let want =
         np.checked_mul(PARTICLE_LEN as u64).zip(nb.checked_mul(BEAM_LEN as u64)).and_then(|(a, b)| a.checked_add(b));
     if want != Some(rest) {
@@ -237,7 +213,7 @@ fn parse_content(content: &[u8]) -> Result<Specimen, Error> {
 
 /// Writes `specimen` to `path`.
 pub fn save(specimen: &Specimen, path: &Path) -> Result<(), Error> {
-    std::fs::write(path, to_bytes(specimen))
+    crate::files::write_atomic(path, &to_bytes(specimen))
         .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))))
 }
 

@@ -195,7 +195,7 @@ impl SweepArgs {
         let specimen = match &self.specimen {
             Some(path) => {
                 let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-                SpecimenSource::File { content_hash: plan::fnv1a(&bytes) }
+                SpecimenSource::File { content_hash: crate::files::fnv1a64(&bytes) }
             }
             None => SpecimenSource::Generated { params: Box::new(self.recipe()) },
         };

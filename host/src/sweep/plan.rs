@@ -132,11 +132,6 @@ impl Manifest {
     }
 }
 
-/// FNV-1a 64 of `bytes`.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
-}
-
 /// Binds `dir` to `manifest`: writes `sweep.json` in a new sweep folder, or
 /// checks that an existing one holds the same settings.
 pub fn bind(dir: &Path, manifest: &Manifest) -> Result<(), String> {

@@ -283,7 +283,7 @@ impl Runner {
         let file_specimen = match (&manifest.specimen, specimen_file) {
             (SpecimenSource::File { content_hash }, Some(path)) => {
                 let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-                if super::plan::fnv1a(&bytes) != *content_hash {
+                if crate::files::fnv1a64(&bytes) != *content_hash {
                     return Err(format!("{}: not the specimen this sweep was started with (changed?)", path.display()));
                 }
                 Some(Specimen::load(path).map_err(|e| e.to_string())?)
@@ -327,12 +327,11 @@ impl Runner {
             .map_err(|e| format!("specimen of realization {r}: {e}"))?;
         let folder = self.dir.join(SPECIMEN_DIR);
         std::fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
+        // The attempt's id in the temporary name: tasks on other hosts may
+        // share a process id.
         let tmp = folder.join(format!(".r{r:04}.{}.tmp", Attempt::current().id()));
-        s.save(&tmp).map_err(|e| e.to_string())?;
-        std::fs::rename(&tmp, &path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            format!("{}: {e}", path.display())
-        })?;
+        crate::files::write_via(&tmp, &path, &specimen::file::to_bytes(&s))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(Some((s, true)))
     }
 
