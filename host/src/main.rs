@@ -1,12 +1,17 @@
 //! The `shatter` command line.
 //!
 //! `shatter impact` runs a specimen against the plate (the main job; a
-//! built-in small default without arguments), `shatter specimen` generates a
-//! specimen by the paper's recipe (MODEL.md §8), `shatter bench` times a
-//! fixed number of impact steps, `shatter analyze` analyses run folders;
-//! later subcommands (`calibrate`, `sweep`) join the [`Command`] enum. Errors are one line on
-//! stderr (`error: ...`) and a non-zero exit status; nothing panics on bad
-//! input.
+//! built-in small default without arguments), `shatter sweep` runs impacts
+//! over velocities and realizations, `shatter analyze` analyses run folders,
+//! `shatter specimen` generates a specimen by the paper's recipe
+//! (docs/model.md, "Specimen"), `shatter calibrate` measures its
+//! macroscopic properties and `shatter bench` times a fixed number of impact
+//! steps. Errors are one line on stderr (`error: ...`) and a non-zero exit
+//! status; nothing panics on bad input.
+//!
+//! clap shows the doc comments of the argument structs, their fields and
+//! value enums as `--help`: they are plain text (no intra-doc links, no
+//! escaped brackets), which `host/tests/cli_help.rs` checks.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -54,11 +59,11 @@ enum Command {
     /// one folder (resumable), then analyse it.
     Sweep(SweepArgs),
     /// Generate a specimen: lattice, compaction, Delaunay beams, stiffening,
-    /// reset and trim (MODEL.md §8).
+    /// reset and trim (docs/model.md, "Specimen").
     Specimen(SpecimenArgs),
     /// Measure the specimen's macroscopic properties (E, nu, strength,
     /// density, p-wave speed, contact time, omega_max dt) against the
-    /// paper's Table 1 (MODEL.md §9).
+    /// paper's Table 1 (docs/model.md, "Calibration").
     Calibrate(CalibrateArgs),
 }
 
@@ -93,7 +98,7 @@ struct SpecimenArgs {
     #[arg(long, value_name = "SIZE", allow_hyphen_values = true, value_parser = units::size3)]
     size: Option<[f64; 3]>,
     /// Lattice sites, `N` or `NxNxN`.
-    #[arg(long, value_name = "N", value_parser = units::lattice)]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", value_parser = units::lattice)]
     lattice: Option<[u32; 3]>,
     /// Larger particle diameter D_max, e.g. `0.5mm`.
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = units::positive_length)]
@@ -113,7 +118,7 @@ struct SpecimenArgs {
     max_compaction_time: Option<f64>,
     /// Steps of the stiffening ramp (the settle after it takes at most as
     /// many more).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     stiffening_steps: Option<u64>,
     /// Longest Delaunay edge kept as a beam: a number in units of D_max
     /// (e.g. `1.36`), a length (e.g. `0.68mm`), or `all` for every edge;
@@ -121,14 +126,14 @@ struct SpecimenArgs {
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = beam_length)]
     max_beam_length: Option<BeamLength>,
     /// Seed of sizes, velocities and thresholds.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
     seed: u64,
     /// A material file (from `shatter calibrate --fit`): the beams' moduli
     /// and law and the threshold distributions stored with the specimen.
     #[arg(long, value_name = "FILE")]
     material: Option<PathBuf>,
     /// Threads (0: one per core); the result does not depend on it.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     threads: usize,
     /// Write the specimen to this file (extension `.shs`).
     #[arg(long, value_name = "FILE")]
@@ -319,6 +324,13 @@ fn run_specimen(args: &SpecimenArgs) -> Result<(), String> {
     {
         return Err(format!("--vtk `{}` must end in .vtp or .vtk", v.display()));
     }
+    // Generation takes minutes: an output that cannot be written is refused
+    // before it, not after.
+    for (flag, path) in [("--out", &args.out), ("--vtk", &args.vtk), ("--export-json", &args.export_json)] {
+        if let Some(p) = path {
+            writable_folder_of(p).map_err(|e| format!("{flag} `{}`: {e}", p.display()))?;
+        }
+    }
     let exec = Rayon::new(args.threads).map_err(|e| format!("cannot start {} threads: {e}", args.threads))?;
     let mut bars = Bars::new(!args.quiet && interactive());
     let s = specimen::generate_with(&params, &exec, &mut bars).map_err(|e| e.to_string())?;
@@ -330,9 +342,27 @@ fn run_specimen(args: &SpecimenArgs) -> Result<(), String> {
     }
     if let Some(j) = &args.export_json {
         let text = specimen::web::to_json(&s)?;
-        std::fs::write(j, text).map_err(|e| format!("cannot write {}: {e}", j.display()))?;
+        shatter_host::files::write_atomic(j, text.as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", j.display()))?;
     }
     print_summary(&s, args.json);
+    Ok(())
+}
+
+/// Whether a file can be created beside `path`: its folder exists, is a
+/// folder, and takes a new file (a probe, removed at once; permissions
+/// alone do not tell, e.g. for root or on a read-only mount).
+fn writable_folder_of(path: &std::path::Path) -> Result<(), String> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    if !folder.is_dir() {
+        return Err(format!("the folder {} does not exist or is not a folder", folder.display()));
+    }
+    let probe = folder.join(format!(".shatter-probe-{}", std::process::id()));
+    std::fs::File::create(&probe).map_err(|e| format!("cannot write into {}: {e}", folder.display()))?;
+    let _ = std::fs::remove_file(&probe);
     Ok(())
 }
 

@@ -24,7 +24,7 @@ use crate::parallel::Rayon;
 use crate::specimen::{BeamLawName, Material, Shape, Specimen, SpecimenParams, shape_name, trim};
 use crate::units;
 
-/// \[W08\] Table 1 and the checks of MODEL.md §1, §9.
+/// \[W08\] Table 1 and the checks of docs/model.md, "Parameters" and "Checks".
 pub mod paper {
     /// Young's modulus \[Pa\] (+- 0.5e9).
     pub const YOUNGS_MODULUS_PA: f64 = 7.4e9;
@@ -32,7 +32,7 @@ pub mod paper {
     pub const POISSON_RATIO: f64 = 0.2;
     /// Density \[kg/m^3\].
     pub const DENSITY_KG_M3: f64 = 1920.0;
-    /// "System strength" sigma_c \[Pa\] (A10: read as compressive).
+    /// "System strength" sigma_c \[Pa\] (read as compressive: docs/model.md, "Readings").
     pub const STRENGTH_PA: f64 = 1.1e8;
     /// p-wave speed \[m/s\] (+- 100).
     pub const P_WAVE_SPEED_M_S: f64 = 2210.0;
@@ -74,15 +74,15 @@ pub struct CalibrateArgs {
     /// `--specimen` before testing it (e.g. from the paper's 16 mm sphere, to
     /// test at the paper's particle size without generating a larger
     /// cluster).
-    #[arg(long, value_name = "SIZE", value_parser = units::size3, requires = "specimen")]
+    #[arg(long, allow_hyphen_values = true, value_name = "SIZE", value_parser = units::size3, requires = "specimen")]
     pub cut: Option<[f64; 3]>,
     /// Seed of generated specimens and of the thresholds (redrawn with the
     /// `--weibull-shape`).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
     pub seed: u64,
     /// D_max of generated specimens, e.g. `1mm`; the lattice, the spacing
     /// and the beam diameter scale with it (same physics per bond).
-    #[arg(long, value_name = "LENGTH", value_parser = units::positive_length, default_value = "0.5mm")]
+    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::positive_length, default_value = "0.5mm")]
     pub particle_diameter: f64,
     /// Run only these measurements (comma-separated).
     #[arg(long, value_enum, value_delimiter = ',')]
@@ -94,16 +94,16 @@ pub struct CalibrateArgs {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (0: one per core).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     pub threads: usize,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
     /// Time step, e.g. `10ns`.
-    #[arg(long, value_name = "TIME", value_parser = units::positive_time, default_value = "10ns")]
+    #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::positive_time, default_value = "10ns")]
     pub dt: f64,
-    /// A4: Weibull shape k of the thresholds.
-    #[arg(long, value_name = "K", default_value_t = Readings::default().weibull_shape)]
+    /// Weibull shape k of the thresholds.
+    #[arg(long, allow_hyphen_values = true, value_name = "K", default_value_t = Readings::default().weibull_shape)]
     pub weibull_shape: f64,
     /// The beam law.
     #[arg(long, value_enum, default_value_t = Readings::default().beam_law)]
@@ -111,26 +111,26 @@ pub struct CalibrateArgs {
     /// The angle of the breaking rule.
     #[arg(long, value_enum, default_value_t = Readings::default().angle)]
     pub angle_rule: AngleReading,
-    /// A5: strain term of the breaking rule.
+    /// Strain term of the breaking rule.
     #[arg(long, value_enum, default_value_t = Readings::default().breaking)]
     pub breaking_rule: BreakingReading,
-    /// A6: reading of gamma_n, gamma_t.
+    /// Reading of gamma_n, gamma_t.
     #[arg(long, value_enum, default_value_t = DampingReading::Rate)]
     pub damping: DampingReading,
-    /// A8: Hertz prefactor between particles.
+    /// Hertz prefactor between particles.
     #[arg(long, value_enum, default_value_t = PrefactorReading::Standard)]
     pub hertz_prefactor: PrefactorReading,
-    /// Nominal strain rate of the strength tests \[1/s\].
-    #[arg(long, value_name = "RATE", default_value_t = 62.5)]
+    /// Nominal strain rate of the strength tests, in 1/s.
+    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = 62.5)]
     pub strength_rate: f64,
-    /// Nominal strain rate of the elastic test \[1/s\].
-    #[arg(long, value_name = "RATE", default_value_t = 10.0)]
+    /// Nominal strain rate of the elastic test, in 1/s.
+    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = 10.0)]
     pub elastic_rate: f64,
     /// Largest strain of the strength tests.
-    #[arg(long, value_name = "STRAIN", default_value_t = 0.04)]
+    #[arg(long, allow_hyphen_values = true, value_name = "STRAIN", default_value_t = 0.04)]
     pub max_strain: f64,
     /// Impact speed of the contact-time test, e.g. `115m/s`.
-    #[arg(long, value_name = "SPEED", value_parser = units::speed, default_value = "115m/s")]
+    #[arg(long, allow_hyphen_values = true, value_name = "SPEED", value_parser = units::speed, default_value = "115m/s")]
     pub impact_speed: f64,
     /// A material file (beam moduli, law, thresholds) for the tests;
     /// default: the built-in calibrated material. With `--fit`, the fit's
@@ -144,16 +144,16 @@ pub struct CalibrateArgs {
     #[arg(long)]
     pub fit: bool,
     /// Target Young's modulus of the fit.
-    #[arg(long, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "7.4GPa")]
+    #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "7.4GPa")]
     pub target_youngs_modulus: f64,
     /// Target Poisson's ratio of the fit.
-    #[arg(long, value_name = "NU", default_value_t = 0.2)]
+    #[arg(long, allow_hyphen_values = true, value_name = "NU", default_value_t = 0.2)]
     pub target_poisson_ratio: f64,
     /// Tolerance of the fit on Poisson's ratio (absolute).
     #[arg(long, value_name = "NU", default_value_t = fit::Tolerances::default().poisson_ratio)]
     pub fit_poisson_tolerance: f64,
     /// Target compressive strength of the fit.
-    #[arg(long, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "110MPa")]
+    #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "110MPa")]
     pub target_strength: f64,
 }
 
@@ -202,6 +202,11 @@ impl CalibrateArgs {
         }
         if self.impact_speed <= 0.0 {
             return bad(format!("--impact-speed must be positive, got {} m/s", self.impact_speed));
+        }
+        // The targets are checked whatever is measured, so that a typo is
+        // refused before minutes of measurement rather than at the fit.
+        if !(self.target_poisson_ratio > -1.0 && self.target_poisson_ratio < 0.5) {
+            return bad(format!("--target-poisson-ratio must be in (-1, 0.5), got {}", self.target_poisson_ratio));
         }
         if self.particle_diameter > 4e-3 {
             return bad(format!("--particle-diameter {} m is too coarse for an 8 mm wide bar", self.particle_diameter));
@@ -592,7 +597,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             })?;
             if r.warning {
                 warnings.push(format!(
-                    "omega_max dt = {:.3} exceeds {} (MODEL.md §7): use a smaller time step",
+                    "omega_max dt = {:.3} exceeds {} (docs/model.md, \"Time step\"): use a smaller time step",
                     r.omega_max_dt,
                     eigen::OMEGA_DT_LIMIT
                 ));
@@ -646,9 +651,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
 }
 
 fn write_file(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), CalibrationError> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text)
-        .and_then(|_| std::fs::rename(&tmp, path))
+    crate::files::write_atomic(path, text.as_bytes())
         .map_err(|e| CalibrationError::Io(format!("cannot write {}: {e}", path.display())))?;
     files.push(path.to_path_buf());
     Ok(())
@@ -782,15 +785,15 @@ pub fn table(cal: &Calibration) -> String {
         ("beams per particle, bar", f(cal.bar_beams_per_particle, 1.0, 2), "-"),
         ("beams per particle, sphere", f(cal.sphere_beams_per_particle, 1.0, 2), "12.35"),
         ("tensile strength [MPa]", f(cal.tensile_strength_pa, 1e-6, 1), "-"),
-        ("compressive strength [MPa]", f(cal.compressive_strength_pa, 1e-6, 1), "110 (A10)"),
+        ("compressive strength [MPa]", f(cal.compressive_strength_pa, 1e-6, 1), "110"),
         ("p-wave speed [m/s]", f(cal.p_wave_speed_m_s, 1.0, 0), "2210 +- 100"),
         ("p-wave speed, bulk [m/s]", f(cal.bulk_p_wave_speed_m_s, 1.0, 0), "2210 +- 100"),
         ("c_p of E, nu, bulk rho [m/s]", f(cal.p_wave_speed_from_moduli_m_s, 1.0, 0), "-"),
         ("contact time, breaking on [us]", f(cal.contact_time_s, 1e6, 2), "31.4"),
         ("contact time, breaking off [us]", f(cal.contact_time_elastic_s, 1e6, 2), "-"),
-        ("Hertz contact time [us]", f(cal.hertz_contact_time_s, 1e6, 2), "37.4 (MODEL §9)"),
+        ("Hertz contact time [us]", f(cal.hertz_contact_time_s, 1e6, 2), "37.4"),
         ("omega_max [rad/s]", f(cal.omega_max_rad_s, 1.0, 0), "-"),
-        ("omega_max dt", f(cal.omega_max_dt, 1.0, 3), "<= 0.25 (§7)"),
+        ("omega_max dt", f(cal.omega_max_dt, 1.0, 3), "<= 0.25"),
     ];
     for (name, value, paper) in rows {
         s.push_str(&format!("  {name:<34} {value:>12}   {paper:<18}\n"));

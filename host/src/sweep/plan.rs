@@ -81,7 +81,7 @@ impl RunKey {
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum SpecimenSource {
     /// Generated afresh for each realization by the recipe of `params`
-    /// (MODEL.md §8), with the realization's seed in place of
+    /// (docs/model.md, "Specimen"), with the realization's seed in place of
     /// `params.seed`: every realization has its own packing, lattice and
     /// thresholds.
     Generated {
@@ -130,11 +130,6 @@ impl Manifest {
     pub fn seed(&self, r: u32) -> u64 {
         self.first_seed.wrapping_add(r as u64)
     }
-}
-
-/// FNV-1a 64 of `bytes`.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 /// Binds `dir` to `manifest`: writes `sweep.json` in a new sweep folder, or
