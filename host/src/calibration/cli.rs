@@ -470,10 +470,10 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             ));
         }
     }
-    if args.material.is_some() || args.fit {
-        if let Some(b) = &mut bar_spec {
-            material.apply_specimen(b, args.seed);
-        }
+    if (args.material.is_some() || args.fit)
+        && let Some(b) = &mut bar_spec
+    {
+        material.apply_specimen(b, args.seed);
     }
     let sphere = if args.wants(Measurement::Contact) {
         let mut s = specimen_from(

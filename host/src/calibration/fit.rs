@@ -201,7 +201,7 @@ pub fn fit<E: Executor>(
             compressive_strength_pa: Some(sigma),
             wall_s: t0.elapsed().as_secs_f64(),
         });
-        if !(sigma > 0.0) {
+        if sigma.is_nan() || sigma <= 0.0 {
             return Err(CalibrationError::Config("fit: the compression test gave no strength".into()));
         }
         if (sigma / targets.compressive_strength_pa - 1.0).abs() <= tol.strength {
