@@ -38,6 +38,9 @@ pub enum BeamLaw {
 }
 
 impl Default for BeamParams {
+    /// E_b = 6 GPa (Table 1) with nu_b = 0.2 and the Timoshenko law: the fit
+    /// to Table 1's E and nu (E = 7.42 GPa, nu = 0.183 on the 16 x 8 x 8 mm
+    /// bar, docs/calibration.md).
     fn default() -> Self {
         Self {
             youngs_modulus: 6.0e9,
