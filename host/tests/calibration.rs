@@ -205,6 +205,19 @@ fn chain_highest_frequency_is_above_the_axial_cutoff() {
     assert!(r.last_change < 1e-6, "not converged: {}", r.last_change);
 }
 
+/// A tiny generated 3 x 2 x 2 mm bar in `dir`, its file path.
+fn tiny_bar(dir: &std::path::Path) -> std::path::PathBuf {
+    let shs = dir.join("bar.shs");
+    #[rustfmt::skip]
+    let made = shatter(&[
+        "specimen", "--lattice", "8", "--shape", "bar", "--size", "3x2x2mm", "--randomise-time", "0.1ms",
+        "--max-compaction-time", "0.4ms", "--stiffening-steps", "200", "--seed", "5", "--threads", "1",
+        "--quiet", "--out", shs.to_str().unwrap(),
+    ]);
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    shs
+}
+
 fn shatter(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_shatter")).args(args).env("CI", "1").output().expect("the binary runs")
 }
@@ -233,14 +246,7 @@ fn calibrate_on_a_tiny_bar_prints_json_and_writes_its_files() {
     let dir = std::env::temp_dir().join(format!("shatter-cli-calibrate-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let shs = dir.join("bar.shs");
-    #[rustfmt::skip]
-    let made = shatter(&[
-        "specimen", "--lattice", "8", "--shape", "bar", "--size", "3x2x2mm", "--randomise-time", "0.1ms",
-        "--max-compaction-time", "0.4ms", "--stiffening-steps", "200", "--seed", "5", "--threads", "1",
-        "--quiet", "--out", shs.to_str().unwrap(),
-    ]);
-    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let shs = tiny_bar(&dir);
     let out_dir = dir.join("out");
     let (bar, out) = (shs.to_str().unwrap(), out_dir.to_str().unwrap());
     #[rustfmt::skip]
@@ -292,14 +298,7 @@ fn fit_recovers_a_known_material() {
     let dir = std::env::temp_dir().join(format!("shatter-fit-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let shs = dir.join("bar.shs");
-    #[rustfmt::skip]
-    let made = shatter(&[
-        "specimen", "--lattice", "8", "--shape", "bar", "--size", "3x2x2mm", "--randomise-time", "0.1ms",
-        "--max-compaction-time", "0.4ms", "--stiffening-steps", "200", "--seed", "5", "--threads", "1",
-        "--quiet", "--out", shs.to_str().unwrap(),
-    ]);
-    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let shs = tiny_bar(&dir);
     let known = shatter_host::material::MaterialFile {
         beam_modulus_pa: 4.5e9,
         beam_poisson: 0.05,
