@@ -5,6 +5,7 @@
 //! threads. The state hash after them is the same for every thread count
 //! and every run.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -13,6 +14,7 @@ use shatter_kernel::Executor;
 
 use crate::impact::{ImpactArgs, ImpactError, ImpactRun, Preset};
 use crate::parallel::Rayon;
+use crate::timing::PhaseTimer;
 use crate::units;
 
 /// Most untimed steps to wait for the first plate contact.
@@ -67,6 +69,11 @@ pub struct BenchResult {
     pub broken_beams: usize,
     /// FNV-1a hash of the final state, hexadecimal.
     pub state_hash: String,
+    /// Wall time of each phase of the step over the timed steps, and of the
+    /// driver between steps (`driver`) \[s\].
+    pub phase_seconds: BTreeMap<&'static str, f64>,
+    #[serde(skip)]
+    phases: Vec<(&'static str, f64)>,
 }
 
 impl BenchResult {
@@ -87,7 +94,12 @@ impl BenchResult {
             self.beam_steps_per_second,
             self.broken_beams,
             self.state_hash
-        )
+        ) + "phases\n"
+            + &self
+                .phases
+                .iter()
+                .map(|(name, secs)| format!("  {name:<10} {secs:>9.3} s {:>6.1} %\n", 100.0 * secs / self.seconds))
+                .collect::<String>()
     }
 }
 
@@ -124,11 +136,15 @@ pub fn run(args: &BenchArgs) -> Result<BenchResult, ImpactError> {
         run.sim.stepper.events_mut().clear();
         let beams = run.sim.state.beams.intact_count();
         let broken_before = run.sim.state.beams.broken_count();
+        let mut timer = PhaseTimer::default();
         let t0 = Instant::now();
+        timer.restart();
         for _ in 0..args.steps {
-            run.sim.step(&exec)?;
+            timer.driver_lap();
+            run.sim.step_timed(&exec, &mut timer)?;
             run.sim.stepper.events_mut().clear();
         }
+        timer.driver_lap();
         let seconds = t0.elapsed().as_secs_f64().max(f64::MIN_POSITIVE);
         let particles = run.sim.state.particles.len();
         let sps = args.steps as f64 / seconds;
@@ -144,6 +160,8 @@ pub fn run(args: &BenchArgs) -> Result<BenchResult, ImpactError> {
             approach_steps: approach + 1,
             broken_beams: run.sim.state.beams.broken_count() - broken_before,
             state_hash: format!("{:#018x}", run.sim.state_hash()),
+            phase_seconds: timer.seconds(),
+            phases: timer.ordered(),
         })
     })
 }

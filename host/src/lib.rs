@@ -15,4 +15,5 @@ pub mod simulation;
 pub mod specimen;
 pub mod storage;
 pub mod sweep;
+pub mod timing;
 pub mod units;

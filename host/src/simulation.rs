@@ -2,7 +2,9 @@
 //! that impacts, calibration and benchmarks drive.
 
 use shatter_kernel::sets::{BeamArena, BeamInit, ParticleArena, ParticleInit};
-use shatter_kernel::{BeamSet, Capacity, Executor, KernelError, Model, ParticleSet, State, StepReport, Stepper};
+use shatter_kernel::{
+    BeamSet, Capacity, Executor, KernelError, Model, ParticleSet, PhaseClock, State, StepReport, Stepper,
+};
 
 use crate::storage::VecStorage;
 
@@ -46,6 +48,17 @@ impl Simulation {
     /// One step.
     pub fn step<E: Executor>(&mut self, exec: &E) -> Result<StepReport, KernelError> {
         let r = self.stepper.step(&self.model, &mut self.state, exec)?;
+        self.last = Some(r);
+        Ok(r)
+    }
+
+    /// One step, telling `clock` when each phase of the kernel's step ends.
+    pub fn step_timed<E: Executor, C: PhaseClock>(
+        &mut self,
+        exec: &E,
+        clock: &mut C,
+    ) -> Result<StepReport, KernelError> {
+        let r = self.stepper.step_timed(&self.model, &mut self.state, exec, clock)?;
         self.last = Some(r);
         Ok(r)
     }

@@ -51,5 +51,5 @@ pub use math::{Quat, Vec3};
 pub use params::Model;
 pub use sets::{BeamSet, ParticleSet};
 pub use state::State;
-pub use stepper::{Capacity, StepReport, Stepper};
+pub use stepper::{Capacity, NoClock, Phase, PhaseClock, StepReport, Stepper};
 pub use storage::{Allocate, Borrowed, Storage};

@@ -1,0 +1,76 @@
+//! Phase 7: energy sums in index order, the clock and compaction.
+
+use crate::params::Model;
+use crate::state::State;
+use crate::storage::Storage;
+
+use super::{Mode, StepReport, Stepper};
+
+impl<S: Storage> Stepper<S> {
+    /// Phase 7.
+    pub(super) fn account(&mut self, model: &Model, state: &mut State<S>, mode: Mode, released: f64) -> StepReport {
+        let n = state.particles.len();
+        let live = state.beams.live();
+        let mut e = state.energy;
+        let mut sums = super::ParticleTerms::default();
+        let mut plate_contacts = 0;
+        for t in &self.s.terms.as_ref()[..n] {
+            sums.kinetic_translational += t.kinetic_translational;
+            sums.kinetic_rotational += t.kinetic_rotational;
+            sums.plate_energy += t.plate_energy;
+            sums.field_energy += t.field_energy;
+            sums.plate_power += t.plate_power;
+            sums.global_power += t.global_power;
+            sums.boundary_power += t.boundary_power;
+            sums.plate_force += t.plate_force;
+            plate_contacts += (t.plate_force != 0.0) as usize;
+        }
+        let mut beam_u = 0.0;
+        for (u, st) in self.s.beam_energy.as_ref()[..live].iter().zip(&self.s.beam_break.as_ref()[..live]) {
+            if *st == 0 {
+                beam_u += u;
+            }
+        }
+        let (mut contact_u, mut contact_p) = (0.0, 0.0);
+        let mut contacts = 0;
+        let nc = self.contacts;
+        for (u, p) in self.s.contact_energy.as_ref()[..nc].iter().zip(&self.s.contact_power.as_ref()[..nc]) {
+            contact_u += u;
+            contact_p += p;
+            contacts += (*u > 0.0) as usize;
+        }
+        e.kinetic_translational = sums.kinetic_translational;
+        e.kinetic_rotational = sums.kinetic_rotational;
+        e.beam_elastic = beam_u;
+        e.contact_elastic = contact_u;
+        e.plate_elastic = sums.plate_energy;
+        e.field_potential = sums.field_energy;
+        let p_diss = contact_p + sums.plate_power;
+        let p_glob = sums.global_power;
+        let p_bnd = sums.boundary_power;
+        let dt = model.dt;
+        if mode == Mode::Step {
+            e.dissipated_contacts += 0.5 * dt * (e.last_dissipation_power + p_diss);
+            e.dissipated_global += 0.5 * dt * (e.last_global_power + p_glob);
+            e.boundary_work += 0.5 * dt * (e.last_boundary_power + p_bnd);
+            e.released_breaking += released;
+            state.clock.step += 1;
+            state.clock.time += dt;
+        }
+        e.last_dissipation_power = p_diss;
+        e.last_global_power = p_glob;
+        e.last_boundary_power = p_bnd;
+        state.energy = e;
+        state.beams.compact(false);
+        StepReport {
+            step: state.clock.step,
+            time: state.clock.time,
+            broken: 0,
+            contacts,
+            plate_contacts,
+            plate_force: sums.plate_force,
+            events_lost: 0,
+            energy: e,
+        }
+    }
+}

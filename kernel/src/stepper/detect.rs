@@ -1,0 +1,111 @@
+//! Phase 2 (contact detection) and the beam tables that the stepper
+//! rebuilds whenever the beams change.
+
+use crate::KernelError;
+use crate::contacts::{self, ContactList, OverlapTable};
+use crate::exec::Executor;
+use crate::grid::{self, Grid};
+use crate::params::Model;
+use crate::state::State;
+use crate::storage::Storage;
+
+use super::Stepper;
+use super::tasks::incidence;
+
+impl<S: Storage> Stepper<S> {
+    /// Beam incidence (live beams) and the bonded-overlap table (all beams).
+    pub(super) fn rebuild_beam_tables(&mut self, state: &State<S>) -> Result<(), KernelError> {
+        let n = state.particles.len();
+        let beams = &state.beams;
+        let (bi, bj) = (beams.arena.i.as_ref(), beams.arena.j.as_ref());
+        for k in 0..beams.len() {
+            for p in [bi[k], bj[k]] {
+                if p as usize >= n {
+                    return Err(KernelError::BadIndex { what: "beam", index: p as usize });
+                }
+            }
+        }
+        let s = &mut self.s;
+        let entries = s.beam_incidence.as_mut();
+        incidence(
+            &mut s.beam_rows.as_mut()[..n + 1],
+            beams.live(),
+            |k| [Some(bi[k]), Some(bj[k])],
+            |slot, k, end| entries[slot] = (k as u32) << 1 | end as u32,
+        );
+        let xi0 = beams.arena.xi0.as_ref();
+        let (partner, ov_xi0) = (s.overlap_partner.as_mut(), s.overlap_xi0.as_mut());
+        incidence(
+            &mut s.overlap_rows.as_mut()[..n + 1],
+            beams.len(),
+            |k| [(xi0[k] > 0.0).then(|| bi[k].min(bj[k])), None],
+            |slot, k, _| {
+                partner[slot] = bi[k].max(bj[k]);
+                ov_xi0[slot] = xi0[k];
+            },
+        );
+        Ok(())
+    }
+
+    /// Phase 2: the neighbour list when it is stale, then the contacts and
+    /// their incidence.
+    pub(super) fn detect<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &State<S>,
+        _exec: &E,
+        moved: f64,
+    ) -> Result<(), KernelError> {
+        let n = state.particles.len();
+        let positions = &state.particles.arena.x[0].as_ref()[..n];
+        let radii = &state.particles.arena.radius.as_ref()[..n];
+        let s = &mut self.s;
+        let stale = match self.skin {
+            None => true,
+            Some(skin) => 4.0 * moved > skin * skin,
+        };
+        if stale {
+            let r_max = radii.iter().fold(0.0f64, |a, &r| a.max(r));
+            let skin = model.skin * r_max;
+            let inv_h = if r_max > 0.0 { 1.0 / (2.0 * r_max + skin) } else { 1.0 };
+            grid::build(
+                positions,
+                inv_h,
+                &mut s.grid_key.as_mut()[..n],
+                &mut s.grid_cell.as_mut()[..n],
+                s.grid_start.as_mut(),
+                &mut s.grid_sorted.as_mut()[..n],
+            );
+            let g = Grid {
+                inv_h,
+                mask: (s.grid_start.as_ref().len() - 2) as u64,
+                start: s.grid_start.as_ref(),
+                sorted: &s.grid_sorted.as_ref()[..n],
+                cells: &s.grid_cell.as_ref()[..n],
+            };
+            let table = OverlapTable {
+                start: &s.overlap_rows.as_ref()[..n + 1],
+                partner: s.overlap_partner.as_ref(),
+                xi0: s.overlap_xi0.as_ref(),
+            };
+            self.neighbours = contacts::build_neighbours(positions, radii, skin, &g, &table, s.neighbours.as_mut())
+                .map_err(|_| KernelError::CapacityExceeded { what: "neighbours", capacity: self.cap.neighbours })?;
+            s.x_ref.as_mut()[..n].copy_from_slice(positions);
+            self.skin = Some(skin);
+        }
+        let mut list = ContactList { i: s.contact_i.as_mut(), j: s.contact_j.as_mut(), xi0: s.contact_xi0.as_mut() };
+        let found = contacts::filter(positions, radii, &s.neighbours.as_ref()[..self.neighbours], &mut list)
+            .map_err(|_| KernelError::CapacityExceeded { what: "contacts", capacity: self.cap.contacts })?;
+        self.contacts = found;
+
+        let (ci, cj) = (&s.contact_i.as_ref()[..found], &s.contact_j.as_ref()[..found]);
+        let entries = s.contact_incidence.as_mut();
+        incidence(
+            &mut s.contact_rows.as_mut()[..n + 1],
+            found,
+            |c| [Some(ci[c]), Some(cj[c])],
+            |slot, c, side| entries[slot] = (c as u32) << 1 | side as u32,
+        );
+        Ok(())
+    }
+}

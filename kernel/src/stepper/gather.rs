@@ -1,0 +1,161 @@
+//! Phase 6: each particle gathers its beam and contact forces in a fixed
+//! order, adds the plate, the field and its group's load, and the corrector
+//! of [`super::integrate`] advances it.
+
+use crate::exec::Executor;
+use crate::field;
+use crate::math::{Quat, Vec3, normalized};
+use crate::params::{Attraction, GroupMotion, Model};
+use crate::plate;
+use crate::state::State;
+use crate::storage::{Splitter, Storage};
+
+use super::integrate::{correct_rotation, correct_translation};
+use super::tasks::split;
+use super::{Mode, ParticleTerms, Saved, Scratch, Stepper};
+
+impl<S: Storage> Stepper<S> {
+    /// Phase 6; returns the first particle with a non-finite state.
+    pub(super) fn gather_correct<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &mut State<S>,
+        exec: &E,
+        mode: Mode,
+    ) -> Option<usize> {
+        struct Task<'a> {
+            start: usize,
+            x: [&'a mut [Vec3]; 6],
+            q: [&'a mut [Quat]; 6],
+            force: &'a mut [Vec3],
+            torque: &'a mut [Vec3],
+            terms: &'a mut [ParticleTerms],
+            save: &'a mut [Saved],
+            bad: Option<usize>,
+        }
+        let n = state.particles.len();
+        let Scratch {
+            orientation,
+            omega,
+            velocity,
+            force,
+            torque,
+            terms,
+            beam_rows,
+            beam_incidence,
+            contact_rows,
+            contact_incidence,
+            beam_force,
+            beam_torque,
+            contact_force,
+            contact_torque,
+            save,
+            ..
+        } = &mut self.s;
+        let a = &mut state.particles.arena;
+        let (radius, mass, inertia, group) = (a.radius.as_ref(), a.mass.as_ref(), a.inertia.as_ref(), a.group.as_ref());
+        let mut xs = a.x.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
+        let mut qs = a.q.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
+        let mut fs = Splitter::new(&mut force.as_mut()[..n]);
+        let mut ts = Splitter::new(&mut torque.as_mut()[..n]);
+        let mut es = Splitter::new(&mut terms.as_mut()[..n]);
+        let mut ss = Splitter::new(&mut save.as_mut()[..n]);
+        let mut tasks = split(n, exec.threads(), |r| Task {
+            start: r.start,
+            x: xs.each_mut().map(|s| s.take(r.len())),
+            q: qs.each_mut().map(|s| s.take(r.len())),
+            force: fs.take(r.len()),
+            torque: ts.take(r.len()),
+            terms: es.take(r.len()),
+            save: ss.take(r.len()),
+            bad: None,
+        });
+        let (qn, omega, vel) = (orientation.as_ref(), omega.as_ref(), velocity.as_ref());
+        let (b_rows, b_inc, b_f, b_t) =
+            (beam_rows.as_ref(), beam_incidence.as_ref(), beam_force.as_ref(), beam_torque.as_ref());
+        let (c_rows, c_inc, c_f, c_t) =
+            (contact_rows.as_ref(), contact_incidence.as_ref(), contact_force.as_ref(), contact_torque.as_ref());
+        let dt = model.dt;
+        let c0 = model.gear_c0;
+        let plate = model.plate.map(|p| (p.height, model.plate_modulus(&p)));
+        let mu = model.contact.friction;
+        let damping = model.contact.damping;
+        let field_on = model.field.damping > 0.0 || model.field.attraction != Attraction::None;
+        let groups = &model.groups;
+        exec.run(&mut tasks, &|t: &mut Task<'_>| {
+            for o in 0..t.force.len() {
+                let i = t.start + o;
+                // Gather in a fixed order: beams, then contacts, then plate and field.
+                let mut f = Vec3::zeros();
+                let mut tq = Vec3::zeros();
+                for &e in &b_inc[b_rows[i] as usize..b_rows[i + 1] as usize] {
+                    let (k, end) = ((e >> 1) as usize, (e & 1) as usize);
+                    // The stored force acts on end j, its negative on end i: a
+                    // multiply by +-1, since the end bit is unpredictable.
+                    f += b_f[k] * (2.0 * end as f64 - 1.0);
+                    tq += b_t[k][end];
+                }
+                for &e in &c_inc[c_rows[i] as usize..c_rows[i + 1] as usize] {
+                    let (c, side) = ((e >> 1) as usize, (e & 1) as usize);
+                    f += c_f[c] * (2.0 * side as f64 - 1.0);
+                    tq += c_t[c][side];
+                }
+                let x0 = t.x[0][o];
+                let mut term = ParticleTerms::default();
+                if let Some((z_w, e_star)) = plate
+                    && let Some(p) =
+                        plate::respond(&x0, &vel[i], &omega[i], radius[i], mass[i], z_w, e_star, mu, &damping)
+                {
+                    f += p.force;
+                    tq += p.torque;
+                    term.plate_energy = p.energy;
+                    term.plate_power = p.power;
+                    term.plate_force = p.force.z;
+                }
+                if field_on {
+                    let r = field::respond(&model.field, &x0, &vel[i], &omega[i], mass[i], inertia[i]);
+                    f += r.force;
+                    tq += r.torque;
+                    term.field_energy = r.potential;
+                    term.global_power = r.power;
+                }
+                let g = group[i] as usize;
+                let motion = if g == 0 { &GroupMotion::FREE } else { &groups[g] };
+                f += motion.force;
+                tq += motion.torque;
+                t.force[o] = f;
+                t.torque[o] = tq;
+
+                let m = mass[i];
+                let ip = inertia[i];
+                let mut x: [Vec3; 6] = core::array::from_fn(|d| t.x[d][o]);
+                term.boundary_power = correct_translation(&mut x, &x0, f / m, &f, motion, mode, dt, c0, &mut t.save[o]);
+                let mut q: [Quat; 6] = core::array::from_fn(|d| t.q[d][o]);
+                t.save[o].dq = Quat::new(0.0, 0.0, 0.0, 0.0);
+                if !motion.fix_rotation {
+                    correct_rotation(&mut q, &qn[i], &omega[i], &tq, ip, mode, dt, c0, &mut t.save[o]);
+                }
+                let v = x[1] * (1.0 / dt);
+                let w = 2.0 * ((q[1] * (1.0 / dt)) * normalized(&q[0]).conjugate()).imag();
+                term.kinetic_translational = 0.5 * m * v.norm_squared();
+                term.kinetic_rotational = 0.5 * ip * w.norm_squared();
+                if t.bad.is_none()
+                    && !(x[0].iter().all(|c| c.is_finite())
+                        && v.iter().all(|c| c.is_finite())
+                        && w.iter().all(|c| c.is_finite()))
+                {
+                    t.bad = Some(i);
+                }
+                t.terms[o] = term;
+                if mode == Mode::Probe {
+                    continue;
+                }
+                for d in 0..6 {
+                    t.x[d][o] = x[d];
+                    t.q[d][o] = q[d];
+                }
+            }
+        });
+        tasks.iter().filter_map(|t| t.bad).min()
+    }
+}

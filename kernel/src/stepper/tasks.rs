@@ -1,0 +1,62 @@
+//! The two patterns every phase shares: splitting an index range into the
+//! tasks an [`crate::Executor`] runs, and building a compressed per-particle
+//! incidence table by a counting sort.
+
+use core::ops::Range;
+
+use crate::exec::{MAX_TASKS, chunking};
+
+/// The tasks of a phase over `0..n`: `make` is called once per task, in
+/// order, with the task's index range (so it can take consecutive chunks of
+/// its output buffers).
+pub(crate) fn split<T>(
+    n: usize,
+    threads: usize,
+    mut make: impl FnMut(Range<usize>) -> T,
+) -> heapless::Vec<T, MAX_TASKS> {
+    let (count, size) = chunking(n, threads);
+    let mut tasks = heapless::Vec::new();
+    for t in 0..count {
+        // `count` never exceeds MAX_TASKS, so the push cannot fail.
+        let _ = tasks.push(make(t * size..((t + 1) * size).min(n)));
+    }
+    tasks
+}
+
+/// Builds the table `start\[p\]..start\[p + 1\]` of `rows` rows over `items`
+/// items, each of which lands in at most two rows: `rows_of(k)` names them,
+/// and `put(slot, k, side)` stores item k's entry for its `side`-th row.
+/// Entries keep item order within a row, so every sum over a row runs in a
+/// fixed order.
+#[inline(always)]
+pub(crate) fn incidence(
+    start: &mut [u32],
+    items: usize,
+    rows_of: impl Fn(usize) -> [Option<u32>; 2],
+    mut put: impl FnMut(usize, usize, usize),
+) {
+    let rows = start.len() - 1;
+    start.fill(0);
+    for k in 0..items {
+        for p in rows_of(k).into_iter().flatten() {
+            start[p as usize + 1] += 1;
+        }
+    }
+    for p in 0..rows {
+        start[p + 1] += start[p];
+    }
+    // Fill with a cursor per row, then shift the cursors back to the starts.
+    for k in 0..items {
+        for (side, p) in rows_of(k).into_iter().enumerate() {
+            if let Some(p) = p {
+                let s = &mut start[p as usize];
+                put(*s as usize, k, side);
+                *s += 1;
+            }
+        }
+    }
+    for p in (0..rows).rev() {
+        start[p + 1] = start[p];
+    }
+    start[0] = 0;
+}
