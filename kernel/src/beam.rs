@@ -21,7 +21,7 @@
 //! exactly.
 
 use crate::breaking::Deformation;
-use crate::math::{Quat, Vec3, rotate, signed_angle};
+use crate::math::{Quat, Rotation, Vec3, signed_angle};
 use crate::params::BeamParams;
 
 /// Section stiffnesses of a beam.
@@ -111,57 +111,122 @@ impl BeamResponse {
     }
 }
 
+/// The per-beam constants of the force law: what depends on the rest
+/// length and the stiffnesses only, formed once per beam instead of in
+/// every step (they cost three divisions).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamConstants {
+    /// Rest length l0 \[m\].
+    pub l0: f64,
+    /// 1/l0 \[1/m\].
+    pub inv_l0: f64,
+    /// Axial stiffness E_b A/l0 \[N/m\].
+    pub ka: f64,
+    /// Own-end bending stiffness (E_b I/l0)(4 + Phi)/(1 + Phi) \[N m/rad\].
+    pub k_own: f64,
+    /// Cross-end bending stiffness (E_b I/l0)(2 - Phi)/(1 + Phi) \[N m/rad\].
+    pub k_cross: f64,
+    /// Torsional stiffness G_b J/l0 \[N m/rad\].
+    pub kt: f64,
+    /// (2 - Phi)/(4 + Phi) \[-\].
+    pub coupling: f64,
+}
+
+impl BeamConstants {
+    /// The constants of a beam of rest length `l0` \[m\] with stiffnesses `k`.
+    #[inline(always)]
+    pub fn new(l0: f64, k: &BeamStiffness) -> Self {
+        let inv_l0 = 1.0 / l0;
+        let phi = k.shear_flexibility * inv_l0 * inv_l0;
+        let kb = k.ei * inv_l0 / (1.0 + phi);
+        Self {
+            l0,
+            inv_l0,
+            ka: k.ea * inv_l0,
+            k_own: (4.0 + phi) * kb,
+            k_cross: (2.0 - phi) * kb,
+            kt: k.gj * inv_l0,
+            coupling: (2.0 - phi) / (4.0 + phi),
+        }
+    }
+
+    /// Placeholder for unused scratch entries.
+    pub const ZERO: Self = Self { l0: 0.0, inv_l0: 0.0, ka: 0.0, k_own: 0.0, k_cross: 0.0, kt: 0.0, coupling: 0.0 };
+}
+
+/// The beam's reference directions in the body frames (the rest of
+/// [`BeamFrame`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamAxes {
+    /// Bond direction in i's body frame \[-\].
+    pub b_i: Vec3,
+    /// Bond direction in j's body frame \[-\].
+    pub b_j: Vec3,
+    /// Twist reference in i's body frame \[-\].
+    pub c_i: Vec3,
+    /// Twist reference in j's body frame \[-\].
+    pub c_j: Vec3,
+}
+
 /// Evaluates the beam between particles at `x_i`, `x_j` \[m\] with unit
 /// orientations `q_i`, `q_j`.
 #[inline(always)]
 pub fn respond(x_i: &Vec3, x_j: &Vec3, q_i: &Quat, q_j: &Quat, f: &BeamFrame, k: &BeamStiffness) -> BeamResponse {
+    let axes = BeamAxes { b_i: f.b_i, b_j: f.b_j, c_i: f.c_i, c_j: f.c_j };
+    respond_rotated(x_i, x_j, &Rotation::from_unit(q_i), &Rotation::from_unit(q_j), &axes, &BeamConstants::new(f.l0, k))
+}
+
+/// [`respond`] with the ends' rotation matrices and the beam's constants
+/// formed beforehand: the form the stepper calls, bit for bit the same.
+#[inline(always)]
+pub fn respond_rotated(
+    x_i: &Vec3,
+    x_j: &Vec3,
+    r_i: &Rotation,
+    r_j: &Rotation,
+    a: &BeamAxes,
+    k: &BeamConstants,
+) -> BeamResponse {
     let d = x_j - x_i;
     let len = d.norm();
     let inv_len = 1.0 / len;
     let n = d * inv_len;
-    let inv_l0 = 1.0 / f.l0;
 
     // End bending rotations relative to the chord: theta_k = rotvec(n -> m_k).
-    let end_i = EndBending::new(&n, &rotate(q_i, &f.b_i));
-    let end_j = EndBending::new(&n, &rotate(q_j, &f.b_j));
+    let end_i = EndBending::new(&n, &r_i.apply(&a.b_i));
+    let end_j = EndBending::new(&n, &r_j.apply(&a.b_j));
     let (theta_i, theta_j) = (end_i.theta, end_j.theta);
 
     // Twist: undo each end's bending with the minimal rotation m_k -> n,
     // then compare the twist references about n.
-    let u_i = end_i.unbend(&rotate(q_i, &f.c_i));
-    let u_j = end_j.unbend(&rotate(q_j, &f.c_j));
+    let u_i = end_i.unbend(&r_i.apply(&a.c_i));
+    let u_j = end_j.unbend(&r_j.apply(&a.c_j));
     let twist = signed_angle(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
 
-    let ka = k.ea * inv_l0;
-    let kt = k.gj * inv_l0;
-    // Own-end and cross-end bending stiffnesses (E_b I/l0)(4 + Phi)/(1 + Phi)
-    // and (E_b I/l0)(2 - Phi)/(1 + Phi) [N m/rad].
-    let phi = k.shear_flexibility * inv_l0 * inv_l0;
-    let kb = k.ei * inv_l0 / (1.0 + phi);
-    let (k_own, k_cross) = ((4.0 + phi) * kb, (2.0 - phi) * kb);
-    let stretch = len - f.l0;
+    let (k_own, k_cross) = (k.k_own, k.k_cross);
+    let stretch = len - k.l0;
     let tb_i = -(k_own * theta_i + k_cross * theta_j);
     let tb_j = -(k_cross * theta_i + k_own * theta_j);
-    let f_axial = -ka * stretch * n;
+    let f_axial = -k.ka * stretch * n;
     let f_shear = inv_len * n.cross(&(tb_i + tb_j));
-    let tt_j = -kt * twist * n;
+    let tt_j = -k.kt * twist * n;
 
-    let energy = 0.5 * ka * stretch * stretch
+    let energy = 0.5 * k.ka * stretch * stretch
         + 0.5 * k_own * (theta_i.norm_squared() + theta_j.norm_squared())
         + k_cross * theta_i.dot(&theta_j)
-        + 0.5 * kt * twist * twist;
+        + 0.5 * k.kt * twist * twist;
     BeamResponse {
         f_j: f_axial + f_shear,
         t_i: tb_i - tt_j,
         t_j: tb_j + tt_j,
         energy,
-        strain: stretch * inv_l0,
+        strain: stretch * k.inv_l0,
         angle_i: end_i.angle,
         angle_j: end_j.angle,
         twist,
         theta_i,
         theta_j,
-        coupling: (2.0 - phi) / (4.0 + phi),
+        coupling: k.coupling,
     }
 }
 

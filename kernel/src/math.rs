@@ -7,6 +7,44 @@ pub type Vec3 = nalgebra::Vector3<f64>;
 /// orientations with lab vector = R(q) body vector.
 pub type Quat = nalgebra::Quaternion<f64>;
 
+/// The rotation matrix R(q) of a unit quaternion, by columns: formed once
+/// per particle and step, it rotates a body vector in 9 multiplies where
+/// [`rotate`] needs 18.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rotation {
+    /// The lab images of the body axes e_x, e_y, e_z.
+    pub cols: [Vec3; 3],
+}
+
+impl Rotation {
+    /// The identity.
+    pub const IDENTITY: Self =
+        Self { cols: [Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 0.0, 1.0)] };
+
+    /// R(q) of the unit quaternion `q`.
+    #[inline(always)]
+    pub fn from_unit(q: &Quat) -> Self {
+        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+        let (x2, y2, z2) = (x + x, y + y, z + z);
+        let (xx, yy, zz) = (x * x2, y * y2, z * z2);
+        let (xy, xz, yz) = (x * y2, x * z2, y * z2);
+        let (wx, wy, wz) = (w * x2, w * y2, w * z2);
+        Self {
+            cols: [
+                Vec3::new(1.0 - (yy + zz), xy + wz, xz - wy),
+                Vec3::new(xy - wz, 1.0 - (xx + zz), yz + wx),
+                Vec3::new(xz + wy, yz - wx, 1.0 - (xx + yy)),
+            ],
+        }
+    }
+
+    /// R v: a body vector in the lab frame.
+    #[inline(always)]
+    pub fn apply(&self, v: &Vec3) -> Vec3 {
+        self.cols[0] * v.x + self.cols[1] * v.y + self.cols[2] * v.z
+    }
+}
+
 /// Rotates `v` by the unit quaternion `q` (lab = R(q) body).
 #[inline(always)]
 pub fn rotate(q: &Quat, v: &Vec3) -> Vec3 {

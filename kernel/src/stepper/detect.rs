@@ -2,6 +2,7 @@
 //! rebuilds whenever the beams change.
 
 use crate::KernelError;
+use crate::beam::{BeamConstants, BeamStiffness};
 use crate::contacts::{self, ContactList, OverlapTable};
 use crate::exec::Executor;
 use crate::grid::{self, Grid};
@@ -26,13 +27,14 @@ impl<S: Storage> Stepper<S> {
             }
         }
         let s = &mut self.s;
-        let entries = s.beam_incidence.as_mut();
+        let slots = s.beam_slot.as_mut();
         incidence(
             &mut s.beam_rows.as_mut()[..n + 1],
             beams.live(),
             |k| [Some(bi[k]), Some(bj[k])],
-            |slot, k, end| entries[slot] = (k as u32) << 1 | end as u32,
+            |slot, k, end| slots[k][end] = slot as u32,
         );
+        self.constants_for = None;
         let xi0 = beams.arena.xi0.as_ref();
         let (partner, ov_xi0) = (s.overlap_partner.as_mut(), s.overlap_xi0.as_mut());
         incidence(
@@ -45,6 +47,16 @@ impl<S: Storage> Stepper<S> {
             },
         );
         Ok(())
+    }
+
+    /// The per-beam constants of the force law, in the live order.
+    pub(super) fn rebuild_beam_constants(&mut self, model: &Model, state: &State<S>) {
+        let k = BeamStiffness::from_params(&model.beam);
+        let l0 = state.beams.arena.l0.as_ref();
+        for (c, &l) in self.s.beam_constants.as_mut()[..state.beams.live()].iter_mut().zip(l0) {
+            *c = BeamConstants::new(l, &k);
+        }
+        self.constants_for = Some(model.beam);
     }
 
     /// Phase 2: the neighbour list when it is stale, then the contacts and

@@ -5,7 +5,7 @@
 use crate::KernelError;
 use crate::exec::Executor;
 use crate::gear;
-use crate::math::{Quat, Vec3, normalized, rotate_inv};
+use crate::math::{Quat, Rotation, Vec3, normalized, rotate_inv};
 use crate::params::{GroupMotion, Model};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
@@ -177,6 +177,7 @@ impl<S: Storage> Stepper<S> {
             group: &'a [u8],
             x_ref: &'a [Vec3],
             qn: &'a mut [Quat],
+            rot: &'a mut [Rotation],
             omega: &'a mut [Vec3],
             vel: &'a mut [Vec3],
             moved: f64,
@@ -187,6 +188,7 @@ impl<S: Storage> Stepper<S> {
         let mut qs = a.q.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
         let group = &a.group.as_ref()[..n];
         let mut qn = Splitter::new(&mut self.s.orientation.as_mut()[..n]);
+        let mut rs = Splitter::new(&mut self.s.rotation.as_mut()[..n]);
         let mut om = Splitter::new(&mut self.s.omega.as_mut()[..n]);
         let mut ve = Splitter::new(&mut self.s.velocity.as_mut()[..n]);
         let x_ref = &self.s.x_ref.as_ref()[..n];
@@ -196,6 +198,7 @@ impl<S: Storage> Stepper<S> {
             group: &group[r.clone()],
             x_ref: &x_ref[r.clone()],
             qn: qn.take(r.len()),
+            rot: rs.take(r.len()),
             omega: om.take(r.len()),
             vel: ve.take(r.len()),
             moved: 0.0,
@@ -228,6 +231,7 @@ impl<S: Storage> Stepper<S> {
                 let qu = normalized(&q[0]);
                 let qd = q[1] * (1.0 / dt);
                 t.qn[k] = qu;
+                t.rot[k] = Rotation::from_unit(&qu);
                 t.omega[k] = 2.0 * (qd * qu.conjugate()).imag();
                 t.vel[k] = x[1] * (1.0 / dt);
                 t.moved = t.moved.max((x[0] - t.x_ref[k]).norm_squared());

@@ -112,6 +112,9 @@ pub struct Stepper<S: Storage> {
     /// (`None`: to be rebuilt).
     neighbours: usize,
     skin: Option<f64>,
+    /// The beam parameters `Scratch::beam_constants` were formed with
+    /// (`None`: to be rebuilt).
+    constants_for: Option<crate::params::BeamParams>,
 }
 
 impl<S: Allocate> Stepper<S> {
@@ -142,7 +145,7 @@ impl<S: Storage> Stepper<S> {
     }
 
     fn from_parts(cap: Capacity, s: Scratch<S>, events: EventBuffer<S>) -> Self {
-        Self { cap, s, events, contacts: 0, beams_seen: None, neighbours: 0, skin: None }
+        Self { cap, s, events, contacts: 0, beams_seen: None, neighbours: 0, skin: None, constants_for: None }
     }
 
     /// The capacities this stepper serves.
@@ -241,6 +244,10 @@ impl<S: Storage> Stepper<S> {
             self.rebuild_beam_tables(state)?;
             self.beams_seen = Some(state.beams.generation());
             self.skin = None;
+        }
+        // The stiffness scale ramps while a specimen is stiffened.
+        if self.constants_for != Some(model.beam) {
+            self.rebuild_beam_constants(model, state);
         }
         Ok(())
     }

@@ -2,8 +2,9 @@
 //! the current step and the incidence tables that route them to particles.
 
 use crate::KernelError;
+use crate::beam::BeamConstants;
 use crate::contacts::Neighbour;
-use crate::math::{Quat, Vec3};
+use crate::math::{Quat, Rotation, Vec3};
 use crate::storage::{Allocate, Storage};
 
 use super::Capacity;
@@ -74,6 +75,8 @@ impl Saved {
 pub struct Scratch<S: Storage> {
     /// Unit orientation of the predicted state.
     pub orientation: S::Buf<Quat>,
+    /// Its rotation matrix.
+    pub rotation: S::Buf<Rotation>,
     /// Lab angular velocity of the predicted state \[rad/s\].
     pub omega: S::Buf<Vec3>,
     /// Velocity of the predicted state \[m/s\].
@@ -84,10 +87,14 @@ pub struct Scratch<S: Storage> {
     pub torque: S::Buf<Vec3>,
     /// Per-particle energy and power terms of the last evaluation.
     pub terms: S::Buf<ParticleTerms>,
-    /// Beam incidence: `beam_rows\[p\]..beam_rows\[p + 1\]` in `beam_incidence`.
+    /// Beam ends of each particle: `beam_rows\[p\]..beam_rows\[p + 1\]` in
+    /// `end_force` and `end_torque`, in beam order.
     pub beam_rows: S::Buf<u32>,
-    /// Beam incidence entries: beam position * 2 + end (0 = i, 1 = j).
-    pub beam_incidence: S::Buf<u32>,
+    /// The slots of each live beam's ends i and j in `end_force` and
+    /// `end_torque`.
+    pub beam_slot: S::Buf<[u32; 2]>,
+    /// Per-beam constants of the force law, in the live order.
+    pub beam_constants: S::Buf<BeamConstants>,
     /// Contact incidence: `contact_rows\[p\]..contact_rows\[p + 1\]` in
     /// `contact_incidence`.
     pub contact_rows: S::Buf<u32>,
@@ -100,10 +107,12 @@ pub struct Scratch<S: Storage> {
     pub overlap_partner: S::Buf<u32>,
     /// Bonded-overlap xi0 \[m\].
     pub overlap_xi0: S::Buf<f64>,
-    /// Force on j of each live beam \[N\].
-    pub beam_force: S::Buf<Vec3>,
-    /// Torques on i and on j of each live beam \[N m\].
-    pub beam_torque: S::Buf<[Vec3; 2]>,
+    /// Force of a beam on one of its ends, by slot: the beam phase scatters
+    /// into it so that the gather reads each particle's ends in sequence
+    /// \[N\].
+    pub end_force: S::Buf<Vec3>,
+    /// Torque of a beam on one of its ends, by slot \[N m\].
+    pub end_torque: S::Buf<Vec3>,
     /// Elastic energy of each live beam \[J\].
     pub beam_energy: S::Buf<f64>,
     /// 0, or the [`crate::BreakMode`] of a beam that broke in this step.
@@ -146,20 +155,22 @@ impl<S: Allocate> Scratch<S> {
         let z = Vec3::zeros();
         Self {
             orientation: S::filled(n, Quat::identity()),
+            rotation: S::filled(n, Rotation::IDENTITY),
             omega: S::filled(n, z),
             velocity: S::filled(n, z),
             force: S::filled(n, z),
             torque: S::filled(n, z),
             terms: S::filled(n, ParticleTerms::ZERO),
             beam_rows: S::filled(n + 1, 0),
-            beam_incidence: S::filled(2 * b, 0),
+            beam_slot: S::filled(b, [0; 2]),
+            beam_constants: S::filled(b, BeamConstants::ZERO),
             contact_rows: S::filled(n + 1, 0),
             contact_incidence: S::filled(2 * c, 0),
             overlap_rows: S::filled(n + 1, 0),
             overlap_partner: S::filled(b, 0),
             overlap_xi0: S::filled(b, 0.0),
-            beam_force: S::filled(b, z),
-            beam_torque: S::filled(b, [z; 2]),
+            end_force: S::filled(2 * b, z),
+            end_torque: S::filled(2 * b, z),
             beam_energy: S::filled(b, 0.0),
             beam_break: S::filled(b, 0),
             contact_i: S::filled(c, 0),
@@ -192,20 +203,22 @@ impl<S: Storage> Scratch<S> {
             return Err(KernelError::BadParameter { name: "grid buckets (power of two)", value: h as f64 });
         }
         for (what, expected, found) in [
+            ("scratch.rotation", n, self.rotation.as_ref().len()),
             ("scratch.omega", n, self.omega.as_ref().len()),
             ("scratch.velocity", n, self.velocity.as_ref().len()),
             ("scratch.force", n, self.force.as_ref().len()),
             ("scratch.torque", n, self.torque.as_ref().len()),
             ("scratch.terms", n, self.terms.as_ref().len()),
             ("scratch.beam_rows", n + 1, self.beam_rows.as_ref().len()),
-            ("scratch.beam_incidence", 2 * b, self.beam_incidence.as_ref().len()),
+            ("scratch.beam_slot", b, self.beam_slot.as_ref().len()),
+            ("scratch.beam_constants", b, self.beam_constants.as_ref().len()),
             ("scratch.contact_rows", n + 1, self.contact_rows.as_ref().len()),
             ("scratch.contact_incidence", 2 * c, self.contact_incidence.as_ref().len()),
             ("scratch.overlap_rows", n + 1, self.overlap_rows.as_ref().len()),
             ("scratch.overlap_partner", b, self.overlap_partner.as_ref().len()),
             ("scratch.overlap_xi0", b, self.overlap_xi0.as_ref().len()),
-            ("scratch.beam_force", b, self.beam_force.as_ref().len()),
-            ("scratch.beam_torque", b, self.beam_torque.as_ref().len()),
+            ("scratch.end_force", 2 * b, self.end_force.as_ref().len()),
+            ("scratch.end_torque", 2 * b, self.end_torque.as_ref().len()),
             ("scratch.beam_break", b, self.beam_break.as_ref().len()),
             ("scratch.contact_j", c, self.contact_j.as_ref().len()),
             ("scratch.contact_xi0", c, self.contact_xi0.as_ref().len()),
