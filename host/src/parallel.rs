@@ -30,6 +30,10 @@ impl Executor for Rayon {
         self.pool.current_num_threads()
     }
 
+    fn scope<R: Send, F: FnOnce() -> R + Send>(&self, f: F) -> R {
+        self.pool.install(f)
+    }
+
     fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F) {
         // One task or one thread: run inline, so the data stays in this
         // core's caches between the parallel and the serial phases.

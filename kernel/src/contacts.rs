@@ -116,10 +116,7 @@ pub fn filter(
     let cap = out.i.len();
     let mut n = 0;
     for c in list {
-        let (i, j) = (c.i as usize, c.j as usize);
-        let reach = radii[i] + radii[j];
-        let d2 = (positions[j] - positions[i]).norm_squared();
-        if d2 >= reach * reach || (c.xi0 > 0.0 && reach - libm::sqrt(d2) <= c.xi0) {
+        if !touches(positions, radii, c) {
             continue;
         }
         if n < cap {
@@ -130,6 +127,15 @@ pub fn filter(
         n += 1;
     }
     if n > cap { Err(n) } else { Ok(n) }
+}
+
+/// Whether the pair `c` overlaps by more than its initial overlap.
+#[inline(always)]
+pub fn touches(positions: &[Vec3], radii: &[f64], c: &Neighbour) -> bool {
+    let (i, j) = (c.i as usize, c.j as usize);
+    let reach = radii[i] + radii[j];
+    let d2 = (positions[j] - positions[i]).norm_squared();
+    !(d2 >= reach * reach || (c.xi0 > 0.0 && reach - libm::sqrt(d2) <= c.xi0))
 }
 
 /// The state of one particle as a contact sees it.

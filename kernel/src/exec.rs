@@ -12,6 +12,14 @@ pub trait Executor {
     /// Calls `f` once on every element of `tasks`, in any order, on any
     /// thread; returns when all are done.
     fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F);
+
+    /// Runs `f`, a loop of steps, where the executor's tasks run best (a
+    /// thread pool: on one of its threads, so the serial phases share caches
+    /// with the parallel ones and no phase pays a hand-over to the pool).
+    /// The default runs it right here.
+    fn scope<R: Send, F: FnOnce() -> R + Send>(&self, f: F) -> R {
+        f()
+    }
 }
 
 /// The plain single-threaded executor.

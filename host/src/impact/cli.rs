@@ -276,7 +276,7 @@ pub fn finish(run: &mut ImpactRun, exec: &Rayon) -> Result<ImpactSummary, Impact
 }
 
 /// [`finish`], with `observer` following the run.
-pub fn finish_observed<E: Executor, O: Observer + ?Sized>(
+pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
     run: &mut ImpactRun,
     exec: &E,
     observer: &mut O,

@@ -187,36 +187,40 @@ impl ImpactRun {
 
     /// Steps until the run is over, writing a checkpoint every
     /// [`ImpactConfig::checkpoint_every`] steps and showing progress.
-    pub fn run_to_end<E: Executor>(&mut self, exec: &E) -> Result<StopReason, ImpactError> {
+    pub fn run_to_end<E: Executor + Sync>(&mut self, exec: &E) -> Result<StopReason, ImpactError> {
         self.run_to_end_observed(exec, &mut NoObserver)
     }
 
     /// [`Self::run_to_end`], with `observer` called before the first step,
     /// after every step and at the end.
-    pub fn run_to_end_observed<E: Executor, O: Observer + ?Sized>(
+    pub fn run_to_end_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
         &mut self,
         exec: &E,
         observer: &mut O,
     ) -> Result<StopReason, ImpactError> {
-        let mut progress = Progress::new(&self.config);
-        observer.frame(self);
-        let reason = loop {
-            if let Some(reason) = self.stop_reason() {
-                break reason;
-            }
-            self.step(exec)?;
+        // The whole loop inside the executor's scope (a pool thread): the
+        // serial phases and the driver then run next to the parallel ones.
+        exec.scope(|| {
+            let mut progress = Progress::new(&self.config);
             observer.frame(self);
-            let step = self.sim.state.clock.step;
-            if let Some(every) = self.config.checkpoint_every
-                && step.is_multiple_of(every)
-            {
-                checkpoint::save(self, &self.config.out_dir.join(checkpoint::DIR))?;
-            }
-            progress.update(self);
-        };
-        progress.finish();
-        observer.finish(self);
-        Ok(reason)
+            let reason = loop {
+                if let Some(reason) = self.stop_reason() {
+                    break reason;
+                }
+                self.step(exec)?;
+                observer.frame(self);
+                let step = self.sim.state.clock.step;
+                if let Some(every) = self.config.checkpoint_every
+                    && step.is_multiple_of(every)
+                {
+                    checkpoint::save(self, &self.config.out_dir.join(checkpoint::DIR))?;
+                }
+                progress.update(self);
+            };
+            progress.finish();
+            observer.finish(self);
+            Ok(reason)
+        })
     }
 
     /// Wall time of the run so far, over all processes \[s\].
@@ -322,13 +326,17 @@ impl Progress {
             return;
         }
         self.last = Instant::now();
-        let fragments = run.fragmentation().map(|f| f.fragments.len()).unwrap_or(0);
+        // The stop rule's last fragment check, not a fresh one: finding the
+        // fragments is serial work that would idle the other cores.
+        let largest = match run.termination.reference {
+            Some(o) => format!(", largest fragment {:.1} %", 100.0 * o.largest_kg / run.specimen.mass_kg),
+            None => String::new(),
+        };
         self.bar.set_position(run.sim.state.clock.step);
         self.bar.set_message(format!(
-            "t = {:.1} us, {} broken beams, {} fragments",
+            "t = {:.1} us, {} broken beams{largest}",
             run.sim.state.clock.time * 1e6,
             run.termination.broken,
-            fragments
         ));
     }
 

@@ -383,7 +383,7 @@ fn open_stream(args: &SweepArgs, pending: &[RunKey]) -> Result<Option<(String, S
     Ok(Some((name, stream)))
 }
 
-fn impact<E: Executor>(
+fn impact<E: Executor + Sync>(
     config: ImpactConfig,
     s: &ImpactSpecimen,
     exec: &E,

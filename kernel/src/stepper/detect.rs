@@ -3,15 +3,16 @@
 
 use crate::KernelError;
 use crate::beam::{BeamConstants, BeamStiffness};
-use crate::contacts::{self, ContactList, OverlapTable};
-use crate::exec::Executor;
+use crate::contacts::{self, ContactList, Neighbour, OverlapTable};
+use crate::exec::{Executor, MAX_TASKS};
 use crate::grid::{self, Grid};
+use crate::math::Vec3;
 use crate::params::Model;
 use crate::state::State;
-use crate::storage::Storage;
+use crate::storage::{Splitter, Storage};
 
 use super::Stepper;
-use super::tasks::incidence;
+use super::tasks::{incidence, split};
 
 impl<S: Storage> Stepper<S> {
     /// Beam incidence (live beams) and the bonded-overlap table (all beams).
@@ -65,7 +66,7 @@ impl<S: Storage> Stepper<S> {
         &mut self,
         model: &Model,
         state: &State<S>,
-        _exec: &E,
+        exec: &E,
         moved: f64,
     ) -> Result<(), KernelError> {
         let n = state.particles.len();
@@ -105,9 +106,15 @@ impl<S: Storage> Stepper<S> {
             s.x_ref.as_mut()[..n].copy_from_slice(positions);
             self.skin = Some(skin);
         }
-        let mut list = ContactList { i: s.contact_i.as_mut(), j: s.contact_j.as_mut(), xi0: s.contact_xi0.as_mut() };
-        let found = contacts::filter(positions, radii, &s.neighbours.as_ref()[..self.neighbours], &mut list)
-            .map_err(|_| KernelError::CapacityExceeded { what: "contacts", capacity: self.cap.contacts })?;
+        let found = filter(
+            exec,
+            positions,
+            radii,
+            &s.neighbours.as_ref()[..self.neighbours],
+            &mut s.neighbour_hit.as_mut()[..self.neighbours],
+            ContactList { i: s.contact_i.as_mut(), j: s.contact_j.as_mut(), xi0: s.contact_xi0.as_mut() },
+        )
+        .map_err(|_| KernelError::CapacityExceeded { what: "contacts", capacity: self.cap.contacts })?;
         self.contacts = found;
 
         let (ci, cj) = (&s.contact_i.as_ref()[..found], &s.contact_j.as_ref()[..found]);
@@ -120,4 +127,69 @@ impl<S: Storage> Stepper<S> {
         );
         Ok(())
     }
+}
+
+/// [`contacts::filter`] in two parallel passes: each task marks the hits of
+/// its range of the list and counts them, then copies them to its offset in
+/// the contact list (the prefix of the counts), so the list comes out in the
+/// neighbour list's order whatever the tasks.
+fn filter<E: Executor>(
+    exec: &E,
+    positions: &[Vec3],
+    radii: &[f64],
+    list: &[Neighbour],
+    hit: &mut [u8],
+    out: ContactList<'_>,
+) -> Result<usize, usize> {
+    struct Mark<'a> {
+        start: usize,
+        hit: &'a mut [u8],
+        found: usize,
+    }
+    let mut hs = Splitter::new(hit);
+    let mut marks = split(list.len(), exec.threads(), |r| Mark { start: r.start, hit: hs.take(r.len()), found: 0 });
+    exec.run(&mut marks, &|t: &mut Mark<'_>| {
+        let mut found = 0;
+        for (o, h) in t.hit.iter_mut().enumerate() {
+            let yes = contacts::touches(positions, radii, &list[t.start + o]);
+            *h = yes as u8;
+            found += yes as usize;
+        }
+        t.found = found;
+    });
+    let total: usize = marks.iter().map(|t| t.found).sum();
+    if total > out.i.len() {
+        return Err(total);
+    }
+    struct Place<'a> {
+        start: usize,
+        hit: &'a [u8],
+        i: &'a mut [u32],
+        j: &'a mut [u32],
+        xi0: &'a mut [f64],
+    }
+    let (mut is, mut js, mut xs) = (Splitter::new(out.i), Splitter::new(out.j), Splitter::new(out.xi0));
+    let mut copies: heapless::Vec<Place<'_>, MAX_TASKS> = heapless::Vec::new();
+    for m in &marks {
+        let _ = copies.push(Place {
+            start: m.start,
+            hit: &*m.hit,
+            i: is.take(m.found),
+            j: js.take(m.found),
+            xi0: xs.take(m.found),
+        });
+    }
+    exec.run(&mut copies, &|t: &mut Place<'_>| {
+        let mut w = 0;
+        for (o, &h) in t.hit.iter().enumerate() {
+            if h != 0 {
+                let c = &list[t.start + o];
+                t.i[w] = c.i;
+                t.j[w] = c.j;
+                t.xi0[w] = c.xi0;
+                w += 1;
+            }
+        }
+    });
+    Ok(total)
 }
