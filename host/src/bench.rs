@@ -14,7 +14,7 @@ use shatter_kernel::Executor;
 
 use crate::impact::{ImpactArgs, ImpactError, ImpactRun, Preset};
 use crate::parallel::Rayon;
-use crate::timing::PhaseTimer;
+use crate::timing::{self, PhaseTimer};
 use crate::units;
 
 /// Most untimed steps to wait for the first plate contact.
@@ -95,11 +95,7 @@ impl BenchResult {
             self.broken_beams,
             self.state_hash
         ) + "phases\n"
-            + &self
-                .phases
-                .iter()
-                .map(|(name, secs)| format!("  {name:<10} {secs:>9.3} s {:>6.1} %\n", 100.0 * secs / self.seconds))
-                .collect::<String>()
+            + &timing::table(&self.phases, self.seconds)
     }
 }
 

@@ -55,6 +55,16 @@ impl PhaseTimer {
     }
 }
 
+/// One line per phase: its seconds and its share of `total` \[s\].
+pub fn table(phases: &[(&'static str, f64)], total: f64) -> String {
+    phases
+        .iter()
+        .map(|(name, secs)| {
+            format!("  {name:<10} {secs:>9.3} s {:>6.1} %\n", 100.0 * secs / total.max(f64::MIN_POSITIVE))
+        })
+        .collect()
+}
+
 impl PhaseClock for PhaseTimer {
     fn lap(&mut self, phase: Phase) {
         let s = self.elapsed();

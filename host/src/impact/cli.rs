@@ -11,6 +11,7 @@ use super::run::ImpactRun;
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint, pictures};
 use crate::parallel::Rayon;
 use crate::specimen::{self, Shape, Specimen, SpecimenParams};
+use crate::timing;
 use crate::units;
 use shatter_kernel::Executor;
 
@@ -291,6 +292,10 @@ pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
             return Err(e);
         }
     };
+    run.phases.driver_lap();
+    let phases = run.phases.ordered();
+    let wall: f64 = phases.iter().map(|(_, s)| s).sum();
+    eprintln!("wall time of the steps by phase ({wall:.1} s in this process)\n{}", timing::table(&phases, wall));
     let outcome = run.finish(Some(reason))?;
     output::write_all(run, &outcome, &dir)?;
     if run.config.pictures {

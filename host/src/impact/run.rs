@@ -15,6 +15,7 @@ use super::termination::{Outcome, Termination};
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, output};
 use crate::analysis::{self, FragmentInput, Fragmentation};
 use crate::simulation::Simulation;
+use crate::timing::PhaseTimer;
 
 /// One row of the energy time series.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,6 +89,9 @@ pub struct ImpactRun {
     pub termination: Termination,
     /// Wall time of earlier processes (before a resume) \[s\].
     pub wall_before_s: f64,
+    /// Wall time of each phase of the kernel's steps and of the driver in
+    /// this process (not checkpointed).
+    pub phases: PhaseTimer,
     started: Instant,
 }
 
@@ -147,6 +151,7 @@ impl ImpactRun {
             energy_series: Vec::new(),
             termination: Termination::default(),
             wall_before_s: 0.0,
+            phases: PhaseTimer::default(),
             started: Instant::now(),
         }
     }
@@ -154,7 +159,8 @@ impl ImpactRun {
     /// One step: the kernel's break events are drained into
     /// [`Self::events`], the contact history and energy series updated.
     pub fn step<E: Executor>(&mut self, exec: &E) -> Result<StepReport, ImpactError> {
-        let r = self.sim.step(exec)?;
+        self.phases.driver_lap();
+        let r = self.sim.step_timed(exec, &mut self.phases)?;
         let buf = self.sim.stepper.events_mut();
         self.events.extend_from_slice(buf.as_slice());
         buf.clear();

@@ -132,7 +132,10 @@ impl<S: Storage> Stepper<S> {
                     correct_rotation(&mut q, &qn[i], &omega[i], &tq, ip, mode, dt, c0, &mut t.save[o]);
                 }
                 let v = x[1] * (1.0 / dt);
-                let w = 2.0 * ((q[1] * (1.0 / dt)) * normalized(&q[0]).conjugate()).imag();
+                // A corrected step left q_0 a unit quaternion (or, for a fixed
+                // rotation, q_1 = 0): no second normalisation.
+                let q0 = if mode == Mode::Step { q[0] } else { normalized(&q[0]) };
+                let w = 2.0 * ((q[1] * (1.0 / dt)) * q0.conjugate()).imag();
                 term.kinetic_translational = 0.5 * m * v.norm_squared();
                 term.kinetic_rotational = 0.5 * ip * w.norm_squared();
                 if t.bad.is_none()

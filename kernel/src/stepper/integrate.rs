@@ -169,7 +169,10 @@ impl<S: Storage> Stepper<S> {
     }
 
     /// Phase 1; returns the largest squared displacement since the
-    /// neighbour list was built \[m^2\].
+    /// neighbour list was built, relative to particle 0's displacement
+    /// before this step \[m^2\]: a pair's distance changes by at most
+    /// |d_i - u| + |d_j - u| for any common u, so a specimen in flight does
+    /// not rebuild the list for its translation alone.
     pub(super) fn predict<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode) -> f64 {
         struct Task<'a> {
             x: [&'a mut [Vec3]; 6],
@@ -184,6 +187,7 @@ impl<S: Storage> Stepper<S> {
         }
         let n = state.particles.len();
         let a = &mut state.particles.arena;
+        let drift = if n > 0 { a.x[0].as_ref()[0] - self.s.x_ref.as_ref()[0] } else { Vec3::zeros() };
         let mut xs = a.x.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
         let mut qs = a.q.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
         let group = &a.group.as_ref()[..n];
@@ -234,7 +238,7 @@ impl<S: Storage> Stepper<S> {
                 t.rot[k] = Rotation::from_unit(&qu);
                 t.omega[k] = 2.0 * (qd * qu.conjugate()).imag();
                 t.vel[k] = x[1] * (1.0 / dt);
-                t.moved = t.moved.max((x[0] - t.x_ref[k]).norm_squared());
+                t.moved = t.moved.max((x[0] - t.x_ref[k] - drift).norm_squared());
                 for d in 0..6 {
                     t.x[d][k] = x[d];
                     t.q[d][k] = q[d];
