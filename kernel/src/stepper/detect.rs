@@ -28,12 +28,12 @@ impl<S: Storage> Stepper<S> {
             }
         }
         let s = &mut self.s;
-        let slots = s.beam_slot.as_mut();
+        let entries = s.beam_incidence.as_mut();
         incidence(
             &mut s.beam_rows.as_mut()[..n + 1],
             beams.live(),
             |k| [Some(bi[k]), Some(bj[k])],
-            |slot, k, end| slots[k][end] = slot as u32,
+            |slot, k, end| entries[slot] = (k as u32) << 1 | end as u32,
         );
         self.constants_for = None;
         let xi0 = beams.arena.xi0.as_ref();
@@ -41,7 +41,7 @@ impl<S: Storage> Stepper<S> {
         incidence(
             &mut s.overlap_rows.as_mut()[..n + 1],
             beams.len(),
-            |k| [(xi0[k] > 0.0).then(|| bi[k].min(bj[k])), None],
+            |k| [(xi0[k] > 0.0).then_some(bi[k].min(bj[k])), None],
             |slot, k, _| {
                 partner[slot] = bi[k].max(bj[k]);
                 ov_xi0[slot] = xi0[k];

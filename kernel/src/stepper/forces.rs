@@ -11,17 +11,11 @@ use crate::params::Model;
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
-use super::tasks::{EndWriter, split};
+use super::tasks::split;
 use super::{Mode, Stepper};
 
 impl<S: Storage> Stepper<S> {
     /// Phase 3; returns the number of beams that broke.
-    ///
-    /// Each beam writes its force and torque on each end into that end's
-    /// slot of the particle's row, so the gather sums a particle's beams in
-    /// sequence. Tasks write disjoint slots (every slot belongs to one beam
-    /// end), so the scatter needs no synchronisation; it goes through raw
-    /// pointers because the slots of one task's beams are not one range.
     pub(super) fn beam_forces<E: Executor>(
         &mut self,
         model: &Model,
@@ -31,6 +25,8 @@ impl<S: Storage> Stepper<S> {
     ) -> usize {
         struct Task<'a> {
             start: usize,
+            f: &'a mut [Vec3],
+            t: &'a mut [[Vec3; 2]],
             u: &'a mut [f64],
             state: &'a mut [u8],
             last_u: &'a mut [f64],
@@ -38,13 +34,16 @@ impl<S: Storage> Stepper<S> {
         }
         let live = state.beams.live();
         let s = &mut self.s;
-        let ends = EndWriter::new(s.end_force.as_mut(), s.end_torque.as_mut());
+        let mut fs = Splitter::new(&mut s.beam_force.as_mut()[..live]);
+        let mut ts = Splitter::new(&mut s.beam_torque.as_mut()[..live]);
         let mut us = Splitter::new(&mut s.beam_energy.as_mut()[..live]);
         let mut ss = Splitter::new(&mut s.beam_break.as_mut()[..live]);
         let b = &mut state.beams.arena;
         let mut ls = Splitter::new(&mut b.energy.as_mut()[..live]);
         let mut tasks = split(live, exec.threads(), |r| Task {
             start: r.start,
+            f: fs.take(r.len()),
+            t: ts.take(r.len()),
             u: us.take(r.len()),
             state: ss.take(r.len()),
             last_u: ls.take(r.len()),
@@ -53,19 +52,18 @@ impl<S: Storage> Stepper<S> {
         let (bi, bj) = (b.i.as_ref(), b.j.as_ref());
         let (b_i, b_j, c_i, c_j) = (b.b_i.as_ref(), b.b_j.as_ref(), b.c_i.as_ref(), b.c_j.as_ref());
         let (eps_th, theta_th, broken) = (b.eps_th.as_ref(), b.theta_th.as_ref(), b.broken.as_ref());
-        let (slots, constants) = (s.beam_slot.as_ref(), s.beam_constants.as_ref());
+        let constants = s.beam_constants.as_ref();
         let x = state.particles.arena.x[0].as_ref();
         let rot = s.rotation.as_ref();
         let breaking = model.breaking;
         let can_break = breaking.enabled && mode == Mode::Step;
         let record = mode != Mode::Probe;
-        let z = Vec3::zeros();
         exec.run(&mut tasks, &|t: &mut Task<'_>| {
             for o in 0..t.u.len() {
                 let m = t.start + o;
-                let [si, sj] = slots[m];
                 if broken[m] != 0 {
-                    ends.put(si, sj, &z, &z, &z);
+                    t.f[o] = Vec3::zeros();
+                    t.t[o] = [Vec3::zeros(); 2];
                     t.u[o] = 0.0;
                     t.state[o] = 0;
                     continue;
@@ -78,14 +76,16 @@ impl<S: Storage> Stepper<S> {
                     if can_break { breaking::check(&r.deformation(), eps_th[m], theta_th[m], &breaking) } else { None };
                 match mode {
                     None => {
-                        ends.put(si, sj, &r.f_j, &r.t_i, &r.t_j);
+                        t.f[o] = r.f_j;
+                        t.t[o] = [r.t_i, r.t_j];
                         t.state[o] = 0;
                         if record {
                             t.last_u[o] = r.energy;
                         }
                     }
                     Some(bm) => {
-                        ends.put(si, sj, &z, &z, &z);
+                        t.f[o] = Vec3::zeros();
+                        t.t[o] = [Vec3::zeros(); 2];
                         t.state[o] = bm as u8;
                         // The force acted at the last evaluation, not at this
                         // one: release the trapezoidal mean of the two energies.

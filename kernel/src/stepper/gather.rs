@@ -42,8 +42,9 @@ impl<S: Storage> Stepper<S> {
             torque,
             terms,
             beam_rows,
-            end_force,
-            end_torque,
+            beam_incidence,
+            beam_force,
+            beam_torque,
             contact_rows,
             contact_incidence,
             contact_force,
@@ -70,7 +71,8 @@ impl<S: Storage> Stepper<S> {
             bad: None,
         });
         let (qn, omega, vel) = (orientation.as_ref(), omega.as_ref(), velocity.as_ref());
-        let (b_rows, e_f, e_t) = (beam_rows.as_ref(), end_force.as_ref(), end_torque.as_ref());
+        let (b_rows, b_inc, b_f, b_t) =
+            (beam_rows.as_ref(), beam_incidence.as_ref(), beam_force.as_ref(), beam_torque.as_ref());
         let (c_rows, c_inc, c_f, c_t) =
             (contact_rows.as_ref(), contact_incidence.as_ref(), contact_force.as_ref(), contact_torque.as_ref());
         let dt = model.dt;
@@ -86,10 +88,12 @@ impl<S: Storage> Stepper<S> {
                 // Gather in a fixed order: beams, then contacts, then plate and field.
                 let mut f = Vec3::zeros();
                 let mut tq = Vec3::zeros();
-                let row = b_rows[i] as usize..b_rows[i + 1] as usize;
-                for (ef, et) in e_f[row.clone()].iter().zip(&e_t[row]) {
-                    f += ef;
-                    tq += et;
+                for &e in &b_inc[b_rows[i] as usize..b_rows[i + 1] as usize] {
+                    let (k, end) = ((e >> 1) as usize, (e & 1) as usize);
+                    // The stored force acts on end j, its negative on end i: a
+                    // multiply by +-1, since the end bit is unpredictable.
+                    f += b_f[k] * (2.0 * end as f64 - 1.0);
+                    tq += b_t[k][end];
                 }
                 for &e in &c_inc[c_rows[i] as usize..c_rows[i + 1] as usize] {
                     let (c, side) = ((e >> 1) as usize, (e & 1) as usize);

@@ -87,12 +87,10 @@ pub struct Scratch<S: Storage> {
     pub torque: S::Buf<Vec3>,
     /// Per-particle energy and power terms of the last evaluation.
     pub terms: S::Buf<ParticleTerms>,
-    /// Beam ends of each particle: `beam_rows\[p\]..beam_rows\[p + 1\]` in
-    /// `end_force` and `end_torque`, in beam order.
+    /// Beam incidence: `beam_rows\[p\]..beam_rows\[p + 1\]` in `beam_incidence`.
     pub beam_rows: S::Buf<u32>,
-    /// The slots of each live beam's ends i and j in `end_force` and
-    /// `end_torque`.
-    pub beam_slot: S::Buf<[u32; 2]>,
+    /// Beam incidence entries: beam position * 2 + end (0 = i, 1 = j).
+    pub beam_incidence: S::Buf<u32>,
     /// Per-beam constants of the force law, in the live order.
     pub beam_constants: S::Buf<BeamConstants>,
     /// Contact incidence: `contact_rows\[p\]..contact_rows\[p + 1\]` in
@@ -107,12 +105,10 @@ pub struct Scratch<S: Storage> {
     pub overlap_partner: S::Buf<u32>,
     /// Bonded-overlap xi0 \[m\].
     pub overlap_xi0: S::Buf<f64>,
-    /// Force of a beam on one of its ends, by slot: the beam phase scatters
-    /// into it so that the gather reads each particle's ends in sequence
-    /// \[N\].
-    pub end_force: S::Buf<Vec3>,
-    /// Torque of a beam on one of its ends, by slot \[N m\].
-    pub end_torque: S::Buf<Vec3>,
+    /// Force on j of each live beam \[N\].
+    pub beam_force: S::Buf<Vec3>,
+    /// Torques on i and on j of each live beam \[N m\].
+    pub beam_torque: S::Buf<[Vec3; 2]>,
     /// Elastic energy of each live beam \[J\].
     pub beam_energy: S::Buf<f64>,
     /// 0, or the [`crate::BreakMode`] of a beam that broke in this step.
@@ -164,15 +160,15 @@ impl<S: Allocate> Scratch<S> {
             torque: S::filled(n, z),
             terms: S::filled(n, ParticleTerms::ZERO),
             beam_rows: S::filled(n + 1, 0),
-            beam_slot: S::filled(b, [0; 2]),
+            beam_incidence: S::filled(2 * b, 0),
             beam_constants: S::filled(b, BeamConstants::ZERO),
             contact_rows: S::filled(n + 1, 0),
             contact_incidence: S::filled(2 * c, 0),
             overlap_rows: S::filled(n + 1, 0),
             overlap_partner: S::filled(b, 0),
             overlap_xi0: S::filled(b, 0.0),
-            end_force: S::filled(2 * b, z),
-            end_torque: S::filled(2 * b, z),
+            beam_force: S::filled(b, z),
+            beam_torque: S::filled(b, [z; 2]),
             beam_energy: S::filled(b, 0.0),
             beam_break: S::filled(b, 0),
             contact_i: S::filled(c, 0),
@@ -213,15 +209,15 @@ impl<S: Storage> Scratch<S> {
             ("scratch.torque", n, self.torque.as_ref().len()),
             ("scratch.terms", n, self.terms.as_ref().len()),
             ("scratch.beam_rows", n + 1, self.beam_rows.as_ref().len()),
-            ("scratch.beam_slot", b, self.beam_slot.as_ref().len()),
+            ("scratch.beam_incidence", 2 * b, self.beam_incidence.as_ref().len()),
             ("scratch.beam_constants", b, self.beam_constants.as_ref().len()),
             ("scratch.contact_rows", n + 1, self.contact_rows.as_ref().len()),
             ("scratch.contact_incidence", 2 * c, self.contact_incidence.as_ref().len()),
             ("scratch.overlap_rows", n + 1, self.overlap_rows.as_ref().len()),
             ("scratch.overlap_partner", b, self.overlap_partner.as_ref().len()),
             ("scratch.overlap_xi0", b, self.overlap_xi0.as_ref().len()),
-            ("scratch.end_force", 2 * b, self.end_force.as_ref().len()),
-            ("scratch.end_torque", 2 * b, self.end_torque.as_ref().len()),
+            ("scratch.beam_force", b, self.beam_force.as_ref().len()),
+            ("scratch.beam_torque", b, self.beam_torque.as_ref().len()),
             ("scratch.beam_break", b, self.beam_break.as_ref().len()),
             ("scratch.contact_j", c, self.contact_j.as_ref().len()),
             ("scratch.contact_xi0", c, self.contact_xi0.as_ref().len()),

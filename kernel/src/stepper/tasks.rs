@@ -2,11 +2,9 @@
 //! tasks an [`crate::Executor`] runs, and building a compressed per-particle
 //! incidence table by a counting sort.
 
-use core::marker::PhantomData;
 use core::ops::Range;
 
 use crate::exec::{MAX_TASKS, chunking};
-use crate::math::Vec3;
 
 /// The tasks of a phase over `0..n`: `make` is called once per task, in
 /// order, with the task's index range (so it can take consecutive chunks of
@@ -61,41 +59,4 @@ pub(crate) fn incidence(
         start[p + 1] = start[p];
     }
     start[0] = 0;
-}
-
-/// Scatters the beams' end loads into their slots from several tasks at
-/// once. Sound because the beam phase hands every slot to exactly one beam
-/// end ([`incidence`] gives each entry its own slot) and nothing reads the
-/// buffers until the phase is over.
-pub(crate) struct EndWriter<'a> {
-    force: *mut Vec3,
-    torque: *mut Vec3,
-    len: usize,
-    _borrow: PhantomData<&'a mut [Vec3]>,
-}
-
-// SAFETY: see the type's documentation: no two tasks write the same slot.
-unsafe impl Sync for EndWriter<'_> {}
-
-impl<'a> EndWriter<'a> {
-    pub(crate) fn new(force: &'a mut [Vec3], torque: &'a mut [Vec3]) -> Self {
-        let len = force.len().min(torque.len());
-        Self { force: force.as_mut_ptr(), torque: torque.as_mut_ptr(), len, _borrow: PhantomData }
-    }
-
-    /// Force -f_j and torque t_i on end i (slot `si`), f_j and t_j on end j
-    /// (slot `sj`).
-    #[inline(always)]
-    pub(crate) fn put(&self, si: u32, sj: u32, f_j: &Vec3, t_i: &Vec3, t_j: &Vec3) {
-        let (si, sj) = (si as usize, sj as usize);
-        assert!(si < self.len && sj < self.len);
-        // SAFETY: in bounds (checked above); each slot is written by one
-        // beam end only, so no two threads touch the same element.
-        unsafe {
-            *self.force.add(si) = -f_j;
-            *self.torque.add(si) = *t_i;
-            *self.force.add(sj) = *f_j;
-            *self.torque.add(sj) = *t_j;
-        }
-    }
 }
