@@ -134,7 +134,7 @@ fn sign_check_in_2d() {
 fn cantilever(k: &BeamStiffness, p: f64) -> (f64, f64, f64) {
     let f = frame_along(Vec3::x());
     let residual = |d: f64, phi: f64| {
-        let r = beam::respond(&Vec3::zeros(), &Vec3::new(L0, d, 0.0), &Quat::identity(), &rot(Vec3::z(), phi), &f, &k);
+        let r = beam::respond(&Vec3::zeros(), &Vec3::new(L0, d, 0.0), &Quat::identity(), &rot(Vec3::z(), phi), &f, k);
         (r.f_j.y + p, r.t_j.z, r)
     };
     let (mut d, mut phi) = (0.0, 0.0);

@@ -6,10 +6,10 @@
 use nalgebra::{Matrix6, Vector6};
 use shatter_host::simulation::Simulation;
 use shatter_kernel::math::Vec3;
-use shatter_kernel::params::{BeamParams, Damping, PlateParams};
+use shatter_kernel::params::{Damping, PlateParams};
 use shatter_kernel::weibull::{BeamStream, WeibullParams, uniform};
 use shatter_kernel::{EnergyLedger, Serial};
-use shatter_suite::{L0, RADIUS, fcc_block, pair};
+use shatter_suite::{L0, RADIUS, fcc_block};
 
 /// Spectral radius of the Gear-6 (c0 = 3/16) amplification matrix for
 /// x'' = -w^2 x at `wdt` = w dt.

@@ -9,6 +9,7 @@
 //! U = 1/2 (E_b A/l0)(L - l0)^2
 //!   + E_b I/(2 l0 (1 + Phi)) ((4 + Phi)(|theta_i|^2 + |theta_j|^2) + 2 (2 - Phi) theta_i.theta_j)
 //!   + 1/2 (G_b J/l0) psi^2.
+//!
 //! Static condensation of a Timoshenko element onto its end rotations gives
 //! exactly these coefficients; Phi = 1 reproduces the printed shear force of
 //! \[W08\] Eq. 3, 3 E I (theta_i + theta_j)/L^2.
