@@ -1,4 +1,4 @@
-//! Weibull breaking thresholds (Eq. 6, §4), drawn by inverse CDF:
+//! Weibull breaking thresholds (Eq. 6; docs/model.md, "Breaking"), drawn by inverse CDF:
 //! x_th = x_0 (-ln(1 - U))^(1/k), U uniform in [0, 1).
 //!
 //! Thresholds are drawn per beam from a counter-based stream
@@ -15,14 +15,23 @@ pub struct WeibullParams {
     pub eps_0: f64,
     /// Bending-angle scale theta_0 \[rad\].
     pub theta_0: f64,
-    /// Shape k \[-\] (A4: default 3, the reading that reproduces the paper's
+    /// Shape k \[-\] (docs/model.md, "Breaking": default 3, the reading that reproduces the paper's
     /// strength, `docs/calibration.md`; 0.3 as printed).
     pub shape: f64,
 }
 
+/// Table 1's strain scale eps_0 \[-\].
+pub const TABLE_EPS_0: f64 = 0.02;
+/// Table 1's angle scale theta_0 = 3 deg \[rad\].
+pub const TABLE_THETA_0: f64 = 0.05235987755982989;
+
 impl Default for WeibullParams {
+    /// k = 3 and Table 1's scales times s = 0.7423, the scale that
+    /// `shatter calibrate --fit` found for Table 1's compressive strength of
+    /// 110 MPa on the 16 x 8 x 8 mm bar (docs/calibration.md); the values are
+    /// the fit's `material.json`, to the bit.
     fn default() -> Self {
-        Self { eps_0: 0.02, theta_0: 3.0f64.to_radians(), shape: 3.0 }
+        Self { eps_0: 0.014845197055545123, theta_0: 0.038864635008994494, shape: 3.0 }
     }
 }
 

@@ -9,22 +9,25 @@ use super::observe::{NoObserver, Observer};
 use super::output::{self, ImpactSummary};
 use super::run::ImpactRun;
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint, pictures};
+use crate::material::MaterialFile;
 use crate::parallel::Rayon;
 use crate::specimen::{self, Shape, Specimen, SpecimenParams};
 use crate::timing;
 use crate::units;
 use shatter_kernel::Executor;
 
-/// The built-in specimens.
+/// The built-in specimens, [`SpecimenParams::small`] and
+/// [`SpecimenParams::paper`]. The variants' doc comments are their `--help`
+/// text, so they hold no links.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
-    /// An 8 mm sphere from a 15 x 15 x 15 lattice (about 2,400 particles,
-    /// [`SpecimenParams::small`]); generated once, then cached.
+    /// An 8 mm sphere from a 15 x 15 x 15 lattice (about 2,400 particles);
+    /// generated once, then cached.
     #[default]
     Default,
-    /// The paper's 16 mm sphere (about 22,000 particles,
-    /// [`SpecimenParams::paper`]); generated once, then cached.
+    /// The paper's 16 mm sphere (about 22,000 particles); generated once,
+    /// then cached.
     Paper,
 }
 
@@ -68,7 +71,7 @@ pub struct ImpactArgs {
     pub preset: Option<Preset>,
     /// Diameter of a generated sphere, e.g. `12mm` (the lattice is scaled
     /// from the paper's 30 sites per 16 mm).
-    #[arg(long, value_name = "LENGTH", value_parser = units::positive_length)]
+    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::positive_length)]
     pub diameter: Option<f64>,
     /// Impact speed, e.g. `120m/s` (default: 200 m/s for the default 8 mm
     /// sphere, 120 m/s otherwise).
@@ -76,8 +79,21 @@ pub struct ImpactArgs {
     pub velocity: Option<f64>,
     /// Seed of the generated specimen; with `--specimen`, the thresholds are
     /// redrawn with it.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seed: Option<u64>,
+    /// A material file (from `shatter calibrate --fit`): beam moduli, law
+    /// and thresholds; default: the built-in calibrated material.
+    #[arg(long, value_name = "FILE")]
+    pub material: Option<PathBuf>,
+    /// The strain term of the breaking rule.
+    #[arg(long, value_enum, default_value_t = crate::calibration::Readings::default().breaking)]
+    pub breaking_rule: crate::calibration::BreakingReading,
+    /// The angle of the breaking rule: `end-bending` (the larger end angle
+    /// from the chord), `curvature` (half the ends' relative rotation),
+    /// `moment` (the larger end moment over the end stiffness) or
+    /// `bending-and-twist`.
+    #[arg(long, value_enum, default_value_t = crate::calibration::Readings::default().angle)]
+    pub angle_rule: crate::calibration::AngleReading,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "impact")]
     pub out: PathBuf,
@@ -85,15 +101,15 @@ pub struct ImpactArgs {
     #[command(flatten)]
     pub run: RunArgs,
     /// Write a checkpoint to DIR/checkpoint every N steps (off by default).
-    #[arg(long, value_name = "N")]
+    #[arg(long, allow_hyphen_values = true, value_name = "N")]
     pub checkpoint_every: Option<u64>,
     /// Continue the killed run in DIR from its last checkpoint (its settings
     /// are those of the checkpoint; only `--threads`, `--checkpoint-every`
     /// and `--no-pictures` may change).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["specimen", "preset", "diameter", "velocity", "seed"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["specimen", "preset", "diameter", "velocity", "seed", "material"])]
     pub resume: Option<PathBuf>,
     /// Worker threads (0: one per core).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     pub threads: usize,
     /// Skip the pictures.
     #[arg(long)]
@@ -109,7 +125,7 @@ pub struct ImpactArgs {
 #[derive(Clone, Debug, Default, PartialEq, clap::Args)]
 pub struct RunArgs {
     /// Stop at this simulated time at the latest, e.g. `400us`.
-    #[arg(long, value_name = "TIME", value_parser = units::time)]
+    #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::time)]
     pub max_time: Option<f64>,
     /// What ends a run before the maximum time, once the specimen has left
     /// the plate: `settled` (the two largest fragment masses changed by less
@@ -120,21 +136,21 @@ pub struct RunArgs {
     pub stop_rule: StopRule,
     /// How long the outcome must stay settled (or no beam break, under
     /// `--stop-rule quiet`).
-    #[arg(long, value_name = "TIME", value_parser = units::time, default_value = "50us")]
+    #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::time, default_value = "50us")]
     pub quiet_time: f64,
     /// Largest relative change of each of the two largest fragment masses
     /// that counts as settled.
-    #[arg(long, value_name = "FRACTION", default_value_t = ImpactStop::default().mass_tolerance)]
+    #[arg(long, allow_hyphen_values = true, value_name = "FRACTION", default_value_t = ImpactStop::default().mass_tolerance)]
     pub settle_tolerance: f64,
     /// Smallest fragment (in particles) whose appearance unsettles the
     /// outcome.
-    #[arg(long, value_name = "PARTICLES", default_value_t = ImpactStop::default().resolution_particles)]
+    #[arg(long, allow_hyphen_values = true, value_name = "PARTICLES", default_value_t = ImpactStop::default().resolution_particles)]
     pub resolution: u64,
     /// Gap between the plate and the specimen's lowest point at the start.
-    #[arg(long, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
+    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
     pub gap: f64,
     /// One row of `energy.csv` every N steps.
-    #[arg(long, value_name = "N", default_value_t = 100)]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = 100)]
     pub energy_every: u64,
 }
 
@@ -174,7 +190,13 @@ impl ImpactArgs {
     /// The arguments of a plain `shatter impact` (clap's defaults).
     pub fn defaults() -> Self {
         // Parsed like clap parses the defaults, to the same bits.
-        Self { out: PathBuf::from("impact"), run: RunArgs::defaults(), ..Self::default() }
+        Self {
+            out: PathBuf::from("impact"),
+            run: RunArgs::defaults(),
+            breaking_rule: crate::calibration::Readings::default().breaking,
+            angle_rule: crate::calibration::Readings::default().angle,
+            ..Self::default()
+        }
     }
 
     /// The impact settings these arguments ask for (the specimen aside).
@@ -189,19 +211,29 @@ impl ImpactArgs {
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
             preset: if self.diameter.is_some() { None } else { preset },
+            strain_rule: self.breaking_rule,
+            angle_rule: self.angle_rule,
             ..ImpactConfig::default()
         })
     }
 
     /// The specimen: the file, or the preset generated (and cached).
     pub fn specimen(&self) -> Result<ImpactSpecimen, ImpactError> {
+        let material = match &self.material {
+            Some(path) => Some(MaterialFile::load(path).map_err(ImpactError::Config)?),
+            None => None,
+        };
         if let Some(path) = &self.specimen {
             let mut s = Specimen::load(path)?;
             if let Some(seed) = self.seed {
                 let t = s.params.thresholds;
                 s.redraw_thresholds(seed, t);
             }
-            return Ok(ImpactSpecimen::from_specimen(&s));
+            let mut imp = ImpactSpecimen::from_specimen(&s);
+            if let Some(m) = material {
+                m.apply_specimen(&mut imp, s.params.seed);
+            }
+            return Ok(imp);
         }
         let mut params = self.preset.unwrap_or_default().params();
         if let Some(d) = self.diameter {
@@ -209,6 +241,9 @@ impl ImpactArgs {
         }
         if let Some(seed) = self.seed {
             params.seed = seed;
+        }
+        if let Some(m) = material {
+            m.apply_params(&mut params);
         }
         Ok(ImpactSpecimen::from_specimen(&generate_cached(&params)?))
     }

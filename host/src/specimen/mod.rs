@@ -1,4 +1,4 @@
-//! Specimens made by the paper's recipe (MODEL.md §8), every step simulated
+//! Specimens made by the paper's recipe (docs/model.md, "Specimen"), every step simulated
 //! by the kernel:
 //!
 //! 1. [`packing`]: equal numbers of D_max and D_min spheres on a cubic
@@ -18,8 +18,9 @@
 //!
 //! [`metrics`] measures the result (solid fraction, coordination, fabric,
 //! Q6), [`file`](mod@file) saves and loads it in the `.shs` format
-//! (`docs/specimen-format.md`), [`vtk`] exports it for ParaView, and
-//! [`cache`] keeps generated specimens on disk.
+//! (`docs/specimen-format.md`), [`vtk`] exports it for ParaView, [`web`]
+//! as JSON for the browser page, and [`cache`] keeps generated specimens on
+//! disk.
 
 pub mod cache;
 pub mod file;
@@ -31,6 +32,7 @@ pub mod relax;
 pub mod reset;
 pub mod trim;
 pub mod vtk;
+pub mod web;
 
 pub use metrics::Metrics;
 pub use params::{
@@ -229,7 +231,7 @@ impl Specimen {
     }
 
     /// Draws new thresholds for every beam from `thresholds` under `seed`
-    /// (e.g. for another Weibull shape, MODEL.md A4), with the same rule as
+    /// (e.g. for another Weibull shape, docs/model.md, "Breaking"), with the same rule as
     /// generation: beam k gets `thresholds_for(seed, k, ..)`.
     pub fn redraw_thresholds(&mut self, seed: u64, thresholds: Thresholds) {
         self.params.seed = seed;

@@ -2,11 +2,13 @@
 //! the folder name of each run, and the manifest (`sweep.json`) that ties
 //! a sweep folder to one set of settings.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use crate::impact::ImpactStop;
+use crate::impact::cli::Preset;
+use crate::material::MaterialFile;
 use crate::specimen::SpecimenParams;
 use crate::units;
 
@@ -58,7 +60,7 @@ pub fn parse_velocities(text: &str) -> Result<Vec<f64>, String> {
 }
 
 /// One run of a sweep.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunKey {
     /// Impact speed \[m/s\].
     pub velocity_m_s: f64,
@@ -79,7 +81,7 @@ impl RunKey {
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum SpecimenSource {
     /// Generated afresh for each realization by the recipe of `params`
-    /// (MODEL.md §8), with the realization's seed in place of
+    /// (docs/model.md, "Specimen"), with the realization's seed in place of
     /// `params.seed`: every realization has its own packing, lattice and
     /// thresholds.
     Generated {
@@ -114,6 +116,10 @@ pub struct Manifest {
     pub dt_s: f64,
     /// Energy series interval \[steps\].
     pub energy_every: u64,
+    /// The material given with `--material` (for a generated specimen it is
+    /// also in the recipe).
+    #[serde(default)]
+    pub material: Option<MaterialFile>,
 }
 
 /// The manifest format written by this version.
@@ -126,35 +132,110 @@ impl Manifest {
     }
 }
 
-/// FNV-1a 64 of `bytes`.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
-}
-
 /// Binds `dir` to `manifest`: writes `sweep.json` in a new sweep folder, or
 /// checks that an existing one holds the same settings.
 pub fn bind(dir: &Path, manifest: &Manifest) -> Result<(), String> {
-    let path = dir.join(super::MANIFEST_FILE);
+    match read_json::<Manifest>(dir, super::MANIFEST_FILE, "sweep manifest")? {
+        Some(old) if &old != manifest => Err(format!(
+            "{} holds a sweep with other settings ({}); use another --out or the same settings",
+            dir.display(),
+            difference(&old, manifest)
+        )),
+        Some(_) => Ok(()),
+        None => write_json(dir, super::MANIFEST_FILE, manifest),
+    }
+}
+
+/// Reads `dir/file`, a `what` of this version; `None` when it is not there.
+fn read_json<T: serde::de::DeserializeOwned>(dir: &Path, file: &str, what: &str) -> Result<Option<T>, String> {
+    let path = dir.join(file);
     match std::fs::read_to_string(&path) {
-        Ok(text) => {
-            let old: Manifest = serde_json::from_str(&text)
-                .map_err(|e| format!("{}: not a sweep manifest of this version ({e})", path.display()))?;
-            if &old != manifest {
-                return Err(format!(
-                    "{} holds a sweep with other settings ({}); use another --out or the same settings",
-                    dir.display(),
-                    difference(&old, manifest)
-                ));
-            }
-            Ok(())
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            let mut bytes = serde_json::to_vec_pretty(manifest).map_err(|e| format!("sweep.json: {e}"))?;
-            bytes.push(b'\n');
-            crate::impact::output::write_atomic(&path, &bytes).map_err(|e| e.to_string())
-        }
+        Ok(text) => serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| format!("{}: not a {what} of this version ({e})", path.display())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(format!("{}: {e}", path.display())),
     }
+}
+
+/// Writes `value` to `dir/file` (pretty JSON, through a rename).
+fn write_json<T: Serialize>(dir: &Path, file: &str, value: &T) -> Result<(), String> {
+    let mut bytes = serde_json::to_vec_pretty(value).map_err(|e| format!("{file}: {e}"))?;
+    bytes.push(b'\n');
+    crate::impact::output::write_atomic(&dir.join(file), &bytes).map_err(|e| e.to_string())
+}
+
+/// The tasks of a sweep folder (`plan.json`) and what a task needs besides
+/// the manifest to run by itself (`shatter sweep run-task DIR --index I`).
+/// Task `i` is `tasks[i]`: a sweep that is extended appends its new runs,
+/// so an index names the same run for the life of the folder (a Slurm
+/// array written earlier stays valid).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Plan format version.
+    pub format: u32,
+    /// Every run asked for so far, in the order first asked.
+    pub tasks: Vec<RunKey>,
+    /// The specimen file of a [`SpecimenSource::File`] sweep, absolute (a
+    /// task may run in another working directory, on another machine
+    /// sharing the file system); checked against the manifest's hash.
+    pub specimen_file: Option<PathBuf>,
+    /// The preset each run's summary names (none for `--diameter` or
+    /// `--specimen`).
+    pub preset: Option<Preset>,
+    /// Whether each run draws its pictures.
+    pub pictures: bool,
+}
+
+/// The plan format written by this version.
+pub const PLAN_FORMAT: u32 = 1;
+
+impl Plan {
+    /// Reads `DIR/plan.json`.
+    pub fn load(dir: &Path) -> Result<Plan, String> {
+        read_json(dir, super::PLAN_FILE, "sweep plan")?.ok_or_else(|| {
+            format!(
+                "{} has no {} (not a sweep folder, or one from before plans: the same `shatter sweep` command \
+                 with --slurm writes it)",
+                dir.display(),
+                super::PLAN_FILE
+            )
+        })
+    }
+
+    /// Merges `self.tasks` into the plan of `dir` (appending the runs it
+    /// does not hold yet, by folder name) with `self`'s settings, and
+    /// writes it; returns the merged plan.
+    pub fn merge_into(mut self, dir: &Path) -> Result<Plan, String> {
+        let keys = std::mem::take(&mut self.tasks);
+        if let Some(old) = read_json::<Plan>(dir, super::PLAN_FILE, "sweep plan")? {
+            self.tasks = old.tasks;
+        }
+        for k in keys {
+            if !self.tasks.iter().any(|t| t.name() == k.name()) {
+                self.tasks.push(k);
+            }
+        }
+        write_json(dir, super::PLAN_FILE, &self)?;
+        Ok(self)
+    }
+
+    /// Task `index`, or a one-line error.
+    pub fn task(&self, index: usize) -> Result<RunKey, String> {
+        self.tasks.get(index).copied().ok_or_else(|| {
+            format!(
+                "task {index}: no such task (the plan has {} tasks, 0 to {})",
+                self.tasks.len(),
+                self.tasks.len().saturating_sub(1)
+            )
+        })
+    }
+}
+
+/// Reads the manifest of the sweep folder `dir`.
+pub fn load_manifest(dir: &Path) -> Result<Manifest, String> {
+    read_json(dir, super::MANIFEST_FILE, "sweep manifest")?
+        .ok_or_else(|| format!("{} is not a sweep folder (no {})", dir.display(), super::MANIFEST_FILE))
 }
 
 /// The first setting in which `a` and `b` differ, for the error message.
@@ -169,6 +250,8 @@ fn difference(a: &Manifest, b: &Manifest) -> &'static str {
         "gap"
     } else if a.stop != b.stop {
         "stopping rule"
+    } else if a.material != b.material {
+        "material"
     } else if a.dt_s != b.dt_s {
         "time step"
     } else {
