@@ -12,6 +12,7 @@ use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, che
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
 use crate::specimen::{self, Shape, Specimen, SpecimenParams};
+use crate::timing;
 use crate::units;
 use shatter_kernel::Executor;
 
@@ -311,7 +312,7 @@ pub fn finish(run: &mut ImpactRun, exec: &Rayon) -> Result<ImpactSummary, Impact
 }
 
 /// [`finish`], with `observer` following the run.
-pub fn finish_observed<E: Executor, O: Observer + ?Sized>(
+pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
     run: &mut ImpactRun,
     exec: &E,
     observer: &mut O,
@@ -326,6 +327,10 @@ pub fn finish_observed<E: Executor, O: Observer + ?Sized>(
             return Err(e);
         }
     };
+    run.phases.driver_lap();
+    let phases = run.phases.ordered();
+    let wall: f64 = phases.iter().map(|(_, s)| s).sum();
+    eprintln!("wall time of the steps by phase ({wall:.1} s in this process)\n{}", timing::table(&phases, wall));
     let outcome = run.finish(Some(reason))?;
     output::write_all(run, &outcome, &dir)?;
     if run.config.pictures {

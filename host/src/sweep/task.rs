@@ -476,7 +476,7 @@ pub type Stream<'a> =
 #[cfg(not(feature = "viz"))]
 pub type Stream<'a> = std::marker::PhantomData<&'a ()>;
 
-fn impact<E: Executor>(
+fn impact<E: Executor + Sync>(
     config: ImpactConfig,
     s: &ImpactSpecimen,
     exec: &E,

@@ -1,0 +1,195 @@
+//! Phase 2 (contact detection) and the beam tables that the stepper
+//! rebuilds whenever the beams change.
+
+use crate::KernelError;
+use crate::beam::{BeamConstants, BeamStiffness};
+use crate::contacts::{self, ContactList, Neighbour, OverlapTable};
+use crate::exec::{Executor, MAX_TASKS};
+use crate::grid::{self, Grid};
+use crate::math::Vec3;
+use crate::params::Model;
+use crate::state::State;
+use crate::storage::{Splitter, Storage};
+
+use super::Stepper;
+use super::tasks::{incidence, split};
+
+impl<S: Storage> Stepper<S> {
+    /// Beam incidence (live beams) and the bonded-overlap table (all beams).
+    pub(super) fn rebuild_beam_tables(&mut self, state: &State<S>) -> Result<(), KernelError> {
+        let n = state.particles.len();
+        let beams = &state.beams;
+        let (bi, bj) = (beams.arena.i.as_ref(), beams.arena.j.as_ref());
+        for k in 0..beams.len() {
+            for p in [bi[k], bj[k]] {
+                if p as usize >= n {
+                    return Err(KernelError::BadIndex { what: "beam", index: p as usize });
+                }
+            }
+        }
+        let s = &mut self.s;
+        let entries = s.beam_incidence.as_mut();
+        incidence(
+            &mut s.beam_rows.as_mut()[..n + 1],
+            beams.live(),
+            |k| [Some(bi[k]), Some(bj[k])],
+            |slot, k, end| entries[slot] = (k as u32) << 1 | end as u32,
+        );
+        self.constants_for = None;
+        let xi0 = beams.arena.xi0.as_ref();
+        let (partner, ov_xi0) = (s.overlap_partner.as_mut(), s.overlap_xi0.as_mut());
+        incidence(
+            &mut s.overlap_rows.as_mut()[..n + 1],
+            beams.len(),
+            |k| [(xi0[k] > 0.0).then_some(bi[k].min(bj[k])), None],
+            |slot, k, _| {
+                partner[slot] = bi[k].max(bj[k]);
+                ov_xi0[slot] = xi0[k];
+            },
+        );
+        Ok(())
+    }
+
+    /// The per-beam constants of the force law, in the live order.
+    pub(super) fn rebuild_beam_constants(&mut self, model: &Model, state: &State<S>) {
+        let k = BeamStiffness::from_params(&model.beam);
+        let l0 = state.beams.arena.l0.as_ref();
+        for (c, &l) in self.s.beam_constants.as_mut()[..state.beams.live()].iter_mut().zip(l0) {
+            *c = BeamConstants::new(l, &k);
+        }
+        self.constants_for = Some(model.beam);
+    }
+
+    /// Phase 2: the neighbour list when it is stale, then the contacts and
+    /// their incidence.
+    pub(super) fn detect<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &State<S>,
+        exec: &E,
+        moved: f64,
+    ) -> Result<(), KernelError> {
+        let n = state.particles.len();
+        let positions = &state.particles.arena.x[0].as_ref()[..n];
+        let radii = &state.particles.arena.radius.as_ref()[..n];
+        let s = &mut self.s;
+        let stale = match self.skin {
+            None => true,
+            Some(skin) => 4.0 * moved > skin * skin,
+        };
+        if stale {
+            let r_max = radii.iter().fold(0.0f64, |a, &r| a.max(r));
+            let skin = model.skin * r_max;
+            let inv_h = if r_max > 0.0 { 1.0 / (2.0 * r_max + skin) } else { 1.0 };
+            grid::build(
+                positions,
+                inv_h,
+                &mut s.grid_key.as_mut()[..n],
+                &mut s.grid_cell.as_mut()[..n],
+                s.grid_start.as_mut(),
+                &mut s.grid_sorted.as_mut()[..n],
+            );
+            let g = Grid {
+                inv_h,
+                mask: (s.grid_start.as_ref().len() - 2) as u64,
+                start: s.grid_start.as_ref(),
+                sorted: &s.grid_sorted.as_ref()[..n],
+                cells: &s.grid_cell.as_ref()[..n],
+            };
+            let table = OverlapTable {
+                start: &s.overlap_rows.as_ref()[..n + 1],
+                partner: s.overlap_partner.as_ref(),
+                xi0: s.overlap_xi0.as_ref(),
+            };
+            self.neighbours = contacts::build_neighbours(positions, radii, skin, &g, &table, s.neighbours.as_mut())
+                .map_err(|_| KernelError::CapacityExceeded { what: "neighbours", capacity: self.cap.neighbours })?;
+            s.x_ref.as_mut()[..n].copy_from_slice(positions);
+            self.skin = Some(skin);
+        }
+        let found = filter(
+            exec,
+            positions,
+            radii,
+            &s.neighbours.as_ref()[..self.neighbours],
+            &mut s.neighbour_hit.as_mut()[..self.neighbours],
+            ContactList { i: s.contact_i.as_mut(), j: s.contact_j.as_mut(), xi0: s.contact_xi0.as_mut() },
+        )
+        .map_err(|_| KernelError::CapacityExceeded { what: "contacts", capacity: self.cap.contacts })?;
+        self.contacts = found;
+
+        let (ci, cj) = (&s.contact_i.as_ref()[..found], &s.contact_j.as_ref()[..found]);
+        let entries = s.contact_incidence.as_mut();
+        incidence(
+            &mut s.contact_rows.as_mut()[..n + 1],
+            found,
+            |c| [Some(ci[c]), Some(cj[c])],
+            |slot, c, side| entries[slot] = (c as u32) << 1 | side as u32,
+        );
+        Ok(())
+    }
+}
+
+/// [`contacts::filter`] in two parallel passes: each task marks the hits of
+/// its range of the list and counts them, then copies them to its offset in
+/// the contact list (the prefix of the counts), so the list comes out in the
+/// neighbour list's order whatever the tasks.
+fn filter<E: Executor>(
+    exec: &E,
+    positions: &[Vec3],
+    radii: &[f64],
+    list: &[Neighbour],
+    hit: &mut [u8],
+    out: ContactList<'_>,
+) -> Result<usize, usize> {
+    struct Mark<'a> {
+        start: usize,
+        hit: &'a mut [u8],
+        found: usize,
+    }
+    let mut hs = Splitter::new(hit);
+    let mut marks = split(list.len(), exec.threads(), |r| Mark { start: r.start, hit: hs.take(r.len()), found: 0 });
+    exec.run(&mut marks, &|t: &mut Mark<'_>| {
+        let mut found = 0;
+        for (o, h) in t.hit.iter_mut().enumerate() {
+            let yes = contacts::touches(positions, radii, &list[t.start + o]);
+            *h = yes as u8;
+            found += yes as usize;
+        }
+        t.found = found;
+    });
+    let total: usize = marks.iter().map(|t| t.found).sum();
+    if total > out.i.len() {
+        return Err(total);
+    }
+    struct Place<'a> {
+        start: usize,
+        hit: &'a [u8],
+        i: &'a mut [u32],
+        j: &'a mut [u32],
+        xi0: &'a mut [f64],
+    }
+    let (mut is, mut js, mut xs) = (Splitter::new(out.i), Splitter::new(out.j), Splitter::new(out.xi0));
+    let mut copies: heapless::Vec<Place<'_>, MAX_TASKS> = heapless::Vec::new();
+    for m in &marks {
+        let _ = copies.push(Place {
+            start: m.start,
+            hit: &*m.hit,
+            i: is.take(m.found),
+            j: js.take(m.found),
+            xi0: xs.take(m.found),
+        });
+    }
+    exec.run(&mut copies, &|t: &mut Place<'_>| {
+        let mut w = 0;
+        for (o, &h) in t.hit.iter().enumerate() {
+            if h != 0 {
+                let c = &list[t.start + o];
+                t.i[w] = c.i;
+                t.j[w] = c.j;
+                t.xi0[w] = c.xi0;
+                w += 1;
+            }
+        }
+    });
+    Ok(total)
+}
