@@ -31,6 +31,12 @@ pub fn default_dir() -> Option<PathBuf> {
         .or_else(|| var("HOME").map(|d| d.join(".cache").join("shatter").join("specimens")))
 }
 
+/// The generator's revision: part of the cache key, raised whenever the
+/// generation (the recipe's code or the kernel's numerics under it) changes
+/// what a given set of parameters produces, so that no cache hands out a
+/// specimen an older generator made.
+pub const GENERATOR_REVISION: u32 = 3;
+
 /// The file that caches `params` in `dir`.
 pub fn path_for(params: &SpecimenParams, dir: &Path) -> PathBuf {
     let canonical = Material::default();
@@ -43,6 +49,7 @@ pub fn path_for(params: &SpecimenParams, dir: &Path) -> PathBuf {
     let geometry =
         SpecimenParams { thresholds: Thresholds { eps_0: 0.0, theta_0: 0.0, shape: 0.0 }, material, ..*params };
     let mut key = file::VERSION.to_le_bytes().to_vec();
+    key.extend(GENERATOR_REVISION.to_le_bytes());
     key.extend(serde_json::to_vec(&geometry).expect("parameters serialise"));
     dir.join(format!("specimen-{:016x}.{}", fnv1a64(&key), file::EXTENSION))
 }
