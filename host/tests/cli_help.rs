@@ -28,7 +28,7 @@ const FORBIDDEN: [(&str, &str); 6] = [
     ("`]", "an intra-doc link"),
     ("\\[", "a rustdoc-escaped bracket"),
     ("\\]", "a rustdoc-escaped bracket"),
-    ("MODEL.md", "a document outside the repository"),
+    (concat!("MODEL", ".md"), "a document outside the repository"),
     ("§", "a section number of a document outside the repository"),
 ];
 

@@ -182,7 +182,7 @@ impl<S: Storage> Stepper<S> {
     /// automatically by the first step after any outside change of the
     /// state) and fills the energy ledger.
     ///
-    /// MODEL.md §6 starts with r_2 from the forces and r_3..r_5 = 0; that
+    /// The textbook start (docs/model.md, "Integrator") takes r_2 from the forces and r_3..r_5 = 0; that
     /// start leaves an energy error of about (w dt)^2/6 in every mode that
     /// is loaded at the start (4e-4 for the axial beam mode at dt = 1e-8 s).
     /// Priming therefore also probes one step ahead and sets r_3 from the
