@@ -416,7 +416,9 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
     };
     let mut readings = args.readings();
     if args.material.is_some() || args.fit {
+        // The material's law and shape, not the flags' defaults.
         readings.weibull_shape = material.weibull_shape;
+        readings.beam_law = material.beam_law;
     }
     let visible = interactive(args.quiet);
     std::fs::create_dir_all(&args.out)

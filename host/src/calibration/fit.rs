@@ -174,15 +174,9 @@ pub fn fit<E: Executor>(
             // nu rises with nu_b (a softer shear): probe in that direction.
             _ => m.beam_poisson - miss.signum() * 0.1,
         };
-        let clamped = next.clamp(-0.9, 0.499);
-        if last.is_some_and(|(nb, _)| nb == clamped) && clamped == m.beam_poisson {
-            // The target lies beyond nu_b's physical range: E_b is still
-            // solved at the edge, but nu stays where it is.
-            last = Some((m.beam_poisson, miss));
-            continue;
-        }
         last = Some((m.beam_poisson, miss));
-        m.beam_poisson = clamped;
+        // Inside nu_b's physical range; at its edge only E_b still moves.
+        m.beam_poisson = next.clamp(-0.9, 0.499);
     }
 
     // Stage 2: the threshold scale.
