@@ -94,18 +94,7 @@ fn run<E: Executor>(exec: &E) -> Outcome {
     }
     out.broken = sim.state.beams.broken_count();
     let e = sim.state.energy;
-    out.energy_bits = [
-        e.kinetic_translational,
-        e.kinetic_rotational,
-        e.beam_elastic,
-        e.contact_elastic,
-        e.plate_elastic,
-        e.dissipated_contacts,
-        e.released_breaking,
-    ]
-    .iter()
-    .map(|v| v.to_bits())
-    .collect();
+    out.energy_bits = e.values().iter().map(|v| v.to_bits()).collect();
     out
 }
 

@@ -87,21 +87,8 @@ fn push_vectors(out: &mut Vec<Record>, prefix: &str, what: &str, vs: &[Vec3]) {
 }
 
 fn push_ledger(out: &mut Vec<Record>, prefix: &str, e: &EnergyLedger) {
-    for (name, v) in [
-        ("kinetic_translational", e.kinetic_translational),
-        ("kinetic_rotational", e.kinetic_rotational),
-        ("beam_elastic", e.beam_elastic),
-        ("contact_elastic", e.contact_elastic),
-        ("plate_elastic", e.plate_elastic),
-        ("field_potential", e.field_potential),
-        ("dissipated_contacts", e.dissipated_contacts),
-        ("dissipated_global", e.dissipated_global),
-        ("released_breaking", e.released_breaking),
-        ("boundary_work", e.boundary_work),
-        ("last_dissipation_power", e.last_dissipation_power),
-        ("last_global_power", e.last_global_power),
-        ("last_boundary_power", e.last_boundary_power),
-    ] {
+    for (term, v) in EnergyLedger::TERMS.iter().zip(e.values()) {
+        let name = term.name;
         push(out, format!("{prefix}.energy.{name}"), v);
     }
 }

@@ -10,6 +10,7 @@
 use std::io;
 use std::path::{Path, PathBuf};
 
+use shatter_kernel::codec::{Codec, Sink, Source};
 use shatter_kernel::math::{Quat, Vec3};
 
 /// The temporary name beside `path` that [`write_atomic`] writes first:
@@ -86,15 +87,26 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
     h.finish()
 }
 
-/// Builds a binary file: fixed-width little-endian fields, floats as their
-/// IEEE-754 bits (so a file round-trips exactly).
+/// Builds a binary file in the kernel's encoding ([`shatter_kernel::codec`]):
+/// fixed-width little-endian fields, floats as their IEEE-754 bits (so a
+/// file round-trips exactly). The named methods are shorthands of [`Writer::put`].
 #[derive(Clone, Debug, Default)]
 pub struct Writer(Vec<u8>);
+
+impl Sink for Writer {
+    fn put(&mut self, bytes: &[u8]) {
+        self.0.extend_from_slice(bytes);
+    }
+}
 
 impl Writer {
     /// An empty writer with room for `n` bytes.
     pub fn with_capacity(n: usize) -> Self {
         Self(Vec::with_capacity(n))
+    }
+    /// Any value of the kernel's codec.
+    pub fn put<T: Codec>(&mut self, v: &T) {
+        v.encode(self);
     }
     /// Raw bytes.
     pub fn raw(&mut self, bytes: &[u8]) {
@@ -102,36 +114,35 @@ impl Writer {
     }
     /// One byte.
     pub fn u8(&mut self, v: u8) {
-        self.0.push(v);
+        self.put(&v);
     }
     /// A `u32`.
     pub fn u32(&mut self, v: u32) {
-        self.raw(&v.to_le_bytes());
+        self.put(&v);
     }
     /// A `u64`.
     pub fn u64(&mut self, v: u64) {
-        self.raw(&v.to_le_bytes());
+        self.put(&v);
     }
     /// An `f64`.
     pub fn f64(&mut self, v: f64) {
-        self.raw(&v.to_bits().to_le_bytes());
+        self.put(&v);
     }
     /// Several `f64`, in order.
     pub fn f64s(&mut self, values: &[f64]) {
-        values.iter().for_each(|&v| self.f64(v));
+        values.iter().for_each(|v| self.put(v));
     }
     /// A flag byte and the value (0 when absent).
     pub fn opt_f64(&mut self, v: Option<f64>) {
-        self.u8(v.is_some() as u8);
-        self.f64(v.unwrap_or(0.0));
+        self.put(&v);
     }
     /// x, y, z.
     pub fn vec3(&mut self, v: &Vec3) {
-        self.f64s(&[v.x, v.y, v.z]);
+        self.put(v);
     }
     /// A quaternion in nalgebra's storage order (i, j, k, w).
     pub fn quat(&mut self, q: &Quat) {
-        self.f64s(q.coords.as_slice());
+        self.put(q);
     }
     /// A `u64` length and the bytes.
     pub fn blob(&mut self, bytes: &[u8]) {
@@ -151,13 +162,13 @@ impl Writer {
     }
 }
 
-/// Reads what a [`Writer`] wrote. Every read is bounds-checked; running
-/// past the end is [`Truncated`], which each format turns into its own
-/// one-line message.
+/// Reads what a [`Writer`] wrote, through the kernel's [`Source`]. Every
+/// read is bounds-checked; running past the end is [`Truncated`], which
+/// each format turns into its own one-line message.
 #[derive(Clone, Debug)]
 pub struct Reader<'a> {
-    bytes: &'a [u8],
-    at: usize,
+    src: Source<'a>,
+    base: usize,
 }
 
 /// A read ran past the end of the bytes.
@@ -167,56 +178,57 @@ pub struct Truncated;
 impl<'a> Reader<'a> {
     /// A reader of `bytes` from offset `at`.
     pub fn new(bytes: &'a [u8], at: usize) -> Self {
-        Self { bytes, at }
+        Self { src: Source::new(bytes.get(at..).unwrap_or_default()), base: at.min(bytes.len()) }
     }
     /// The offset of the next read.
     pub fn position(&self) -> usize {
-        self.at
+        self.base + self.src.position()
     }
     /// Bytes not read yet.
     pub fn remaining(&self) -> usize {
-        self.bytes.len().saturating_sub(self.at)
+        self.src.remaining()
+    }
+    /// The kernel's source at the next read, to decode its structures
+    /// ([`shatter_kernel::State`], [`shatter_kernel::Model`]) in place.
+    pub fn source(&mut self) -> &mut Source<'a> {
+        &mut self.src
     }
     /// The next `n` bytes.
     pub fn take(&mut self, n: usize) -> Result<&'a [u8], Truncated> {
-        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len()).ok_or(Truncated)?;
-        let s = &self.bytes[self.at..end];
-        self.at = end;
-        Ok(s)
+        self.src.take(n).map_err(|_| Truncated)
     }
-    fn array<const N: usize>(&mut self) -> Result<[u8; N], Truncated> {
-        Ok(self.take(N)?.try_into().expect("N bytes"))
+    /// Any value of the kernel's codec (of those that cannot be malformed,
+    /// only truncated).
+    pub fn get<T: Codec>(&mut self) -> Result<T, Truncated> {
+        T::decode(&mut self.src).map_err(|_| Truncated)
     }
     /// One byte.
     pub fn u8(&mut self) -> Result<u8, Truncated> {
-        Ok(self.take(1)?[0])
+        self.get()
     }
     /// A `u32`.
     pub fn u32(&mut self) -> Result<u32, Truncated> {
-        Ok(u32::from_le_bytes(self.array()?))
+        self.get()
     }
     /// A `u64`.
     pub fn u64(&mut self) -> Result<u64, Truncated> {
-        Ok(u64::from_le_bytes(self.array()?))
+        self.get()
     }
     /// An `f64`.
     pub fn f64(&mut self) -> Result<f64, Truncated> {
-        Ok(f64::from_bits(self.u64()?))
+        self.get()
     }
     /// A flag byte and a value: the value when the flag is not 0.
     pub fn opt_f64(&mut self) -> Result<Option<f64>, Truncated> {
-        let some = self.u8()? != 0;
-        let v = self.f64()?;
-        Ok(some.then_some(v))
+        self.get()
     }
     /// x, y, z.
     pub fn vec3(&mut self) -> Result<Vec3, Truncated> {
-        Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))
+        self.get()
     }
     /// A quaternion in nalgebra's storage order (i, j, k, w).
     pub fn quat(&mut self) -> Result<Quat, Truncated> {
-        let (i, j, k, w) = (self.f64()?, self.f64()?, self.f64()?, self.f64()?);
-        Ok(Quat::new(w, i, j, k))
+        self.get()
     }
 }
 

@@ -27,6 +27,7 @@
 
 pub mod beam;
 pub mod breaking;
+pub mod codec;
 pub mod contacts;
 pub mod energy;
 mod error;

@@ -278,6 +278,12 @@ pub struct GroupMotion {
 
 const ZERO: Vec3 = Vec3::new(0.0, 0.0, 0.0);
 
+impl Default for GroupMotion {
+    fn default() -> Self {
+        Self::FREE
+    }
+}
+
 impl GroupMotion {
     /// A free, unloaded group.
     pub const FREE: Self = Self { velocity: ZERO, axes: [false; 3], fix_rotation: false, force: ZERO, torque: ZERO };

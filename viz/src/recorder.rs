@@ -314,17 +314,13 @@ impl Recorder {
     }
 }
 
-/// The energy terms of an impact by name \[J\] (the preparation-only terms
+/// The energy terms of the ledger by name and the total \[J\] (the powers
 /// left out).
-fn energy_terms(e: &EnergyLedger) -> [(&'static str, f64); 8] {
-    [
-        ("kinetic_translational", e.kinetic_translational),
-        ("kinetic_rotational", e.kinetic_rotational),
-        ("beam_elastic", e.beam_elastic),
-        ("contact_elastic", e.contact_elastic),
-        ("plate_elastic", e.plate_elastic),
-        ("dissipated_contacts", e.dissipated_contacts),
-        ("released_breaking", e.released_breaking),
-        ("total", e.total()),
-    ]
+fn energy_terms(e: &EnergyLedger) -> impl Iterator<Item = (&'static str, f64)> {
+    EnergyLedger::TERMS
+        .into_iter()
+        .zip(e.values())
+        .filter(|(t, _)| t.is_energy())
+        .map(|(t, v)| (t.name, v))
+        .chain([("total", e.total())])
 }

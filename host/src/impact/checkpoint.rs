@@ -2,12 +2,13 @@
 //! binary file, `DIR/checkpoint/checkpoint.bin`, so that `--resume DIR`
 //! continues a killed run bit-identically.
 //!
-//! What is saved: every buffer of the particle and beam arenas up to their
-//! length (the Nordsieck vectors as raw `f64` bits), the beam set's length
-//! and live count, the particle set's `dt` and `primed` flag, the clock, the
-//! energy ledger, the exact [`Model`], and the driver's trackers (break
-//! events, energy series, contact and break times, initial positions,
-//! configuration). The stepper is scratch: a fresh one reproduces the run
+//! What is saved: the exact [`Model`] and the kernel's [`State`] (every
+//! column of both arenas up to its length, the Nordsieck vectors as raw
+//! `f64` bits, the lengths, `dt`, the `primed` flag, the clock and the
+//! energy ledger), both in the kernel's own encoding
+//! ([`shatter_kernel::codec`]: the field lists live in the kernel, declared
+//! once), then this driver's records (break events, energy series, contact
+//! and break times, initial positions, configuration). The stepper is scratch: a fresh one reproduces the run
 //! (the kernel rebuilds its neighbour list and beam tables canonically).
 //!
 //! Layout: the magic `SHATCKPT`, a little-endian `u32` version, the payload
@@ -17,14 +18,10 @@
 
 use std::path::{Path, PathBuf};
 
-use shatter_kernel::math::{Quat, Vec3};
-use shatter_kernel::params::{
-    AngleRule, Attraction, BeamLaw, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GROUPS,
-    GroupMotion, HertzPrefactor, PlateParams, StrainRule,
-};
+use shatter_kernel::codec::{Codec, StateHeader};
+use shatter_kernel::math::Vec3;
 use shatter_kernel::sets::{BeamArena, ParticleArena};
-use shatter_kernel::state::Clock;
-use shatter_kernel::{BeamSet, BreakEvent, BreakMode, Capacity, EnergyLedger, Model, ParticleSet, State, Stepper};
+use shatter_kernel::{BreakEvent, BreakMode, Capacity, Model, State, Stepper};
 
 use super::run::{EnergySample, ImpactRun, SpecimenInfo};
 use super::termination::{Outcome, Termination};
@@ -39,7 +36,7 @@ pub const DIR: &str = "checkpoint";
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"SHATCKPT";
 /// Format version; a file of another version is refused.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// The checkpoint file of the run whose output folder is `out_dir`.
 pub fn path_in(out_dir: &Path) -> PathBuf {
@@ -73,43 +70,8 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
     w.raw(MAGIC);
     w.u32(VERSION);
     w.blob(&serde_json::to_vec(&run.config).expect("the configuration serialises"));
-    write_model(&mut w, &run.sim.model);
-
-    let ps = &run.sim.state.particles;
-    let (n, pa) = (ps.len(), ps.arena());
-    w.u64(n as u64);
-    w.u64(ps.capacity() as u64);
-    w.f64(ps.dt());
-    w.u8(ps.is_primed() as u8);
-    for k in 0..6 {
-        pa.x[k][..n].iter().for_each(|v| w.vec3(v));
-        pa.q[k][..n].iter().for_each(|q| w.quat(q));
-    }
-    pa.radius[..n].iter().for_each(|&v| w.f64(v));
-    pa.mass[..n].iter().for_each(|&v| w.f64(v));
-    pa.inertia[..n].iter().for_each(|&v| w.f64(v));
-    w.raw(&pa.group[..n]);
-
-    let bs = &run.sim.state.beams;
-    let (nb, ba) = (bs.len(), bs.arena());
-    w.u64(nb as u64);
-    w.u64(bs.live() as u64);
-    w.u64(bs.capacity() as u64);
-    for buf in [&ba.i, &ba.j, &ba.id] {
-        buf[..nb].iter().for_each(|&v| w.u32(v));
-    }
-    for buf in [&ba.l0, &ba.eps_th, &ba.theta_th, &ba.xi0, &ba.energy] {
-        buf[..nb].iter().for_each(|&v| w.f64(v));
-    }
-    for buf in [&ba.b_i, &ba.b_j, &ba.c_i, &ba.c_j] {
-        buf[..nb].iter().for_each(|v| w.vec3(v));
-    }
-    w.raw(&ba.broken[..nb]);
-
-    let clock = run.sim.state.clock;
-    w.u64(clock.step);
-    w.f64(clock.time);
-    write_ledger(&mut w, &run.sim.state.energy);
+    w.put(&run.sim.model);
+    run.sim.state.encode(&mut w);
 
     let c = run.sim.stepper.capacity();
     for v in [c.particles, c.beams, c.contacts, c.neighbours, c.events, c.grid_buckets] {
@@ -138,7 +100,7 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
     for r in &run.energy_series {
         w.u64(r.step);
         w.f64(r.time_s);
-        write_ledger(&mut w, &r.energy);
+        w.put(&r.energy);
         w.u64(r.broken_beams);
         w.u64(r.plate_contacts);
         w.f64(r.plate_force_n);
@@ -179,70 +141,40 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
     let mut r = Reader(files::Reader::new(body, 12));
     let config: ImpactConfig =
         serde_json::from_slice(r.blob()?).map_err(|e| format!("bad configuration in checkpoint: {e}"))?;
-    let model = read_model(&mut r)?;
+    let model = Model::decode(r.0.source()).map_err(|e| format!("bad model in checkpoint: {e}"))?;
     model.validate().map_err(|e| format!("bad model in checkpoint: {e}"))?;
-
-    let n = r.len()?;
-    let cap = r.len()?;
-    if n > cap {
-        return Err(format!("{n} particles exceed the capacity {cap}"));
+    let header = StateHeader::decode(r.0.source()).map_err(|e| format!("bad state: {e}"))?;
+    // Every allocation is bounded by what the file holds: the lengths by
+    // its size (each entry takes bytes), the capacities by the lengths (a
+    // run allocates its arenas at the specimen's size).
+    let (n, nb) = (header.particles, header.beams);
+    let roomy = |cap: usize, len: usize| cap <= 2 * len + 1024;
+    if n > bytes.len() || nb > bytes.len() {
+        return Err(format!("implausible length {n} / {nb}"));
     }
-    let dt = r.f64()?;
-    let primed = r.u8()? != 0;
-    let mut pa = ParticleArena::<VecStorage>::allocate(cap);
-    for k in 0..6 {
-        for v in &mut pa.x[k][..n] {
-            *v = r.vec3()?;
-        }
-        for q in &mut pa.q[k][..n] {
-            *q = r.quat()?;
-        }
+    if !roomy(header.particle_capacity, n) || !roomy(header.beam_capacity, nb) {
+        return Err(format!("implausible capacity {} / {}", header.particle_capacity, header.beam_capacity));
     }
-    for buf in [&mut pa.radius, &mut pa.mass, &mut pa.inertia] {
-        for v in &mut buf[..n] {
-            *v = r.f64()?;
-        }
-    }
-    pa.group[..n].copy_from_slice(r.take(n)?);
-    let particles = ParticleSet::from_raw(pa, n, dt, primed).map_err(|e| format!("bad particles: {e}"))?;
-
-    let nb = r.len()?;
-    let live = r.len()?;
-    let bcap = r.len()?;
-    if nb > bcap {
-        return Err(format!("{nb} beams exceed the capacity {bcap}"));
-    }
-    let mut ba = BeamArena::<VecStorage>::allocate(bcap);
-    for buf in [&mut ba.i, &mut ba.j, &mut ba.id] {
-        for v in &mut buf[..nb] {
-            *v = r.u32()?;
-        }
-    }
-    for buf in [&mut ba.l0, &mut ba.eps_th, &mut ba.theta_th, &mut ba.xi0, &mut ba.energy] {
-        for v in &mut buf[..nb] {
-            *v = r.f64()?;
-        }
-    }
-    for buf in [&mut ba.b_i, &mut ba.b_j, &mut ba.c_i, &mut ba.c_j] {
-        for v in &mut buf[..nb] {
-            *v = r.vec3()?;
-        }
-    }
-    ba.broken[..nb].copy_from_slice(r.take(nb)?);
-    if let Some(k) = (0..nb).find(|&k| ba.i[k] as usize >= n || ba.j[k] as usize >= n || ba.id[k] as usize >= nb) {
-        return Err(format!("beam at position {k} refers to a missing particle or id"));
-    }
-    let beams = BeamSet::from_raw(ba, nb, live).map_err(|e| format!("bad beams: {e}"))?;
-
-    let clock = Clock { step: r.u64()?, time: r.f64()? };
-    let energy = read_ledger(&mut r)?;
+    let arenas = (ParticleArena::allocate(header.particle_capacity), BeamArena::allocate(header.beam_capacity));
+    let state =
+        State::<VecStorage>::decode(header, arenas.0, arenas.1, r.0.source()).map_err(|e| format!("bad state: {e}"))?;
     let mut c = [0usize; 6];
     for v in &mut c {
         *v = r.len()?;
     }
     let cap =
         Capacity { particles: c[0], beams: c[1], contacts: c[2], neighbours: c[3], events: c[4], grid_buckets: c[5] };
-    if cap.particles < n || cap.beams < nb || !cap.grid_buckets.is_power_of_two() || cap.events > 1 << 40 {
+    let usual = Capacity::for_sets(n, nb);
+    let sizes = [
+        (cap.particles, usual.particles),
+        (cap.beams, usual.beams),
+        (cap.contacts, usual.contacts),
+        (cap.neighbours, usual.neighbours),
+        (cap.events, usual.events),
+        (cap.grid_buckets, usual.grid_buckets),
+    ];
+    let plausible = sizes.iter().all(|&(c, u)| c <= 4 * u + 4096);
+    if cap.particles < n || cap.beams < nb || !cap.grid_buckets.is_power_of_two() || !plausible {
         return Err("bad stepper capacity".into());
     }
 
@@ -282,7 +214,7 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
         energy_series.push(EnergySample {
             step: r.u64()?,
             time_s: r.f64()?,
-            energy: read_ledger(&mut r)?,
+            energy: r.0.get().map_err(truncated)?,
             broken_beams: r.u64()?,
             plate_contacts: r.u64()?,
             plate_force_n: r.f64()?,
@@ -309,9 +241,6 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
         return Err(format!("{} unexpected bytes at the end", r.0.remaining()));
     }
 
-    let mut state = State::new(particles, beams);
-    state.clock = clock;
-    state.energy = energy;
     let mut sim = Simulation::with_capacity(model, &[], &[], Capacity::for_sets(0, 0)).map_err(|e| e.to_string())?;
     sim.state = state;
     sim.stepper = Stepper::allocate(cap);
@@ -366,9 +295,6 @@ impl<'a> Reader<'a> {
     fn vec3(&mut self) -> Result<Vec3, String> {
         self.0.vec3().map_err(truncated)
     }
-    fn quat(&mut self) -> Result<Quat, String> {
-        self.0.quat().map_err(truncated)
-    }
     fn blob(&mut self) -> Result<&'a [u8], String> {
         let n = self.len()?;
         self.take(n)
@@ -376,171 +302,4 @@ impl<'a> Reader<'a> {
     fn bool(&mut self) -> Result<bool, String> {
         Ok(self.u8()? != 0)
     }
-}
-
-fn write_ledger(w: &mut Writer, e: &EnergyLedger) {
-    for v in [
-        e.kinetic_translational,
-        e.kinetic_rotational,
-        e.beam_elastic,
-        e.contact_elastic,
-        e.plate_elastic,
-        e.field_potential,
-        e.dissipated_contacts,
-        e.dissipated_global,
-        e.released_breaking,
-        e.boundary_work,
-        e.last_dissipation_power,
-        e.last_global_power,
-        e.last_boundary_power,
-    ] {
-        w.f64(v);
-    }
-}
-
-fn read_ledger(r: &mut Reader<'_>) -> Result<EnergyLedger, String> {
-    Ok(EnergyLedger {
-        kinetic_translational: r.f64()?,
-        kinetic_rotational: r.f64()?,
-        beam_elastic: r.f64()?,
-        contact_elastic: r.f64()?,
-        plate_elastic: r.f64()?,
-        field_potential: r.f64()?,
-        dissipated_contacts: r.f64()?,
-        dissipated_global: r.f64()?,
-        released_breaking: r.f64()?,
-        boundary_work: r.f64()?,
-        last_dissipation_power: r.f64()?,
-        last_global_power: r.f64()?,
-        last_boundary_power: r.f64()?,
-    })
-}
-
-fn write_model(w: &mut Writer, m: &Model) {
-    w.f64(m.dt);
-    let b = &m.beam;
-    for v in [b.youngs_modulus, b.poisson_ratio, b.diameter, b.stiffness_scale] {
-        w.f64(v);
-    }
-    w.u8(match b.law {
-        BeamLaw::EulerBernoulli => 0,
-        BeamLaw::Timoshenko => 1,
-    });
-    w.u8(m.breaking.enabled as u8);
-    w.u8(match m.breaking.strain_rule {
-        StrainRule::TensionOnly => 0,
-        StrainRule::Squared => 1,
-    });
-    w.u8(match m.breaking.angle_rule {
-        AngleRule::EndBending => 0,
-        AngleRule::BendingAndTwist => 1,
-        AngleRule::Curvature => 2,
-        AngleRule::Moment => 3,
-    });
-    let c = &m.contact;
-    for v in [c.youngs_modulus, c.poisson_ratio, c.friction] {
-        w.f64(v);
-    }
-    let (tag, a, b) = match c.damping {
-        Damping::Rate { gamma_n, gamma_t } => (0, gamma_n, gamma_t),
-        Damping::Ratio { zeta_n, zeta_t } => (1, zeta_n, zeta_t),
-        Damping::Viscoelastic { a, gamma_t } => (2, a, gamma_t),
-    };
-    w.u8(tag);
-    w.f64(a);
-    w.f64(b);
-    w.u8(match c.prefactor {
-        HertzPrefactor::Standard => 0,
-        HertzPrefactor::Literal => 1,
-    });
-    w.u8(m.plate.is_some() as u8);
-    let p = m.plate.unwrap_or_default();
-    for v in [p.height, p.youngs_modulus, p.poisson_ratio] {
-        w.f64(v);
-    }
-    w.vec3(&m.field.center);
-    let (tag, a) = match m.field.attraction {
-        Attraction::None => (0, 0.0),
-        Attraction::Constant(g) => (1, g),
-        Attraction::Harmonic(k) => (2, k),
-    };
-    w.u8(tag);
-    w.f64(a);
-    w.f64(m.field.damping);
-    for g in &m.groups {
-        w.vec3(&g.velocity);
-        g.axes.iter().for_each(|&a| w.u8(a as u8));
-        w.u8(g.fix_rotation as u8);
-        w.vec3(&g.force);
-        w.vec3(&g.torque);
-    }
-    w.f64(m.gear_c0);
-    w.f64(m.skin);
-}
-
-fn read_model(r: &mut Reader<'_>) -> Result<Model, String> {
-    let tag = |what: &str, t: u8| format!("unknown {what} tag {t}");
-    let dt = r.f64()?;
-    let (youngs_modulus, poisson_ratio, diameter, stiffness_scale) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
-    let law = match r.u8()? {
-        0 => BeamLaw::EulerBernoulli,
-        1 => BeamLaw::Timoshenko,
-        t => return Err(tag("beam law", t)),
-    };
-    let beam = BeamParams { youngs_modulus, poisson_ratio, diameter, law, stiffness_scale };
-    let enabled = r.bool()?;
-    let strain_rule = match r.u8()? {
-        0 => StrainRule::TensionOnly,
-        1 => StrainRule::Squared,
-        t => return Err(tag("strain rule", t)),
-    };
-    let angle_rule = match r.u8()? {
-        0 => AngleRule::EndBending,
-        1 => AngleRule::BendingAndTwist,
-        2 => AngleRule::Curvature,
-        3 => AngleRule::Moment,
-        t => return Err(tag("angle rule", t)),
-    };
-    let breaking = BreakingParams { enabled, strain_rule, angle_rule };
-    let (youngs_modulus, poisson_ratio, friction) = (r.f64()?, r.f64()?, r.f64()?);
-    let t = r.u8()?;
-    let (a, b) = (r.f64()?, r.f64()?);
-    let damping = match t {
-        0 => Damping::Rate { gamma_n: a, gamma_t: b },
-        1 => Damping::Ratio { zeta_n: a, zeta_t: b },
-        2 => Damping::Viscoelastic { a, gamma_t: b },
-        t => return Err(tag("damping", t)),
-    };
-    let prefactor = match r.u8()? {
-        0 => HertzPrefactor::Standard,
-        1 => HertzPrefactor::Literal,
-        t => return Err(tag("Hertz prefactor", t)),
-    };
-    let contact = ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor };
-    let has_plate = r.bool()?;
-    let p = PlateParams { height: r.f64()?, youngs_modulus: r.f64()?, poisson_ratio: r.f64()? };
-    let plate = has_plate.then_some(p);
-    let center = r.vec3()?;
-    let t = r.u8()?;
-    let a = r.f64()?;
-    let attraction = match t {
-        0 => Attraction::None,
-        1 => Attraction::Constant(a),
-        2 => Attraction::Harmonic(a),
-        t => return Err(tag("attraction", t)),
-    };
-    let field = FieldParams { center, attraction, damping: r.f64()? };
-    let mut groups = [GroupMotion::FREE; GROUPS];
-    for g in &mut groups {
-        g.velocity = r.vec3()?;
-        for a in &mut g.axes {
-            *a = r.bool()?;
-        }
-        g.fix_rotation = r.bool()?;
-        g.force = r.vec3()?;
-        g.torque = r.vec3()?;
-    }
-    let gear_c0 = r.f64()?;
-    let skin = r.f64()?;
-    Ok(Model { dt, beam, breaking, contact, plate, field, groups, gear_c0, skin })
 }

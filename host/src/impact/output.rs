@@ -3,6 +3,7 @@
 //! `shatter analyze` reads it). Each is written to a temporary file beside
 //! its place and renamed, so a crash never leaves half a file.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -16,50 +17,32 @@ use crate::analysis::Fragmentation;
 use crate::analysis::damage::DamageProfile;
 use crate::analysis::moments::mass_moments;
 
-/// The final energy balance \[J\] (the kernel's ledger).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct EnergySummary {
-    /// Translational kinetic energy \[J\].
-    pub kinetic_translational_j: f64,
-    /// Rotational kinetic energy \[J\].
-    pub kinetic_rotational_j: f64,
-    /// Elastic energy of the intact beams \[J\].
-    pub beam_elastic_j: f64,
-    /// Elastic energy of particle-particle contacts \[J\].
-    pub contact_elastic_j: f64,
-    /// Elastic energy of particle-plate contacts \[J\].
-    pub plate_elastic_j: f64,
-    /// Dissipated by contact damping and friction \[J\].
-    pub dissipated_contacts_j: f64,
-    /// Dissipated by global damping (0 in impacts) \[J\].
-    pub dissipated_global_j: f64,
-    /// Carried away by broken beams \[J\].
-    pub released_breaking_j: f64,
-    /// Work of prescribed-velocity particles (0 in impacts) \[J\].
-    pub boundary_work_j: f64,
-    /// kinetic + stored + dissipated + released - boundary work \[J\].
-    pub total_j: f64,
-    /// The impact's kinetic energy 1/2 M v^2 \[J\].
-    pub initial_kinetic_j: f64,
-}
+/// The final energy balance \[J\]: every energy term of the kernel's
+/// ledger as `NAME_j` ([`EnergyLedger::TERMS`], so no term is left out),
+/// `total_j` (kinetic + stored + dissipated + released - boundary work) and
+/// `initial_kinetic_j`, the impact's kinetic energy 1/2 M v^2.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct EnergySummary(pub BTreeMap<String, f64>);
 
 impl EnergySummary {
     /// The terms of `e`; `initial` the impact's kinetic energy \[J\].
     pub fn of(e: &EnergyLedger, initial: f64) -> Self {
-        Self {
-            kinetic_translational_j: e.kinetic_translational,
-            kinetic_rotational_j: e.kinetic_rotational,
-            beam_elastic_j: e.beam_elastic,
-            contact_elastic_j: e.contact_elastic,
-            plate_elastic_j: e.plate_elastic,
-            dissipated_contacts_j: e.dissipated_contacts,
-            dissipated_global_j: e.dissipated_global,
-            released_breaking_j: e.released_breaking,
-            boundary_work_j: e.boundary_work,
-            total_j: e.total(),
-            initial_kinetic_j: initial,
-        }
+        let mut m: BTreeMap<String, f64> = energy_terms(e).map(|(name, v)| (format!("{name}_j"), v)).collect();
+        m.insert("total_j".into(), e.total());
+        m.insert("initial_kinetic_j".into(), initial);
+        Self(m)
     }
+
+    /// The term `key` (e.g. `"total_j"`) \[J\].
+    pub fn get(&self, key: &str) -> Option<f64> {
+        self.0.get(key).copied()
+    }
+}
+
+/// The ledger's energy terms (not its powers) by name \[J\].
+pub fn energy_terms(e: &EnergyLedger) -> impl Iterator<Item = (&'static str, f64)> {
+    EnergyLedger::TERMS.into_iter().zip(e.values()).filter(|(t, _)| t.is_energy()).map(|(t, v)| (t.name, v))
 }
 
 /// `summary.json`: the result of one impact.
@@ -280,31 +263,20 @@ pub fn broken_beams_csv(run: &ImpactRun) -> String {
     s
 }
 
-/// `energy.csv`: the energy series.
+/// `energy.csv`: the energy series, one column per energy term of the
+/// ledger (`NAME_j`) and the total.
 pub fn energy_csv(run: &ImpactRun) -> String {
-    let mut s = String::from(
-        "step,time_s,kinetic_translational_j,kinetic_rotational_j,beam_elastic_j,contact_elastic_j,plate_elastic_j,\
-dissipated_contacts_j,released_breaking_j,total_j,broken_beams,plate_contacts,plate_force_n\n",
-    );
+    let mut s = String::from("step,time_s");
+    for (name, _) in energy_terms(&EnergyLedger::default()) {
+        let _ = write!(s, ",{name}_j");
+    }
+    s.push_str(",total_j,broken_beams,plate_contacts,plate_force_n\n");
     for r in &run.energy_series {
-        let e = &r.energy;
-        let _ = writeln!(
-            s,
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{:e}",
-            r.step,
-            r.time_s,
-            e.kinetic_translational,
-            e.kinetic_rotational,
-            e.beam_elastic,
-            e.contact_elastic,
-            e.plate_elastic,
-            e.dissipated_contacts,
-            e.released_breaking,
-            e.total(),
-            r.broken_beams,
-            r.plate_contacts,
-            r.plate_force_n
-        );
+        let _ = write!(s, "{},{:e}", r.step, r.time_s);
+        for (_, v) in energy_terms(&r.energy) {
+            let _ = write!(s, ",{v:e}");
+        }
+        let _ = writeln!(s, ",{:e},{},{},{:e}", r.energy.total(), r.broken_beams, r.plate_contacts, r.plate_force_n);
     }
     s
 }

@@ -1,58 +1,38 @@
-use super::check_len;
 use crate::KernelError;
 use crate::math::{Quat, Vec3, perpendicular, rotate_inv};
 use crate::storage::{Allocate, Storage};
 
-/// The buffers of a [`BeamSet`], all of one length (the capacity).
-pub struct BeamArena<S: Storage> {
-    /// First particle of each beam.
-    pub i: S::Buf<u32>,
-    /// Second particle of each beam.
-    pub j: S::Buf<u32>,
-    /// Stable beam id (its index at creation), kept through compaction.
-    pub id: S::Buf<u32>,
-    /// Rest length l0 \[m\].
-    pub l0: S::Buf<f64>,
-    /// Bond direction in i's body frame, b_i = R_i^T n0 \[-\].
-    pub b_i: S::Buf<Vec3>,
-    /// Bond direction in j's body frame, b_j = R_j^T n0 \[-\].
-    pub b_j: S::Buf<Vec3>,
-    /// Twist reference in i's body frame, c_i = R_i^T t0 \[-\].
-    pub c_i: S::Buf<Vec3>,
-    /// Twist reference in j's body frame, c_j = R_j^T t0 \[-\].
-    pub c_j: S::Buf<Vec3>,
-    /// Weibull strain threshold eps_th \[-\].
-    pub eps_th: S::Buf<f64>,
-    /// Weibull bending-angle threshold theta_th \[rad\].
-    pub theta_th: S::Buf<f64>,
-    /// Initial overlap xi0 = max(0, R_i + R_j - l0) \[m\] (docs/model.md, "Contacts").
-    pub xi0: S::Buf<f64>,
-    /// 1 once broken.
-    pub broken: S::Buf<u8>,
-    /// Elastic energy at the last force evaluation \[J\]: a breaking beam
-    /// releases the mean of this and its energy at breaking, the amount
-    /// consistent with the integrator's work over the step.
-    pub energy: S::Buf<f64>,
-}
-
-impl<S: Allocate> BeamArena<S> {
-    /// Buffers for `capacity` beams.
-    pub fn allocate(capacity: usize) -> Self {
-        Self {
-            i: S::filled(capacity, 0),
-            j: S::filled(capacity, 0),
-            id: S::filled(capacity, 0),
-            l0: S::filled(capacity, 0.0),
-            b_i: S::filled(capacity, Vec3::zeros()),
-            b_j: S::filled(capacity, Vec3::zeros()),
-            c_i: S::filled(capacity, Vec3::zeros()),
-            c_j: S::filled(capacity, Vec3::zeros()),
-            eps_th: S::filled(capacity, 0.0),
-            theta_th: S::filled(capacity, 0.0),
-            xi0: S::filled(capacity, 0.0),
-            broken: S::filled(capacity, 0),
-            energy: S::filled(capacity, 0.0),
-        }
+arena! {
+    /// The buffers of a [`BeamSet`], all of one length (the capacity).
+    pub struct BeamArena("beams") {
+        /// First particle of each beam.
+        i: u32 = 0,
+        /// Second particle of each beam.
+        j: u32 = 0,
+        /// Stable beam id (its index at creation), kept through compaction.
+        id: u32 = 0,
+        /// Rest length l0 \[m\].
+        l0: f64 = 0.0,
+        /// Bond direction in i's body frame, b_i = R_i^T n0 \[-\].
+        b_i: Vec3 = Vec3::zeros(),
+        /// Bond direction in j's body frame, b_j = R_j^T n0 \[-\].
+        b_j: Vec3 = Vec3::zeros(),
+        /// Twist reference in i's body frame, c_i = R_i^T t0 \[-\].
+        c_i: Vec3 = Vec3::zeros(),
+        /// Twist reference in j's body frame, c_j = R_j^T t0 \[-\].
+        c_j: Vec3 = Vec3::zeros(),
+        /// Weibull strain threshold eps_th \[-\].
+        eps_th: f64 = 0.0,
+        /// Weibull bending-angle threshold theta_th \[rad\].
+        theta_th: f64 = 0.0,
+        /// Initial overlap xi0 = max(0, R_i + R_j - l0) \[m\] (docs/model.md, "Contacts").
+        xi0: f64 = 0.0,
+        /// 1 once broken.
+        broken: u8 = 0,
+        /// Elastic energy at the last force evaluation \[J\]: a breaking beam
+        /// releases the mean of this and its energy at breaking, the amount
+        /// consistent with the integrator's work over the step.
+        energy: f64 = 0.0,
     }
 }
 
@@ -63,35 +43,8 @@ impl<S: Storage> BeamArena<S> {
 
     fn check(&self) -> Result<usize, KernelError> {
         let n = self.capacity();
-        check_len("beams.j", n, self.j.as_ref().len())?;
-        check_len("beams.id", n, self.id.as_ref().len())?;
-        check_len("beams.l0", n, self.l0.as_ref().len())?;
-        check_len("beams.b_i", n, self.b_i.as_ref().len())?;
-        check_len("beams.b_j", n, self.b_j.as_ref().len())?;
-        check_len("beams.c_i", n, self.c_i.as_ref().len())?;
-        check_len("beams.c_j", n, self.c_j.as_ref().len())?;
-        check_len("beams.eps_th", n, self.eps_th.as_ref().len())?;
-        check_len("beams.theta_th", n, self.theta_th.as_ref().len())?;
-        check_len("beams.xi0", n, self.xi0.as_ref().len())?;
-        check_len("beams.broken", n, self.broken.as_ref().len())?;
-        check_len("beams.energy", n, self.energy.as_ref().len())?;
+        self.check_columns(n)?;
         Ok(n)
-    }
-
-    fn swap(&mut self, a: usize, b: usize) {
-        self.i.as_mut().swap(a, b);
-        self.j.as_mut().swap(a, b);
-        self.id.as_mut().swap(a, b);
-        self.l0.as_mut().swap(a, b);
-        self.b_i.as_mut().swap(a, b);
-        self.b_j.as_mut().swap(a, b);
-        self.c_i.as_mut().swap(a, b);
-        self.c_j.as_mut().swap(a, b);
-        self.eps_th.as_mut().swap(a, b);
-        self.theta_th.as_mut().swap(a, b);
-        self.xi0.as_mut().swap(a, b);
-        self.broken.as_mut().swap(a, b);
-        self.energy.as_mut().swap(a, b);
     }
 }
 

@@ -1,41 +1,26 @@
-use super::check_len;
 use crate::KernelError;
 use crate::math::{Quat, Vec3, normalized};
 use crate::storage::{Allocate, Storage};
 
-/// The buffers of a [`ParticleSet`], all of one length (the capacity).
-///
-/// `x\[k\]\[i\]` is particle i's scaled Nordsieck vector of position,
-/// dt^k/k! d^k x/dt^k \[m\]; `q\[k\]\[i\]` the same for its orientation quaternion
-/// (docs/model.md, "Integrator"). Both are kept in the scaling of the set's `dt`.
-pub struct ParticleArena<S: Storage> {
-    /// Scaled position derivatives r_0..r_5 \[m\].
-    pub x: [S::Buf<Vec3>; 6],
-    /// Scaled quaternion derivatives q_0..q_5 \[-\].
-    pub q: [S::Buf<Quat>; 6],
-    /// Radius R \[m\].
-    pub radius: S::Buf<f64>,
-    /// Mass m \[kg\].
-    pub mass: S::Buf<f64>,
-    /// Moment of inertia I_p \[kg m^2\] (isotropic spheres).
-    pub inertia: S::Buf<f64>,
-    /// Motion group (0 free, 1.. prescribed, see [`crate::params::GroupMotion`]).
-    pub group: S::Buf<u8>,
-}
-
-impl<S: Allocate> ParticleArena<S> {
-    /// Buffers for `capacity` particles.
-    pub fn allocate(capacity: usize) -> Self {
-        Self {
-            x: core::array::from_fn(|_| S::filled(capacity, Vec3::zeros())),
-            q: core::array::from_fn(|k| {
-                S::filled(capacity, if k == 0 { Quat::identity() } else { Quat::new(0.0, 0.0, 0.0, 0.0) })
-            }),
-            radius: S::filled(capacity, 0.0),
-            mass: S::filled(capacity, 0.0),
-            inertia: S::filled(capacity, 0.0),
-            group: S::filled(capacity, 0),
-        }
+arena! {
+    /// The buffers of a [`ParticleSet`], all of one length (the capacity).
+    ///
+    /// `x\[k\]\[i\]` is particle i's scaled Nordsieck vector of position,
+    /// dt^k/k! d^k x/dt^k \[m\]; `q\[k\]\[i\]` the same for its orientation quaternion
+    /// (docs/model.md, "Integrator"). Both are kept in the scaling of the set's `dt`.
+    pub struct ParticleArena("particles") {
+        /// Scaled position derivatives r_0..r_5 \[m\].
+        x: [Vec3; 6] = |_| Vec3::zeros(),
+        /// Scaled quaternion derivatives q_0..q_5 \[-\].
+        q: [Quat; 6] = |k| if k == 0 { Quat::identity() } else { Quat::new(0.0, 0.0, 0.0, 0.0) },
+        /// Radius R \[m\].
+        radius: f64 = 0.0,
+        /// Mass m \[kg\].
+        mass: f64 = 0.0,
+        /// Moment of inertia I_p \[kg m^2\] (isotropic spheres).
+        inertia: f64 = 0.0,
+        /// Motion group (0 free, 1.. prescribed, see [`crate::params::GroupMotion`]).
+        group: u8 = 0,
     }
 }
 
@@ -46,13 +31,7 @@ impl<S: Storage> ParticleArena<S> {
 
     fn check(&self) -> Result<usize, KernelError> {
         let n = self.capacity();
-        for k in 0..6 {
-            check_len("particles.x", n, self.x[k].as_ref().len())?;
-            check_len("particles.q", n, self.q[k].as_ref().len())?;
-        }
-        check_len("particles.mass", n, self.mass.as_ref().len())?;
-        check_len("particles.inertia", n, self.inertia.as_ref().len())?;
-        check_len("particles.group", n, self.group.as_ref().len())?;
+        self.check_columns(n)?;
         Ok(n)
     }
 }

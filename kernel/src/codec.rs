@@ -1,0 +1,448 @@
+//! The one binary encoding of the kernel's persistent data: the [`State`]
+//! (both arenas, the clock, the energy ledger) and the [`Model`], for
+//! checkpoints and for any runtime that links the kernel.
+//!
+//! Fixed-width little-endian fields (`f64` as its IEEE bits, so a decoded
+//! state continues bit-identically), lengths as `u64`, enums as one tag
+//! byte. The field lists are not repeated here: each arena declares its
+//! columns once (`sets`), and the encoders and decoders of the arenas, the
+//! ledger and the parameter structs are generated from those declarations
+//! (a field missing from a decoder does not compile).
+//!
+//! No allocation: encoding writes into a [`Sink`] (a host's `Vec<u8>`, or
+//! [`SliceSink`] over a caller's buffer, sized first with [`Count`]);
+//! decoding reads a [`Source`] into arenas that the caller allocates after
+//! reading the [`StateHeader`], which carries the capacities.
+//!
+//! [`State`]: crate::State
+//! [`Model`]: crate::Model
+
+use core::fmt;
+
+use crate::math::{Quat, Vec3};
+use crate::params::{
+    AngleRule, Attraction, BeamLaw, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GroupMotion,
+    HertzPrefactor, Model, PlateParams, StrainRule,
+};
+use crate::sets::{BeamArena, BeamSet, ParticleArena, ParticleSet};
+use crate::state::{Clock, State};
+use crate::storage::Storage;
+use crate::{EnergyLedger, KernelError};
+
+/// Where encoded bytes go.
+pub trait Sink {
+    /// Appends `bytes`.
+    fn put(&mut self, bytes: &[u8]);
+}
+
+/// A sink that only counts: the size of an encoding, to allocate for it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Count(pub usize);
+
+impl Sink for Count {
+    fn put(&mut self, bytes: &[u8]) {
+        self.0 += bytes.len();
+    }
+}
+
+/// A sink over a caller's buffer; bytes beyond its end are dropped and
+/// flagged.
+#[derive(Debug)]
+pub struct SliceSink<'a> {
+    buf: &'a mut [u8],
+    written: usize,
+    overflow: bool,
+}
+
+impl<'a> SliceSink<'a> {
+    /// A sink writing into `buf` from its start.
+    pub fn new(buf: &'a mut [u8]) -> Self {
+        Self { buf, written: 0, overflow: false }
+    }
+
+    /// Bytes written, or an error if the buffer was too small.
+    pub fn finish(self) -> Result<usize, KernelError> {
+        if self.overflow {
+            Err(KernelError::CapacityExceeded { what: "encoding buffer", capacity: self.buf.len() })
+        } else {
+            Ok(self.written)
+        }
+    }
+}
+
+impl Sink for SliceSink<'_> {
+    fn put(&mut self, bytes: &[u8]) {
+        match self.buf.get_mut(self.written..self.written + bytes.len()) {
+            Some(dst) => {
+                dst.copy_from_slice(bytes);
+                self.written += bytes.len();
+            }
+            None => self.overflow = true,
+        }
+    }
+}
+
+/// Why bytes do not decode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DecodeError {
+    /// The bytes end inside a field.
+    Truncated,
+    /// An enum tag that no variant has.
+    BadTag {
+        /// The enum.
+        what: &'static str,
+        /// The tag read.
+        tag: u8,
+    },
+    /// The decoded values contradict each other (a length above its
+    /// capacity, a beam of a missing particle).
+    Inconsistent(&'static str),
+    /// The decoded sets are refused by the kernel.
+    Kernel(KernelError),
+}
+
+impl fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::Truncated => f.write_str("truncated data"),
+            Self::BadTag { what, tag } => write!(f, "unknown {what} tag {tag}"),
+            Self::Inconsistent(what) => write!(f, "inconsistent data: {what}"),
+            Self::Kernel(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// Reads encoded bytes front to back.
+#[derive(Clone, Debug)]
+pub struct Source<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Source<'a> {
+    /// A source over `bytes`, from its start.
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Self { bytes, at: 0 }
+    }
+
+    /// Bytes read so far.
+    pub fn position(&self) -> usize {
+        self.at
+    }
+
+    /// Bytes left.
+    pub fn remaining(&self) -> usize {
+        self.bytes.len() - self.at
+    }
+
+    /// The next `n` bytes.
+    pub fn take(&mut self, n: usize) -> Result<&'a [u8], DecodeError> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len()).ok_or(DecodeError::Truncated)?;
+        let s = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], DecodeError> {
+        let mut a = [0u8; N];
+        a.copy_from_slice(self.take(N)?);
+        Ok(a)
+    }
+}
+
+/// A value with a fixed binary encoding.
+pub trait Codec: Sized {
+    /// Writes the value.
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W);
+    /// Reads a value.
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError>;
+}
+
+macro_rules! codec_le {
+    ($($t:ty),*) => {$(
+        impl Codec for $t {
+            fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+                w.put(&self.to_le_bytes());
+            }
+            fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+                Ok(<$t>::from_le_bytes(r.array()?))
+            }
+        }
+    )*};
+}
+codec_le!(u8, u32, u64, f64);
+
+impl Codec for bool {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        (*self as u8).encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        Ok(u8::decode(r)? != 0)
+    }
+}
+
+impl Codec for Vec3 {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        self.iter().for_each(|v| v.encode(w));
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        Ok(Vec3::new(f64::decode(r)?, f64::decode(r)?, f64::decode(r)?))
+    }
+}
+
+/// In nalgebra's storage order: i, j, k, w.
+impl Codec for Quat {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        self.coords.iter().for_each(|v| v.encode(w));
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        let (i, j, k, w) = (f64::decode(r)?, f64::decode(r)?, f64::decode(r)?, f64::decode(r)?);
+        Ok(Quat::new(w, i, j, k))
+    }
+}
+
+impl<T: Codec + Copy + Default, const N: usize> Codec for [T; N] {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        self.iter().for_each(|v| v.encode(w));
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        let mut a = [T::default(); N];
+        for v in &mut a {
+            *v = T::decode(r)?;
+        }
+        Ok(a)
+    }
+}
+
+/// A presence flag, then the value (the default when absent), so the
+/// encoding has one length.
+impl<T: Codec + Copy + Default> Codec for Option<T> {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        self.is_some().encode(w);
+        self.unwrap_or_default().encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        let some = bool::decode(r)?;
+        let v = T::decode(r)?;
+        Ok(some.then_some(v))
+    }
+}
+
+/// The codec of a plain struct from its field names (the decoder's struct
+/// literal fails to compile if one is left out).
+macro_rules! codec_struct {
+    ($t:ty { $($f:ident),+ $(,)? }) => {
+        impl Codec for $t {
+            fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+                $(self.$f.encode(w);)+
+            }
+            fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+                Ok(Self { $($f: Codec::decode(r)?,)+ })
+            }
+        }
+    };
+}
+
+/// The codec of a field-less enum: one tag byte per variant.
+macro_rules! codec_tags {
+    ($t:ident $what:literal { $($v:ident = $tag:literal),+ $(,)? }) => {
+        impl Codec for $t {
+            fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+                let tag: u8 = match self { $($t::$v => $tag,)+ };
+                tag.encode(w);
+            }
+            fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+                match u8::decode(r)? {
+                    $($tag => Ok($t::$v),)+
+                    tag => Err(DecodeError::BadTag { what: $what, tag }),
+                }
+            }
+        }
+    };
+}
+
+codec_tags!(BeamLaw "beam law" { EulerBernoulli = 0, Timoshenko = 1 });
+codec_tags!(StrainRule "strain rule" { TensionOnly = 0, Squared = 1 });
+codec_tags!(AngleRule "angle rule" { EndBending = 0, BendingAndTwist = 1, Curvature = 2, Moment = 3 });
+codec_tags!(HertzPrefactor "Hertz prefactor" { Standard = 0, Literal = 1 });
+codec_struct!(BeamParams { youngs_modulus, poisson_ratio, diameter, law, stiffness_scale });
+codec_struct!(BreakingParams { enabled, strain_rule, angle_rule });
+codec_struct!(ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor });
+codec_struct!(PlateParams { height, youngs_modulus, poisson_ratio });
+codec_struct!(FieldParams { center, attraction, damping });
+codec_struct!(GroupMotion { velocity, axes, fix_rotation, force, torque });
+codec_struct!(Model { dt, beam, breaking, contact, plate, field, groups, gear_c0, skin });
+codec_struct!(Clock { step, time });
+
+/// A tag and both parameters.
+impl Codec for Damping {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        let (tag, a, b): (u8, f64, f64) = match *self {
+            Damping::Rate { gamma_n, gamma_t } => (0, gamma_n, gamma_t),
+            Damping::Ratio { zeta_n, zeta_t } => (1, zeta_n, zeta_t),
+            Damping::Viscoelastic { a, gamma_t } => (2, a, gamma_t),
+        };
+        (tag, a, b).encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        let (tag, a, b) = <(u8, f64, f64)>::decode(r)?;
+        match tag {
+            0 => Ok(Damping::Rate { gamma_n: a, gamma_t: b }),
+            1 => Ok(Damping::Ratio { zeta_n: a, zeta_t: b }),
+            2 => Ok(Damping::Viscoelastic { a, gamma_t: b }),
+            tag => Err(DecodeError::BadTag { what: "damping", tag }),
+        }
+    }
+}
+
+/// A tag and the strength (0 for none).
+impl Codec for Attraction {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        let (tag, a): (u8, f64) = match *self {
+            Attraction::None => (0, 0.0),
+            Attraction::Constant(g) => (1, g),
+            Attraction::Harmonic(k) => (2, k),
+        };
+        (tag, a).encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        match <(u8, f64)>::decode(r)? {
+            (0, _) => Ok(Attraction::None),
+            (1, g) => Ok(Attraction::Constant(g)),
+            (2, k) => Ok(Attraction::Harmonic(k)),
+            (tag, _) => Err(DecodeError::BadTag { what: "attraction", tag }),
+        }
+    }
+}
+
+macro_rules! codec_tuple {
+    ($($n:ident),+) => {
+        impl<$($n: Codec),+> Codec for ($($n,)+) {
+            #[allow(non_snake_case)]
+            fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+                let ($($n,)+) = self;
+                $($n.encode(w);)+
+            }
+            fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+                Ok(($($n::decode(r)?,)+))
+            }
+        }
+    };
+}
+codec_tuple!(A, B);
+codec_tuple!(A, B, C);
+
+impl Codec for EnergyLedger {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        self.values().encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        Ok(Self::from_values(Codec::decode(r)?))
+    }
+}
+
+/// The sizes of an encoded [`State`], encoded before its columns so that a
+/// decoder can allocate the arenas first.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateHeader {
+    /// Particles in the set.
+    pub particles: usize,
+    /// Capacity of the particle arena.
+    pub particle_capacity: usize,
+    /// Beams in the set, broken ones included.
+    pub beams: usize,
+    /// Beams in the force loop.
+    pub live_beams: usize,
+    /// Capacity of the beam arena.
+    pub beam_capacity: usize,
+    /// The time step the Nordsieck vectors are scaled with \[s\].
+    pub dt: f64,
+    /// Whether the Gear derivatives match the forces.
+    pub primed: bool,
+}
+
+impl StateHeader {
+    /// Reads a header; lengths above their capacities are refused.
+    pub fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        let h = Self {
+            particles: length(r)?,
+            particle_capacity: length(r)?,
+            beams: length(r)?,
+            live_beams: length(r)?,
+            beam_capacity: length(r)?,
+            dt: Codec::decode(r)?,
+            primed: Codec::decode(r)?,
+        };
+        if h.particles > h.particle_capacity {
+            return Err(DecodeError::Inconsistent("more particles than the capacity"));
+        }
+        if h.beams > h.beam_capacity || h.live_beams > h.beams {
+            return Err(DecodeError::Inconsistent("more beams than the capacity"));
+        }
+        Ok(h)
+    }
+
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        for v in [self.particles, self.particle_capacity, self.beams, self.live_beams, self.beam_capacity] {
+            (v as u64).encode(w);
+        }
+        self.dt.encode(w);
+        self.primed.encode(w);
+    }
+}
+
+/// A `u64` length (saturated where `usize` is narrower).
+fn length(r: &mut Source<'_>) -> Result<usize, DecodeError> {
+    u64::decode(r).map(|v| usize::try_from(v).unwrap_or(usize::MAX))
+}
+
+impl<S: Storage> State<S> {
+    /// The sizes [`State::decode`] needs.
+    pub fn header(&self) -> StateHeader {
+        let (p, b) = (&self.particles, &self.beams);
+        StateHeader {
+            particles: p.len(),
+            particle_capacity: p.capacity(),
+            beams: b.len(),
+            live_beams: b.live(),
+            beam_capacity: b.capacity(),
+            dt: p.dt(),
+            primed: p.is_primed(),
+        }
+    }
+
+    /// Writes the header, the arenas' columns up to their lengths, the clock
+    /// and the ledger.
+    pub fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        let h = self.header();
+        h.encode(w);
+        self.particles.arena().encode(h.particles, w);
+        self.beams.arena().encode(h.beams, w);
+        self.clock.encode(w);
+        self.energy.encode(w);
+    }
+
+    /// The state after `header` (read with [`StateHeader::decode`]), into
+    /// arenas of the header's capacities.
+    pub fn decode(
+        header: StateHeader,
+        mut particles: ParticleArena<S>,
+        mut beams: BeamArena<S>,
+        r: &mut Source<'_>,
+    ) -> Result<Self, DecodeError> {
+        let h = header;
+        particles.decode(h.particles, r)?;
+        beams.decode(h.beams, r)?;
+        let (i, j, id) = (beams.i.as_ref(), beams.j.as_ref(), beams.id.as_ref());
+        let n = h.particles;
+        if (0..h.beams).any(|k| i[k] as usize >= n || j[k] as usize >= n || id[k] as usize >= h.beams) {
+            return Err(DecodeError::Inconsistent("a beam refers to a missing particle or id"));
+        }
+        let particles = ParticleSet::from_raw(particles, h.particles, h.dt, h.primed).map_err(DecodeError::Kernel)?;
+        let beams = BeamSet::from_raw(beams, h.beams, h.live_beams).map_err(DecodeError::Kernel)?;
+        let mut state = State::new(particles, beams);
+        state.clock = Codec::decode(r)?;
+        state.energy = Codec::decode(r)?;
+        Ok(state)
+    }
+}
