@@ -292,6 +292,10 @@ impl GroupMotion {
 /// Number of motion groups (group ids 0..GROUPS).
 pub const GROUPS: usize = 8;
 
+/// The default time step \[s\]: the paper's 1e-8 s (docs/model.md, "Time
+/// step"). Every driver that does not choose its own takes this one.
+pub const DEFAULT_DT_S: f64 = 1.0e-8;
+
 /// Everything the step needs besides the state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
@@ -322,7 +326,7 @@ pub struct Model {
 impl Default for Model {
     fn default() -> Self {
         Self {
-            dt: 1.0e-8,
+            dt: DEFAULT_DT_S,
             beam: BeamParams::default(),
             breaking: BreakingParams::default(),
             contact: ContactParams::default(),

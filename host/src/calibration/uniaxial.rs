@@ -76,7 +76,7 @@ impl UniaxialConfig {
             ramp_time_s: 20e-6,
             max_strain: 1.2e-3,
             breaking: false,
-            dt_s: 1e-8,
+            dt_s: shatter_kernel::params::DEFAULT_DT_S,
             sample_every: 20,
             stop_fraction: 0.0,
         }

@@ -49,7 +49,7 @@ impl Default for WaveConfig {
             pulse_s: 2e-6,
             stations: vec![0.2, 0.35, 0.5, 0.65],
             threshold: 0.1,
-            dt_s: 1e-8,
+            dt_s: shatter_kernel::params::DEFAULT_DT_S,
             max_time_s: 100e-6,
         }
     }

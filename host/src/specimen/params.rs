@@ -314,7 +314,7 @@ impl SpecimenParams {
                 initial_scale: 1e-3,
                 ramp_steps: 1200,
                 damping: 1.0e6,
-                dt: 1.0e-8,
+                dt: shatter_kernel::params::DEFAULT_DT_S,
                 kinetic_energy_ratio: 1e-6,
                 max_settle_steps: 2000,
                 beam_modulus: 6.0e9,
