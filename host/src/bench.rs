@@ -12,8 +12,9 @@ use std::time::Instant;
 use serde::Serialize;
 use shatter_kernel::Executor;
 
-use crate::impact::{ImpactArgs, ImpactError, ImpactRun, Preset};
+use crate::impact::{ImpactArgs, ImpactError, ImpactRun};
 use crate::parallel::Rayon;
+use crate::specimen::{Preset, SpecimenChoice};
 use crate::timing::{self, PhaseTimer};
 use crate::units;
 
@@ -107,8 +108,7 @@ pub fn run(args: &BenchArgs) -> Result<BenchResult, ImpactError> {
     let threads = usize::try_from(args.threads).unwrap_or(1);
     let exec = Rayon::new(threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
     let impact = ImpactArgs {
-        specimen: args.specimen.clone(),
-        preset: args.preset,
+        choice: SpecimenChoice { specimen: args.specimen.clone(), preset: args.preset, diameter: None },
         velocity: Some(args.velocity),
         no_pictures: true,
         ..ImpactArgs::defaults()

@@ -5,8 +5,9 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use clap::Parser;
-use shatter_host::impact::{ImpactArgs, ImpactError, Preset, cli, fcc_sphere};
+use shatter_host::impact::{ImpactArgs, ImpactError, cli, fcc_sphere};
 use shatter_host::specimen::Specimen;
+use shatter_host::specimen::preset::{self, Preset};
 
 #[derive(Parser)]
 struct Cmd {
@@ -30,7 +31,7 @@ fn specimen_file() -> &'static Path {
     static F: OnceLock<PathBuf> = OnceLock::new();
     F.get_or_init(|| {
         let fcc = fcc_sphere(3e-3, 7);
-        let mut params = cli::sphere_params(3e-3);
+        let mut params = preset::sphere_params(3e-3);
         params.seed = 7;
         let s = Specimen { params, particles: fcc.particles, beams: fcc.beams, report: None };
         let path = tmp("specimen").join("sphere.shs");
@@ -184,6 +185,6 @@ fn conflicting_arguments_are_refused() {
     assert_eq!(a, ImpactArgs::defaults());
     assert_eq!(a.config().velocity_m_s, Preset::Default.default_velocity());
     assert_eq!(parse(&["--preset", "paper"]).unwrap().config().velocity_m_s, 120.0);
-    assert_eq!(parse(&["--diameter", "6mm"]).unwrap().config().velocity_m_s, cli::DEFAULT_VELOCITY);
-    assert_eq!(parse(&["--specimen", "x.shs"]).unwrap().config().velocity_m_s, cli::DEFAULT_VELOCITY);
+    assert_eq!(parse(&["--diameter", "6mm"]).unwrap().config().velocity_m_s, preset::DEFAULT_VELOCITY);
+    assert_eq!(parse(&["--specimen", "x.shs"]).unwrap().config().velocity_m_s, preset::DEFAULT_VELOCITY);
 }

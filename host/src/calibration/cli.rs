@@ -18,9 +18,9 @@ use super::{
     AngleReading, BreakingReading, CalibrationError, DampingReading, PrefactorReading, Readings, bounding_box, density,
 };
 use crate::impact::ImpactSpecimen;
-use crate::impact::cli::generate_cached;
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
+use crate::specimen::preset::generate_cached;
 use crate::specimen::{BeamLawName, Material, Shape, Specimen, SpecimenParams, shape_name, trim};
 use crate::units;
 
@@ -225,7 +225,7 @@ pub fn bar_params(d: f64, seed: u64) -> SpecimenParams {
 
 /// Generation parameters of the 16 mm sphere at D_max `d` \[m\] (the paper's
 /// specimen at d = 0.5 mm).
-pub fn sphere_params(d: f64, seed: u64) -> SpecimenParams {
+pub fn contact_sphere_params(d: f64, seed: u64) -> SpecimenParams {
     scaled(d, seed, 30.0, Shape::PAPER)
 }
 
@@ -480,7 +480,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
     let sphere = if args.wants(Measurement::Contact) {
         let mut s = specimen_from(
             args.sphere.as_deref(),
-            sphere_params(args.particle_diameter, args.seed),
+            contact_sphere_params(args.particle_diameter, args.seed),
             &readings,
             args.seed,
             None,
@@ -804,4 +804,25 @@ pub fn table(cal: &Calibration) -> String {
         s.push_str(&format!("  warning: {w}\n"));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::CalibrateArgs;
+
+    #[derive(Parser)]
+    struct Cmd {
+        #[command(flatten)]
+        args: CalibrateArgs,
+    }
+
+    #[test]
+    fn the_default_time_step_is_the_kernels() {
+        // `--dt`'s default is text for `--help`; it must parse to the one
+        // default time step, to the bit.
+        let args = Cmd::try_parse_from(["calibrate"]).expect("the defaults parse").args;
+        assert_eq!(args.dt.to_bits(), shatter_kernel::params::DEFAULT_DT_S.to_bits());
+    }
 }

@@ -26,6 +26,7 @@ use shatter_kernel::sets::{BeamArena, ParticleArena};
 use shatter_kernel::state::Clock;
 use shatter_kernel::{BeamSet, BreakEvent, BreakMode, Capacity, EnergyLedger, Model, ParticleSet, State, Stepper};
 
+use super::observe::Observer;
 use super::run::{EnergySample, ImpactRun, SpecimenInfo};
 use super::termination::{Outcome, Termination};
 use super::{ImpactConfig, ImpactError};
@@ -44,6 +45,43 @@ pub const VERSION: u32 = 2;
 /// The checkpoint file of the run whose output folder is `out_dir`.
 pub fn path_in(out_dir: &Path) -> PathBuf {
     out_dir.join(DIR).join(FILE)
+}
+
+/// The observer that writes the checkpoints of a run: every
+/// [`ImpactConfig::checkpoint_every`] steps, into `OUT/checkpoint/`. The
+/// first frame (the start, or the step a resumed run was saved at) is not
+/// written again. A checkpoint that cannot be written ends the run
+/// ([`Observer::take_failure`]): a run that can no longer be resumed
+/// should not go on for hours unnoticed.
+pub struct Checkpoints {
+    every: Option<u64>,
+    dir: PathBuf,
+    last_step: Option<u64>,
+    failure: Option<ImpactError>,
+}
+
+impl Checkpoints {
+    /// The checkpoints `config` asks for (none without `checkpoint_every`).
+    pub fn of(config: &ImpactConfig) -> Self {
+        Self { every: config.checkpoint_every, dir: config.out_dir.join(DIR), last_step: None, failure: None }
+    }
+}
+
+impl Observer for Checkpoints {
+    fn frame(&mut self, run: &ImpactRun) {
+        let Some(every) = self.every else { return };
+        let step = run.sim.state.clock.step;
+        let first = self.last_step.replace(step).is_none();
+        if !first && self.failure.is_none() && step.is_multiple_of(every) {
+            self.failure = save(run, &self.dir).err();
+        }
+    }
+
+    fn finish(&mut self, _: &ImpactRun) {}
+
+    fn take_failure(&mut self) -> Option<ImpactError> {
+        self.failure.take()
+    }
 }
 
 /// Writes `run` into `dir` (created if missing) as [`FILE`].

@@ -2,77 +2,22 @@
 
 use std::path::PathBuf;
 
-use clap::ValueEnum;
-use serde::{Deserialize, Serialize};
-
-use super::observe::{NoObserver, Observer};
 use super::output::{self, ImpactSummary};
-use super::run::ImpactRun;
-use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint, pictures};
+use super::run::{self, ImpactRun};
+use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint};
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
-use crate::specimen::{self, Shape, Specimen, SpecimenParams};
-use crate::timing;
+use crate::specimen::Specimen;
+use crate::specimen::preset::{SpecimenChoice, generate_cached};
 use crate::units;
 use shatter_kernel::Executor;
-
-/// The built-in specimens, [`SpecimenParams::small`] and
-/// [`SpecimenParams::paper`]. The variants' doc comments are their `--help`
-/// text, so they hold no links.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Preset {
-    /// An 8 mm sphere from a 15 x 15 x 15 lattice (about 2,400 particles);
-    /// generated once, then cached.
-    #[default]
-    Default,
-    /// The paper's 16 mm sphere (about 22,000 particles); generated once,
-    /// then cached.
-    Paper,
-}
-
-impl Preset {
-    /// Impact speed when none is given \[m/s\]. The paper's specimen: its
-    /// central velocity, 120 m/s. The default 8 mm sphere: 200 m/s, a
-    /// velocity that fragments it under the calibrated defaults
-    /// (`docs/calibration.md`): in `shatter sweep --velocities 120:240:40`
-    /// (seed 1) its largest fragment held 0.71, 0.56, 0.32 and 0.10 of the
-    /// mass at 120, 160, 200 and 240 m/s. Smaller spheres need faster
-    /// impacts to fragment (the paper's size effect).
-    pub fn default_velocity(self) -> f64 {
-        match self {
-            Self::Default => 200.0,
-            Self::Paper => DEFAULT_VELOCITY,
-        }
-    }
-
-    /// The specimen parameters.
-    pub fn params(self) -> SpecimenParams {
-        match self {
-            Self::Default => SpecimenParams::small(),
-            Self::Paper => SpecimenParams::paper(),
-        }
-    }
-}
-
-/// Impact speed when none is given and the specimen is not a preset
-/// \[m/s\]: the paper's central velocity.
-pub const DEFAULT_VELOCITY: f64 = 120.0;
 
 /// `shatter impact`: drop one specimen onto the rigid plate.
 #[derive(Clone, Debug, Default, PartialEq, clap::Args)]
 pub struct ImpactArgs {
-    /// A specimen file (`.shs`, from `shatter specimen`); default: the
-    /// preset's specimen.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["preset", "diameter"])]
-    pub specimen: Option<PathBuf>,
-    /// The built-in specimen: `default` (8 mm, fast) or `paper` (16 mm).
-    #[arg(long, value_enum)]
-    pub preset: Option<Preset>,
-    /// Diameter of a generated sphere, e.g. `12mm` (the lattice is scaled
-    /// from the paper's 30 sites per 16 mm).
-    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::positive_length)]
-    pub diameter: Option<f64>,
+    /// The specimen: a file, a preset or a sphere of a diameter.
+    #[command(flatten)]
+    pub choice: SpecimenChoice,
     /// Impact speed, e.g. `120m/s` (default: 200 m/s for the default 8 mm
     /// sphere, 120 m/s otherwise).
     #[arg(long, value_name = "SPEED", value_parser = units::speed, allow_hyphen_values = true)]
@@ -201,29 +146,27 @@ impl ImpactArgs {
 
     /// The impact settings these arguments ask for (the specimen aside).
     pub fn config(&self) -> ImpactConfig {
-        let preset = self.specimen.is_none().then(|| self.preset.unwrap_or_default());
         self.run.apply(ImpactConfig {
-            velocity_m_s: self.velocity.unwrap_or_else(|| {
-                preset.filter(|_| self.diameter.is_none()).map_or(DEFAULT_VELOCITY, Preset::default_velocity)
-            }),
+            velocity_m_s: self.velocity.unwrap_or_else(|| self.choice.default_velocity()),
             checkpoint_every: self.checkpoint_every,
             threads: self.threads,
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
-            preset: if self.diameter.is_some() { None } else { preset },
+            preset: self.choice.preset(),
             strain_rule: self.breaking_rule,
             angle_rule: self.angle_rule,
             ..ImpactConfig::default()
         })
     }
 
-    /// The specimen: the file, or the preset generated (and cached).
+    /// The specimen: the file, or the recipe of [`SpecimenChoice::recipe`]
+    /// generated (and cached).
     pub fn specimen(&self) -> Result<ImpactSpecimen, ImpactError> {
         let material = match &self.material {
             Some(path) => Some(MaterialFile::load(path).map_err(ImpactError::Config)?),
             None => None,
         };
-        if let Some(path) = &self.specimen {
+        if let Some(path) = &self.choice.specimen {
             let mut s = Specimen::load(path)?;
             if let Some(seed) = self.seed {
                 let t = s.params.thresholds;
@@ -235,10 +178,7 @@ impl ImpactArgs {
             }
             return Ok(imp);
         }
-        let mut params = self.preset.unwrap_or_default().params();
-        if let Some(d) = self.diameter {
-            params = sphere_params(d);
-        }
+        let mut params = self.choice.recipe();
         if let Some(seed) = self.seed {
             params.seed = seed;
         }
@@ -247,22 +187,6 @@ impl ImpactArgs {
         }
         Ok(ImpactSpecimen::from_specimen(&generate_cached(&params)?))
     }
-}
-
-/// Parameters of a generated sphere of diameter `d` \[m\]: the paper's
-/// recipe with the lattice scaled to the diameter (30 sites per 16 mm).
-pub fn sphere_params(d: f64) -> SpecimenParams {
-    let paper = SpecimenParams::paper();
-    let n = ((30.0 * d / 0.016).ceil() as u32).max(4);
-    SpecimenParams { lattice: [n; 3], shape: Shape::Sphere { diameter: d }, ..paper }
-}
-
-/// The specimen of `params`, from the specimen cache when one can be named.
-pub fn generate_cached(params: &SpecimenParams) -> Result<Specimen, ImpactError> {
-    Ok(match specimen::cache::default_dir() {
-        Some(dir) => specimen::cache::load_or_generate(params, &dir)?,
-        None => specimen::generate(params)?,
-    })
 }
 
 /// Runs `shatter impact` with `args`: the run, then its files in `--out`
@@ -298,43 +222,8 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
     #[cfg(feature = "viz")]
     if let Some(stream) = stream {
         let mut observer = super::viz::RerunObserver::new(stream, &args.viz, &run)?;
-        let summary = finish_observed(&mut run, &exec, &mut observer)?;
+        let summary = run::finish_observed(&mut run, &exec, &mut observer)?;
         return observer.into_result().map(|()| summary);
     }
-    finish(&mut run, &exec)
-}
-
-/// Runs `run` to its end and writes its outputs into its folder (or, when
-/// the kernel refuses a step, what it recorded up to then and
-/// `failure.json`, see [`output::write_failure`]).
-pub fn finish(run: &mut ImpactRun, exec: &Rayon) -> Result<ImpactSummary, ImpactError> {
-    finish_observed(run, exec, &mut NoObserver)
-}
-
-/// [`finish`], with `observer` following the run.
-pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
-    run: &mut ImpactRun,
-    exec: &E,
-    observer: &mut O,
-) -> Result<ImpactSummary, ImpactError> {
-    let dir = run.config.out_dir.clone();
-    let reason = match run.run_to_end_observed(exec, observer) {
-        Ok(reason) => reason,
-        Err(e) => {
-            // Keep what was recorded up to the failure for a look; the
-            // error is what the caller reports.
-            let _ = output::write_failure(run, &e, &dir);
-            return Err(e);
-        }
-    };
-    run.phases.driver_lap();
-    let phases = run.phases.ordered();
-    let wall: f64 = phases.iter().map(|(_, s)| s).sum();
-    eprintln!("wall time of the steps by phase ({wall:.1} s in this process)\n{}", timing::table(&phases, wall));
-    let outcome = run.finish(Some(reason))?;
-    output::write_all(run, &outcome, &dir)?;
-    if run.config.pictures {
-        pictures::write_pictures(run, &outcome, &dir)?;
-    }
-    Ok(outcome.summary)
+    run::finish(&mut run, &exec)
 }

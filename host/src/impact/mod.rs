@@ -11,18 +11,21 @@
 //! finds the fragments ([`crate::analysis::fragments`]) and writes the
 //! outputs ([`output`], [`pictures`]).
 //!
-//! * [`run`]: the driver ([`ImpactRun`]), one step at a time;
+//! * [`run`]: the driver ([`ImpactRun`]), one step at a time, and
+//!   [`run::finish`], which runs it to its end and writes its outputs;
 //! * [`termination`]: contact times and the stopping rule;
 //! * [`checkpoint`]: the full state in a versioned binary file, so that a
-//!   killed run continues bit-identically (`--resume DIR`);
+//!   killed run continues bit-identically (`--resume DIR`), written by an
+//!   observer of the run ([`checkpoint::Checkpoints`]);
 //! * [`output`]: `summary.json`, `fragments.csv`, `broken_beams.csv`,
 //!   `energy.csv`, each written to a temporary file and renamed;
 //! * [`pictures`]: crack pattern, broken beams by time of failure and the
 //!   meridional cut, PNG and SVG;
-//! * [`cli`]: the `clap` arguments and [`cli::run`];
+//! * [`cli`]: the `clap` arguments and [`cli::run`] (the specimen flags
+//!   are [`crate::specimen::SpecimenChoice`]);
 //! * [`fcc`]: a stand-in fcc sphere for fast tests (not the paper's
 //!   specimen);
-//! * [`observe`]: the hook a live view follows a run by;
+//! * [`observe`]: the hook the checkpoints and a live view follow a run by;
 //! * `viz` (feature `viz`): the live Rerun view, `shatter impact --spawn`,
 //!   `--connect`, `--save FILE.rrd`.
 
@@ -41,14 +44,15 @@ use std::fmt;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
-use shatter_kernel::params::{BreakingParams, PlateParams};
+use shatter_kernel::params::{BreakingParams, DEFAULT_DT_S, PlateParams};
 use shatter_kernel::sets::{BeamInit, ParticleInit};
 use shatter_kernel::{KernelError, Model};
 
 use crate::calibration::{AngleReading, BreakingReading, Readings};
+use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 use crate::specimen::{Material, Specimen};
 
-pub use cli::{ImpactArgs, Preset};
+pub use cli::ImpactArgs;
 pub use fcc::fcc_sphere;
 pub use output::ImpactSummary;
 pub use run::{ImpactOutcome, ImpactRun, StopReason};
@@ -132,7 +136,8 @@ impl ImpactError {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImpactConfig {
     /// Impact speed \[m/s\], positive; the particles move along -z.
-    /// Default 120 m/s.
+    /// Default [`DEFAULT_VELOCITY`] (120 m/s); `shatter impact` picks it by
+    /// [`crate::specimen::preset::default_velocity`].
     pub velocity_m_s: f64,
     /// Gap between the plate and the lowest particle's bottom at the start
     /// \[m\]. Default 5 µm (0.05 µs of flight at 100 m/s).
@@ -140,7 +145,9 @@ pub struct ImpactConfig {
     /// When the run is over: the rule, the quiet time (default 50 µs) and
     /// the maximum time (default 400 µs).
     pub stop: ImpactStop,
-    /// Time step \[s\]. Default 1e-8 s (docs/model.md, "Time step").
+    /// Time step \[s\]; default the kernel's [`DEFAULT_DT_S`]. The run's
+    /// model is built from it once ([`ImpactRun::new`]); from then on the
+    /// run reads its step from the model ([`ImpactRun::dt_s`]).
     pub dt_s: f64,
     /// One row of the energy series every this many steps (and at the end).
     /// Default 100.
@@ -178,10 +185,10 @@ fn default_angle_rule() -> AngleReading {
 impl Default for ImpactConfig {
     fn default() -> Self {
         Self {
-            velocity_m_s: 120.0,
+            velocity_m_s: DEFAULT_VELOCITY,
             gap_m: 5e-6,
             stop: ImpactStop::default(),
-            dt_s: 1e-8,
+            dt_s: DEFAULT_DT_S,
             energy_every: 100,
             checkpoint_every: None,
             threads: 0,

@@ -9,12 +9,13 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use shatter_kernel::EnergyLedger;
 
+use super::ImpactError;
 use super::run::{ImpactOutcome, ImpactRun, StopReason};
 use super::termination::StopRule;
-use super::{ImpactError, Preset};
 use crate::analysis::Fragmentation;
 use crate::analysis::damage::DamageProfile;
 use crate::analysis::moments::mass_moments;
+use crate::specimen::Preset;
 
 /// The final energy balance \[J\] (the kernel's ledger).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -152,7 +153,7 @@ impl ImpactSummary {
             beams: s.beams.len() as u64,
             steps: s.clock.step,
             simulated_time_s: s.clock.time,
-            dt_s: run.config.dt_s,
+            dt_s: run.dt_s(),
             stop_rule: run.config.stop.rule,
             stop_reason,
             settled_since_s: t.settled_since_s,

@@ -9,13 +9,14 @@ use indicatif::{ProgressBar, ProgressStyle};
 use shatter_kernel::math::Vec3;
 use shatter_kernel::{BreakEvent, EnergyLedger, Executor, StepReport};
 
+use super::checkpoint::Checkpoints;
 use super::observe::{NoObserver, Observer};
 pub use super::termination::StopReason;
 use super::termination::{Outcome, Termination};
-use super::{ImpactConfig, ImpactError, ImpactSpecimen, checkpoint, output};
+use super::{ImpactConfig, ImpactError, ImpactSpecimen, output, pictures};
 use crate::analysis::{self, FragmentInput, Fragmentation};
 use crate::simulation::Simulation;
-use crate::timing::PhaseTimer;
+use crate::timing::{self, PhaseTimer};
 
 /// One row of the energy time series.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -166,7 +167,7 @@ impl ImpactRun {
         buf.clear();
         self.events_lost += r.events_lost as u64;
         self.termination.observe(r.time, r.plate_contacts, r.plate_force, r.broken);
-        if self.termination.wants_outcome(r.time, self.config.dt_s, &self.config.stop) {
+        if self.termination.wants_outcome(r.time, self.dt_s(), &self.config.stop) {
             let outcome = self.outcome()?;
             self.termination.observe_outcome(r.time, outcome, &self.config.stop);
         }
@@ -178,8 +179,7 @@ impl ImpactRun {
 
     /// Whether the run is over, and why.
     pub fn stop_reason(&self) -> Option<StopReason> {
-        let c = &self.config;
-        self.termination.stop(self.sim.state.clock.time, c.dt_s, &c.stop)
+        self.termination.stop(self.sim.state.clock.time, self.dt_s(), &self.config.stop)
     }
 
     /// What the settled rule compares, from the current fragments.
@@ -198,35 +198,40 @@ impl ImpactRun {
     }
 
     /// [`Self::run_to_end`], with `observer` called before the first step,
-    /// after every step and at the end.
+    /// after every step and at the end (before the checkpoints' observer,
+    /// [`Checkpoints`]).
     pub fn run_to_end_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
         &mut self,
         exec: &E,
         observer: &mut O,
     ) -> Result<StopReason, ImpactError> {
+        let mut checkpoints = Checkpoints::of(&self.config);
+        let mut observers = (observer, &mut checkpoints);
         // The whole loop inside the executor's scope (a pool thread): the
         // serial phases and the driver then run next to the parallel ones.
         exec.scope(|| {
-            let mut progress = Progress::new(&self.config);
-            observer.frame(self);
+            let mut progress = Progress::new(&self.config, self.dt_s());
+            observers.frame(self);
             let reason = loop {
                 if let Some(reason) = self.stop_reason() {
                     break reason;
                 }
                 self.step(exec)?;
-                observer.frame(self);
-                let step = self.sim.state.clock.step;
-                if let Some(every) = self.config.checkpoint_every
-                    && step.is_multiple_of(every)
-                {
-                    checkpoint::save(self, &self.config.out_dir.join(checkpoint::DIR))?;
+                observers.frame(self);
+                if let Some(e) = observers.take_failure() {
+                    return Err(e);
                 }
                 progress.update(self);
             };
             progress.finish();
-            observer.finish(self);
+            observers.finish(self);
             Ok(reason)
         })
+    }
+
+    /// The time step \[s\]: the model's, the one the kernel steps with.
+    pub fn dt_s(&self) -> f64 {
+        self.sim.model.dt
     }
 
     /// Wall time of the run so far, over all processes \[s\].
@@ -328,6 +333,41 @@ impl ImpactRun {
     }
 }
 
+/// Runs `run` to its end and writes its outputs into its folder (or, when
+/// the kernel refuses a step, what it recorded up to then and
+/// `failure.json`, see [`output::write_failure`]).
+pub fn finish<E: Executor + Sync>(run: &mut ImpactRun, exec: &E) -> Result<output::ImpactSummary, ImpactError> {
+    finish_observed(run, exec, &mut NoObserver)
+}
+
+/// [`finish`], with `observer` following the run.
+pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
+    run: &mut ImpactRun,
+    exec: &E,
+    observer: &mut O,
+) -> Result<output::ImpactSummary, ImpactError> {
+    let dir = run.config.out_dir.clone();
+    let reason = match run.run_to_end_observed(exec, observer) {
+        Ok(reason) => reason,
+        Err(e) => {
+            // Keep what was recorded up to the failure for a look; the
+            // error is what the caller reports.
+            let _ = output::write_failure(run, &e, &dir);
+            return Err(e);
+        }
+    };
+    run.phases.driver_lap();
+    let phases = run.phases.ordered();
+    let wall: f64 = phases.iter().map(|(_, s)| s).sum();
+    eprintln!("wall time of the steps by phase ({wall:.1} s in this process)\n{}", timing::table(&phases, wall));
+    let outcome = run.finish(Some(reason))?;
+    output::write_all(run, &outcome, &dir)?;
+    if run.config.pictures {
+        pictures::write_pictures(run, &outcome, &dir)?;
+    }
+    Ok(outcome.summary)
+}
+
 /// The progress bar: simulated time, broken beams and fragments, on a
 /// terminal only.
 struct Progress {
@@ -336,9 +376,9 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(config: &ImpactConfig) -> Self {
+    fn new(config: &ImpactConfig, dt_s: f64) -> Self {
         let show = config.progress && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
-        let total = (config.stop.max_time_s / config.dt_s).ceil() as u64;
+        let total = (config.stop.max_time_s / dt_s).ceil() as u64;
         let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
         if let Ok(style) = ProgressStyle::with_template("{bar:30} {msg} [{elapsed_precise}]") {
             bar.set_style(style);

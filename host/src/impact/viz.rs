@@ -184,10 +184,10 @@ impl Observer for RerunObserver {
     fn frame(&mut self, run: &ImpactRun) {
         let clock = &run.sim.state.clock;
         // Half a step of slack: sums of dt do not hit multiples of `every`.
-        if clock.time + 0.5 * run.config.dt_s < self.next_s {
+        if clock.time + 0.5 * run.dt_s() < self.next_s {
             return;
         }
-        while self.next_s <= clock.time + 0.5 * run.config.dt_s {
+        while self.next_s <= clock.time + 0.5 * run.dt_s() {
             self.next_s += self.every_s;
         }
         self.try_log(run);

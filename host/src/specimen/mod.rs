@@ -20,14 +20,17 @@
 //! Q6), [`file`](mod@file) saves and loads it in the `.shs` format
 //! (`docs/specimen-format.md`), [`vtk`] exports it for ParaView, [`web`]
 //! as JSON for the browser page, and [`cache`] keeps generated specimens on
-//! disk.
+//! disk. [`preset`] holds the built-in specimens and the specimen choice of
+//! the commands, [`cli`] the `shatter specimen` command.
 
 pub mod cache;
+pub mod cli;
 pub mod file;
 pub mod lattice;
 pub mod metrics;
 pub mod packing;
 mod params;
+pub mod preset;
 pub mod relax;
 pub mod reset;
 pub mod trim;
@@ -39,6 +42,7 @@ pub use params::{
     BeamLawName, CentralField, Compaction, DEFAULT_BEAM_CUTOFF, Material, Randomise, Shape, SpecimenParams, Stiffening,
     Thresholds,
 };
+pub use preset::{Preset, SpecimenChoice};
 
 use std::fmt;
 use std::time::Instant;

@@ -14,12 +14,11 @@ use super::slurm::{self, SlurmArgs, Submission};
 use super::task::{self, Outcome, RunSettings, Runner, TaskState};
 use super::{PARTIAL_DIR, SPECIMEN_DIR};
 use crate::analysis::cli::AnalyzeArgs;
-use crate::impact::cli::{DEFAULT_VELOCITY, Preset, RunArgs, sphere_params};
+use crate::impact::cli::RunArgs;
 use crate::impact::{ImpactConfig, output};
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
-use crate::specimen::SpecimenParams;
-use crate::units;
+use crate::specimen::{SpecimenChoice, SpecimenParams};
 
 pub use super::task::{is_finished, run_dir};
 
@@ -46,16 +45,11 @@ pub struct SweepArgs {
     /// `plan.json`, the specimens, and the analysis.
     #[arg(long, value_name = "DIR", default_value = "sweep")]
     pub out: PathBuf,
-    /// One specimen file for all realizations (each redraws the thresholds
-    /// with its seed); default: a specimen generated per realization.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["preset", "diameter"])]
-    pub specimen: Option<PathBuf>,
-    /// The built-in specimen recipe: `default` (8 mm) or `paper` (16 mm).
-    #[arg(long, value_enum)]
-    pub preset: Option<Preset>,
-    /// Diameter of the generated spheres, e.g. `12mm`.
-    #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::positive_length)]
-    pub diameter: Option<f64>,
+    /// The specimen of every realization: a file (each redraws its
+    /// thresholds with its seed), a preset or a sphere of a diameter
+    /// (generated per realization).
+    #[command(flatten)]
+    pub choice: SpecimenChoice,
     /// A material file (from `shatter calibrate --fit`) for every run.
     #[arg(long, value_name = "FILE")]
     pub material: Option<PathBuf>,
@@ -192,7 +186,7 @@ impl SweepReport {
 impl SweepArgs {
     /// The manifest these arguments bind the folder to.
     pub fn manifest(&self) -> Result<Manifest, String> {
-        let specimen = match &self.specimen {
+        let specimen = match &self.choice.specimen {
             Some(path) => {
                 let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
                 SpecimenSource::File { content_hash: crate::files::fnv1a64(&bytes) }
@@ -222,7 +216,7 @@ impl SweepArgs {
             energy_every: c.energy_every,
         };
         // The same checks as a single impact, before any time is spent.
-        task::impact_config(&m, &self.settings(), DEFAULT_VELOCITY, PathBuf::new(), 1)
+        task::impact_config(&m, &self.settings(), self.choice.default_velocity(), PathBuf::new(), 1)
             .validate()
             .map_err(|e| e.to_string())?;
         Ok(m)
@@ -230,19 +224,12 @@ impl SweepArgs {
 
     /// The generation recipe (seed 0: each realization sets its own).
     fn recipe(&self) -> SpecimenParams {
-        let params = match self.diameter {
-            Some(d) => sphere_params(d),
-            None => self.preset.unwrap_or_default().params(),
-        };
-        SpecimenParams { seed: 0, ..params }
+        SpecimenParams { seed: 0, ..self.choice.recipe() }
     }
 
     /// The per-run settings that are not physics.
     fn settings(&self) -> RunSettings {
-        RunSettings {
-            preset: (self.specimen.is_none() && self.diameter.is_none()).then(|| self.preset.unwrap_or_default()),
-            pictures: self.pictures,
-        }
+        RunSettings { preset: self.choice.preset(), pictures: self.pictures }
     }
 
     /// The grid these arguments ask for, velocity-major.
@@ -265,7 +252,7 @@ impl SweepArgs {
         let dir = &self.out;
         output::prepare_dir(dir).map_err(|e| e.to_string())?;
         plan::bind(dir, &manifest)?;
-        let specimen_file = match &self.specimen {
+        let specimen_file = match &self.choice.specimen {
             Some(p) => Some(std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()))?),
             None => None,
         };
@@ -303,7 +290,7 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
         if args.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { args.threads };
     // A one-off file specimen is read once; generated ones are made (in
     // parallel, one thread each) before the runs that need them.
-    let runner = Runner::new(dir, manifest, args.settings(), args.specimen.as_deref())?;
+    let runner = Runner::new(dir, manifest, args.settings(), args.choice.specimen.as_deref())?;
     let mut needed: Vec<u32> = pending.iter().map(|k| k.realization).collect();
     needed.sort_unstable();
     needed.dedup();

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::impact::ImpactStop;
-use crate::impact::cli::Preset;
 use crate::material::MaterialFile;
+use crate::specimen::Preset;
 use crate::specimen::SpecimenParams;
 use crate::units;
 

@@ -38,11 +38,11 @@ use shatter_kernel::{Executor, Serial};
 
 use super::plan::{Manifest, Plan, RunKey, SpecimenSource};
 use super::{FAILED_DIR, PARTIAL_DIR, SPECIMEN_DIR};
-use crate::impact::cli::{Preset, finish_observed};
 use crate::impact::observe::NoObserver;
+use crate::impact::run::finish_observed;
 use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output};
 use crate::parallel::Rayon;
-use crate::specimen::{self, NoProgress, Specimen, SpecimenParams};
+use crate::specimen::{self, NoProgress, Preset, Specimen, SpecimenParams};
 
 /// How often a run in flight touches its marker.
 pub const HEARTBEAT: Duration = Duration::from_secs(10);
