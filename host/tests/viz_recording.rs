@@ -9,8 +9,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use clap::Parser;
+use shatter_host::impact::run::finish_observed;
 use shatter_host::impact::viz::{RerunObserver, VizArgs};
-use shatter_host::impact::{ImpactConfig, ImpactRun, cli, fcc_sphere};
+use shatter_host::impact::{ImpactConfig, ImpactRun, fcc_sphere};
 use shatter_host::parallel::Rayon;
 
 #[derive(Parser, Debug)]
@@ -98,7 +99,7 @@ fn recording_of_a_small_impact_reads_back_with_the_rerun_tools() {
     // the default, in the unit tests and the benchmark).
     let args = parse(&["--save", file.to_str().unwrap(), "--viz-beams", "--viz-color", "acceleration"]).unwrap();
     let mut observer = RerunObserver::new(args.open().unwrap().unwrap(), &args, &run).unwrap();
-    cli::finish_observed(&mut run, &exec, &mut observer).unwrap();
+    finish_observed(&mut run, &exec, &mut observer).unwrap();
     let frames = observer.frames();
     observer.into_result().unwrap();
     assert!(dir.join("out/summary.json").is_file(), "the impact's outputs are written as usual");

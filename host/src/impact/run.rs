@@ -198,8 +198,8 @@ impl ImpactRun {
     }
 
     /// [`Self::run_to_end`], with `observer` called before the first step,
-    /// after every step and at the end (before the checkpoints' observer,
-    /// [`Checkpoints`]).
+    /// after every step and at the end; the checkpoints ([`Checkpoints`])
+    /// are the observer called after it.
     pub fn run_to_end_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
         &mut self,
         exec: &E,
