@@ -188,3 +188,16 @@ fn conflicting_arguments_are_refused() {
     assert_eq!(parse(&["--diameter", "6mm"]).unwrap().config().velocity_m_s, preset::DEFAULT_VELOCITY);
     assert_eq!(parse(&["--specimen", "x.shs"]).unwrap().config().velocity_m_s, preset::DEFAULT_VELOCITY);
 }
+
+#[test]
+fn a_checkpoint_that_cannot_be_written_ends_the_run_in_one_line() {
+    let out = tmp("checkpoint-blocked");
+    // A file where the checkpoint folder goes (refused for root too).
+    std::fs::write(out.join("checkpoint"), b"in the way").unwrap();
+    let f = specimen_file().to_str().unwrap();
+    let o = out.to_str().unwrap();
+    let m = run_err(&["--specimen", f, "--out", o, "--max-time", "20us", "--checkpoint-every", "100", "--no-pictures"]);
+    assert!(m.contains("checkpoint"), "{m}");
+    assert!(out.join("failure.json").is_file(), "the failure is recorded");
+    assert!(!out.join("summary.json").exists(), "a run that stopped is not finished");
+}
