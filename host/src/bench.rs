@@ -6,7 +6,6 @@
 //! and every run.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 use std::time::Instant;
 
 use serde::Serialize;
@@ -14,7 +13,7 @@ use shatter_kernel::Executor;
 
 use crate::impact::{ImpactArgs, ImpactError, ImpactRun};
 use crate::parallel::Rayon;
-use crate::specimen::{Preset, SpecimenChoice};
+use crate::specimen::SpecimenChoice;
 use crate::timing::{self, PhaseTimer};
 use crate::units;
 
@@ -24,12 +23,9 @@ const MAX_APPROACH_STEPS: u64 = 1_000_000;
 /// The arguments of `shatter bench`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct BenchArgs {
-    /// A specimen file (`.shs`); default: the preset's specimen.
-    #[arg(long, value_name = "FILE", conflicts_with = "preset")]
-    pub specimen: Option<PathBuf>,
-    /// The built-in specimen (`default`: 8 mm; `paper`: 16 mm).
-    #[arg(long, value_enum)]
-    pub preset: Option<Preset>,
+    /// The specimen, as `shatter impact` takes it.
+    #[command(flatten)]
+    pub choice: SpecimenChoice,
     /// Timed steps.
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: u64,
@@ -108,7 +104,7 @@ pub fn run(args: &BenchArgs) -> Result<BenchResult, ImpactError> {
     let threads = usize::try_from(args.threads).unwrap_or(1);
     let exec = Rayon::new(threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
     let impact = ImpactArgs {
-        choice: SpecimenChoice { specimen: args.specimen.clone(), preset: args.preset, diameter: None },
+        choice: args.choice.clone(),
         velocity: Some(args.velocity),
         no_pictures: true,
         ..ImpactArgs::defaults()
