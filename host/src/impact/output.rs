@@ -10,12 +10,13 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use shatter_kernel::EnergyLedger;
 
+use super::ImpactError;
 use super::run::{ImpactOutcome, ImpactRun, StopReason};
 use super::termination::StopRule;
-use super::{ImpactError, Preset};
 use crate::analysis::Fragmentation;
 use crate::analysis::damage::DamageProfile;
 use crate::analysis::moments::mass_moments;
+use crate::specimen::Preset;
 
 /// The final energy balance \[J\]: every energy term of the kernel's
 /// ledger as `NAME_j` ([`EnergyLedger::TERMS`], so no term is left out),
@@ -135,7 +136,7 @@ impl ImpactSummary {
             beams: s.beams.len() as u64,
             steps: s.clock.step,
             simulated_time_s: s.clock.time,
-            dt_s: run.config.dt_s,
+            dt_s: run.dt_s(),
             stop_rule: run.config.stop.rule,
             stop_reason,
             settled_since_s: t.settled_since_s,
