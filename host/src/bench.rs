@@ -64,6 +64,8 @@ pub struct BenchResult {
     pub approach_steps: u64,
     /// Beams broken during the timed steps.
     pub broken_beams: usize,
+    /// Neighbour lists built during the timed steps.
+    pub neighbour_builds: u64,
     /// FNV-1a hash of the final state, hexadecimal.
     pub state_hash: String,
     /// Wall time of each phase of the step over the timed steps, and of the
@@ -79,7 +81,7 @@ impl BenchResult {
         format!(
             "particles          {}\nbeams              {}\nthreads            {}\nsteps              {} (after {} to first contact)\n\
              wall time          {:.3} s\nsteps/s            {:.2}\nparticle-steps/s   {:.4e}\nbeam-steps/s       {:.4e}\n\
-             broken beams       {}\nstate hash         {}\n",
+             broken beams       {}\nneighbour lists    {}\nstate hash         {}\n",
             self.particles,
             self.beams,
             self.threads,
@@ -90,6 +92,7 @@ impl BenchResult {
             self.particle_steps_per_second,
             self.beam_steps_per_second,
             self.broken_beams,
+            self.neighbour_builds,
             self.state_hash
         ) + "phases\n"
             + &timing::table(&self.phases, self.seconds)
@@ -128,6 +131,7 @@ pub fn run(args: &BenchArgs) -> Result<BenchResult, ImpactError> {
         run.sim.stepper.events_mut().clear();
         let beams = run.sim.state.beams.intact_count();
         let broken_before = run.sim.state.beams.broken_count();
+        let builds_before = run.sim.stepper.neighbour_builds();
         let mut timer = PhaseTimer::default();
         let t0 = Instant::now();
         timer.restart();
@@ -151,6 +155,7 @@ pub fn run(args: &BenchArgs) -> Result<BenchResult, ImpactError> {
             seconds,
             approach_steps: approach + 1,
             broken_beams: run.sim.state.beams.broken_count() - broken_before,
+            neighbour_builds: run.sim.stepper.neighbour_builds() - builds_before,
             state_hash: format!("{:#018x}", run.sim.state_hash()),
             phase_seconds: timer.seconds(),
             phases: timer.ordered(),

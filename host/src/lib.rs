@@ -13,6 +13,7 @@ pub mod files;
 pub mod impact;
 pub mod material;
 pub mod parallel;
+pub mod progress;
 pub mod simulation;
 pub mod specimen;
 pub mod storage;

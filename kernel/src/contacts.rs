@@ -60,38 +60,52 @@ impl Neighbour {
     pub const EMPTY: Self = Self { i: 0, j: 0, xi0: 0.0 };
 }
 
-/// Lists every pair i < j closer than R_i + R_j + `skin` \[m\] into `out`,
-/// in canonical order. Returns the count, or `Err(needed)` when `out` is too
-/// short.
-pub fn build_neighbours(
-    positions: &[Vec3],
-    radii: &[f64],
-    skin: f64,
-    grid: &Grid<'_>,
-    bonded: &OverlapTable<'_>,
-    out: &mut [Neighbour],
-) -> Result<usize, usize> {
-    let mut n = 0;
-    for (i, (x, &r)) in positions.iter().zip(radii).enumerate() {
-        let first = n;
-        grid.for_each_near(grid.cells[i], |j| {
-            let j_us = j as usize;
-            if j_us <= i {
-                return;
-            }
-            let reach = r + radii[j_us] + skin;
-            if (positions[j_us] - x).norm_squared() < reach * reach {
-                if n < out.len() {
-                    out[n] = Neighbour { i: i as u32, j, xi0: bonded.get(i, j) };
+/// What a neighbour-list build reads: the particles, the skin \[m\], the
+/// grid they are sorted into and the bonded pairs' initial overlaps.
+#[derive(Clone, Copy)]
+pub struct Candidates<'a> {
+    /// Centre positions \[m\].
+    pub positions: &'a [Vec3],
+    /// Radii \[m\].
+    pub radii: &'a [f64],
+    /// Pairs closer than R_i + R_j + skin are listed \[m\].
+    pub skin: f64,
+    /// The grid built over `positions`.
+    pub grid: &'a Grid<'a>,
+    /// Initial overlaps of bonded pairs.
+    pub bonded: &'a OverlapTable<'a>,
+}
+
+impl Candidates<'_> {
+    /// Lists every pair i < j with i in `rows` closer than R_i + R_j + skin
+    /// into `out`, in canonical order (the rows of `0..n` in turn are the
+    /// whole list). Returns the count, or `Err(needed)` when `out` is too
+    /// short.
+    pub fn list(&self, rows: core::ops::Range<usize>, out: &mut [Neighbour]) -> Result<usize, usize> {
+        let (positions, radii, grid) = (self.positions, self.radii, self.grid);
+        let mut n = 0;
+        for i in rows {
+            let (x, r) = (&positions[i], radii[i]);
+            let first = n;
+            grid.for_each_near(grid.cells[i], |j| {
+                let j_us = j as usize;
+                if j_us <= i {
+                    return;
                 }
-                n += 1;
+                let reach = r + radii[j_us] + self.skin;
+                if (positions[j_us] - x).norm_squared() < reach * reach {
+                    if n < out.len() {
+                        out[n] = Neighbour { i: i as u32, j, xi0: self.bonded.get(i, j) };
+                    }
+                    n += 1;
+                }
+            });
+            if n <= out.len() {
+                out[first..n].sort_unstable_by_key(|c| c.j);
             }
-        });
-        if n <= out.len() {
-            out[first..n].sort_unstable_by_key(|c| c.j);
         }
+        if n > out.len() { Err(n) } else { Ok(n) }
     }
-    if n > out.len() { Err(n) } else { Ok(n) }
 }
 
 /// The contacts found by [`filter`], in a caller's buffers.

@@ -1,11 +1,10 @@
 //! The arguments of `shatter calibrate` and the function that runs them.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use clap::ValueEnum;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget};
 use serde::Serialize;
 use shatter_kernel::beam::BeamStiffness;
 
@@ -370,7 +369,7 @@ pub struct Calibration {
 }
 
 fn interactive(quiet: bool) -> bool {
-    !quiet && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none()
+    crate::progress::visible(!quiet)
 }
 
 fn bar(visible: bool, name: &str) -> ProgressBar {
@@ -378,13 +377,7 @@ fn bar(visible: bool, name: &str) -> ProgressBar {
         Some(1),
         if visible { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() },
     );
-    let style = ProgressStyle::with_template("{prefix:>12} [{bar:40}] {percent:>3}% {elapsed_precise}")
-        .expect("valid template")
-        .progress_chars("=> ");
-    b.set_style(style);
-    b.set_prefix(name.to_string());
-    b.enable_steady_tick(Duration::from_millis(250));
-    b
+    crate::progress::phase_bar(b, name.to_string())
 }
 
 fn timed<T>(

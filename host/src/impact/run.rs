@@ -2,7 +2,6 @@
 //! kernel, keeps what the outputs need (break events, energy series,
 //! contact times) and finds the fragments at the end.
 
-use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -377,7 +376,7 @@ struct Progress {
 
 impl Progress {
     fn new(config: &ImpactConfig, dt_s: f64) -> Self {
-        let show = config.progress && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+        let show = crate::progress::visible(config.progress);
         let total = (config.stop.max_time_s / dt_s).ceil() as u64;
         let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
         if let Ok(style) = ProgressStyle::with_template("{bar:30} {msg} [{elapsed_precise}]") {

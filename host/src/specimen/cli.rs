@@ -3,10 +3,9 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use clap::{Args, ValueEnum};
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget};
 use serde::Serialize;
 
 use super::{GenerationReport, Metrics, Phase, Preset, Progress, Shape, Specimen, SpecimenParams, shape_name};
@@ -209,10 +208,10 @@ struct PaperComparison {
     beams_deviation: f64,
 }
 
-/// Whether progress should be drawn: stdout and stderr are terminals and
-/// `CI` is not set.
+/// Whether progress should be drawn: stdout is a terminal too (the
+/// summary goes there) and [`crate::progress::visible`].
 fn interactive() -> bool {
-    std::io::stdout().is_terminal() && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none()
+    crate::progress::visible(std::io::stdout().is_terminal())
 }
 
 /// Progress bars for the phases, one line each (hidden when not
@@ -231,13 +230,7 @@ impl Bars {
 
 impl Progress for Bars {
     fn start(&mut self, phase: Phase, total: u64) {
-        let bar = self.multi.add(ProgressBar::new(total));
-        let style = ProgressStyle::with_template("{prefix:>12} [{bar:40}] {percent:>3}% {elapsed_precise}")
-            .expect("valid template")
-            .progress_chars("=> ");
-        bar.set_style(style);
-        bar.set_prefix(phase.name());
-        bar.enable_steady_tick(Duration::from_millis(250));
+        let bar = crate::progress::phase_bar(self.multi.add(ProgressBar::new(total)), phase.name());
         self.bar = Some(bar);
     }
     fn advance(&mut self, done: u64) {

@@ -1,7 +1,6 @@
 //! The arguments of `shatter sweep` (and of its subcommands `run-task`,
 //! `status` and `slurm`) and the functions that run them.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -441,7 +440,7 @@ fn status(dir: &Path, json: bool) -> Result<String, String> {
 }
 
 fn progress_bar(wanted: bool, total: u64) -> ProgressBar {
-    let show = wanted && std::io::stderr().is_terminal() && std::env::var_os("CI").is_none();
+    let show = crate::progress::visible(wanted);
     let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
     if let Ok(style) =
         ProgressStyle::with_template("{bar:30} {pos}/{len} specimens and runs [{elapsed_precise}, eta {eta}]")

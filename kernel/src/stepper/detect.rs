@@ -3,7 +3,7 @@
 
 use crate::KernelError;
 use crate::beam::{BeamConstants, BeamStiffness};
-use crate::contacts::{self, ContactList, Neighbour, OverlapTable};
+use crate::contacts::{self, Candidates, ContactList, Neighbour, OverlapTable};
 use crate::exec::{Executor, MAX_TASKS};
 use crate::grid::{self, Grid};
 use crate::math::Vec3;
@@ -101,8 +101,10 @@ impl<S: Storage> Stepper<S> {
                 partner: s.overlap_partner.as_ref(),
                 xi0: s.overlap_xi0.as_ref(),
             };
-            self.neighbours = contacts::build_neighbours(positions, radii, skin, &g, &table, s.neighbours.as_mut())
+            let candidates = Candidates { positions, radii, skin, grid: &g, bonded: &table };
+            self.neighbours = build_neighbours(exec, &candidates, s.neighbours.as_mut())
                 .map_err(|_| KernelError::CapacityExceeded { what: "neighbours", capacity: self.cap.neighbours })?;
+            self.neighbour_builds += 1;
             s.x_ref.as_mut()[..n].copy_from_slice(positions);
             self.skin = Some(skin);
         }
@@ -127,6 +129,49 @@ impl<S: Storage> Stepper<S> {
         );
         Ok(())
     }
+}
+
+/// [`Candidates::list`] over particle ranges: each task lists the
+/// rows of its particles into its own share of the buffer, then the shares
+/// are moved together in task order, which is the serial list whatever the
+/// number of tasks. When a share overflows, the serial build runs instead
+/// (it reports the size needed if the whole buffer is short).
+fn build_neighbours<E: Executor>(exec: &E, c: &Candidates<'_>, out: &mut [Neighbour]) -> Result<usize, usize> {
+    let n = c.positions.len();
+    let ranges = split(n, exec.threads(), |r| r);
+    if ranges.len() <= 1 {
+        return c.list(0..n, out);
+    }
+    let share = out.len() / ranges.len();
+    struct Rows<'a> {
+        rows: core::ops::Range<usize>,
+        out: &'a mut [Neighbour],
+        found: Result<usize, usize>,
+    }
+    let mut counts: heapless::Vec<Result<usize, usize>, MAX_TASKS> = heapless::Vec::new();
+    {
+        let mut shares = Splitter::new(&mut *out);
+        let mut tasks: heapless::Vec<Rows<'_>, MAX_TASKS> = heapless::Vec::new();
+        for r in &ranges {
+            let _ = tasks.push(Rows { rows: r.clone(), out: shares.take(share), found: Ok(0) });
+        }
+        exec.run(&mut tasks, &|t: &mut Rows<'_>| {
+            t.found = c.list(t.rows.clone(), t.out);
+        });
+        for t in &tasks {
+            let _ = counts.push(t.found);
+        }
+    }
+    if counts.iter().any(Result::is_err) {
+        return c.list(0..n, out);
+    }
+    let mut total = 0;
+    for (t, c) in counts.iter().enumerate() {
+        let c = c.unwrap_or(0);
+        out.copy_within(t * share..t * share + c, total);
+        total += c;
+    }
+    Ok(total)
 }
 
 /// [`contacts::filter`] in two parallel passes: each task marks the hits of

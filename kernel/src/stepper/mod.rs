@@ -112,6 +112,8 @@ pub struct Stepper<S: Storage> {
     /// (`None`: to be rebuilt).
     neighbours: usize,
     skin: Option<f64>,
+    /// Neighbour lists built so far (a diagnostic).
+    neighbour_builds: u64,
     /// The beam parameters `Scratch::beam_constants` were formed with
     /// (`None`: to be rebuilt).
     constants_for: Option<crate::params::BeamParams>,
@@ -145,7 +147,17 @@ impl<S: Storage> Stepper<S> {
     }
 
     fn from_parts(cap: Capacity, s: Scratch<S>, events: EventBuffer<S>) -> Self {
-        Self { cap, s, events, contacts: 0, beams_seen: None, neighbours: 0, skin: None, constants_for: None }
+        Self {
+            cap,
+            s,
+            events,
+            contacts: 0,
+            beams_seen: None,
+            neighbours: 0,
+            skin: None,
+            neighbour_builds: 0,
+            constants_for: None,
+        }
     }
 
     /// The capacities this stepper serves.
@@ -171,6 +183,12 @@ impl<S: Storage> Stepper<S> {
     /// Total torque on each particle at the last force evaluation \[N m\].
     pub fn torques(&self) -> &[crate::Vec3] {
         self.s.torque.as_ref()
+    }
+
+    /// Neighbour lists this stepper has built (each rebuild of the Verlet
+    /// list, priming included): how often detection paid for the grid.
+    pub fn neighbour_builds(&self) -> u64 {
+        self.neighbour_builds
     }
 
     /// Contacts with a force at the last evaluation.
