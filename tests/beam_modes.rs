@@ -48,7 +48,7 @@ fn axial_strain_pulls_j_back_with_ea_eps() {
     assert!(r.f_j.x < 0.0, "tension must pull j toward i");
     assert!(r.f_j.y.abs() + r.f_j.z.abs() < 1e-12);
     assert!(r.t_i.norm() + r.t_j.norm() < 1e-15);
-    assert!(close(r.strain, eps, 1e-12));
+    assert!(close(r.deformation.strain, eps, 1e-12));
 }
 
 #[test]
@@ -109,7 +109,7 @@ fn pure_torsion_gives_gj_psi_over_l0_and_no_force() {
         &f,
         &stiffness(),
     );
-    assert!(close(r.twist, psi, 1e-9));
+    assert!(close(r.deformation.twist, psi, 1e-9));
     assert!(close(r.t_j.norm(), stiffness().gj * psi / L0, 1e-9));
     assert!(close(r.t_j.norm(), 7.36e-5, 2e-3));
     assert!(r.t_j.x < 0.0, "restoring");
@@ -217,15 +217,15 @@ fn timoshenko_tends_to_euler_bernoulli_as_phi_vanishes() {
         assert!((t.f_j - e.f_j).norm() + ((t.t_i - e.t_i).norm() + (t.t_j - e.t_j).norm()) / L0 < 2.0 * phi * scale);
         // The Euler-Bernoulli moments and energy, written out.
         let kb = ke.ei / f.l0;
-        let tb_i = -kb * (4.0 * e.theta_i + 2.0 * e.theta_j);
-        let tb_j = -kb * (2.0 * e.theta_i + 4.0 * e.theta_j);
-        let tt = (ke.gj / f.l0) * e.twist * (xj / xj.norm());
+        let tb_i = -kb * (4.0 * e.deformation.theta_i + 2.0 * e.deformation.theta_j);
+        let tb_j = -kb * (2.0 * e.deformation.theta_i + 4.0 * e.deformation.theta_j);
+        let tt = (ke.gj / f.l0) * e.deformation.twist * (xj / xj.norm());
         assert!((e.t_i - (tb_i + tt)).norm() <= 1e-14 * tb_i.norm().max(tt.norm()));
         assert!((e.t_j - (tb_j - tt)).norm() <= 1e-14 * tb_j.norm().max(tt.norm()));
-        let bend = 2.0 * kb * (e.theta_i.norm_squared() + e.theta_i.dot(&e.theta_j) + e.theta_j.norm_squared());
+        let bend = 2.0 * kb * (e.deformation.theta_i.norm_squared() + e.deformation.theta_i.dot(&e.deformation.theta_j) + e.deformation.theta_j.norm_squared());
         let ka = ke.ea / f.l0;
         let stretch = xj.norm() - f.l0;
-        let u = 0.5 * ka * stretch * stretch + bend + 0.5 * (ke.gj / f.l0) * e.twist * e.twist;
+        let u = 0.5 * ka * stretch * stretch + bend + 0.5 * (ke.gj / f.l0) * e.deformation.twist * e.deformation.twist;
         assert!((e.energy - u).abs() <= 1e-14 * u);
     }
 }

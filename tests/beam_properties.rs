@@ -65,12 +65,12 @@ proptest! {
         let resp = beam::respond(&Vec3::zeros(), &xj, &qi, &qj, &f, &BeamStiffness::from_params(&BeamParams::default()));
         let n = xj.normalize();
         let (m_i, m_j) = (math::rotate(&qi, &f.b_i), math::rotate(&qj, &f.b_j));
-        prop_assert!((resp.angle_i - math::rotvec(&n, &m_i).norm()).abs() < 1e-13);
-        prop_assert!((resp.angle_j - math::rotvec(&n, &m_j).norm()).abs() < 1e-13);
+        prop_assert!((resp.deformation.angle_i - math::rotvec(&n, &m_i).norm()).abs() < 1e-13);
+        prop_assert!((resp.deformation.angle_j - math::rotvec(&n, &m_j).norm()).abs() < 1e-13);
         let u_i = math::rotate_minimal(&m_i.cross(&n), m_i.dot(&n), &math::rotate(&qi, &f.c_i));
         let u_j = math::rotate_minimal(&m_j.cross(&n), m_j.dot(&n), &math::rotate(&qj, &f.c_j));
         let twist = n.dot(&u_i.cross(&u_j)).atan2(u_i.dot(&u_j));
-        prop_assert!((resp.twist - twist).abs() < 1e-12, "twist {} vs {}", resp.twist, twist);
+        prop_assert!((resp.deformation.twist - twist).abs() < 1e-12, "twist {} vs {}", resp.deformation.twist, twist);
     }
 
     /// Any rigid placement of the reference state is force-free.

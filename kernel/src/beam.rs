@@ -79,37 +79,8 @@ pub struct BeamResponse {
     pub t_j: Vec3,
     /// Elastic energy U \[J\].
     pub energy: f64,
-    /// Axial strain eps = (L - l0)/l0 \[-\].
-    pub strain: f64,
-    /// End bending angle |theta_i| \[rad\].
-    pub angle_i: f64,
-    /// End bending angle |theta_j| \[rad\].
-    pub angle_j: f64,
-    /// Twist psi of j relative to i about the chord \[rad\].
-    pub twist: f64,
-    /// End bending rotation vector theta_i = rotvec(n -> m_i) \[rad\].
-    pub theta_i: Vec3,
-    /// End bending rotation vector theta_j \[rad\].
-    pub theta_j: Vec3,
-    /// (2 - Phi)/(4 + Phi) \[-\]: how much the other end's rotation adds to
-    /// an end's moment (1/2 for Euler-Bernoulli).
-    pub coupling: f64,
-}
-
-impl BeamResponse {
-    /// What the breaking rule reads.
-    #[inline(always)]
-    pub fn deformation(&self) -> Deformation {
-        Deformation {
-            strain: self.strain,
-            angle_i: self.angle_i,
-            angle_j: self.angle_j,
-            twist: self.twist,
-            theta_i: self.theta_i,
-            theta_j: self.theta_j,
-            coupling: self.coupling,
-        }
-    }
+    /// The deformation measures the breaking rule reads.
+    pub deformation: Deformation,
 }
 
 /// The per-beam constants of the force law: what depends on the rest
@@ -221,13 +192,15 @@ pub fn respond_rotated(
         t_i: tb_i - tt_j,
         t_j: tb_j + tt_j,
         energy,
-        strain: stretch * k.inv_l0,
-        angle_i: end_i.angle,
-        angle_j: end_j.angle,
-        twist,
-        theta_i,
-        theta_j,
-        coupling: k.coupling,
+        deformation: Deformation {
+            strain: stretch * k.inv_l0,
+            angle_i: end_i.angle,
+            angle_j: end_j.angle,
+            twist,
+            theta_i,
+            theta_j,
+            coupling: k.coupling,
+        },
     }
 }
 

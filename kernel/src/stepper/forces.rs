@@ -73,7 +73,7 @@ impl<S: Storage> Stepper<S> {
                 let r = beam::respond_rotated(&x[i], &x[j], &rot[i], &rot[j], &axes, &constants[m]);
                 t.u[o] = r.energy;
                 let mode =
-                    if can_break { breaking::check(&r.deformation(), eps_th[m], theta_th[m], &breaking) } else { None };
+                    if can_break { breaking::check(&r.deformation, eps_th[m], theta_th[m], &breaking) } else { None };
                 match mode {
                     None => {
                         t.f[o] = r.f_j;
