@@ -222,7 +222,11 @@ fn timoshenko_tends_to_euler_bernoulli_as_phi_vanishes() {
         let tt = (ke.gj / f.l0) * e.deformation.twist * (xj / xj.norm());
         assert!((e.t_i - (tb_i + tt)).norm() <= 1e-14 * tb_i.norm().max(tt.norm()));
         assert!((e.t_j - (tb_j - tt)).norm() <= 1e-14 * tb_j.norm().max(tt.norm()));
-        let bend = 2.0 * kb * (e.deformation.theta_i.norm_squared() + e.deformation.theta_i.dot(&e.deformation.theta_j) + e.deformation.theta_j.norm_squared());
+        let bend = 2.0
+            * kb
+            * (e.deformation.theta_i.norm_squared()
+                + e.deformation.theta_i.dot(&e.deformation.theta_j)
+                + e.deformation.theta_j.norm_squared());
         let ka = ke.ea / f.l0;
         let stretch = xj.norm() - f.l0;
         let u = 0.5 * ka * stretch * stretch + bend + 0.5 * (ke.gj / f.l0) * e.deformation.twist * e.deformation.twist;

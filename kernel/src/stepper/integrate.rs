@@ -168,11 +168,16 @@ impl<S: Storage> Stepper<S> {
         detected
     }
 
-    /// Phase 1; returns the largest squared displacement since the
-    /// neighbour list was built, relative to particle 0's displacement
-    /// before this step \[m^2\]: a pair's distance changes by at most
-    /// |d_i - u| + |d_j - u| for any common u, so a specimen in flight does
-    /// not rebuild the list for its translation alone.
+    /// Phase 1; returns a bound m on the displacements since the neighbour
+    /// list was built \[m^2\]: no pair's distance has changed by more than
+    /// 2 sqrt(m). Two bounds, the smaller taken: |d_i - u| + |d_j - u| with u
+    /// particle 0's displacement (m = max |d - u|^2: a specimen in flight
+    /// does not rebuild the list for its translation alone), and the
+    /// diagonal of the box of all displacements (m = sum over the axes of
+    /// (spread/2)^2: a sphere stopped at the plate from one side rebuilds
+    /// half as often as with u alone). Minima and maxima reduce in any
+    /// order, so the bound, and with it every rebuild, is the same for any
+    /// thread count.
     pub(super) fn predict<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode) -> f64 {
         struct Task<'a> {
             x: [&'a mut [Vec3]; 6],
@@ -184,6 +189,8 @@ impl<S: Storage> Stepper<S> {
             omega: &'a mut [Vec3],
             vel: &'a mut [Vec3],
             moved: f64,
+            low: Vec3,
+            high: Vec3,
         }
         let n = state.particles.len();
         let a = &mut state.particles.arena;
@@ -206,6 +213,8 @@ impl<S: Storage> Stepper<S> {
             omega: om.take(r.len()),
             vel: ve.take(r.len()),
             moved: 0.0,
+            low: Vec3::repeat(f64::INFINITY),
+            high: Vec3::repeat(f64::NEG_INFINITY),
         });
         let dt = model.dt;
         let groups = &model.groups;
@@ -238,13 +247,20 @@ impl<S: Storage> Stepper<S> {
                 t.rot[k] = Rotation::from_unit(&qu);
                 t.omega[k] = 2.0 * (qd * qu.conjugate()).imag();
                 t.vel[k] = x[1] * (1.0 / dt);
-                t.moved = t.moved.max((x[0] - t.x_ref[k] - drift).norm_squared());
+                let d = x[0] - t.x_ref[k];
+                t.moved = t.moved.max((d - drift).norm_squared());
+                t.low = t.low.inf(&d);
+                t.high = t.high.sup(&d);
                 for d in 0..6 {
                     t.x[d][k] = x[d];
                     t.q[d][k] = q[d];
                 }
             }
         });
-        tasks.iter().fold(0.0, |m, t| m.max(t.moved))
+        let moved = tasks.iter().fold(0.0f64, |m, t| m.max(t.moved));
+        let low = tasks.iter().fold(Vec3::repeat(f64::INFINITY), |m, t| m.inf(&t.low));
+        let high = tasks.iter().fold(Vec3::repeat(f64::NEG_INFINITY), |m, t| m.sup(&t.high));
+        let half_spread = (high - low) * 0.5;
+        if n == 0 { 0.0 } else { moved.min(half_spread.norm_squared()) }
     }
 }
