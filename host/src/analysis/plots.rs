@@ -404,7 +404,7 @@ impl Plot for AngularPlot<'_> {
         for (i, a) in self.analysis.angular.iter().enumerate() {
             let c = colour(i);
             let label = match a.broken_before_s {
-                None => format!("all broken beams ({})", a.broken_beams),
+                None => format!("broken beams ({})", a.broken_beams),
                 Some(t) => format!("broken by {:.1} us ({})", t * 1e6, a.broken_beams),
             };
             chart
