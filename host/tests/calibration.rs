@@ -343,3 +343,96 @@ fn fit_recovers_a_known_material() {
     assert!(fit_dir.join("fit.json").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Two strength targets, two scales: a material whose eps_0/theta_0 ratio
+/// differs from the built-in one gives a tensile strain at the peak and a
+/// compressive strength; the fit from the built-in material, aiming at
+/// both, must find its eps_0 and theta_0 again (one common scale could not:
+/// the ratio sets the mix of strain and angle failures).
+#[test]
+fn two_strength_targets_recover_both_threshold_scales() {
+    let dir = std::env::temp_dir().join(format!("shatter-fit2-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let shs = tiny_bar(&dir);
+    let base = shatter_host::material::MaterialFile::default();
+    let known =
+        shatter_host::material::MaterialFile { eps_0: 0.5 * base.eps_0, theta_0_rad: 1.5 * base.theta_0_rad, ..base };
+    let known_path = dir.join("known.json");
+    known.save(&known_path).unwrap();
+    let bar = shs.to_str().unwrap();
+    let common = ["--specimen", bar, "--threads", "1", "--json", "--max-strain", "0.03", "--only", "e,strength"];
+    let measure = |extra: &[&str], out: &str| {
+        let mut args = vec!["calibrate", "--breaking-rule", "tension-only"];
+        args.extend_from_slice(&common);
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out]);
+        let run = shatter(&args);
+        assert!(run.status.success(), "stderr: {}", String::from_utf8_lossy(&run.stderr));
+        let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        let cal: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(std::path::Path::new(out).join("calibration.json")).unwrap())
+                .unwrap();
+        (json, cal["tension"]["strain_at_peak"].as_f64().unwrap())
+    };
+    let (truth, strain) = measure(&["--material", known_path.to_str().unwrap()], dir.join("known").to_str().unwrap());
+    let (e, nu, sigma_c) = (
+        truth["youngs_modulus_pa"].as_f64().unwrap(),
+        truth["poisson_ratio"].as_f64().unwrap(),
+        truth["compressive_strength_pa"].as_f64().unwrap(),
+    );
+    let fit_dir = dir.join("fit");
+    let (e_s, nu_s, sigma_s, strain_s) = (format!("{e}Pa"), nu.to_string(), format!("{sigma_c}Pa"), strain.to_string());
+    #[rustfmt::skip]
+    let (fitted, fitted_strain) = measure(
+        &["--fit", "--target-youngs-modulus", &e_s, "--target-poisson-ratio", &nu_s, "--target-strength", &sigma_s,
+          "--target-tensile-strain", &strain_s, "--fit-strength-tolerance", "0.03"],
+        fit_dir.to_str().unwrap(),
+    );
+    assert!(fitted["warnings"].as_array().unwrap().is_empty(), "{}", fitted["warnings"]);
+    assert!((fitted["compressive_strength_pa"].as_f64().unwrap() / sigma_c - 1.0).abs() < 0.021);
+    assert!((fitted_strain / strain - 1.0).abs() < 0.021, "strain {fitted_strain} against {strain}");
+    let m = shatter_host::material::MaterialFile::load(&fit_dir.join("material.json")).unwrap();
+    assert!((m.eps_0 / known.eps_0 - 1.0).abs() < 0.15, "eps_0 {} against {}", m.eps_0, known.eps_0);
+    assert!(
+        (m.theta_0_rad / known.theta_0_rad - 1.0).abs() < 0.1,
+        "theta_0 {} against {}",
+        m.theta_0_rad,
+        known.theta_0_rad
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The breaking rule is homogeneous of degree one in the thresholds: both
+/// scales times 1.5 put the tensile peak at 1.5 times the strain and
+/// stress (to the few per cent the test's dynamics and the curve's sampling
+/// allow), and leave the linearity of the curve before it.
+#[test]
+fn one_threshold_scale_scales_the_tensile_curve() {
+    let dir = std::env::temp_dir().join(format!("shatter-scale-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let shs = tiny_bar(&dir);
+    let bar = ImpactSpecimen::from_specimen(&shatter_host::specimen::Specimen::load(&shs).unwrap());
+    let base = shatter_host::material::MaterialFile::default();
+    let tension = |scale: f64| {
+        let m = shatter_host::material::MaterialFile {
+            eps_0: scale * base.eps_0,
+            theta_0_rad: scale * base.theta_0_rad,
+            ..base
+        };
+        let mut b = bar.clone();
+        m.apply_specimen(&mut b, 5);
+        let cfg = UniaxialConfig { max_strain: 0.03, ..UniaxialConfig::strength(Loading::Tension) };
+        uniaxial::run(&b, &Readings::default(), &cfg, &Serial, &no_tick).unwrap()
+    };
+    let (a, b) = (tension(1.0), tension(1.5));
+    assert!(a.broken_beams > 0 && b.broken_beams > 0);
+    let strain = b.strain_at_peak / a.strain_at_peak;
+    let stress = b.peak_stress_pa / a.peak_stress_pa;
+    assert!((strain / 1.5 - 1.0).abs() < 0.08, "strain ratio {strain}");
+    assert!((stress / 1.5 - 1.0).abs() < 0.08, "stress ratio {stress}");
+    let (la, lb) = (a.linearity.unwrap(), b.linearity.unwrap());
+    assert!(la > 0.3 && la <= 1.05 && (la - lb).abs() < 0.08, "linearity {la} and {lb}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -37,6 +37,9 @@ pub mod paper {
     pub const P_WAVE_SPEED_M_S: f64 = 2210.0;
     /// Contact time at 115 m/s \[s\].
     pub const CONTACT_TIME_S: f64 = 31.4e-6;
+    /// Strain at the abrupt failure of the tensile test of \[C08\], Fig. 2
+    /// (+- 0.002 read off the figure) \[-\].
+    pub const TENSILE_FAILURE_STRAIN: f64 = 0.019;
 }
 
 /// A measurement `--only` can select.
@@ -47,6 +50,10 @@ pub enum Measurement {
     E,
     /// Tensile and compressive strength (breaking on).
     Strength,
+    /// The tension test alone (breaking on).
+    Tension,
+    /// The compression test alone (breaking on).
+    Compression,
     /// p-wave speed.
     Wave,
     /// Sphere-on-plate contact time, breaking off and on.
@@ -136,8 +143,9 @@ pub struct CalibrateArgs {
     /// starting point.
     #[arg(long, value_name = "FILE")]
     pub material: Option<PathBuf>,
-    /// Fit E_b, nu_b and one scale on eps_0 and theta_0 (k fixed) on the bar
-    /// until E, nu and the compressive strength meet the targets; writes
+    /// Fit E_b, nu_b and the threshold scales eps_0, theta_0 (k fixed) on the
+    /// bar until E, nu and the strength targets (one: one scale on both; two:
+    /// separate scales) meet their targets; writes
     /// `material.json` (for `--material` of every command) and `fit.json`
     /// into `--out`, then runs the measurements with the fitted material.
     #[arg(long)]
@@ -151,9 +159,21 @@ pub struct CalibrateArgs {
     /// Tolerance of the fit on Poisson's ratio (absolute).
     #[arg(long, value_name = "NU", default_value_t = fit::Tolerances::default().poisson_ratio)]
     pub fit_poisson_tolerance: f64,
-    /// Target compressive strength of the fit.
-    #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "110MPa")]
-    pub target_strength: f64,
+    /// Tolerance of the fit on each strength target (relative).
+    #[arg(long, value_name = "FRACTION", default_value_t = fit::Tolerances::default().strength)]
+    pub fit_strength_tolerance: f64,
+    /// Target compressive strength of the fit. Without any of
+    /// `--target-strength`, `--target-tensile-strength`,
+    /// `--target-tensile-strain` the fit aims at the built-in targets
+    /// (docs/calibration.md, "Chosen defaults and why").
+    #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure)]
+    pub target_strength: Option<f64>,
+    /// Target tensile strength of the fit (peak of the tension test).
+    #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure)]
+    pub target_tensile_strength: Option<f64>,
+    /// Target strain at the peak of the tension test, e.g. `0.019`.
+    #[arg(long, allow_hyphen_values = true, value_name = "STRAIN")]
+    pub target_tensile_strain: Option<f64>,
 }
 
 impl CalibrateArgs {
@@ -181,6 +201,25 @@ impl CalibrateArgs {
         }
     }
 
+    /// The fit's targets these flags ask for.
+    pub fn targets(&self) -> fit::Targets {
+        let d = fit::Targets::default();
+        let strength = [self.target_strength, self.target_tensile_strength, self.target_tensile_strain];
+        let (compressive_strength_pa, tensile_strength_pa, tensile_strain_at_peak) =
+            if strength.iter().all(Option::is_none) {
+                (d.compressive_strength_pa, d.tensile_strength_pa, d.tensile_strain_at_peak)
+            } else {
+                (self.target_strength, self.target_tensile_strength, self.target_tensile_strain)
+            };
+        fit::Targets {
+            youngs_modulus_pa: self.target_youngs_modulus,
+            poisson_ratio: self.target_poisson_ratio,
+            compressive_strength_pa,
+            tensile_strength_pa,
+            tensile_strain_at_peak,
+        }
+    }
+
     fn wants(&self, m: Measurement) -> bool {
         self.only.is_empty() || self.only.contains(&m)
     }
@@ -194,6 +233,7 @@ impl CalibrateArgs {
             ("--strength-rate", self.strength_rate),
             ("--elastic-rate", self.elastic_rate),
             ("--max-strain", self.max_strain),
+            ("--fit-strength-tolerance", self.fit_strength_tolerance),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return bad(format!("{name} must be positive, got {v}"));
@@ -206,6 +246,14 @@ impl CalibrateArgs {
         // refused before minutes of measurement rather than at the fit.
         if !(self.target_poisson_ratio > -1.0 && self.target_poisson_ratio < 0.5) {
             return bad(format!("--target-poisson-ratio must be in (-1, 0.5), got {}", self.target_poisson_ratio));
+        }
+        if let Some(e) = self.target_tensile_strain
+            && !(e.is_finite() && e > 0.0 && e < 1.0)
+        {
+            return bad(format!("--target-tensile-strain must be in (0, 1), got {e}"));
+        }
+        if let Err(e) = self.targets().validate() {
+            return bad(e);
         }
         if self.particle_diameter > 4e-3 {
             return bad(format!("--particle-diameter {} m is too coarse for an 8 mm wide bar", self.particle_diameter));
@@ -418,10 +466,17 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
         .map_err(|e| CalibrationError::Io(format!("cannot create {}: {e}", args.out.display())))?;
     let mut warnings = Vec::new();
     let t0 = Instant::now();
-    let needs_bar =
-        [Measurement::E, Measurement::Strength, Measurement::Wave, Measurement::Eigen, Measurement::Density]
-            .iter()
-            .any(|&m| args.wants(m));
+    let needs_bar = [
+        Measurement::E,
+        Measurement::Strength,
+        Measurement::Tension,
+        Measurement::Compression,
+        Measurement::Wave,
+        Measurement::Eigen,
+        Measurement::Density,
+    ]
+    .iter()
+    .any(|&m| args.wants(m));
     let mut bar_spec = if needs_bar || args.fit {
         Some(specimen_from(
             args.specimen.as_deref(),
@@ -437,20 +492,20 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
     if args.fit
         && let Some(b) = &bar_spec
     {
-        let targets = fit::Targets {
-            youngs_modulus_pa: args.target_youngs_modulus,
-            poisson_ratio: args.target_poisson_ratio,
-            compressive_strength_pa: args.target_strength,
-        };
+        let targets = args.targets();
         let elastic = UniaxialConfig {
             strain_rate: args.elastic_rate,
             dt_s: args.dt,
             ..UniaxialConfig::elastic(Loading::Tension)
         };
-        let compression = fit::compression_test(args.strength_rate, args.max_strain, args.dt);
-        let tolerances = fit::Tolerances { poisson_ratio: args.fit_poisson_tolerance, ..fit::Tolerances::default() };
+        let strength = fit::StrengthTests::new(args.strength_rate, args.max_strain, args.dt);
+        let tolerances = fit::Tolerances {
+            poisson_ratio: args.fit_poisson_tolerance,
+            strength: args.fit_strength_tolerance,
+            ..fit::Tolerances::default()
+        };
         let (r, _) = timed(visible, "fit", |t| {
-            fit::fit(b, args.seed, &readings, material, targets, tolerances, &elastic, &compression, &exec, t)
+            fit::fit(b, args.seed, &readings, material, targets, tolerances, &elastic, &strength, &exec, t)
         })?;
         material = r.material;
         let path = args.out.join("material.json");
@@ -556,9 +611,17 @@ pub fn run(args: &CalibrateArgs) -> Result<(Calibration, Vec<PathBuf>), Calibrat
             cal.elastic = Some(r);
             wall.e_s = Some(s);
         }
-        if args.wants(Measurement::Strength) {
+        let loadings: Vec<Loading> =
+            [(Loading::Tension, Measurement::Tension), (Loading::Compression, Measurement::Compression)]
+                .into_iter()
+                .filter(|&(_, m)| {
+                    args.wants(Measurement::Strength) || (!args.only.is_empty() && args.only.contains(&m))
+                })
+                .map(|(l, _)| l)
+                .collect();
+        if !loadings.is_empty() {
             let t0 = Instant::now();
-            for loading in [Loading::Tension, Loading::Compression] {
+            for loading in loadings {
                 let cfg = UniaxialConfig {
                     strain_rate: args.strength_rate,
                     max_strain: args.max_strain,
@@ -779,8 +842,16 @@ pub fn table(cal: &Calibration) -> String {
         ("bulk density [kg/m^3]", f(cal.bulk_density_kg_m3, 1.0, 0), "1920"),
         ("beams per particle, bar", f(cal.bar_beams_per_particle, 1.0, 2), "-"),
         ("beams per particle, sphere", f(cal.sphere_beams_per_particle, 1.0, 2), "12.35"),
-        ("tensile strength [MPa]", f(cal.tensile_strength_pa, 1e-6, 1), "-"),
+        ("tensile strength [MPa]", f(cal.tensile_strength_pa, 1e-6, 1), "~140 (C08)"),
+        ("tensile strain at peak [%]", f(cal.tension.as_ref().map(|r| r.strain_at_peak), 1e2, 2), "1.9 +- 0.2 (C08)"),
+        (
+            "tension: secant at peak / initial",
+            f(cal.tension.as_ref().and_then(|r| r.linearity), 1.0, 2),
+            ">= 0.85 (C08)",
+        ),
         ("compressive strength [MPa]", f(cal.compressive_strength_pa, 1e-6, 1), "110"),
+        ("compressive strain at peak [%]", f(cal.compression.as_ref().map(|r| r.strain_at_peak), 1e2, 2), "-"),
+        ("compression: secant at peak / init.", f(cal.compression.as_ref().and_then(|r| r.linearity), 1.0, 2), "-"),
         ("p-wave speed [m/s]", f(cal.p_wave_speed_m_s, 1.0, 0), "2210 +- 100"),
         ("p-wave speed, bulk [m/s]", f(cal.bulk_p_wave_speed_m_s, 1.0, 0), "2210 +- 100"),
         ("c_p of E, nu, bulk rho [m/s]", f(cal.p_wave_speed_from_moduli_m_s, 1.0, 0), "-"),

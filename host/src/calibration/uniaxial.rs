@@ -16,7 +16,11 @@
 //!   every face) gives the axial strain G_xx and the lateral strain
 //!   (G_yy + G_zz)/2; nu is minus the least-squares slope of the lateral
 //!   against the axial strain over the samples with |eps| <= 1e-3;
-//! * strength: the peak of |sigma| with breaking on.
+//! * strength: the peak of |sigma| with breaking on, the strain there, and
+//!   the curve's linearity before it: the secant modulus at the peak over
+//!   the initial modulus (the slope for |eps| <= 1e-3 of the same curve);
+//!   1 for a curve linear to an abrupt failure, as the tensile test of
+//!   \[C08\] (docs/model.md, "Calibration").
 //!
 //! The test is dynamic (no artificial damping): the stress carries the
 //! oscillations of the bar about its quasi-static response; loading over
@@ -158,6 +162,19 @@ pub struct UniaxialResult {
     pub peak_stress_pa: f64,
     /// |strain| at the peak \[-\].
     pub strain_at_peak: f64,
+    /// Secant modulus at the peak, peak |stress| over |strain| there \[Pa\].
+    pub secant_modulus_at_peak_pa: f64,
+    /// Linearity of the curve before the peak: the secant modulus at the
+    /// peak over the initial modulus ([`Self::youngs_modulus_pa`], the slope
+    /// for |eps| <= 1e-3 of this curve) \[-\]; 1 for a curve linear to the
+    /// peak.
+    pub linearity: Option<f64>,
+    /// Fraction of the bar's beams broken when the peak was reached \[-\].
+    pub broken_fraction_at_peak: f64,
+    /// |strain| where |stress| first fell below half the peak after it
+    /// \[-\] (`None`: it never did before the test ended). Close to
+    /// [`Self::strain_at_peak`] for an abrupt, brittle failure.
+    pub strain_at_half_peak_after: Option<f64>,
     /// Beams of the bar.
     pub beams: usize,
     /// Beams broken at the end.
@@ -254,7 +271,7 @@ pub fn run<E: Executor>(
     let fit = AffineFit::new(&x0, &interior);
     let mut curve = Vec::new();
     let mut broken = 0u64;
-    let (mut peak, mut peak_strain) = (0.0f64, 0.0f64);
+    let (mut peak, mut peak_strain, mut broken_at_peak) = (0.0f64, 0.0f64, 0u64);
     for step in 1..=total {
         let t = sim.state.clock.time + cfg.dt_s;
         let v = v_end * (t / cfg.ramp_time_s).min(1.0);
@@ -286,6 +303,7 @@ pub fn run<E: Executor>(
         if stress.abs() > peak {
             peak = stress.abs();
             peak_strain = strain.abs();
+            broken_at_peak = broken;
         }
         if !stress.is_finite() {
             return Err(CalibrationError::Config("uniaxial test: the stress is not finite".into()));
@@ -297,6 +315,12 @@ pub fn run<E: Executor>(
     let elastic = || curve.iter().filter(|p| p.strain.abs() > 0.0 && p.strain.abs() <= ELASTIC_STRAIN);
     let youngs = linear_fit(elastic().map(|p| (p.strain, p.stress_pa))).map(|(s, _)| s);
     let poisson = linear_fit(elastic().map(|p| (p.interior_axial_strain, p.interior_lateral_strain))).map(|(s, _)| -s);
+    let secant = if peak_strain > 0.0 { peak / peak_strain } else { 0.0 };
+    let half_after = curve
+        .iter()
+        .skip_while(|p| p.stress_pa.abs() < peak)
+        .find(|p| p.stress_pa.abs() < 0.5 * peak)
+        .map(|p| p.strain.abs());
     Ok(UniaxialResult {
         loading: cfg.loading,
         breaking: cfg.breaking,
@@ -308,6 +332,10 @@ pub fn run<E: Executor>(
         poisson_ratio: poisson,
         peak_stress_pa: peak,
         strain_at_peak: peak_strain,
+        secant_modulus_at_peak_pa: secant,
+        linearity: youngs.filter(|&e| e > 0.0 && peak_strain > 0.0).map(|e| secant / e),
+        broken_fraction_at_peak: broken_at_peak as f64 / specimen.beams.len().max(1) as f64,
+        strain_at_half_peak_after: half_after,
         beams: specimen.beams.len(),
         broken_beams: broken,
         curve,
