@@ -26,12 +26,15 @@ pub const TABLE_EPS_0: f64 = 0.02;
 pub const TABLE_THETA_0: f64 = 0.05235987755982989;
 
 impl Default for WeibullParams {
-    /// k = 3 and Table 1's scales times s = 0.7423, the scale that
-    /// `shatter calibrate --fit` found for Table 1's compressive strength of
-    /// 110 MPa on the 16 x 8 x 8 mm bar (docs/calibration.md); the values are
-    /// the fit's `material.json`, to the bit.
+    /// k = 3 and the scales that `shatter calibrate --fit
+    /// --target-tensile-strain 0.019` found on the 16 x 8 x 8 mm bar at
+    /// D_max = 0.5 mm (seed 1): the tensile test of \[C08\] (Fig. 2, linear
+    /// to an abrupt failure at eps = 0.019), with the printed ratio
+    /// eps_0/theta_0 = 0.02/3 deg; 2.034 times Table 1's scales
+    /// (docs/calibration.md). The values are the fit's `material.json`, to
+    /// the bit.
     fn default() -> Self {
-        Self { eps_0: 0.014845197055545123, theta_0: 0.038864635008994494, shape: 3.0 }
+        Self { eps_0: 0.04068934837136895, theta_0: 0.10654494111115685, shape: 3.0 }
     }
 }
 
