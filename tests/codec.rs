@@ -6,10 +6,11 @@
 use proptest::prelude::*;
 use shatter_host::simulation::Simulation;
 use shatter_host::storage::VecStorage;
-use shatter_kernel::codec::{Codec, Count, DecodeError, SliceSink, Source, StateHeader};
+use shatter_kernel::codec::{Codec, Count, DecodeError, SliceSink, Source};
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::{AngleRule, Attraction, Damping, PlateParams};
 use shatter_kernel::sets::{BeamArena, ParticleArena};
+use shatter_kernel::state::StateHeader;
 use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{Model, Serial, State};
 use shatter_suite::{L0, fcc_block};

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use clap::Parser;
-use shatter_host::impact::run::finish_observed;
+use shatter_host::impact::finish_observed;
 use shatter_host::impact::viz::{RerunObserver, VizArgs};
 use shatter_host::impact::{ImpactConfig, ImpactRun, fcc_sphere};
 use shatter_host::parallel::Rayon;

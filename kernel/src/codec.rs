@@ -12,9 +12,13 @@
 //! No allocation: encoding writes into a [`Sink`] (a host's `Vec<u8>`, or
 //! [`SliceSink`] over a caller's buffer, sized first with [`Count`]);
 //! decoding reads a [`Source`] into arenas that the caller allocates after
-//! reading the [`StateHeader`], which carries the capacities.
+//! reading the [`StateHeader`], which carries the capacities. The byte
+//! primitives and the codecs of the parameters are here; the [`State`]'s
+//! own encoding stands beside it (`state.rs`), as each arena's beside its
+//! columns (`sets`).
 //!
 //! [`State`]: crate::State
+//! [`StateHeader`]: crate::state::StateHeader
 //! [`Model`]: crate::Model
 
 use core::fmt;
@@ -24,9 +28,6 @@ use crate::params::{
     AngleRule, Attraction, BeamLaw, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GroupMotion,
     HertzPrefactor, Model, PlateParams, StrainRule,
 };
-use crate::sets::{BeamArena, BeamSet, ParticleArena, ParticleSet};
-use crate::state::{Clock, State};
-use crate::storage::Storage;
 use crate::{EnergyLedger, KernelError};
 
 /// Where encoded bytes go.
@@ -272,7 +273,6 @@ codec_struct!(PlateParams { height, youngs_modulus, poisson_ratio });
 codec_struct!(FieldParams { center, attraction, damping });
 codec_struct!(GroupMotion { velocity, axes, fix_rotation, force, torque });
 codec_struct!(Model { dt, beam, breaking, contact, plate, field, groups, gear_c0, skin });
-codec_struct!(Clock { step, time });
 
 /// A tag and both parameters.
 impl Codec for Damping {
@@ -338,111 +338,5 @@ impl Codec for EnergyLedger {
     }
     fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
         Ok(Self::from_values(Codec::decode(r)?))
-    }
-}
-
-/// The sizes of an encoded [`State`], encoded before its columns so that a
-/// decoder can allocate the arenas first.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StateHeader {
-    /// Particles in the set.
-    pub particles: usize,
-    /// Capacity of the particle arena.
-    pub particle_capacity: usize,
-    /// Beams in the set, broken ones included.
-    pub beams: usize,
-    /// Beams in the force loop.
-    pub live_beams: usize,
-    /// Capacity of the beam arena.
-    pub beam_capacity: usize,
-    /// The time step the Nordsieck vectors are scaled with \[s\].
-    pub dt: f64,
-    /// Whether the Gear derivatives match the forces.
-    pub primed: bool,
-}
-
-impl StateHeader {
-    /// Reads a header; lengths above their capacities are refused.
-    pub fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
-        let h = Self {
-            particles: length(r)?,
-            particle_capacity: length(r)?,
-            beams: length(r)?,
-            live_beams: length(r)?,
-            beam_capacity: length(r)?,
-            dt: Codec::decode(r)?,
-            primed: Codec::decode(r)?,
-        };
-        if h.particles > h.particle_capacity {
-            return Err(DecodeError::Inconsistent("more particles than the capacity"));
-        }
-        if h.beams > h.beam_capacity || h.live_beams > h.beams {
-            return Err(DecodeError::Inconsistent("more beams than the capacity"));
-        }
-        Ok(h)
-    }
-
-    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
-        for v in [self.particles, self.particle_capacity, self.beams, self.live_beams, self.beam_capacity] {
-            (v as u64).encode(w);
-        }
-        self.dt.encode(w);
-        self.primed.encode(w);
-    }
-}
-
-/// A `u64` length (saturated where `usize` is narrower).
-fn length(r: &mut Source<'_>) -> Result<usize, DecodeError> {
-    u64::decode(r).map(|v| usize::try_from(v).unwrap_or(usize::MAX))
-}
-
-impl<S: Storage> State<S> {
-    /// The sizes [`State::decode`] needs.
-    pub fn header(&self) -> StateHeader {
-        let (p, b) = (&self.particles, &self.beams);
-        StateHeader {
-            particles: p.len(),
-            particle_capacity: p.capacity(),
-            beams: b.len(),
-            live_beams: b.live(),
-            beam_capacity: b.capacity(),
-            dt: p.dt(),
-            primed: p.is_primed(),
-        }
-    }
-
-    /// Writes the header, the arenas' columns up to their lengths, the clock
-    /// and the ledger.
-    pub fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
-        let h = self.header();
-        h.encode(w);
-        self.particles.arena().encode(h.particles, w);
-        self.beams.arena().encode(h.beams, w);
-        self.clock.encode(w);
-        self.energy.encode(w);
-    }
-
-    /// The state after `header` (read with [`StateHeader::decode`]), into
-    /// arenas of the header's capacities.
-    pub fn decode(
-        header: StateHeader,
-        mut particles: ParticleArena<S>,
-        mut beams: BeamArena<S>,
-        r: &mut Source<'_>,
-    ) -> Result<Self, DecodeError> {
-        let h = header;
-        particles.decode(h.particles, r)?;
-        beams.decode(h.beams, r)?;
-        let (i, j, id) = (beams.i.as_ref(), beams.j.as_ref(), beams.id.as_ref());
-        let n = h.particles;
-        if (0..h.beams).any(|k| i[k] as usize >= n || j[k] as usize >= n || id[k] as usize >= h.beams) {
-            return Err(DecodeError::Inconsistent("a beam refers to a missing particle or id"));
-        }
-        let particles = ParticleSet::from_raw(particles, h.particles, h.dt, h.primed).map_err(DecodeError::Kernel)?;
-        let beams = BeamSet::from_raw(beams, h.beams, h.live_beams).map_err(DecodeError::Kernel)?;
-        let mut state = State::new(particles, beams);
-        state.clock = Codec::decode(r)?;
-        state.energy = Codec::decode(r)?;
-        Ok(state)
     }
 }

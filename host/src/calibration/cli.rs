@@ -16,11 +16,12 @@ use super::wave::{self, WaveConfig, WaveResult};
 use super::{
     AngleReading, BreakingReading, CalibrationError, DampingReading, PrefactorReading, Readings, bounding_box, density,
 };
-use crate::impact::ImpactSpecimen;
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
+use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::generate_cached;
-use crate::specimen::{BeamLawName, Material, Shape, Specimen, SpecimenParams, shape_name, trim};
+use crate::material::{BeamLawName, Material};
+use crate::specimen::{Shape, Specimen, SpecimenParams, shape_name, trim};
 use crate::units;
 
 /// \[W08\] Table 1 and the checks of docs/model.md, "Parameters" and "Checks".

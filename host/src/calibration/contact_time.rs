@@ -19,9 +19,9 @@ use shatter_kernel::Executor;
 use shatter_kernel::params::PlateParams;
 
 use super::{CalibrationError, Readings, Tick};
-use crate::impact::ImpactSpecimen;
 use crate::impact::termination::Termination;
 use crate::simulation::Simulation;
+use crate::specimen::ImpactSpecimen;
 
 /// How long the plate force must stay below 1 % of its peak before a drop
 /// whose fragments still touch the plate stops \[s\].

@@ -28,8 +28,8 @@ use shatter_kernel::Executor;
 
 use super::uniaxial::{self, Loading, UniaxialConfig};
 use super::{CalibrationError, Readings, Tick};
-use crate::impact::ImpactSpecimen;
 use crate::material::MaterialFile;
+use crate::specimen::ImpactSpecimen;
 
 /// The macroscopic properties the fit aims at (default: \[W08\] Table 1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -19,8 +19,8 @@ use shatter_kernel::math::Vec3;
 use shatter_kernel::params::GroupMotion;
 
 use super::{CalibrationError, Readings, Tick, bounding_box, largest_diameter, linear_fit};
-use crate::impact::ImpactSpecimen;
 use crate::simulation::Simulation;
+use crate::specimen::ImpactSpecimen;
 
 /// Settings of the wave test.
 #[derive(Clone, Debug, PartialEq)]

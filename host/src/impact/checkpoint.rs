@@ -18,9 +18,10 @@
 
 use std::path::{Path, PathBuf};
 
-use shatter_kernel::codec::{Codec, StateHeader};
+use shatter_kernel::codec::Codec;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::sets::{BeamArena, ParticleArena};
+use shatter_kernel::state::StateHeader;
 use shatter_kernel::{BreakEvent, BreakMode, Capacity, Model, State, Stepper};
 
 use super::observe::Observer;
@@ -84,7 +85,7 @@ impl Observer for Checkpoints {
 /// Writes `run` into `dir` (created if missing) as [`FILE`].
 pub fn save(run: &ImpactRun, dir: &Path) -> Result<(), ImpactError> {
     std::fs::create_dir_all(dir).map_err(|e| ImpactError::io(dir, e))?;
-    super::output::write_atomic(&dir.join(FILE), &to_bytes(run))
+    super::write_atomic(&dir.join(FILE), &to_bytes(run))
 }
 
 /// Reads the checkpoint of the run in `out_dir`; the restored run writes

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use super::output::{self, ImpactSummary};
-use super::run::{self, ImpactRun};
+use super::run::ImpactRun;
 use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint};
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
@@ -31,14 +31,14 @@ pub struct ImpactArgs {
     #[arg(long, value_name = "FILE")]
     pub material: Option<PathBuf>,
     /// The strain term of the breaking rule.
-    #[arg(long, value_enum, default_value_t = crate::calibration::Readings::default().breaking)]
-    pub breaking_rule: crate::calibration::BreakingReading,
+    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().breaking)]
+    pub breaking_rule: crate::material::BreakingReading,
     /// The angle of the breaking rule: `end-bending` (the larger end angle
     /// from the chord), `curvature` (half the ends' relative rotation),
     /// `moment` (the larger end moment over the end stiffness) or
     /// `bending-and-twist`.
-    #[arg(long, value_enum, default_value_t = crate::calibration::Readings::default().angle)]
-    pub angle_rule: crate::calibration::AngleReading,
+    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().angle)]
+    pub angle_rule: crate::material::AngleReading,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "impact")]
     pub out: PathBuf,
@@ -138,8 +138,8 @@ impl ImpactArgs {
         Self {
             out: PathBuf::from("impact"),
             run: RunArgs::defaults(),
-            breaking_rule: crate::calibration::Readings::default().breaking,
-            angle_rule: crate::calibration::Readings::default().angle,
+            breaking_rule: crate::material::Readings::default().breaking,
+            angle_rule: crate::material::Readings::default().angle,
             ..Self::default()
         }
     }
@@ -222,8 +222,8 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
     #[cfg(feature = "viz")]
     if let Some(stream) = stream {
         let mut observer = super::viz::RerunObserver::new(stream, &args.viz, &run)?;
-        let summary = run::finish_observed(&mut run, &exec, &mut observer)?;
+        let summary = super::finish_observed(&mut run, &exec, &mut observer)?;
         return observer.into_result().map(|()| summary);
     }
-    run::finish(&mut run, &exec)
+    super::finish(&mut run, &exec)
 }

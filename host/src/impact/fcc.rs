@@ -14,7 +14,7 @@ use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
 use shatter_kernel::weibull::{self, WeibullParams};
 
 use super::ImpactSpecimen;
-use crate::specimen::Material;
+use crate::material::Material;
 
 /// An fcc sphere of diameter `diameter` \[m\] (nearest neighbours
 /// D_max = 0.5 mm apart), thresholds drawn under `seed`.

@@ -11,8 +11,9 @@
 //! finds the fragments ([`crate::analysis::fragments`]) and writes the
 //! outputs ([`output`], [`pictures`]).
 //!
-//! * [`run`]: the driver ([`ImpactRun`]), one step at a time, and
-//!   [`run::finish`], which runs it to its end and writes its outputs;
+//! * [`run`]: the record of a run ([`ImpactRun`]), one step at a time;
+//! * [`driver`]: [`finish`], which runs a record to its end with its
+//!   observers and writes its outputs;
 //! * [`termination`]: contact times and the stopping rule;
 //! * [`checkpoint`]: the full state in a versioned binary file, so that a
 //!   killed run continues bit-identically (`--resume DIR`), written by an
@@ -31,6 +32,7 @@
 
 pub mod checkpoint;
 pub mod cli;
+pub mod driver;
 pub mod fcc;
 pub mod observe;
 pub mod output;
@@ -44,18 +46,18 @@ use std::fmt;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
-use shatter_kernel::params::{BreakingParams, DEFAULT_DT_S, PlateParams};
-use shatter_kernel::sets::{BeamInit, ParticleInit};
-use shatter_kernel::{KernelError, Model};
+use shatter_kernel::KernelError;
+use shatter_kernel::params::DEFAULT_DT_S;
 
-use crate::calibration::{AngleReading, BreakingReading, Readings};
+use crate::material::{AngleReading, BreakingReading, Readings};
+pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
-use crate::specimen::{Material, Specimen};
 
 pub use cli::ImpactArgs;
+pub use driver::{finish, finish_observed};
 pub use fcc::fcc_sphere;
-pub use output::ImpactSummary;
-pub use run::{ImpactOutcome, ImpactRun, StopReason};
+pub use output::{ImpactOutcome, ImpactSummary};
+pub use run::{ImpactRun, StopReason};
 pub use termination::{ImpactStop, StopRule};
 
 /// Why an impact could not be run or its results not written. Every
@@ -130,8 +132,15 @@ impl ImpactError {
     }
 }
 
+/// [`crate::files::write_atomic`], its error naming `path`: how every
+/// output of an impact is written.
+pub(crate) fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), ImpactError> {
+    crate::files::write_atomic(path, bytes).map_err(|e| ImpactError::io(path, e))
+}
+
 /// The settings of one impact, SI units. The physics (the kernel's
-/// [`Model`]) comes from the specimen's materials and [`Self::dt_s`]; the
+/// `Model`) comes from the specimen's materials, [`Self::readings`] and
+/// [`Self::dt_s`] ([`crate::material::model`]); the
 /// rest says how long to run and what to record.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImpactConfig {
@@ -203,6 +212,11 @@ impl Default for ImpactConfig {
 }
 
 impl ImpactConfig {
+    /// The readings of the run: its breaking rule, the rest the defaults.
+    pub fn readings(&self) -> Readings {
+        Readings { breaking: self.strain_rule, angle: self.angle_rule, ..Readings::default() }
+    }
+
     /// Checks every setting; the message names the one that is wrong.
     pub fn validate(&self) -> Result<(), ImpactError> {
         let bad = |m: String| Err(ImpactError::Config(m));
@@ -229,91 +243,5 @@ impl ImpactConfig {
             return bad("checkpoint interval must be at least 1 step".into());
         }
         Ok(())
-    }
-}
-
-/// What an impact needs of a specimen: its particles at rest about any
-/// centre, its beams with reference states and thresholds, its materials
-/// and its size. Made from a generated or loaded [`Specimen`] by
-/// [`ImpactSpecimen::from_specimen`], or by hand.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ImpactSpecimen {
-    /// Particles (positions \[m\], radii \[m\], masses \[kg\], ...).
-    pub particles: Vec<ParticleInit>,
-    /// Beams; the beam at index k gets id k.
-    pub beams: Vec<BeamInit>,
-    /// Materials, for the kernel model.
-    pub material: Material,
-    /// Volume of the specimen's shape \[m^3\] (gives `rho_eff = M / V`).
-    pub volume_m3: f64,
-    /// Seed its thresholds were drawn with, for the record.
-    pub seed: u64,
-}
-
-impl ImpactSpecimen {
-    /// The impact input of a specimen.
-    pub fn from_specimen(s: &Specimen) -> Self {
-        Self {
-            particles: s.particles.clone(),
-            beams: s.beams.clone(),
-            material: s.params.material,
-            volume_m3: s.params.shape.volume(),
-            seed: s.params.seed,
-        }
-    }
-
-    /// Diameter of the sphere of the specimen's volume \[m\].
-    pub fn diameter_m(&self) -> f64 {
-        (6.0 * self.volume_m3 / std::f64::consts::PI).cbrt()
-    }
-
-    /// Total particle mass \[kg\].
-    pub fn mass_kg(&self) -> f64 {
-        self.particles.iter().map(|p| p.mass).sum()
-    }
-
-    /// The particles placed for a drop onto the plate at z = 0: the centre
-    /// of mass over the origin, the lowest particle's bottom `gap_m` \[m\]
-    /// above the plate, every particle moving at `speed_m_s` \[m/s\] along
-    /// -z without rotation. Also returns the placed centre of mass \[m\].
-    pub fn placed(&self, gap_m: f64, speed_m_s: f64) -> (Vec<ParticleInit>, shatter_kernel::math::Vec3) {
-        use shatter_kernel::math::Vec3;
-        let mass = self.mass_kg();
-        let com = self.particles.iter().fold(Vec3::zeros(), |a, p| a + p.position * p.mass) / mass;
-        let bottom = self.particles.iter().map(|p| p.position.z - p.radius).fold(f64::INFINITY, f64::min);
-        let shift = Vec3::new(-com.x, -com.y, gap_m - bottom);
-        let velocity = Vec3::new(0.0, 0.0, -speed_m_s);
-        let particles = self
-            .particles
-            .iter()
-            .map(|p| ParticleInit { position: p.position + shift, velocity, angular_velocity: Vec3::zeros(), ..*p })
-            .collect();
-        (particles, com + shift)
-    }
-
-    /// The kernel model of an impact on this specimen under `config`: the
-    /// specimen's materials, the default plate at z = 0, breaking on with
-    /// the config's readings, its time step.
-    pub fn impact_model(&self, config: &ImpactConfig) -> Model {
-        let mut m = self.model(config.dt_s);
-        m.breaking.strain_rule = config.strain_rule.into();
-        m.breaking.angle_rule = config.angle_rule.into();
-        m
-    }
-
-    /// The kernel model of an impact on this specimen: its materials, the
-    /// default plate at z = 0, breaking on (the kernel's defaults), time step
-    /// `dt` \[s\].
-    pub fn model(&self, dt: f64) -> Model {
-        let mut m = self.material.preparation_model(dt);
-        m.plate = Some(PlateParams::default());
-        m.breaking = BreakingParams::default();
-        m
-    }
-}
-
-impl From<&Specimen> for ImpactSpecimen {
-    fn from(s: &Specimen) -> Self {
-        Self::from_specimen(s)
     }
 }

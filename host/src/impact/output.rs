@@ -11,12 +11,36 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::EnergyLedger;
 
 use super::ImpactError;
-use super::run::{ImpactOutcome, ImpactRun, StopReason};
+use super::run::{ImpactRun, StopReason};
 use super::termination::StopRule;
-use crate::analysis::Fragmentation;
 use crate::analysis::damage::DamageProfile;
 use crate::analysis::moments::mass_moments;
+use crate::analysis::{self, Fragmentation};
 use crate::specimen::Preset;
+
+/// A finished impact: the fragments and the summary.
+pub struct ImpactOutcome {
+    /// The summary (`summary.json`).
+    pub summary: ImpactSummary,
+    /// The fragments and each particle's fragment.
+    pub fragmentation: Fragmentation,
+}
+
+impl ImpactOutcome {
+    /// The finished `run` as the analysis takes it.
+    pub fn realization(&self, run: &ImpactRun) -> analysis::Realization {
+        analysis::Realization {
+            velocity_m_s: run.config.velocity_m_s,
+            seed: Some(run.specimen.seed),
+            particles: run.sim.state.particles.len() as u64,
+            total_mass_kg: run.specimen.mass_kg,
+            specimen_diameter_m: run.specimen.diameter_m(),
+            specimen_centre_m: run.specimen.centre_m,
+            fragments: self.fragmentation.fragments.clone(),
+            broken_beams: run.broken_beams(),
+        }
+    }
+}
 
 /// The final energy balance \[J\]: every energy term of the kernel's
 /// ledger as `NAME_j` ([`EnergyLedger::TERMS`], so no term is left out),
@@ -202,11 +226,6 @@ impl ImpactSummary {
     }
 }
 
-/// [`crate::files::write_atomic`], its error naming `path`.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ImpactError> {
-    crate::files::write_atomic(path, bytes).map_err(|e| ImpactError::io(path, e))
-}
-
 /// Creates `dir` and checks that a file can be written there, before a run
 /// spends any time.
 pub fn prepare_dir(dir: &Path) -> Result<(), ImpactError> {
@@ -288,7 +307,7 @@ pub fn write_all(run: &ImpactRun, outcome: &ImpactOutcome, dir: &Path) -> Result
         ("fragments.csv", fragments_csv(&outcome.fragmentation).into_bytes()),
         ("broken_beams.csv", broken_beams_csv(run).into_bytes()),
         ("energy.csv", energy_csv(run).into_bytes()),
-        ("realization.json", to_json(&run.realization(outcome))),
+        ("realization.json", to_json(&outcome.realization(run))),
         // Last: a summary means the other files are complete.
         ("summary.json", to_json(&outcome.summary)),
     ];
@@ -345,7 +364,7 @@ fn write_files<const N: usize>(dir: &Path, files: [(&str, Vec<u8>); N]) -> Resul
     let mut written = Vec::with_capacity(N);
     for (name, bytes) in files {
         let path = dir.join(name);
-        write_atomic(&path, &bytes)?;
+        super::write_atomic(&path, &bytes)?;
         written.push(path);
     }
     Ok(written)

@@ -17,8 +17,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::ImpactError;
-use super::output::write_atomic;
-use super::run::{ImpactOutcome, ImpactRun};
+use super::output::ImpactOutcome;
+use super::run::ImpactRun;
+use super::write_atomic;
 use crate::analysis::plots::{PALETTE, register_font};
 
 const SIZE: (u32, u32) = (1400, 640);

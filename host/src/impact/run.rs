@@ -1,21 +1,21 @@
-//! The impact driver: places the specimen above the plate, steps the
-//! kernel, keeps what the outputs need (break events, energy series,
-//! contact times) and finds the fragments at the end.
+//! The record of one impact: places the specimen above the plate, steps
+//! the kernel one step at a time and keeps what the outputs need (break
+//! events, energy series, contact times). The writers ([`super::output`],
+//! [`super::pictures`], [`super::checkpoint`]) read this record; the loop
+//! that runs it to its end and calls them is [`super::driver`].
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use shatter_kernel::math::Vec3;
 use shatter_kernel::{BreakEvent, EnergyLedger, Executor, StepReport};
 
-use super::checkpoint::Checkpoints;
-use super::observe::{NoObserver, Observer};
 pub use super::termination::StopReason;
 use super::termination::{Outcome, Termination};
-use super::{ImpactConfig, ImpactError, ImpactSpecimen, output, pictures};
+use super::{ImpactConfig, ImpactError, ImpactSpecimen};
 use crate::analysis::{self, FragmentInput, Fragmentation};
+use crate::material::{self, Purpose};
 use crate::simulation::Simulation;
-use crate::timing::{self, PhaseTimer};
+use crate::timing::PhaseTimer;
 
 /// One row of the energy time series.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,7 +35,7 @@ pub struct EnergySample {
 }
 
 impl EnergySample {
-    fn of(r: &StepReport, broken_beams: u64) -> Self {
+    pub(crate) fn of(r: &StepReport, broken_beams: u64) -> Self {
         Self {
             step: r.step,
             time_s: r.time,
@@ -92,15 +92,7 @@ pub struct ImpactRun {
     /// Wall time of each phase of the kernel's steps and of the driver in
     /// this process (not checkpointed).
     pub phases: PhaseTimer,
-    started: Instant,
-}
-
-/// A finished impact: the fragments and the summary.
-pub struct ImpactOutcome {
-    /// The summary (`summary.json`).
-    pub summary: output::ImpactSummary,
-    /// The fragments and each particle's fragment.
-    pub fragmentation: Fragmentation,
+    pub(crate) started: Instant,
 }
 
 fn arr(v: &Vec3) -> [f64; 3] {
@@ -124,7 +116,7 @@ impl ImpactRun {
         let mass: f64 = specimen.mass_kg();
         let (particles, centre) = specimen.placed(config.gap_m, config.velocity_m_s);
         let initial_positions = particles.iter().map(|p| p.position).collect();
-        let model = specimen.impact_model(&config);
+        let model = material::model(&specimen.material, Purpose::Impact { readings: config.readings() }, config.dt_s);
         let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
         let primed = sim.run(0, exec)?;
         let info =
@@ -188,44 +180,6 @@ impl ImpactRun {
         let min = self.config.stop.resolution_particles;
         let resolved = f.fragments.iter().filter(|x| x.particle_count >= min).count() as u64;
         Ok(Outcome { largest_kg: mass(0), second_kg: mass(1), resolved })
-    }
-
-    /// Steps until the run is over, writing a checkpoint every
-    /// [`ImpactConfig::checkpoint_every`] steps and showing progress.
-    pub fn run_to_end<E: Executor + Sync>(&mut self, exec: &E) -> Result<StopReason, ImpactError> {
-        self.run_to_end_observed(exec, &mut NoObserver)
-    }
-
-    /// [`Self::run_to_end`], with `observer` called before the first step,
-    /// after every step and at the end; the checkpoints ([`Checkpoints`])
-    /// are the observer called after it.
-    pub fn run_to_end_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
-        &mut self,
-        exec: &E,
-        observer: &mut O,
-    ) -> Result<StopReason, ImpactError> {
-        let mut checkpoints = Checkpoints::of(&self.config);
-        let mut observers = (observer, &mut checkpoints);
-        // The whole loop inside the executor's scope (a pool thread): the
-        // serial phases and the driver then run next to the parallel ones.
-        exec.scope(|| {
-            let mut progress = Progress::new(&self.config, self.dt_s());
-            observers.frame(self);
-            let reason = loop {
-                if let Some(reason) = self.stop_reason() {
-                    break reason;
-                }
-                self.step(exec)?;
-                observers.frame(self);
-                if let Some(e) = observers.take_failure() {
-                    return Err(e);
-                }
-                progress.update(self);
-            };
-            progress.finish();
-            observers.finish(self);
-            Ok(reason)
-        })
     }
 
     /// The time step \[s\]: the model's, the one the kernel steps with.
@@ -305,106 +259,13 @@ impl ImpactRun {
             .collect()
     }
 
-    /// Ends the run: a last energy row, the fragments and the summary.
-    pub fn finish(&mut self, reason: Option<StopReason>) -> Result<ImpactOutcome, ImpactError> {
+    /// Closes the record: a last energy row for the last step, if the
+    /// series does not end on it.
+    pub fn close(&mut self) {
         if let Some(r) = self.sim.last_report().copied()
             && self.energy_series.last().is_none_or(|s| s.step != r.step)
         {
             self.energy_series.push(EnergySample::of(&r, self.termination.broken));
         }
-        let fragmentation = self.fragmentation()?;
-        let summary = output::ImpactSummary::of(self, &fragmentation, reason);
-        Ok(ImpactOutcome { summary, fragmentation })
-    }
-
-    /// The finished run as the analysis takes it.
-    pub fn realization(&self, outcome: &ImpactOutcome) -> analysis::Realization {
-        analysis::Realization {
-            velocity_m_s: self.config.velocity_m_s,
-            seed: Some(self.specimen.seed),
-            particles: self.sim.state.particles.len() as u64,
-            total_mass_kg: self.specimen.mass_kg,
-            specimen_diameter_m: self.specimen.diameter_m(),
-            specimen_centre_m: self.specimen.centre_m,
-            fragments: outcome.fragmentation.fragments.clone(),
-            broken_beams: self.broken_beams(),
-        }
-    }
-}
-
-/// Runs `run` to its end and writes its outputs into its folder (or, when
-/// the kernel refuses a step, what it recorded up to then and
-/// `failure.json`, see [`output::write_failure`]).
-pub fn finish<E: Executor + Sync>(run: &mut ImpactRun, exec: &E) -> Result<output::ImpactSummary, ImpactError> {
-    finish_observed(run, exec, &mut NoObserver)
-}
-
-/// [`finish`], with `observer` following the run.
-pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
-    run: &mut ImpactRun,
-    exec: &E,
-    observer: &mut O,
-) -> Result<output::ImpactSummary, ImpactError> {
-    let dir = run.config.out_dir.clone();
-    let reason = match run.run_to_end_observed(exec, observer) {
-        Ok(reason) => reason,
-        Err(e) => {
-            // Keep what was recorded up to the failure for a look; the
-            // error is what the caller reports.
-            let _ = output::write_failure(run, &e, &dir);
-            return Err(e);
-        }
-    };
-    run.phases.driver_lap();
-    let phases = run.phases.ordered();
-    let wall: f64 = phases.iter().map(|(_, s)| s).sum();
-    eprintln!("wall time of the steps by phase ({wall:.1} s in this process)\n{}", timing::table(&phases, wall));
-    let outcome = run.finish(Some(reason))?;
-    output::write_all(run, &outcome, &dir)?;
-    if run.config.pictures {
-        pictures::write_pictures(run, &outcome, &dir)?;
-    }
-    Ok(outcome.summary)
-}
-
-/// The progress bar: simulated time, broken beams and fragments, on a
-/// terminal only.
-struct Progress {
-    bar: ProgressBar,
-    last: Instant,
-}
-
-impl Progress {
-    fn new(config: &ImpactConfig, dt_s: f64) -> Self {
-        let show = crate::progress::visible(config.progress);
-        let total = (config.stop.max_time_s / dt_s).ceil() as u64;
-        let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
-        if let Ok(style) = ProgressStyle::with_template("{bar:30} {msg} [{elapsed_precise}]") {
-            bar.set_style(style);
-        }
-        Self { bar, last: Instant::now() - Duration::from_secs(1) }
-    }
-
-    fn update(&mut self, run: &ImpactRun) {
-        if self.bar.is_hidden() || self.last.elapsed() < Duration::from_millis(500) {
-            return;
-        }
-        self.last = Instant::now();
-        // The stop rule's last fragment check, not a fresh one: finding the
-        // fragments is serial work that would idle the other cores.
-        let largest = match run.termination.reference {
-            Some(o) => format!(", largest fragment {:.1} %", 100.0 * o.largest_kg / run.specimen.mass_kg),
-            None => String::new(),
-        };
-        self.bar.set_position(run.sim.state.clock.step);
-        self.bar.set_message(format!(
-            "t = {:.1} us, {} broken beams{largest}",
-            run.sim.state.clock.time * 1e6,
-            run.termination.broken,
-        ));
-    }
-
-    fn finish(&self) {
-        self.bar.finish_and_clear();
     }
 }

@@ -39,7 +39,8 @@ pub struct SpecimenArgs {
     /// Bar size `LxWxH`, e.g. `16x8x8mm` (shape bar).
     #[arg(long, value_name = "SIZE", allow_hyphen_values = true, value_parser = units::size3)]
     size: Option<[f64; 3]>,
-    /// Lattice sites, `N` or `NxNxN`.
+    /// Lattice sites, `N` or `NxNxN` (default: the preset's for its own
+    /// shape, else scaled to the shape, 30 sites per 16 mm at D_max 0.5 mm).
     #[arg(long, allow_hyphen_values = true, value_name = "N", value_parser = units::lattice)]
     lattice: Option<[u32; 3]>,
     /// Larger particle diameter D_max, e.g. `0.5mm`.
@@ -179,6 +180,12 @@ impl SpecimenArgs {
                 Shape::Bar { size: self.size.unwrap_or(default) }
             }
         };
+        // The cluster follows the shape (the one rule of `impact --diameter`
+        // too); the preset's own shape and D_max keep the preset's lattice.
+        let preset = self.preset.params();
+        if self.lattice.is_none() && (p.shape != preset.shape || p.d_max != preset.d_max) {
+            p.lattice = super::preset::lattice_for(&p.shape, p.d_max);
+        }
         p.validate().map_err(|e| e.to_string())?;
         if let Some(path) = &self.material {
             crate::material::MaterialFile::load(path)?.apply_params(&mut p);
@@ -380,5 +387,38 @@ fn print_summary(s: &Specimen, json: bool) {
              the default `--max-beam-length 1.345` (in units of D_max) drops the longest edges",
             100.0 * paper.beams_deviation
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+
+    #[derive(Parser)]
+    struct Cmd {
+        #[command(flatten)]
+        args: SpecimenArgs,
+    }
+
+    fn params(args: &[&str]) -> SpecimenParams {
+        Cmd::try_parse_from(std::iter::once("specimen").chain(args.iter().copied()))
+            .expect("the flags parse")
+            .args
+            .params()
+            .expect("valid")
+    }
+
+    #[test]
+    fn the_cluster_follows_the_shape() {
+        assert_eq!(params(&[]), SpecimenParams::paper());
+        assert_eq!(params(&["--diameter", "16mm"]), SpecimenParams::paper());
+        assert_eq!(params(&["--preset", "default"]), SpecimenParams::small());
+        assert_eq!(params(&["--diameter", "8mm"]), SpecimenParams::small());
+        assert_eq!(params(&["--diameter", "4mm"]), super::super::preset::sphere_params(0.004));
+        assert_eq!(params(&["--diameter", "4mm", "--lattice", "9"]).lattice, [9; 3]);
+        assert_eq!(params(&["--shape", "bar"]).lattice, [37; 3]);
+        assert_eq!(params(&["--d-max", "1mm"]).lattice, [15; 3]);
     }
 }

@@ -21,11 +21,13 @@
 //! (`docs/specimen-format.md`), [`vtk`] exports it for ParaView, [`web`]
 //! as JSON for the browser page, and [`cache`] keeps generated specimens on
 //! disk. [`preset`] holds the built-in specimens and the specimen choice of
-//! the commands, [`cli`] the `shatter specimen` command.
+//! the commands, [`cli`] the `shatter specimen` command, and
+//! [`impact_specimen`] a specimen as a run takes it ([`ImpactSpecimen`]).
 
 pub mod cache;
 pub mod cli;
 pub mod file;
+pub mod impact_specimen;
 pub mod lattice;
 pub mod metrics;
 pub mod packing;
@@ -37,11 +39,11 @@ pub mod trim;
 pub mod vtk;
 pub mod web;
 
+pub use impact_specimen::ImpactSpecimen;
 pub use metrics::Metrics;
-pub use params::{
-    BeamLawName, CentralField, Compaction, DEFAULT_BEAM_CUTOFF, Material, Randomise, Shape, SpecimenParams, Stiffening,
-    Thresholds,
-};
+pub use params::{CentralField, Compaction, DEFAULT_BEAM_CUTOFF, Randomise, Shape, SpecimenParams, Stiffening};
+// The materials are the material wing's; a specimen's recipe holds one.
+pub use crate::material::{BeamLawName, Material, Thresholds};
 pub use preset::{Preset, SpecimenChoice};
 
 use std::fmt;

@@ -114,7 +114,7 @@ pub fn randomise<E: Executor>(
     progress: &mut dyn Progress,
 ) -> Result<Simulation, Error> {
     let ps = lattice(params);
-    let model = params.material.preparation_model(dt);
+    let model = crate::material::model(&params.material, crate::material::Purpose::Preparation, dt);
     let cap = Capacity::for_sets(ps.len(), 0);
     let mut sim = Simulation::with_capacity(model, &ps, &[], cap).map_err(kernel(Phase::Randomise))?;
     let steps = (params.randomise.time / dt).ceil() as u64;

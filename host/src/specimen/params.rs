@@ -2,11 +2,11 @@
 //! units, with the defaults that make the paper's specimen.
 
 use serde::{Deserialize, Serialize};
-use shatter_kernel::Model;
-use shatter_kernel::params::{Attraction, BeamLaw, BeamParams, ContactParams};
+use shatter_kernel::params::Attraction;
 use shatter_kernel::weibull::WeibullParams;
 
 use super::Error;
+use crate::material::{self, Material, Purpose, Thresholds};
 
 /// The final shape cut from the relaxed cluster (docs/model.md, "Specimen", step 6).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -78,86 +78,6 @@ impl CentralField {
     }
 }
 
-/// Particle and beam materials (Table 1 of \[W08\]; docs/model.md, "Parameters").
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Material {
-    /// Particle density rho_p \[kg/m^3\].
-    pub density: f64,
-    /// Particle Young's modulus E_p \[Pa\].
-    pub particle_modulus: f64,
-    /// Particle Poisson ratio nu_p \[-\].
-    pub particle_poisson: f64,
-    /// Beam Young's modulus E_b \[Pa\].
-    pub beam_modulus: f64,
-    /// Beam Poisson ratio nu_b \[-\]: G_b = E_b/(2 (1 + nu_b)).
-    pub beam_poisson: f64,
-    /// Beam diameter D_b \[m\].
-    pub beam_diameter: f64,
-    /// The beam's bending law.
-    pub beam_law: BeamLawName,
-}
-
-/// The beam law, as files and the command line name it (mirrors the
-/// kernel's `BeamLaw`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum BeamLawName {
-    /// Shear-flexible Timoshenko beam (default).
-    Timoshenko,
-    /// Euler-Bernoulli beam (no shear deformation).
-    EulerBernoulli,
-}
-
-impl From<BeamLawName> for BeamLaw {
-    fn from(n: BeamLawName) -> Self {
-        match n {
-            BeamLawName::Timoshenko => BeamLaw::Timoshenko,
-            BeamLawName::EulerBernoulli => BeamLaw::EulerBernoulli,
-        }
-    }
-}
-
-impl From<BeamLaw> for BeamLawName {
-    fn from(l: BeamLaw) -> Self {
-        match l {
-            BeamLaw::Timoshenko => BeamLawName::Timoshenko,
-            BeamLaw::EulerBernoulli => BeamLawName::EulerBernoulli,
-        }
-    }
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        let (c, b) = (ContactParams::default(), BeamParams::default());
-        Self {
-            density: 3000.0,
-            particle_modulus: c.youngs_modulus,
-            particle_poisson: c.poisson_ratio,
-            beam_modulus: b.youngs_modulus,
-            beam_poisson: b.poisson_ratio,
-            beam_diameter: b.diameter,
-            beam_law: b.law.into(),
-        }
-    }
-}
-
-impl Material {
-    /// The kernel model of the preparation: these materials, the default
-    /// contact law (practically undamped; docs/model.md, "Contacts"), no plate, no breaking,
-    /// the field off.
-    pub fn preparation_model(&self, dt: f64) -> Model {
-        let mut m = Model { dt, plate: None, ..Default::default() };
-        m.contact.youngs_modulus = self.particle_modulus;
-        m.contact.poisson_ratio = self.particle_poisson;
-        m.beam.youngs_modulus = self.beam_modulus;
-        m.beam.poisson_ratio = self.beam_poisson;
-        m.beam.diameter = self.beam_diameter;
-        m.beam.law = self.beam_law.into();
-        m.breaking.enabled = false;
-        m
-    }
-}
-
 /// Randomisation: contacts only, no field, no damping (docs/model.md, "Specimen", step 2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Randomise {
@@ -216,29 +136,6 @@ pub struct Stiffening {
     pub beam_modulus: f64,
     /// Poisson ratio of the beams while stiffening \[-\].
     pub beam_poisson: f64,
-}
-
-/// The Weibull threshold distributions (Eq. 6; docs/model.md, "Breaking"), serialisable.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Thresholds {
-    /// Strain scale eps_0 \[-\].
-    pub eps_0: f64,
-    /// Bending-angle scale theta_0 \[rad\].
-    pub theta_0: f64,
-    /// Shape k \[-\].
-    pub shape: f64,
-}
-
-impl From<Thresholds> for WeibullParams {
-    fn from(t: Thresholds) -> Self {
-        Self { eps_0: t.eps_0, theta_0: t.theta_0, shape: t.shape }
-    }
-}
-
-impl From<WeibullParams> for Thresholds {
-    fn from(w: WeibullParams) -> Self {
-        Self { eps_0: w.eps_0, theta_0: w.theta_0, shape: w.shape }
-    }
 }
 
 /// The default beam cut-off, in units of D_max \[-\]: the plain Delaunay
@@ -359,7 +256,7 @@ impl SpecimenParams {
         let r = 0.5 * self.d_min();
         let m = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * self.material.density;
         let (m_eff, r_eff) = (0.5 * m, 0.5 * r);
-        let e_star = self.material.preparation_model(1.0).contact.pair_modulus();
+        let e_star = material::model(&self.material, Purpose::Preparation, 1.0).contact.pair_modulus();
         let xi_max = (15.0 * m_eff * speed * speed / (16.0 * e_star * r_eff.sqrt())).powf(0.4);
         2.9433 * xi_max / speed
     }

@@ -70,12 +70,31 @@ pub fn default_velocity(preset: Option<Preset>) -> f64 {
     preset.map_or(DEFAULT_VELOCITY, Preset::default_velocity)
 }
 
+/// Lattice sites per axis of the cluster that `shape` is cut from, for
+/// particles of D_max `d_max` \[m\]: the one rule of every generated
+/// specimen whose lattice is not given. The paper's 30 sites per 16 mm at
+/// D_max = 0.5 mm, scaled to the diameter of the sphere about the shape (a
+/// sphere's diameter, a bar's diagonal: the compacted cluster is round) and
+/// to D_max, at least 4. The paper's sphere gets its 30, the default 8 mm
+/// sphere 15, a 4 mm sphere 8 (512 sites for its ~250 particles instead of
+/// the paper's 27,000).
+pub fn lattice_for(shape: &Shape, d_max: f64) -> [u32; 3] {
+    let paper = SpecimenParams::paper();
+    let across = match *shape {
+        Shape::Sphere { diameter } => diameter,
+        Shape::Bar { size } => size.iter().map(|l| l * l).sum::<f64>().sqrt(),
+    };
+    // (x / x is exactly 1, so the paper's D_max keeps the bits of 30 D / 16 mm.)
+    let sites = 30.0 * across / 0.016 * (paper.d_max / d_max);
+    [(sites.ceil() as u32).max(4); 3]
+}
+
 /// Parameters of a generated sphere of diameter `d` \[m\]: the paper's
-/// recipe with the lattice scaled to the diameter (30 sites per 16 mm).
+/// recipe with the lattice scaled to the diameter ([`lattice_for`]).
 pub fn sphere_params(d: f64) -> SpecimenParams {
     let paper = SpecimenParams::paper();
-    let n = ((30.0 * d / 0.016).ceil() as u32).max(4);
-    SpecimenParams { lattice: [n; 3], shape: Shape::Sphere { diameter: d }, ..paper }
+    let shape = Shape::Sphere { diameter: d };
+    SpecimenParams { lattice: lattice_for(&shape, paper.d_max), shape, ..paper }
 }
 
 /// The specimen of `params`, from the specimen cache when one can be named
@@ -150,6 +169,16 @@ mod tests {
         assert_eq!(Preset::from_str("default", false), Ok(Preset::Default));
         assert_eq!(serde_json::to_string(&Preset::Default).unwrap(), "\"default\"");
         assert_eq!(serde_json::to_string(&Preset::Paper).unwrap(), "\"paper\"");
+    }
+
+    #[test]
+    fn the_lattice_follows_the_shape() {
+        assert_eq!(sphere_params(0.016), SpecimenParams::paper());
+        assert_eq!(sphere_params(0.008), SpecimenParams::small());
+        assert_eq!(sphere_params(0.004).lattice, [8; 3]);
+        assert_eq!(lattice_for(&Shape::PAPER, 2.5e-4), [60; 3]);
+        // The bar's diagonal, 19.6 mm: 37 sites, the calibration bar's.
+        assert_eq!(lattice_for(&Shape::BAR, 5e-4), [37; 3]);
     }
 
     #[test]

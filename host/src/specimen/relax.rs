@@ -62,7 +62,7 @@ pub fn stiffen<E: Executor>(
     let s = &params.stiffening;
     let c = &params.compaction;
     let dt_contact = params.contact_time_step();
-    let mut model = params.material.preparation_model(dt_contact);
+    let mut model = crate::material::model(&params.material, crate::material::Purpose::Preparation, dt_contact);
     model.beam.youngs_modulus = s.beam_modulus;
     model.beam.poisson_ratio = s.beam_poisson;
     model.beam.law = shatter_kernel::params::BeamLaw::Timoshenko;

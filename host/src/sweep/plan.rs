@@ -162,7 +162,8 @@ fn read_json<T: serde::de::DeserializeOwned>(dir: &Path, file: &str, what: &str)
 fn write_json<T: Serialize>(dir: &Path, file: &str, value: &T) -> Result<(), String> {
     let mut bytes = serde_json::to_vec_pretty(value).map_err(|e| format!("{file}: {e}"))?;
     bytes.push(b'\n');
-    crate::impact::output::write_atomic(&dir.join(file), &bytes).map_err(|e| e.to_string())
+    let path = dir.join(file);
+    crate::files::write_atomic(&path, &bytes).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// The tasks of a sweep folder (`plan.json`) and what a task needs besides

@@ -38,8 +38,8 @@ use shatter_kernel::{Executor, Serial};
 
 use super::plan::{Manifest, Plan, RunKey, SpecimenSource};
 use super::{FAILED_DIR, PARTIAL_DIR, SPECIMEN_DIR};
+use crate::impact::finish_observed;
 use crate::impact::observe::NoObserver;
-use crate::impact::run::finish_observed;
 use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output};
 use crate::parallel::Rayon;
 use crate::specimen::{self, NoProgress, Preset, Specimen, SpecimenParams};
@@ -458,7 +458,7 @@ fn announce(slot: &Path, marker: &Path, bytes: &[u8]) -> Result<(), String> {
     for _ in 0..10 {
         let written = std::fs::create_dir_all(slot).map_err(|e| format!("{}: {e}", slot.display())).and_then(|()| {
             clear_stale(slot);
-            output::write_atomic(marker, bytes).map_err(|e| e.to_string())
+            crate::files::write_atomic(marker, bytes).map_err(|e| format!("{}: {e}", marker.display()))
         });
         match written {
             Ok(()) => return Ok(()),

@@ -16,8 +16,7 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::params::BeamParams;
 use shatter_kernel::weibull::WeibullParams;
 
-use crate::impact::ImpactSpecimen;
-use crate::specimen::{BeamLawName, SpecimenParams, Thresholds, trim};
+use super::{BeamLawName, Material, Thresholds};
 
 /// The material file's format version.
 pub const FORMAT: u32 = 1;
@@ -92,7 +91,7 @@ impl MaterialFile {
     pub fn save(&self, path: &Path) -> Result<(), String> {
         let mut bytes = serde_json::to_vec_pretty(self).map_err(|e| e.to_string())?;
         bytes.push(b'\n');
-        crate::impact::output::write_atomic(path, &bytes).map_err(|e| e.to_string())
+        crate::files::write_atomic(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))
     }
 
     /// The threshold distributions.
@@ -100,22 +99,15 @@ impl MaterialFile {
         Thresholds { eps_0: self.eps_0, theta_0: self.theta_0_rad, shape: self.weibull_shape }
     }
 
-    /// Generation parameters with this material (the beams and thresholds).
-    pub fn apply_params(&self, p: &mut SpecimenParams) {
-        p.material.beam_modulus = self.beam_modulus_pa;
-        p.material.beam_poisson = self.beam_poisson;
-        p.material.beam_law = self.beam_law;
-        p.thresholds = self.thresholds();
-    }
-
-    /// A loaded specimen with this material: its beams' moduli and law, and
-    /// thresholds redrawn by the generation's rule under `seed`.
-    pub fn apply_specimen(&self, s: &mut ImpactSpecimen, seed: u64) {
-        s.material.beam_modulus = self.beam_modulus_pa;
-        s.material.beam_poisson = self.beam_poisson;
-        s.material.beam_law = self.beam_law;
-        trim::draw_thresholds(&mut s.beams, seed, &self.thresholds().into());
-        s.seed = seed;
+    /// `base` with this file's beams: their modulus, Poisson ratio and law
+    /// (the particles and the beam diameter stay `base`'s).
+    pub fn beams(&self, base: Material) -> Material {
+        Material {
+            beam_modulus: self.beam_modulus_pa,
+            beam_poisson: self.beam_poisson,
+            beam_law: self.beam_law,
+            ..base
+        }
     }
 }
 

@@ -1,0 +1,141 @@
+//! The impact driver: runs an [`ImpactRun`] to its end with its observers
+//! (a live view, the checkpoints), then hands the finished record to the
+//! writers ([`super::output`], [`super::pictures`]). The record knows
+//! nothing of this loop or of the writers; they all read it.
+
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use shatter_kernel::Executor;
+
+use super::checkpoint::Checkpoints;
+use super::observe::{NoObserver, Observer};
+use super::output::{self, ImpactOutcome, ImpactSummary};
+use super::run::{ImpactRun, StopReason};
+use super::{ImpactConfig, ImpactError, pictures};
+use crate::timing;
+
+impl ImpactRun {
+    /// Steps until the run is over, writing a checkpoint every
+    /// [`ImpactConfig::checkpoint_every`] steps and showing progress.
+    pub fn run_to_end<E: Executor + Sync>(&mut self, exec: &E) -> Result<StopReason, ImpactError> {
+        self.run_to_end_observed(exec, &mut NoObserver)
+    }
+
+    /// [`Self::run_to_end`], with `observer` called before the first step,
+    /// after every step and at the end; the checkpoints ([`Checkpoints`])
+    /// are the observer called after it.
+    pub fn run_to_end_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
+        &mut self,
+        exec: &E,
+        observer: &mut O,
+    ) -> Result<StopReason, ImpactError> {
+        let mut checkpoints = Checkpoints::of(&self.config);
+        let mut observers = (observer, &mut checkpoints);
+        // The whole loop inside the executor's scope (a pool thread): the
+        // serial phases and the driver then run next to the parallel ones.
+        exec.scope(|| {
+            let mut progress = Progress::new(&self.config, self.dt_s());
+            observers.frame(self);
+            let reason = loop {
+                if let Some(reason) = self.stop_reason() {
+                    break reason;
+                }
+                self.step(exec)?;
+                observers.frame(self);
+                if let Some(e) = observers.take_failure() {
+                    return Err(e);
+                }
+                progress.update(self);
+            };
+            progress.finish();
+            observers.finish(self);
+            Ok(reason)
+        })
+    }
+
+    /// Ends the run: a last energy row, the fragments and the summary.
+    pub fn finish(&mut self, reason: Option<StopReason>) -> Result<ImpactOutcome, ImpactError> {
+        self.close();
+        let fragmentation = self.fragmentation()?;
+        let summary = ImpactSummary::of(self, &fragmentation, reason);
+        Ok(ImpactOutcome { summary, fragmentation })
+    }
+}
+
+/// Runs `run` to its end and writes its outputs into its folder (or, when
+/// the kernel refuses a step, what it recorded up to then and
+/// `failure.json`, see [`output::write_failure`]).
+pub fn finish<E: Executor + Sync>(run: &mut ImpactRun, exec: &E) -> Result<ImpactSummary, ImpactError> {
+    finish_observed(run, exec, &mut NoObserver)
+}
+
+/// [`finish`], with `observer` following the run.
+pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
+    run: &mut ImpactRun,
+    exec: &E,
+    observer: &mut O,
+) -> Result<ImpactSummary, ImpactError> {
+    let dir = run.config.out_dir.clone();
+    let reason = match run.run_to_end_observed(exec, observer) {
+        Ok(reason) => reason,
+        Err(e) => {
+            // Keep what was recorded up to the failure for a look; the
+            // error is what the caller reports.
+            let _ = output::write_failure(run, &e, &dir);
+            return Err(e);
+        }
+    };
+    run.phases.driver_lap();
+    let phases = run.phases.ordered();
+    let wall: f64 = phases.iter().map(|(_, s)| s).sum();
+    eprintln!("wall time of the steps by phase ({wall:.1} s in this process)\n{}", timing::table(&phases, wall));
+    let outcome = run.finish(Some(reason))?;
+    output::write_all(run, &outcome, &dir)?;
+    if run.config.pictures {
+        pictures::write_pictures(run, &outcome, &dir)?;
+    }
+    Ok(outcome.summary)
+}
+
+/// The progress bar: simulated time, broken beams and fragments, on a
+/// terminal only.
+struct Progress {
+    bar: ProgressBar,
+    last: Instant,
+}
+
+impl Progress {
+    fn new(config: &ImpactConfig, dt_s: f64) -> Self {
+        let show = crate::progress::visible(config.progress);
+        let total = (config.stop.max_time_s / dt_s).ceil() as u64;
+        let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
+        if let Ok(style) = ProgressStyle::with_template("{bar:30} {msg} [{elapsed_precise}]") {
+            bar.set_style(style);
+        }
+        Self { bar, last: Instant::now() - Duration::from_secs(1) }
+    }
+
+    fn update(&mut self, run: &ImpactRun) {
+        if self.bar.is_hidden() || self.last.elapsed() < Duration::from_millis(500) {
+            return;
+        }
+        self.last = Instant::now();
+        // The stop rule's last fragment check, not a fresh one: finding the
+        // fragments is serial work that would idle the other cores.
+        let largest = match run.termination.reference {
+            Some(o) => format!(", largest fragment {:.1} %", 100.0 * o.largest_kg / run.specimen.mass_kg),
+            None => String::new(),
+        };
+        self.bar.set_position(run.sim.state.clock.step);
+        self.bar.set_message(format!(
+            "t = {:.1} us, {} broken beams{largest}",
+            run.sim.state.clock.time * 1e6,
+            run.termination.broken,
+        ));
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}

@@ -1,0 +1,173 @@
+//! The readings of the open points of the paper (docs/model.md,
+//! "Readings"): where \[W08\] can be read more than one way, the way a run
+//! takes. Each enum mirrors a kernel switch and names it on the command line
+//! and in files.
+
+use serde::{Deserialize, Serialize};
+use shatter_kernel::params::{AngleRule, BeamParams, BreakingParams, Damping, HertzPrefactor, StrainRule};
+use shatter_kernel::weibull::WeibullParams;
+
+use super::BeamLawName;
+
+/// The readings of the open points (docs/model.md, "Readings") that change a measured
+/// property; everything else is the kernel's default. The contact law
+/// (`damping`, `prefactor`) and the breaking rule (`angle`, `breaking`)
+/// reach the model through [`super::Purpose`]; the beam law and the Weibull
+/// shape are choices of the material (its beams, its thresholds) that a
+/// calibration varies.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Readings {
+    /// The beam law (Timoshenko or Euler-Bernoulli).
+    pub beam_law: BeamLawName,
+    /// The angle of the breaking rule.
+    pub angle: AngleReading,
+    /// Weibull shape k of the thresholds \[-\].
+    pub weibull_shape: f64,
+    /// The strain term of the breaking rule.
+    pub breaking: BreakingReading,
+    /// The reading of gamma_n, gamma_t.
+    pub damping: DampingReading,
+    /// The Hertz prefactor between particles.
+    pub prefactor: PrefactorReading,
+}
+
+impl Default for Readings {
+    /// The kernel's defaults (docs/model.md, "Readings").
+    fn default() -> Self {
+        Self {
+            beam_law: BeamParams::default().law.into(),
+            angle: BreakingParams::default().angle_rule.into(),
+            weibull_shape: WeibullParams::default().shape,
+            breaking: match BreakingParams::default().strain_rule {
+                StrainRule::TensionOnly => BreakingReading::TensionOnly,
+                StrainRule::Squared => BreakingReading::Squared,
+            },
+            damping: DampingReading::Rate,
+            prefactor: PrefactorReading::Standard,
+        }
+    }
+}
+
+/// The angle of the breaking rule (mirrors [`AngleRule`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum AngleReading {
+    /// The larger end bending angle, measured from the chord.
+    #[default]
+    EndBending,
+    /// Bending plus half the twist.
+    BendingAndTwist,
+    /// Half the relative rotation of the two ends (curvature).
+    Curvature,
+    /// The larger end moment over the end's rotational stiffness.
+    Moment,
+}
+
+impl From<AngleReading> for AngleRule {
+    fn from(a: AngleReading) -> Self {
+        match a {
+            AngleReading::EndBending => AngleRule::EndBending,
+            AngleReading::BendingAndTwist => AngleRule::BendingAndTwist,
+            AngleReading::Curvature => AngleRule::Curvature,
+            AngleReading::Moment => AngleRule::Moment,
+        }
+    }
+}
+
+impl From<AngleRule> for AngleReading {
+    fn from(a: AngleRule) -> Self {
+        match a {
+            AngleRule::EndBending => AngleReading::EndBending,
+            AngleRule::BendingAndTwist => AngleReading::BendingAndTwist,
+            AngleRule::Curvature => AngleReading::Curvature,
+            AngleRule::Moment => AngleReading::Moment,
+        }
+    }
+}
+
+/// The strain term of the breaking rule (mirrors [`StrainRule`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum BreakingReading {
+    /// Only tension breaks: eps_+ = max(eps, 0).
+    #[default]
+    TensionOnly,
+    /// The literal squared rule: compression breaks as well.
+    Squared,
+}
+
+impl From<BreakingReading> for StrainRule {
+    fn from(b: BreakingReading) -> Self {
+        match b {
+            BreakingReading::TensionOnly => StrainRule::TensionOnly,
+            BreakingReading::Squared => StrainRule::Squared,
+        }
+    }
+}
+
+/// The reading of gamma_n, gamma_t (mirrors [`Damping`] (a) and (b) with Table 1's numbers).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum DampingReading {
+    /// Rates per unit reduced mass, gamma_n = 0.25 1/s, gamma_t = 0.05 1/s.
+    Rate,
+    /// Damping ratios zeta_n = 0.25, zeta_t = 0.05.
+    Ratio,
+}
+
+/// The Hertz prefactor (mirrors [`HertzPrefactor`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PrefactorReading {
+    /// Standard Hertz combination of the two moduli.
+    Standard,
+    /// Eq. 1 as printed (twice the standard value between equal spheres).
+    Literal,
+}
+
+impl From<DampingReading> for Damping {
+    fn from(d: DampingReading) -> Self {
+        match d {
+            DampingReading::Rate => Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 },
+            DampingReading::Ratio => Damping::Ratio { zeta_n: 0.25, zeta_t: 0.05 },
+        }
+    }
+}
+
+impl From<PrefactorReading> for HertzPrefactor {
+    fn from(p: PrefactorReading) -> Self {
+        match p {
+            PrefactorReading::Standard => HertzPrefactor::Standard,
+            PrefactorReading::Literal => HertzPrefactor::Literal,
+        }
+    }
+}
+
+impl Readings {
+    /// A short tag for file names and tables, e.g. `eb-k0.3-tension-rate-standard`.
+    pub fn tag(&self) -> String {
+        let law = match self.beam_law {
+            BeamLawName::Timoshenko => "timo",
+            BeamLawName::EulerBernoulli => "eb",
+        };
+        let angle = match self.angle {
+            AngleReading::EndBending => "",
+            AngleReading::BendingAndTwist => "-twist",
+            AngleReading::Curvature => "-curv",
+            AngleReading::Moment => "-moment",
+        };
+        let breaking = match self.breaking {
+            BreakingReading::TensionOnly => "tension",
+            BreakingReading::Squared => "squared",
+        };
+        let damping = match self.damping {
+            DampingReading::Rate => "rate",
+            DampingReading::Ratio => "ratio",
+        };
+        let prefactor = match self.prefactor {
+            PrefactorReading::Standard => "standard",
+            PrefactorReading::Literal => "literal",
+        };
+        format!("{law}-k{}-{breaking}{angle}-{damping}-{prefactor}", self.weibull_shape)
+    }
+}
