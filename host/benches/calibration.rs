@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use shatter_host::calibration::cli::{CalibrateArgs, json_summary, run, table};
+use shatter_host::cli::calibrate::{CalibrateArgs, json_summary, run, table};
 
 fn main() {
     let extra = std::env::var("SHATTER_CALIBRATE_ARGS").unwrap_or_default();

@@ -8,6 +8,7 @@
 pub mod analysis;
 pub mod bench;
 pub mod calibration;
+pub mod cli;
 pub mod delaunay;
 pub mod files;
 pub mod impact;

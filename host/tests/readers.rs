@@ -14,8 +14,9 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use proptest::prelude::*;
-use shatter_host::analysis::cli::{AnalyzeArgs, REALIZATION_FILE, run as analyze};
+use shatter_host::analysis::folder::REALIZATION_FILE;
 use shatter_host::analysis::{BrokenBeam, Fragment, Realization};
+use shatter_host::cli::analyze::{AnalyzeArgs, run as analyze};
 use shatter_host::impact::{ImpactConfig, ImpactRun, ImpactStop, checkpoint, fcc_sphere};
 use shatter_host::material::MaterialFile;
 use shatter_host::parallel::Rayon;

@@ -22,10 +22,10 @@
 //! diameters over the specimen diameter; everything else is SI.
 
 pub mod angular;
-pub mod cli;
 pub mod damage;
 pub mod distribution;
 pub mod fits;
+pub mod folder;
 pub mod fragments;
 pub mod moments;
 pub mod plots;

@@ -12,14 +12,16 @@
 //! * [`eigen`]: the highest natural frequency of the beam network (Lanczos)
 //!   and omega_max dt (docs/model.md, "Time step");
 //! * [`plots`]: stress-strain curves and the wave arrival plot (PNG, SVG);
-//! * [`cli`]: the `clap` arguments, the run and its table.
+//! * [`driver`]: [`run`], a [`CalibrationPlan`] in, a [`Calibration`] out
+//!   (the fit if asked, the measurements, the files); `shatter calibrate`
+//!   is [`crate::cli::calibrate`].
 //!
 //! The open readings (docs/model.md, "Readings") that the measurements compare are the
 //! [`Readings`] (the material wing's); every measurement takes its model from
 //! [`Readings::model`], which asks [`crate::material::model`].
 
-pub mod cli;
 pub mod contact_time;
+pub mod driver;
 pub mod eigen;
 pub mod fit;
 pub mod plots;
@@ -35,6 +37,9 @@ use shatter_kernel::{KernelError, Model};
 use crate::material::{self, Material, Purpose};
 pub use crate::material::{AngleReading, BreakingReading, DampingReading, PrefactorReading, Readings};
 use crate::specimen::ImpactSpecimen;
+pub use driver::{
+    Calibration, CalibrationPlan, FitPlan, Measurement, WallTimes, bar_params, contact_sphere_params, paper, run,
+};
 
 /// Why a calibration could not be run. Every message is one line.
 #[derive(Debug)]

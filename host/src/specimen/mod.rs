@@ -21,11 +21,10 @@
 //! (`docs/specimen-format.md`), [`vtk`] exports it for ParaView, [`web`]
 //! as JSON for the browser page, and [`cache`] keeps generated specimens on
 //! disk. [`preset`] holds the built-in specimens and the specimen choice of
-//! the commands, [`cli`] the `shatter specimen` command, and
+//! the commands (`shatter specimen` is `crate::cli::specimen`), and
 //! [`impact_specimen`] a specimen as a run takes it ([`ImpactSpecimen`]).
 
 pub mod cache;
-pub mod cli;
 pub mod file;
 pub mod impact_specimen;
 pub mod lattice;

@@ -12,7 +12,7 @@ use super::plan::{self, Manifest, Plan, RunKey, SpecimenSource};
 use super::slurm::{self, SlurmArgs, Submission};
 use super::task::{self, Outcome, RunSettings, Runner, TaskState};
 use super::{PARTIAL_DIR, SPECIMEN_DIR};
-use crate::analysis::cli::AnalyzeArgs;
+use crate::analysis::folder::{self, FolderPlan};
 use crate::impact::cli::RunArgs;
 use crate::impact::{ImpactConfig, output};
 use crate::material::MaterialFile;
@@ -352,9 +352,9 @@ pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
     report.failed = failed.into_inner().unwrap_or_default();
     report.failed.sort();
     if !args.no_analyze && report.skipped + report.finished.len() > 0 {
-        let a = AnalyzeArgs { dir: dir.clone(), config: None, out: None, no_plots: false };
-        let (analysis, _) = crate::analysis::cli::run(&a).map_err(|e| format!("analysis: {e}"))?;
-        report.analysis = Some(crate::analysis::cli::table(&analysis));
+        let a = FolderPlan { dir: dir.clone(), plots: true, ..FolderPlan::default() };
+        let (analysis, _) = folder::run(&a).map_err(|e| format!("analysis: {e}"))?;
+        report.analysis = Some(folder::table(&analysis));
     }
     report.wall_seconds = start.elapsed().as_secs_f64();
     Ok(report)

@@ -1,7 +1,8 @@
-//! `shatter analyze DIR`: reads the runs in a folder (a single run written
+//! The analysis of a folder: reads the runs in it (a single run written
 //! by `shatter impact`, or a folder of such runs, one per subfolder), runs
 //! [`analyze`] over them and writes `analysis.json` and the plots of
-//! [`plots::write_plots`] next to them.
+//! [`plots::write_plots`] next to them ([`run`]; `shatter analyze` is
+//! `crate::cli::analyze`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -12,21 +13,17 @@ use super::{Analysis, AnalysisConfig, Realization, analyze};
 /// The file each run leaves for the analysis.
 pub const REALIZATION_FILE: &str = "realization.json";
 
-/// The arguments of `shatter analyze`.
-#[derive(Clone, Debug, clap::Args)]
-pub struct AnalyzeArgs {
-    /// A run folder (`shatter impact --out`) or a folder of run folders.
+/// What [`run`] analyses and where it writes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FolderPlan {
+    /// A run folder or a folder of run folders.
     pub dir: PathBuf,
-    /// Analysis settings as JSON (keys of `AnalysisConfig`; missing keys
-    /// keep their defaults).
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Where `analysis.json` and the plots go (default: DIR).
-    #[arg(long, value_name = "DIR")]
+    /// The analysis settings.
+    pub config: AnalysisConfig,
+    /// Where `analysis.json` and the plots go (`None`: `dir`).
     pub out: Option<PathBuf>,
-    /// Skip the plots.
-    #[arg(long)]
-    pub no_plots: bool,
+    /// Whether to draw the plots.
+    pub plots: bool,
 }
 
 /// The realization files under `dir`: its own, or those of its subfolders
@@ -46,29 +43,24 @@ pub fn find_runs(dir: &Path) -> Result<Vec<PathBuf>, String> {
     Ok(runs)
 }
 
-/// Runs `shatter analyze`: returns the analysis and the files written.
-pub fn run(args: &AnalyzeArgs) -> Result<(Analysis, Vec<PathBuf>), String> {
-    let cfg: AnalysisConfig = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
-        }
-        None => AnalysisConfig::default(),
-    };
+/// Analyses the runs of `plan.dir`: returns the analysis and the files
+/// written.
+pub fn run(plan: &FolderPlan) -> Result<(Analysis, Vec<PathBuf>), String> {
+    let cfg = &plan.config;
     let mut realizations = Vec::new();
-    for path in find_runs(&args.dir)? {
+    for path in find_runs(&plan.dir)? {
         let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let r: Realization = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         realizations.push(r);
     }
-    let analysis = analyze(&realizations, &cfg).map_err(|e| format!("analysis failed: {e}"))?;
-    let out = args.out.clone().unwrap_or_else(|| args.dir.clone());
+    let analysis = analyze(&realizations, cfg).map_err(|e| format!("analysis failed: {e}"))?;
+    let out = plan.out.clone().unwrap_or_else(|| plan.dir.clone());
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let json = serde_json::to_string_pretty(&analysis).map_err(|e| format!("analysis.json: {e}"))?;
     let target = out.join("analysis.json");
     crate::files::write_atomic(&target, json.as_bytes()).map_err(|e| format!("{}: {e}", target.display()))?;
     let mut files = vec![target];
-    if !args.no_plots {
+    if plan.plots {
         files.extend(
             plots::write_plots(&analysis, &out, &[PlotFormat::Png, PlotFormat::Svg])
                 .map_err(|e| format!("plots: {e}"))?,

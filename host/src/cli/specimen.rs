@@ -8,8 +8,10 @@ use clap::{Args, ValueEnum};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget};
 use serde::Serialize;
 
-use super::{GenerationReport, Metrics, Phase, Preset, Progress, Shape, Specimen, SpecimenParams, shape_name};
 use crate::parallel::Rayon;
+use crate::specimen::{
+    GenerationReport, Metrics, Phase, Preset, Progress, Shape, Specimen, SpecimenParams, shape_name,
+};
 use crate::units;
 
 /// The paper's specimen (\[W08\] Table 1): particle and beam counts.
@@ -184,7 +186,7 @@ impl SpecimenArgs {
         // too); the preset's own shape and D_max keep the preset's lattice.
         let preset = self.preset.params();
         if self.lattice.is_none() && (p.shape != preset.shape || p.d_max != preset.d_max) {
-            p.lattice = super::preset::lattice_for(&p.shape, p.d_max);
+            p.lattice = crate::specimen::preset::lattice_for(&p.shape, p.d_max);
         }
         p.validate().map_err(|e| e.to_string())?;
         if let Some(path) = &self.material {
@@ -257,9 +259,9 @@ impl Progress for Bars {
 pub fn run(args: &SpecimenArgs) -> Result<(), String> {
     let params = args.params()?;
     if let Some(out) = &args.out
-        && out.extension().and_then(|e| e.to_str()) != Some(super::file::EXTENSION)
+        && out.extension().and_then(|e| e.to_str()) != Some(crate::specimen::file::EXTENSION)
     {
-        return Err(format!("--out `{}` must end in .{}", out.display(), super::file::EXTENSION));
+        return Err(format!("--out `{}` must end in .{}", out.display(), crate::specimen::file::EXTENSION));
     }
     if let Some(v) = &args.vtk
         && !matches!(v.extension().and_then(|e| e.to_str()), Some("vtp" | "vtk"))
@@ -275,15 +277,15 @@ pub fn run(args: &SpecimenArgs) -> Result<(), String> {
     }
     let exec = Rayon::new(args.threads).map_err(|e| format!("cannot start {} threads: {e}", args.threads))?;
     let mut bars = Bars::new(!args.quiet && interactive());
-    let s = super::generate_with(&params, &exec, &mut bars).map_err(|e| e.to_string())?;
+    let s = crate::specimen::generate_with(&params, &exec, &mut bars).map_err(|e| e.to_string())?;
     if let Some(out) = &args.out {
         s.save(out).map_err(|e| e.to_string())?;
     }
     if let Some(v) = &args.vtk {
-        super::vtk::export(&s, v).map_err(|e| e.to_string())?;
+        crate::specimen::vtk::export(&s, v).map_err(|e| e.to_string())?;
     }
     if let Some(j) = &args.export_json {
-        let text = super::web::to_json(&s)?;
+        let text = crate::specimen::web::to_json(&s)?;
         crate::files::write_atomic(j, text.as_bytes()).map_err(|e| format!("cannot write {}: {e}", j.display()))?;
     }
     print_summary(&s, args.json);
@@ -352,7 +354,7 @@ fn print_summary(s: &Specimen, json: bool) {
         "  solid fraction     {:>10.4}   (paper 0.65; core {:.4}, {} D_max inside the surface)",
         m.solid_fraction,
         m.core_solid_fraction,
-        super::metrics::CORE_MARGIN
+        crate::specimen::metrics::CORE_MARGIN
     );
     println!("  density            {:>10.1}   kg/m^3 (paper 1920)", m.density_kg_m3);
     println!("  mean coordination  {:>10.3}   (paper 12.35)", m.mean_coordination);
@@ -416,7 +418,7 @@ mod tests {
         assert_eq!(params(&["--diameter", "16mm"]), SpecimenParams::paper());
         assert_eq!(params(&["--preset", "default"]), SpecimenParams::small());
         assert_eq!(params(&["--diameter", "8mm"]), SpecimenParams::small());
-        assert_eq!(params(&["--diameter", "4mm"]), super::super::preset::sphere_params(0.004));
+        assert_eq!(params(&["--diameter", "4mm"]), crate::specimen::preset::sphere_params(0.004));
         assert_eq!(params(&["--diameter", "4mm", "--lattice", "9"]).lattice, [9; 3]);
         assert_eq!(params(&["--shape", "bar"]).lattice, [37; 3]);
         assert_eq!(params(&["--d-max", "1mm"]).lattice, [15; 3]);
