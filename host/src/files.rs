@@ -46,39 +46,9 @@ pub fn write_via(tmp: &Path, path: &Path, bytes: &[u8]) -> io::Result<()> {
     rename_into_place(tmp, path)
 }
 
-/// The 64-bit FNV-1a hash, fed in pieces: file checksums, content hashes
-/// and the simulation's state hash. (The no_std C ABI keeps its own copy,
-/// `kernel/capi/src/hash.rs`, which must give the same values.)
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Fnv1a(u64);
-
-impl Default for Fnv1a {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv1a {
-    /// Adds `bytes`.
-    pub fn bytes(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-
-    /// Adds each value's IEEE-754 bits, little-endian.
-    pub fn f64s(&mut self, values: &[f64]) {
-        for v in values {
-            self.bytes(&v.to_bits().to_le_bytes());
-        }
-    }
-
-    /// The hash so far.
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
+/// The one FNV-1a 64 hash (the kernel's): file checksums, cache keys and
+/// the state hash.
+pub use shatter_kernel::codec::Fnv1a;
 
 /// The 64-bit FNV-1a hash of `bytes`.
 pub fn fnv1a64(bytes: &[u8]) -> u64 {

@@ -90,26 +90,7 @@ impl Simulation {
     }
 }
 
-/// See [`Simulation::state_hash`].
+/// See [`Simulation::state_hash`]: the kernel's [`State::hash`].
 pub fn state_hash(state: &State<VecStorage>) -> u64 {
-    let mut h = crate::files::Fnv1a::default();
-    let p = state.particles.arena();
-    let n = state.particles.len();
-    for k in 0..6 {
-        for v in &p.x[k][..n] {
-            h.f64s(v.as_slice());
-        }
-        for q in &p.q[k][..n] {
-            h.f64s(q.coords.as_slice());
-        }
-    }
-    let b = state.beams.arena();
-    let nb = state.beams.len();
-    for k in 0..nb {
-        h.bytes(&b.id[k].to_le_bytes());
-        h.bytes(&[b.broken[k]]);
-    }
-    h.bytes(&state.clock.step.to_le_bytes());
-    h.f64s(&[state.clock.time]);
-    h.finish()
+    state.hash()
 }

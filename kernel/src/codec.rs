@@ -36,6 +36,46 @@ pub trait Sink {
     fn put(&mut self, bytes: &[u8]);
 }
 
+/// The 64-bit FNV-1a hash of the bytes put into it: the one hash of the
+/// project (the state hash, [`crate::State::hash`]; the host's file
+/// checksums and specimen cache keys).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv1a {
+    /// Adds `bytes`.
+    pub fn bytes(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// Adds each value's IEEE-754 bits, little-endian.
+    pub fn f64s(&mut self, values: &[f64]) {
+        for v in values {
+            self.bytes(&v.to_bits().to_le_bytes());
+        }
+    }
+
+    /// The hash so far.
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl Sink for Fnv1a {
+    fn put(&mut self, bytes: &[u8]) {
+        self.bytes(bytes);
+    }
+}
+
 /// A sink that only counts: the size of an encoding, to allocate for it.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Count(pub usize);

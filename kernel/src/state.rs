@@ -2,7 +2,7 @@
 //! ledger. A checkpoint is exactly this, in the encoding of [`State::encode`]
 //! (the byte primitives are [`crate::codec`]'s).
 
-use crate::codec::{Codec, DecodeError, Sink, Source};
+use crate::codec::{Codec, DecodeError, Fnv1a, Sink, Source};
 use crate::energy::EnergyLedger;
 use crate::sets::{BeamArena, BeamSet, ParticleArena, ParticleSet};
 use crate::storage::Storage;
@@ -32,6 +32,34 @@ impl<S: Storage> State<S> {
     /// A state at t = 0.
     pub fn new(particles: ParticleSet<S>, beams: BeamSet<S>) -> Self {
         Self { particles, beams, clock: Clock::default(), energy: EnergyLedger::default() }
+    }
+
+    /// A 64-bit FNV-1a hash of the complete dynamic state: all six Nordsieck
+    /// vectors of positions \[m\] and quaternions, the beams' order (ids)
+    /// and broken flags, the step counter and the time \[s\]. Equal hashes
+    /// mean bit-identical runs; the host, the C ABI and the WASM build all
+    /// report this one.
+    pub fn hash(&self) -> u64 {
+        let mut h = Fnv1a::default();
+        let p = self.particles.arena();
+        let n = self.particles.len();
+        for k in 0..6 {
+            for v in &p.x[k].as_ref()[..n] {
+                h.f64s(v.as_slice());
+            }
+            for q in &p.q[k].as_ref()[..n] {
+                h.f64s(q.coords.as_slice());
+            }
+        }
+        let b = self.beams.arena();
+        let (ids, broken) = (b.id.as_ref(), b.broken.as_ref());
+        for k in 0..self.beams.len() {
+            h.bytes(&ids[k].to_le_bytes());
+            h.bytes(&[broken[k]]);
+        }
+        h.bytes(&self.clock.step.to_le_bytes());
+        h.f64s(&[self.clock.time]);
+        h.finish()
     }
 }
 

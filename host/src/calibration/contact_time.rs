@@ -45,7 +45,13 @@ pub struct DropConfig {
 impl DropConfig {
     /// The paper's check: 115 m/s, 5 µm gap, dt = 1e-8 s, at most 150 µs.
     pub fn paper(breaking: bool) -> Self {
-        Self { speed_m_s: 115.0, gap_m: 5e-6, breaking, dt_s: shatter_kernel::params::DEFAULT_DT_S, max_time_s: 150e-6 }
+        Self {
+            speed_m_s: 115.0,
+            gap_m: crate::impact::DEFAULT_GAP_M,
+            breaking,
+            dt_s: shatter_kernel::params::DEFAULT_DT_S,
+            max_time_s: 150e-6,
+        }
     }
 }
 

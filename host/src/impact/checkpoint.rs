@@ -25,7 +25,7 @@ use shatter_kernel::state::StateHeader;
 use shatter_kernel::{BreakEvent, BreakMode, Capacity, Model, State, Stepper};
 
 use super::observe::Observer;
-use super::run::{EnergySample, ImpactRun, SpecimenInfo};
+use super::record::{EnergySample, ImpactRun, SpecimenInfo};
 use super::termination::{Outcome, Termination};
 use super::{ImpactConfig, ImpactError};
 use crate::files::{self, Writer, fnv1a64};

@@ -3,8 +3,10 @@
 use std::path::PathBuf;
 
 use super::output::{self, ImpactSummary};
-use super::run::ImpactRun;
-use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint};
+use super::record::ImpactRun;
+use super::{
+    DEFAULT_ENERGY_EVERY, DEFAULT_GAP_M, ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint,
+};
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
 use crate::specimen::Specimen;
@@ -81,6 +83,7 @@ pub struct RunArgs {
     pub stop_rule: StopRule,
     /// How long the outcome must stay settled (or no beam break, under
     /// `--stop-rule quiet`).
+    // The text of DEFAULT_QUIET_TIME_S (checked by a test).
     #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::time, default_value = "50us")]
     pub quiet_time: f64,
     /// Largest relative change of each of the two largest fragment masses
@@ -92,24 +95,28 @@ pub struct RunArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "PARTICLES", default_value_t = ImpactStop::default().resolution_particles)]
     pub resolution: u64,
     /// Gap between the plate and the specimen's lowest point at the start.
+    // The text of DEFAULT_GAP_M (checked by a test).
     #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
     pub gap: f64,
     /// One row of `energy.csv` every N steps.
-    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = 100)]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_ENERGY_EVERY)]
     pub energy_every: u64,
 }
 
 impl RunArgs {
-    /// clap's defaults, parsed like clap parses them, to the same bits.
+    /// clap's defaults: the impact's own ([`ImpactStop::default`],
+    /// [`DEFAULT_GAP_M`], [`DEFAULT_ENERGY_EVERY`]), which clap's texts
+    /// parse to, to the bit (a test checks it).
     pub fn defaults() -> Self {
+        let stop = ImpactStop::default();
         Self {
             max_time: None,
-            stop_rule: StopRule::Settled,
-            quiet_time: units::time("50us").unwrap_or(50e-6),
-            settle_tolerance: ImpactStop::default().mass_tolerance,
-            resolution: ImpactStop::default().resolution_particles,
-            gap: units::length("5um").unwrap_or(5e-6),
-            energy_every: 100,
+            stop_rule: stop.rule,
+            quiet_time: stop.quiet_time_s,
+            settle_tolerance: stop.mass_tolerance,
+            resolution: stop.resolution_particles,
+            gap: DEFAULT_GAP_M,
+            energy_every: DEFAULT_ENERGY_EVERY,
         }
     }
 
@@ -226,4 +233,28 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
         return observer.into_result().map(|()| summary);
     }
     super::finish(&mut run, &exec)
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::super::DEFAULT_QUIET_TIME_S;
+    use super::*;
+
+    #[derive(Parser)]
+    struct Cmd {
+        #[command(flatten)]
+        run: RunArgs,
+    }
+
+    #[test]
+    fn the_flags_defaults_are_the_impacts() {
+        let parsed = Cmd::try_parse_from(["impact"]).expect("the defaults parse").run;
+        assert_eq!(parsed, RunArgs::defaults());
+        assert_eq!(parsed.quiet_time.to_bits(), DEFAULT_QUIET_TIME_S.to_bits());
+        assert_eq!(parsed.gap.to_bits(), DEFAULT_GAP_M.to_bits());
+        let config = parsed.apply(ImpactConfig::default());
+        assert_eq!(config, ImpactConfig::default());
+    }
 }

@@ -11,8 +11,9 @@ use shatter_kernel::Executor;
 use super::checkpoint::Checkpoints;
 use super::observe::{NoObserver, Observer};
 use super::output::{self, ImpactOutcome, ImpactSummary};
-use super::run::{ImpactRun, StopReason};
-use super::{ImpactConfig, ImpactError, pictures};
+use super::record::{ImpactRun, StopReason};
+use super::{ImpactConfig, ImpactError, ImpactSpecimen, pictures};
+use crate::parallel::Rayon;
 use crate::timing;
 
 impl ImpactRun {
@@ -61,6 +62,20 @@ impl ImpactRun {
         let summary = ImpactSummary::of(self, &fragmentation, reason);
         Ok(ImpactOutcome { summary, fragmentation })
     }
+}
+
+/// Runs one impact of `specimen` under `config` to its end, on
+/// `config.threads` threads, and writes its outputs into `config.out_dir`
+/// (on a kernel failure, what it recorded and `failure.json`): the plain
+/// driver that `shatter impact` wraps and a binding calls. The result does
+/// not depend on the thread count.
+pub fn run(config: ImpactConfig, specimen: &ImpactSpecimen) -> Result<ImpactSummary, ImpactError> {
+    config.validate()?;
+    output::prepare_dir(&config.out_dir)?;
+    let exec = Rayon::new(config.threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
+    let mut run = ImpactRun::new(config, specimen, &exec)?;
+    run.config.threads = exec.threads();
+    finish(&mut run, &exec)
 }
 
 /// Runs `run` to its end and writes its outputs into its folder (or, when

@@ -11,9 +11,10 @@
 //! finds the fragments ([`crate::analysis::fragments`]) and writes the
 //! outputs ([`output`], [`pictures`]).
 //!
-//! * [`run`]: the record of a run ([`ImpactRun`]), one step at a time;
-//! * [`driver`]: [`finish`], which runs a record to its end with its
-//!   observers and writes its outputs;
+//! * [`record`]: the record of a run ([`ImpactRun`]), one step at a time;
+//! * [`driver`]: [`run`] (a config and a specimen in, the summary out)
+//!   and [`finish`], which runs a record to its end with its observers and
+//!   writes its outputs;
 //! * [`termination`]: contact times and the stopping rule;
 //! * [`checkpoint`]: the full state in a versioned binary file, so that a
 //!   killed run continues bit-identically (`--resume DIR`), written by an
@@ -37,7 +38,7 @@ pub mod fcc;
 pub mod observe;
 pub mod output;
 pub mod pictures;
-pub mod run;
+pub mod record;
 pub mod termination;
 #[cfg(feature = "viz")]
 pub mod viz;
@@ -54,11 +55,11 @@ pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
 pub use cli::ImpactArgs;
-pub use driver::{finish, finish_observed};
+pub use driver::{finish, finish_observed, run};
 pub use fcc::fcc_sphere;
 pub use output::{ImpactOutcome, ImpactSummary};
-pub use run::{ImpactRun, StopReason};
-pub use termination::{ImpactStop, StopRule};
+pub use record::{ImpactRun, StopReason};
+pub use termination::{DEFAULT_QUIET_TIME_S, ImpactStop, StopRule};
 
 /// Why an impact could not be run or its results not written. Every
 /// message is one line.
@@ -138,6 +139,13 @@ pub(crate) fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<(), I
     crate::files::write_atomic(path, bytes).map_err(|e| ImpactError::io(path, e))
 }
 
+/// Gap between the plate and the lowest particle's bottom at the start of
+/// an impact when none is given \[m\] (0.05 µs of flight at 100 m/s).
+pub const DEFAULT_GAP_M: f64 = 5e-6;
+
+/// One row of the energy series every this many steps when none is given.
+pub const DEFAULT_ENERGY_EVERY: u64 = 100;
+
 /// The settings of one impact, SI units. The physics (the kernel's
 /// `Model`) comes from the specimen's materials, [`Self::readings`] and
 /// [`Self::dt_s`] ([`crate::material::model`]); the
@@ -149,7 +157,7 @@ pub struct ImpactConfig {
     /// [`crate::specimen::preset::default_velocity`].
     pub velocity_m_s: f64,
     /// Gap between the plate and the lowest particle's bottom at the start
-    /// \[m\]. Default 5 µm (0.05 µs of flight at 100 m/s).
+    /// \[m\]. Default [`DEFAULT_GAP_M`].
     pub gap_m: f64,
     /// When the run is over: the rule, the quiet time (default 50 µs) and
     /// the maximum time (default 400 µs).
@@ -159,7 +167,7 @@ pub struct ImpactConfig {
     /// run reads its step from the model ([`ImpactRun::dt_s`]).
     pub dt_s: f64,
     /// One row of the energy series every this many steps (and at the end).
-    /// Default 100.
+    /// Default [`DEFAULT_ENERGY_EVERY`].
     pub energy_every: u64,
     /// Write a checkpoint every this many steps (`None`: never, the
     /// default).
@@ -195,10 +203,10 @@ impl Default for ImpactConfig {
     fn default() -> Self {
         Self {
             velocity_m_s: DEFAULT_VELOCITY,
-            gap_m: 5e-6,
+            gap_m: DEFAULT_GAP_M,
             stop: ImpactStop::default(),
             dt_s: DEFAULT_DT_S,
-            energy_every: 100,
+            energy_every: DEFAULT_ENERGY_EVERY,
             checkpoint_every: None,
             threads: 0,
             pictures: true,

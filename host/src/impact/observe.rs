@@ -5,7 +5,7 @@
 //! away; a pair of observers is one, called in order.
 
 use super::ImpactError;
-use super::run::ImpactRun;
+use super::record::ImpactRun;
 
 /// Something that follows an impact run. Only a failure it hands over in
 /// [`Self::take_failure`] stops the run; a live view keeps its failures

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::EnergyLedger;
 
 use super::ImpactError;
-use super::run::{ImpactRun, StopReason};
+use super::record::{ImpactRun, StopReason};
 use super::termination::StopRule;
 use crate::analysis::damage::DamageProfile;
 use crate::analysis::moments::mass_moments;

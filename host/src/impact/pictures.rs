@@ -18,7 +18,7 @@ use plotters::prelude::*;
 
 use super::ImpactError;
 use super::output::ImpactOutcome;
-use super::run::ImpactRun;
+use super::record::ImpactRun;
 use super::write_atomic;
 use crate::analysis::plots::{PALETTE, register_font};
 

@@ -38,6 +38,9 @@ pub enum StopRule {
     MaxTime,
 }
 
+/// How long the outcome must stay settled when no quiet time is given \[s\].
+pub const DEFAULT_QUIET_TIME_S: f64 = 50e-6;
+
 /// The stopping settings of an impact.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImpactStop {
@@ -61,7 +64,7 @@ impl Default for ImpactStop {
     fn default() -> Self {
         Self {
             rule: StopRule::Settled,
-            quiet_time_s: 50e-6,
+            quiet_time_s: DEFAULT_QUIET_TIME_S,
             max_time_s: 400e-6,
             mass_tolerance: 0.005,
             resolution_particles: 10,

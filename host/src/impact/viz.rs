@@ -11,7 +11,7 @@ use shatter_viz::{Colouring, Frame, Options, Palette, Recorder, RerunArgs, Scene
 use super::ImpactError;
 use super::observe::Observer;
 use super::pictures::{cut_half_width, time_colour};
-use super::run::ImpactRun;
+use super::record::ImpactRun;
 use crate::analysis::plots::PALETTE;
 use crate::units;
 

@@ -20,7 +20,6 @@
 #![warn(missing_docs)]
 
 pub mod bump;
-mod hash;
 
 use core::ffi::c_char;
 use core::fmt::Write;
@@ -35,7 +34,12 @@ use shatter_kernel::{
 };
 
 use bump::{ALIGN, Bump, Target};
-pub use hash::state_hash;
+/// The state hash of `shatter_host::simulation::state_hash`: the kernel's
+/// [`State::hash`], so that a hash computed here (natively, from C or in
+/// WASM) equals the host's for the same run.
+pub fn state_hash<S: shatter_kernel::Storage>(state: &shatter_kernel::State<S>) -> u64 {
+    state.hash()
+}
 
 /// The result of every entry point (`ShatterStatus` in the header).
 #[repr(i32)]

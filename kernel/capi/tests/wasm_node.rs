@@ -12,8 +12,8 @@ use std::path::Path;
 use std::process::Command;
 
 use shatter_host::impact::ImpactSpecimen;
+use shatter_host::material::{self, Material, Purpose, Readings};
 use shatter_host::simulation::{Simulation, state_hash};
-use shatter_host::specimen::Material;
 use shatter_kernel::Serial;
 use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
@@ -72,7 +72,8 @@ fn page_specimen() -> ImpactSpecimen {
 fn page_impact_hash() -> String {
     let s = page_specimen();
     let (placed, _) = s.placed(GAP, SPEED);
-    let mut sim = Simulation::new(s.model(DT), &placed, &s.beams).expect("the specimen loads");
+    let model = material::model(&s.material, Purpose::Impact { readings: Readings::default() }, DT);
+    let mut sim = Simulation::new(model, &placed, &s.beams).expect("the specimen loads");
     sim.run(IMPACT_STEPS, &Serial).expect("the impact steps");
     assert!(sim.state.beams.broken_count() > 0, "the impact breaks beams");
     format!("{:016x}", state_hash(&sim.state))
