@@ -146,3 +146,21 @@ fn fast_impact_breaks_into_many_fragments() {
     assert_eq!(particles, s.particles);
     assert!(fragments.windows(2).all(|w| w[0].mass_kg >= w[1].mass_kg));
 }
+
+#[test]
+fn the_plain_driver_gives_the_record_and_writes_its_files() {
+    // impact::run(config, specimen) is the record run to its end by the
+    // same loop: the same summary figures and the files in the folder.
+    let (run, outcome) = finished(tiny(), 60.0, 30e-6, "record");
+    let out = out_dir("driver");
+    let stop = ImpactStop { quiet_time_s: 5e-6, max_time_s: 30e-6, ..ImpactStop::default() };
+    let config = ImpactConfig { stop, threads: 2, ..config(60.0, &out) };
+    let summary = shatter_host::impact::run(config, tiny()).expect("the driver runs");
+    let a = &outcome.summary;
+    assert_eq!((summary.steps, summary.broken_beams, summary.fragments), (a.steps, a.broken_beams, a.fragments));
+    assert_eq!(summary.largest_fragment_mass_fraction.to_bits(), a.largest_fragment_mass_fraction.to_bits());
+    assert_eq!(run.sim.state.clock.step, summary.steps);
+    for f in ["summary.json", "fragments.csv", "broken_beams.csv", "energy.csv", "realization.json"] {
+        assert!(out.join(f).is_file(), "{f} written");
+    }
+}

@@ -12,7 +12,7 @@
 //! * [`eigen`]: the highest natural frequency of the beam network (Lanczos)
 //!   and omega_max dt (docs/model.md, "Time step");
 //! * [`plots`]: stress-strain curves and the wave arrival plot (PNG, SVG);
-//! * [`driver`]: [`run`], a [`CalibrationPlan`] in, a [`Calibration`] out
+//! * [`driver`]: the plain driver [`run`], a [`CalibrationPlan`] in, a [`Calibration`] out
 //!   (the fit if asked, the measurements, the files); `shatter calibrate`
 //!   is [`crate::cli::calibrate`].
 //!

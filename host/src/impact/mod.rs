@@ -12,7 +12,7 @@
 //! outputs ([`output`], [`pictures`]).
 //!
 //! * [`record`]: the record of a run ([`ImpactRun`]), one step at a time;
-//! * [`driver`]: [`run`] (a config and a specimen in, the summary out)
+//! * [`driver`]: the plain driver [`run`] (a config and a specimen in, the summary out)
 //!   and [`finish`], which runs a record to its end with its observers and
 //!   writes its outputs;
 //! * [`termination`]: contact times and the stopping rule;

@@ -175,7 +175,7 @@ pub fn prepare(dir: &Path, plan: &Plan, args: &SlurmArgs, analyze: bool) -> Resu
         qdir = quote(&d),
     );
     let path = sdir.join(format!("array-{n:03}.sh"));
-    std::fs::write(&path, script).map_err(|e| format!("{}: {e}", path.display()))?;
+    crate::files::write_atomic(&path, script.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
     out.script = Some(path.clone());
     if analyze {
         let text = format!(
@@ -192,7 +192,7 @@ pub fn prepare(dir: &Path, plan: &Plan, args: &SlurmArgs, analyze: bool) -> Resu
             qdir = quote(&d),
         );
         let a = sdir.join(format!("analyze-{n:03}.sh"));
-        std::fs::write(&a, text).map_err(|e| format!("{}: {e}", a.display()))?;
+        crate::files::write_atomic(&a, text.as_bytes()).map_err(|e| format!("{}: {e}", a.display()))?;
         out.analyze_script = Some(a);
     }
     if args.submit {
