@@ -3,8 +3,10 @@
 use std::path::PathBuf;
 
 use super::output::{self, ImpactSummary};
-use super::run::{self, ImpactRun};
-use super::{ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint};
+use super::record::ImpactRun;
+use super::{
+    DEFAULT_ENERGY_EVERY, DEFAULT_GAP_M, ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint,
+};
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
 use crate::specimen::Specimen;
@@ -31,14 +33,14 @@ pub struct ImpactArgs {
     #[arg(long, value_name = "FILE")]
     pub material: Option<PathBuf>,
     /// The strain term of the breaking rule.
-    #[arg(long, value_enum, default_value_t = crate::calibration::Readings::default().breaking)]
-    pub breaking_rule: crate::calibration::BreakingReading,
+    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().breaking)]
+    pub breaking_rule: crate::material::BreakingReading,
     /// The angle of the breaking rule: `end-bending` (the larger end angle
     /// from the chord), `curvature` (half the ends' relative rotation),
     /// `moment` (the larger end moment over the end stiffness) or
     /// `bending-and-twist`.
-    #[arg(long, value_enum, default_value_t = crate::calibration::Readings::default().angle)]
-    pub angle_rule: crate::calibration::AngleReading,
+    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().angle)]
+    pub angle_rule: crate::material::AngleReading,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "impact")]
     pub out: PathBuf,
@@ -81,6 +83,7 @@ pub struct RunArgs {
     pub stop_rule: StopRule,
     /// How long the outcome must stay settled (or no beam break, under
     /// `--stop-rule quiet`).
+    // The text of DEFAULT_QUIET_TIME_S (checked by a test).
     #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::time, default_value = "50us")]
     pub quiet_time: f64,
     /// Largest relative change of each of the two largest fragment masses
@@ -92,24 +95,28 @@ pub struct RunArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "PARTICLES", default_value_t = ImpactStop::default().resolution_particles)]
     pub resolution: u64,
     /// Gap between the plate and the specimen's lowest point at the start.
+    // The text of DEFAULT_GAP_M (checked by a test).
     #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::length, default_value = "5um")]
     pub gap: f64,
     /// One row of `energy.csv` every N steps.
-    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = 100)]
+    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_ENERGY_EVERY)]
     pub energy_every: u64,
 }
 
 impl RunArgs {
-    /// clap's defaults, parsed like clap parses them, to the same bits.
+    /// clap's defaults: the impact's own ([`ImpactStop::default`],
+    /// [`DEFAULT_GAP_M`], [`DEFAULT_ENERGY_EVERY`]), which clap's texts
+    /// parse to, to the bit (a test checks it).
     pub fn defaults() -> Self {
+        let stop = ImpactStop::default();
         Self {
             max_time: None,
-            stop_rule: StopRule::Settled,
-            quiet_time: units::time("50us").unwrap_or(50e-6),
-            settle_tolerance: ImpactStop::default().mass_tolerance,
-            resolution: ImpactStop::default().resolution_particles,
-            gap: units::length("5um").unwrap_or(5e-6),
-            energy_every: 100,
+            stop_rule: stop.rule,
+            quiet_time: stop.quiet_time_s,
+            settle_tolerance: stop.mass_tolerance,
+            resolution: stop.resolution_particles,
+            gap: DEFAULT_GAP_M,
+            energy_every: DEFAULT_ENERGY_EVERY,
         }
     }
 
@@ -138,8 +145,8 @@ impl ImpactArgs {
         Self {
             out: PathBuf::from("impact"),
             run: RunArgs::defaults(),
-            breaking_rule: crate::calibration::Readings::default().breaking,
-            angle_rule: crate::calibration::Readings::default().angle,
+            breaking_rule: crate::material::Readings::default().breaking,
+            angle_rule: crate::material::Readings::default().angle,
             ..Self::default()
         }
     }
@@ -222,8 +229,32 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
     #[cfg(feature = "viz")]
     if let Some(stream) = stream {
         let mut observer = super::viz::RerunObserver::new(stream, &args.viz, &run)?;
-        let summary = run::finish_observed(&mut run, &exec, &mut observer)?;
+        let summary = super::finish_observed(&mut run, &exec, &mut observer)?;
         return observer.into_result().map(|()| summary);
     }
-    run::finish(&mut run, &exec)
+    super::finish(&mut run, &exec)
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::super::DEFAULT_QUIET_TIME_S;
+    use super::*;
+
+    #[derive(Parser)]
+    struct Cmd {
+        #[command(flatten)]
+        run: RunArgs,
+    }
+
+    #[test]
+    fn the_flags_defaults_are_the_impacts() {
+        let parsed = Cmd::try_parse_from(["impact"]).expect("the defaults parse").run;
+        assert_eq!(parsed, RunArgs::defaults());
+        assert_eq!(parsed.quiet_time.to_bits(), DEFAULT_QUIET_TIME_S.to_bits());
+        assert_eq!(parsed.gap.to_bits(), DEFAULT_GAP_M.to_bits());
+        let config = parsed.apply(ImpactConfig::default());
+        assert_eq!(config, ImpactConfig::default());
+    }
 }
