@@ -183,11 +183,10 @@ impl ImpactRun {
 
     /// What the settled rule compares, from the current fragments.
     fn outcome(&self) -> Result<Outcome, ImpactError> {
-        let f = self.fragmentation()?;
-        let mass = |k: usize| f.fragments.get(k).map_or(0.0, |x| x.mass_kg);
-        let min = self.config.stop.resolution_particles;
-        let resolved = f.fragments.iter().filter(|x| x.particle_count >= min).count() as u64;
-        Ok(Outcome { largest_kg: mass(0), second_kg: mass(1), resolved })
+        let beams = &self.sim.state.beams;
+        let intact = (0..beams.live()).filter(|&k| !beams.is_broken(k)).map(|k| beams.ends(k));
+        let masses = self.sim.state.particles.masses();
+        Ok(Outcome::of_beams(masses, intact, self.config.stop.resolution_particles)?)
     }
 
     /// Steps until the run is over, writing a checkpoint every

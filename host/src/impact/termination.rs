@@ -21,6 +21,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::AnalysisError;
+
 /// The plate force below which, after its peak, the specimen counts as
 /// released, as a fraction of the peak \[-\].
 pub const RELEASE_FRACTION: f64 = 0.01;
@@ -125,6 +127,73 @@ pub struct Outcome {
     pub second_kg: f64,
     /// Fragments of at least the resolution size.
     pub resolved: u64,
+}
+
+impl Outcome {
+    /// The outcome of particles of `masses` \[kg\] joined by the `intact`
+    /// beams (particle index pairs), counting fragments of at least
+    /// `resolution` particles: the same figures as the fragment search of
+    /// [`crate::analysis::find_fragments`] (each fragment's mass summed in
+    /// particle index order, so bit for bit the same), without what the
+    /// settled rule does not read (centres, velocities, sorting, the
+    /// particle-to-fragment map). A union-find over the beams, then one
+    /// pass over the particles.
+    pub fn of_beams(
+        masses: &[f64],
+        intact: impl IntoIterator<Item = (u32, u32)>,
+        resolution: u64,
+    ) -> Result<Self, AnalysisError> {
+        let n = masses.len();
+        if n > u32::MAX as usize {
+            return Err(AnalysisError::LengthMismatch { what: "masses", expected: u32::MAX as usize, found: n });
+        }
+        if let Some(&m) = masses.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
+            return Err(AnalysisError::InvalidValue { what: "particle mass [kg]", value: m });
+        }
+        // parent[i] == i: a root; size by particle count (union by size).
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        let mut count = vec![1u64; n];
+        let find = |parent: &mut [u32], mut i: u32| {
+            while parent[i as usize] != i {
+                let grand = parent[parent[i as usize] as usize];
+                parent[i as usize] = grand;
+                i = grand;
+            }
+            i
+        };
+        for (beam, (i, j)) in intact.into_iter().enumerate() {
+            for particle in [i, j] {
+                if particle as usize >= n {
+                    return Err(AnalysisError::BeamOutOfRange { beam, particle, particles: n });
+                }
+            }
+            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+            if a != b {
+                let (big, small) = if count[a as usize] >= count[b as usize] { (a, b) } else { (b, a) };
+                parent[small as usize] = big;
+                count[big as usize] += count[small as usize];
+            }
+        }
+        let mut mass = vec![0.0f64; n];
+        for (i, &m) in masses.iter().enumerate() {
+            let root = find(&mut parent, i as u32) as usize;
+            mass[root] += m;
+        }
+        let mut outcome = Self::default();
+        for (i, &m) in mass.iter().enumerate() {
+            if parent[i] != i as u32 {
+                continue;
+            }
+            if m > outcome.largest_kg {
+                outcome.second_kg = outcome.largest_kg;
+                outcome.largest_kg = m;
+            } else if m > outcome.second_kg {
+                outcome.second_kg = m;
+            }
+            outcome.resolved += (count[i] >= resolution) as u64;
+        }
+        Ok(outcome)
+    }
 }
 
 /// The contact and breaking history the stopping rules need; part of a

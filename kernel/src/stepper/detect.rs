@@ -72,42 +72,32 @@ impl<S: Storage> Stepper<S> {
         let n = state.particles.len();
         let positions = &state.particles.arena.x[0].as_ref()[..n];
         let radii = &state.particles.arena.radius.as_ref()[..n];
-        let s = &mut self.s;
         let stale = match self.skin {
             None => true,
             Some(skin) => 4.0 * moved > skin * skin,
         };
         if stale {
             let r_max = radii.iter().fold(0.0f64, |a, &r| a.max(r));
-            let skin = model.skin * r_max;
-            let inv_h = if r_max > 0.0 { 1.0 / (2.0 * r_max + skin) } else { 1.0 };
-            grid::build(
-                positions,
-                inv_h,
-                &mut s.grid_key.as_mut()[..n],
-                &mut s.grid_cell.as_mut()[..n],
-                s.grid_start.as_mut(),
-                &mut s.grid_sorted.as_mut()[..n],
-            );
-            let g = Grid {
-                inv_h,
-                mask: (s.grid_start.as_ref().len() - 2) as u64,
-                start: s.grid_start.as_ref(),
-                sorted: &s.grid_sorted.as_ref()[..n],
-                cells: &s.grid_cell.as_ref()[..n],
+            let base = model.skin * r_max;
+            let step = state.clock.step;
+            let wanted = match self.skin {
+                Some(old) => adapted_skin(old, base, r_max, n, self.neighbours, step.saturating_sub(self.built_step)),
+                None => self.skin_carry.clamp(base, (MAX_SKIN * r_max).max(base)),
             };
-            let table = OverlapTable {
-                start: &s.overlap_rows.as_ref()[..n + 1],
-                partner: s.overlap_partner.as_ref(),
-                xi0: s.overlap_xi0.as_ref(),
+            let built = match self.build_list(exec, positions, radii, r_max, wanted) {
+                Err(_) if wanted > base => self.build_list(exec, positions, radii, r_max, base).map(|k| (k, base)),
+                other => other.map(|k| (k, wanted)),
             };
-            let candidates = Candidates { positions, radii, skin, grid: &g, bonded: &table };
-            self.neighbours = build_neighbours(exec, &candidates, s.neighbours.as_mut())
+            let (entries, skin) = built
                 .map_err(|_| KernelError::CapacityExceeded { what: "neighbours", capacity: self.cap.neighbours })?;
+            self.neighbours = entries;
             self.neighbour_builds += 1;
-            s.x_ref.as_mut()[..n].copy_from_slice(positions);
+            self.s.x_ref.as_mut()[..n].copy_from_slice(positions);
             self.skin = Some(skin);
+            self.skin_carry = skin;
+            self.built_step = step;
         }
+        let s = &mut self.s;
         let found = filter(
             exec,
             positions,
@@ -128,6 +118,78 @@ impl<S: Storage> Stepper<S> {
             |slot, c, side| entries[slot] = (c as u32) << 1 | side as u32,
         );
         Ok(())
+    }
+}
+
+/// The largest skin the adaptation of [`adapted_skin`] chooses, in units of
+/// the largest radius.
+const MAX_SKIN: f64 = 2.0;
+
+/// The cost of building the neighbour list, per particle, in units of the
+/// per-step cost of filtering one list entry (callgrind, issue 19, the
+/// default impact's first 200 steps on the plate: 62 instructions per entry
+/// and step, 4,200 per particle and build).
+const BUILD_PER_ENTRY: f64 = 60.0;
+
+/// The skin for the next neighbour list \[m\], from the skin `old` of the
+/// list that just expired after `interval` steps with `entries` entries
+/// over `particles` particles. The list costs a build every `interval`
+/// steps and a filter of its entries every step; a wider skin makes the
+/// first rarer (the interval grows with the skin) and the second dearer
+/// (the entries grow with it), and their sum is least about where the two
+/// are equal: the skin moves towards that balance by the square root of
+/// their ratio, at most a factor 2 per build, and stays between `base`
+/// (the model's skin) and [`MAX_SKIN`] radii. Fragments flying apart
+/// (interval of a few steps, few entries) widen it; a dense specimen keeps
+/// the model's. The contacts do not depend on the skin (the list is a
+/// superset of them in canonical order), so neither do the results.
+fn adapted_skin(old: f64, base: f64, r_max: f64, particles: usize, entries: usize, interval: u64) -> f64 {
+    let high = (MAX_SKIN * r_max).max(base);
+    if old <= 0.0 {
+        return base;
+    }
+    let build = BUILD_PER_ENTRY * particles as f64 / interval.max(1) as f64;
+    let filter = entries.max(1) as f64;
+    let factor = libm::sqrt(build / filter).clamp(0.5, 2.0);
+    (old * factor).clamp(base, high)
+}
+
+impl<S: Storage> Stepper<S> {
+    /// The grid and the neighbour list for `skin` \[m\]; the list's length,
+    /// or `Err(needed)` when it does not fit.
+    fn build_list<E: Executor>(
+        &mut self,
+        exec: &E,
+        positions: &[Vec3],
+        radii: &[f64],
+        r_max: f64,
+        skin: f64,
+    ) -> Result<usize, usize> {
+        let n = positions.len();
+        let s = &mut self.s;
+        let inv_h = if r_max > 0.0 { 1.0 / (2.0 * r_max + skin) } else { 1.0 };
+        grid::build(
+            positions,
+            inv_h,
+            &mut s.grid_key.as_mut()[..n],
+            &mut s.grid_cell.as_mut()[..n],
+            s.grid_start.as_mut(),
+            &mut s.grid_sorted.as_mut()[..n],
+        );
+        let g = Grid {
+            inv_h,
+            mask: (s.grid_start.as_ref().len() - 2) as u64,
+            start: s.grid_start.as_ref(),
+            sorted: &s.grid_sorted.as_ref()[..n],
+            cells: &s.grid_cell.as_ref()[..n],
+        };
+        let table = OverlapTable {
+            start: &s.overlap_rows.as_ref()[..n + 1],
+            partner: s.overlap_partner.as_ref(),
+            xi0: s.overlap_xi0.as_ref(),
+        };
+        let candidates = Candidates { positions, radii, skin, grid: &g, bonded: &table };
+        build_neighbours(exec, &candidates, s.neighbours.as_mut())
     }
 }
 
@@ -237,4 +299,32 @@ fn filter<E: Executor>(
         }
     });
     Ok(total)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{MAX_SKIN, adapted_skin};
+
+    #[test]
+    fn skin_widens_when_builds_dominate_and_returns_to_the_base() {
+        let (base, r_max) = (0.05, 0.25);
+        // Debris: a build every 4 steps over 2,420 particles, 1,500 entries.
+        let wide = adapted_skin(base, base, r_max, 2420, 1500, 4);
+        assert_eq!(wide, 2.0 * base, "at most a factor 2 per build");
+        let mut s = base;
+        for _ in 0..20 {
+            s = adapted_skin(s, base, r_max, 2420, 1500, 4);
+        }
+        assert_eq!(s, MAX_SKIN * r_max, "capped at MAX_SKIN radii");
+        // A dense specimen: long intervals, many entries: back to the base.
+        let mut s = MAX_SKIN * r_max;
+        for _ in 0..20 {
+            s = adapted_skin(s, base, r_max, 21_000, 100_000, 30);
+        }
+        assert_eq!(s, base);
+        // Balanced costs keep the skin.
+        assert_eq!(adapted_skin(0.1, base, r_max, 1000, 60_000, 1), 0.1);
+        // No skin in the model: none adapted.
+        assert_eq!(adapted_skin(0.0, 0.0, r_max, 1000, 10, 1), 0.0);
+    }
 }

@@ -131,7 +131,11 @@ impl<S: Storage> Stepper<S> {
                 let mut x: [Vec3; 6] = core::array::from_fn(|d| t.x[d][o]);
                 term.boundary_power = correct_translation(&mut x, &x0, f / m, &f, motion, mode, dt, c0, &mut t.save[o]);
                 let mut q: [Quat; 6] = core::array::from_fn(|d| t.q[d][o]);
-                t.save[o].dq = Quat::new(0.0, 0.0, 0.0, 0.0);
+                if mode == Mode::Probe {
+                    // Only priming's probe reads it (a fixed rotation leaves
+                    // it 0); a step does not touch the saved state.
+                    t.save[o].dq = Quat::new(0.0, 0.0, 0.0, 0.0);
+                }
                 if !motion.fix_rotation {
                     correct_rotation(&mut q, &qn[i], &omega[i], &tq, ip, mode, dt, c0, &mut t.save[o]);
                 }

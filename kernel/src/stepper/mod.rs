@@ -112,6 +112,11 @@ pub struct Stepper<S: Storage> {
     /// (`None`: to be rebuilt).
     neighbours: usize,
     skin: Option<f64>,
+    /// The step counter when the list was built, and the skin it was built
+    /// with, kept across forced rebuilds \[m\] (the adaptation of
+    /// `detect::adapted_skin`; results do not depend on either).
+    built_step: u64,
+    skin_carry: f64,
     /// Neighbour lists built so far (a diagnostic).
     neighbour_builds: u64,
     /// The beam parameters `Scratch::beam_constants` were formed with
@@ -155,6 +160,8 @@ impl<S: Storage> Stepper<S> {
             beams_seen: None,
             neighbours: 0,
             skin: None,
+            built_step: 0,
+            skin_carry: 0.0,
             neighbour_builds: 0,
             constants_for: None,
         }
@@ -189,6 +196,18 @@ impl<S: Storage> Stepper<S> {
     /// list, priming included): how often detection paid for the grid.
     pub fn neighbour_builds(&self) -> u64 {
         self.neighbour_builds
+    }
+
+    /// Entries of the current neighbour list (candidate pairs filtered each
+    /// step).
+    pub fn neighbour_entries(&self) -> usize {
+        self.neighbours
+    }
+
+    /// The skin the current neighbour list was built with \[m\] (`None`:
+    /// it is rebuilt at the next step).
+    pub fn neighbour_skin(&self) -> Option<f64> {
+        self.skin
     }
 
     /// Contacts with a force at the last evaluation.
