@@ -1,0 +1,842 @@
+//! Every call from the binding into `shatter-host`, in this one file: the
+//! Python classes (`lib.rs`) see only the plain Rust types and functions
+//! below, so that when the host's drivers change shape (one `run(config)`
+//! per command) only this file is re-pointed.
+//!
+//! Nothing here is a second implementation: a specimen is made by the
+//! host's generator and cache, an impact is the host's [`ImpactRun`] with
+//! the CLI's configuration ([`ImpactArgs::config`]), its files are the
+//! host's writers, a sweep is `shatter sweep`'s [`sweep::run`] and an
+//! analysis `shatter analyze`'s [`analysis::cli::run`]. Errors come back as
+//! [`Failure`]s carrying the host's one-line message and the kind of Python
+//! exception it becomes.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use clap::ValueEnum;
+use shatter_host::analysis::cli::AnalyzeArgs;
+use shatter_host::calibration::cli::CalibrateArgs;
+use shatter_host::calibration::{AngleReading, BreakingReading};
+use shatter_host::impact::cli::RunArgs;
+use shatter_host::impact::observe::Observer;
+use shatter_host::impact::output::{self, energy_terms};
+use shatter_host::impact::run::ImpactOutcome;
+use shatter_host::impact::{
+    ImpactArgs, ImpactError, ImpactRun, ImpactSpecimen, StopReason, StopRule, checkpoint, pictures,
+};
+use shatter_host::material::MaterialFile;
+use shatter_host::parallel::Rayon;
+use shatter_host::specimen::preset::{default_velocity, generate_cached};
+use shatter_host::specimen::{self, BeamLawName, Preset, Specimen, SpecimenChoice};
+use shatter_host::sweep::{self, SweepArgs};
+use shatter_host::{analysis, calibration};
+use shatter_kernel::{EnergyLedger, Executor};
+
+/// Which Python exception a failure becomes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A bad argument or a malformed input file: `ValueError`.
+    Value,
+    /// A file or folder that is not there: `FileNotFoundError`.
+    NotFound,
+    /// Another error of the operating system: `OSError`.
+    Os,
+    /// The simulation or an analysis failed: `RuntimeError`.
+    Runtime,
+}
+
+/// A failed call: the host's one-line message and its kind.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Failure {
+    /// Which exception.
+    pub kind: Kind,
+    /// The message, one line (as the CLI prints it after `error: `).
+    pub message: String,
+}
+
+/// The result of a driver call.
+pub type Result<T> = std::result::Result<T, Failure>;
+
+fn fail(kind: Kind, message: impl Into<String>) -> Failure {
+    Failure { kind, message: message.into().replace('\n', " ") }
+}
+
+fn value(message: impl Into<String>) -> Failure {
+    fail(Kind::Value, message)
+}
+
+fn io_kind(e: &std::io::Error) -> Kind {
+    if e.kind() == std::io::ErrorKind::NotFound { Kind::NotFound } else { Kind::Os }
+}
+
+fn specimen_failure(e: specimen::Error) -> Failure {
+    let message = e.to_string();
+    specimen_failure_ref(&e, message)
+}
+
+fn impact_failure(e: ImpactError) -> Failure {
+    let kind = match &e {
+        ImpactError::Config(_) => Kind::Value,
+        ImpactError::Io { error, .. } => io_kind(error),
+        ImpactError::Specimen(s) => return specimen_failure_ref(s, e.to_string()),
+        _ => Kind::Runtime,
+    };
+    fail(kind, e.to_string())
+}
+
+fn specimen_failure_ref(s: &specimen::Error, message: String) -> Failure {
+    let kind = match s {
+        specimen::Error::Parameter(_) | specimen::Error::Format(_) => Kind::Value,
+        specimen::Error::Io(io) => io_kind(io),
+        _ => Kind::Runtime,
+    };
+    fail(kind, message)
+}
+
+/// A message about `path` (a string error of the host): `FileNotFoundError`
+/// when the path is not there, else `kind`.
+fn about_path(path: &Path, kind: Kind, message: String) -> Failure {
+    fail(if path.exists() { kind } else { Kind::NotFound }, message)
+}
+
+/// A CLI value name (`max-time`, `max_time`) as the CLI's enum, or the
+/// CLI's message naming the keyword and the possible values.
+fn parse_enum<T: ValueEnum>(keyword: &str, text: &str) -> Result<T> {
+    let names: Vec<String> =
+        T::value_variants().iter().filter_map(|v| v.to_possible_value()).map(|p| p.get_name().to_string()).collect();
+    T::from_str(&text.replace('_', "-"), true)
+        .map_err(|_| value(format!("invalid value '{text}' for {keyword} [possible values: {}]", names.join(", "))))
+}
+
+// ---------------------------------------------------------------- specimens
+
+/// A specimen and how it was chosen (the CLI's `--preset/--diameter`), for
+/// the impact's default velocity and its summary.
+#[derive(Clone, Debug)]
+pub struct SpecimenData {
+    /// The host's specimen.
+    pub specimen: Specimen,
+    /// The preset it was generated from (`None`: a sphere of a diameter or
+    /// a file).
+    pub preset: Option<Preset>,
+    /// The diameter it was generated at, if a sphere of a diameter \[m\].
+    pub diameter_m: Option<f64>,
+}
+
+/// `shatter specimen`/`impact --preset P --diameter D --seed S
+/// --material M`: the specimen of that recipe, from the specimen cache when
+/// `cache` (as the CLI), else generated here.
+pub fn generate_specimen(
+    preset: Option<&str>,
+    diameter_m: Option<f64>,
+    seed: Option<u64>,
+    material: Option<&MaterialFile>,
+    cache: bool,
+) -> Result<SpecimenData> {
+    if let Some(d) = diameter_m
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(value(format!("diameter must be a positive length, got {d} m")));
+    }
+    let preset = preset.map(|p| parse_enum::<Preset>("preset", p)).transpose()?;
+    let choice = SpecimenChoice { specimen: None, preset, diameter: diameter_m };
+    let mut params = choice.recipe();
+    if let Some(seed) = seed {
+        params.seed = seed;
+    }
+    if let Some(m) = material {
+        m.apply_params(&mut params);
+    }
+    let specimen = if cache { generate_cached(&params) } else { specimen::generate(&params) };
+    Ok(SpecimenData { specimen: specimen.map_err(specimen_failure)?, preset: choice.preset(), diameter_m })
+}
+
+/// Reads a `.shs` file.
+pub fn load_specimen(path: &Path) -> Result<SpecimenData> {
+    let specimen = Specimen::load(path).map_err(|e| match e {
+        specimen::Error::Io(io) => fail(io_kind(&io), format!("cannot read specimen {}: {io}", path.display())),
+        e => value(format!("{}: {e}", path.display())),
+    })?;
+    Ok(SpecimenData { specimen, preset: None, diameter_m: None })
+}
+
+/// Writes a `.shs` file.
+pub fn save_specimen(s: &Specimen, path: &Path) -> Result<()> {
+    s.save(path).map_err(|e| match e {
+        specimen::Error::Io(io) => fail(io_kind(&io), format!("cannot write specimen {}: {io}", path.display())),
+        e => specimen_failure(e),
+    })
+}
+
+/// Writes the specimen for ParaView: `.vtp` (XML poly data) or `.vtk`
+/// (legacy), by the extension of `path`.
+pub fn specimen_to_vtk(s: &Specimen, path: &Path) -> Result<()> {
+    specimen::vtk::export(s, path).map_err(specimen_failure)
+}
+
+/// The generation parameters as JSON.
+pub fn specimen_params_json(s: &Specimen) -> String {
+    serde_json::to_string(&s.params).unwrap_or_default()
+}
+
+/// Particle columns: positions \[m\] (n x 3, row-major), radii \[m\], masses
+/// \[kg\].
+pub fn specimen_particles(s: &Specimen) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let pos = s.particles.iter().flat_map(|p| [p.position.x, p.position.y, p.position.z]).collect();
+    (pos, s.particles.iter().map(|p| p.radius).collect(), s.particles.iter().map(|p| p.mass).collect())
+}
+
+/// Beam columns: particle pairs (m x 2, row-major), strain thresholds \[-\],
+/// angle thresholds \[rad\].
+pub fn specimen_beams(s: &Specimen) -> (Vec<u32>, Vec<f64>, Vec<f64>) {
+    let ends = s.beams.iter().flat_map(|b| [b.i, b.j]).collect();
+    (ends, s.beams.iter().map(|b| b.eps_th).collect(), s.beams.iter().map(|b| b.theta_th).collect())
+}
+
+// ---------------------------------------------------------------- materials
+
+/// The built-in calibrated material.
+pub fn default_material() -> MaterialFile {
+    MaterialFile::default()
+}
+
+/// A material from its values; checked as a material file is.
+pub fn material_from(
+    beam_modulus_pa: f64,
+    beam_poisson: f64,
+    beam_law: &str,
+    eps_0: f64,
+    theta_0_rad: f64,
+    weibull_shape: f64,
+) -> Result<MaterialFile> {
+    let m = MaterialFile {
+        beam_law: parse_enum::<BeamLawName>("beam_law", beam_law)?,
+        beam_modulus_pa,
+        beam_poisson,
+        eps_0,
+        theta_0_rad,
+        weibull_shape,
+        ..MaterialFile::default()
+    };
+    m.validate().map_err(value)?;
+    Ok(m)
+}
+
+/// Reads and checks a material file.
+pub fn load_material(path: &Path) -> Result<MaterialFile> {
+    MaterialFile::load(path).map_err(|e| about_path(path, Kind::Value, e))
+}
+
+/// Writes a material file.
+pub fn save_material(m: &MaterialFile, path: &Path) -> Result<()> {
+    m.save(path).map_err(|e| fail(Kind::Os, e))
+}
+
+/// The material as JSON (the file's content).
+pub fn material_json(m: &MaterialFile) -> String {
+    serde_json::to_string(m).unwrap_or_default()
+}
+
+/// The beam law's CLI name.
+pub fn beam_law_name(m: &MaterialFile) -> String {
+    m.beam_law.to_possible_value().map(|p| p.get_name().to_string()).unwrap_or_default()
+}
+
+/// What `Material.fit` passes on to `shatter calibrate --fit`.
+#[derive(Clone, Debug)]
+pub struct FitRequest {
+    /// Starting material (`--material`; none: the built-in one).
+    pub start: Option<MaterialFile>,
+    /// Target Young's modulus \[Pa\].
+    pub youngs_modulus_pa: f64,
+    /// Target Poisson ratio \[-\].
+    pub poisson_ratio: f64,
+    /// Target compressive strength \[Pa\].
+    pub compressive_strength_pa: f64,
+    /// Absolute tolerance on the Poisson ratio.
+    pub poisson_tolerance: Option<f64>,
+    /// Seed of the bar and its thresholds.
+    pub seed: u64,
+    /// D_max of the generated bar \[m\].
+    pub particle_diameter_m: Option<f64>,
+    /// A bar to test instead of the generated one (`--specimen`).
+    pub specimen: Option<PathBuf>,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+    /// The output folder (`material.json`, `fit.json`, the measurements).
+    pub out: PathBuf,
+    /// Whether to show progress.
+    pub progress: bool,
+}
+
+/// `shatter calibrate --fit --only density` with the request's flags: the
+/// fit, then the (cheap) density with the fitted material. Returns the
+/// fitted material and `fit.json`'s content.
+pub fn fit_material(r: &FitRequest) -> Result<(MaterialFile, String)> {
+    let start = match &r.start {
+        Some(m) => {
+            std::fs::create_dir_all(&r.out)
+                .map_err(|e| fail(io_kind(&e), format!("cannot create {}: {e}", r.out.display())))?;
+            let path = r.out.join("start-material.json");
+            save_material(m, &path)?;
+            Some(path)
+        }
+        None => None,
+    };
+    let mut flags: Vec<String> = vec![
+        "--fit".into(),
+        "--only".into(),
+        "density".into(),
+        "--out".into(),
+        r.out.display().to_string(),
+        "--seed".into(),
+        r.seed.to_string(),
+        "--threads".into(),
+        r.threads.to_string(),
+        "--target-youngs-modulus".into(),
+        format!("{}Pa", r.youngs_modulus_pa),
+        "--target-poisson-ratio".into(),
+        r.poisson_ratio.to_string(),
+        "--target-strength".into(),
+        format!("{}Pa", r.compressive_strength_pa),
+    ];
+    if let Some(t) = r.poisson_tolerance {
+        flags.extend(["--fit-poisson-tolerance".into(), t.to_string()]);
+    }
+    if let Some(d) = r.particle_diameter_m {
+        flags.extend(["--particle-diameter".into(), format!("{d}m")]);
+    }
+    if let Some(p) = &r.specimen {
+        flags.extend(["--specimen".into(), p.display().to_string()]);
+    }
+    if let Some(p) = &start {
+        flags.extend(["--material".into(), p.display().to_string()]);
+    }
+    if !r.progress {
+        flags.push("--quiet".into());
+    }
+    let refs: Vec<&str> = flags.iter().map(String::as_str).collect();
+    // clap's message, first line only, without its `error: ` prefix.
+    let args = CalibrateArgs::parse_from(&refs)
+        .map_err(|e| value(e.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ").to_string()))?;
+    if let Some(p) = &r.specimen
+        && !p.exists()
+    {
+        return Err(fail(Kind::NotFound, format!("cannot read specimen {}: no such file", p.display())));
+    }
+    calibration::cli::run(&args).map_err(|e| match e {
+        calibration::CalibrationError::Config(m) => value(m),
+        e => fail(Kind::Runtime, e.to_string()),
+    })?;
+    let material = load_material(&r.out.join("material.json"))?;
+    let fit = std::fs::read_to_string(r.out.join("fit.json")).map_err(|e| fail(io_kind(&e), e.to_string()))?;
+    Ok((material, fit))
+}
+
+// ---------------------------------------------------------------- impacts
+
+/// The keyword arguments of `Impact`, as the CLI's flags of `shatter
+/// impact` (SI units).
+#[derive(Clone, Debug)]
+pub struct ImpactOptions {
+    /// `--velocity` \[m/s\] (none: the CLI's default for the specimen).
+    pub velocity_m_s: Option<f64>,
+    /// `--seed`: redraw the thresholds with this seed.
+    pub seed: Option<u64>,
+    /// `--material`.
+    pub material: Option<MaterialFile>,
+    /// `--threads` (0: one per core).
+    pub threads: usize,
+    /// `--stop-rule`.
+    pub stop_rule: String,
+    /// `--max-time` \[s\] (none: 400 µs).
+    pub max_time_s: Option<f64>,
+    /// `--quiet-time` \[s\] (none: 50 µs).
+    pub quiet_time_s: Option<f64>,
+    /// `--settle-tolerance` \[-\].
+    pub settle_tolerance: Option<f64>,
+    /// `--resolution` \[particles\].
+    pub resolution: Option<u64>,
+    /// `--gap` \[m\] (none: 5 µm).
+    pub gap_m: Option<f64>,
+    /// `--energy-every` \[steps\].
+    pub energy_every: Option<u64>,
+    /// The time step \[s\] (none: the kernel's default).
+    pub dt_s: Option<f64>,
+    /// `--breaking-rule`.
+    pub breaking_rule: Option<String>,
+    /// `--angle-rule`.
+    pub angle_rule: Option<String>,
+    /// `--checkpoint-every` \[steps\], into `out/checkpoint/`.
+    pub checkpoint_every: Option<u64>,
+    /// `--out` (where checkpoints go; `save` takes its own folder).
+    pub out: Option<PathBuf>,
+    /// Pictures in `save` (`--no-pictures` when false).
+    pub pictures: bool,
+    /// Progress bar on a terminal.
+    pub progress: bool,
+}
+
+/// One impact in progress: the host's [`ImpactRun`], its thread pool, and
+/// the finished outcome once asked for.
+pub struct ImpactDriver {
+    run: ImpactRun,
+    exec: Rayon,
+    outcome: Option<Finished>,
+}
+
+struct Finished {
+    step: u64,
+    outcome: ImpactOutcome,
+    reason: Option<StopReason>,
+    /// Whether finishing added an energy row (the last step's), which
+    /// goes again when the run steps on.
+    added_row: bool,
+}
+
+/// The observer that ends a run once `flag` is set (Ctrl-C).
+struct Interrupt<'a>(&'a AtomicBool);
+
+const INTERRUPTED: &str = "interrupted";
+
+impl Observer for Interrupt<'_> {
+    fn frame(&mut self, _: &ImpactRun) {}
+    fn finish(&mut self, _: &ImpactRun) {}
+    fn take_failure(&mut self) -> Option<ImpactError> {
+        self.0.load(Ordering::Relaxed).then(|| ImpactError::Config(INTERRUPTED.into()))
+    }
+}
+
+/// One column of a result table.
+pub enum Column {
+    /// Floating point values.
+    F64(Vec<f64>),
+    /// Counts and ids.
+    U64(Vec<u64>),
+    /// Names.
+    Str(Vec<String>),
+}
+
+/// A result table: named columns of one length, in the CSV file's order.
+pub type Table = Vec<(String, Column)>;
+
+fn threads_pool(threads: usize) -> Result<Rayon> {
+    Rayon::new(threads).map_err(|e| fail(Kind::Runtime, format!("cannot start the thread pool: {e}")))
+}
+
+impl ImpactDriver {
+    /// `shatter impact` on `specimen` with `o`: the CLI's configuration
+    /// ([`ImpactArgs::config`]), its specimen rules (a seed redraws the
+    /// thresholds, a material applies to the beams) and its run.
+    pub fn new(specimen: &SpecimenData, o: &ImpactOptions) -> Result<Self> {
+        let defaults = RunArgs::defaults();
+        let run = RunArgs {
+            max_time: o.max_time_s,
+            stop_rule: parse_enum::<StopRule>("stop_rule", &o.stop_rule)?,
+            quiet_time: o.quiet_time_s.unwrap_or(defaults.quiet_time),
+            settle_tolerance: o.settle_tolerance.unwrap_or(defaults.settle_tolerance),
+            resolution: o.resolution.unwrap_or(defaults.resolution),
+            gap: o.gap_m.unwrap_or(defaults.gap),
+            energy_every: o.energy_every.unwrap_or(defaults.energy_every),
+        };
+        let base = ImpactArgs::defaults();
+        let args = ImpactArgs {
+            choice: SpecimenChoice { specimen: None, preset: specimen.preset, diameter: specimen.diameter_m },
+            velocity: o.velocity_m_s,
+            seed: o.seed,
+            breaking_rule: match &o.breaking_rule {
+                Some(r) => parse_enum::<BreakingReading>("breaking_rule", r)?,
+                None => base.breaking_rule,
+            },
+            angle_rule: match &o.angle_rule {
+                Some(r) => parse_enum::<AngleReading>("angle_rule", r)?,
+                None => base.angle_rule,
+            },
+            out: o.out.clone().unwrap_or(base.out.clone()),
+            run,
+            checkpoint_every: o.checkpoint_every,
+            threads: o.threads,
+            no_pictures: !o.pictures,
+            ..base
+        };
+        let mut config = args.config();
+        // A loaded specimen is not a preset's (the CLI's `--specimen`).
+        if specimen.preset.is_none() && specimen.diameter_m.is_none() {
+            config.preset = None;
+            if o.velocity_m_s.is_none() {
+                config.velocity_m_s = default_velocity(None);
+            }
+        }
+        if let Some(dt) = o.dt_s {
+            config.dt_s = dt;
+        }
+        config.progress = o.progress;
+        config.validate().map_err(impact_failure)?;
+        if o.checkpoint_every.is_some() {
+            output::prepare_dir(&config.out_dir).map_err(impact_failure)?;
+        }
+        // As `ImpactArgs::specimen` does for a file: the seed redraws the
+        // thresholds, then the material applies with the specimen's seed.
+        let mut s = specimen.specimen.clone();
+        if let Some(seed) = o.seed {
+            let t = s.params.thresholds;
+            s.redraw_thresholds(seed, t);
+        }
+        let mut imp = ImpactSpecimen::from_specimen(&s);
+        if let Some(m) = &o.material {
+            m.apply_specimen(&mut imp, s.params.seed);
+        }
+        let exec = threads_pool(o.threads)?;
+        let mut run = ImpactRun::new(config, &imp, &exec).map_err(impact_failure)?;
+        run.config.threads = exec.threads();
+        Ok(Self { run, exec, outcome: None })
+    }
+
+    /// `shatter impact --resume DIR`: the run of the checkpoint in `dir`.
+    pub fn resume(dir: &Path, threads: usize) -> Result<Self> {
+        let path = checkpoint::path_in(dir);
+        let mut run = checkpoint::load(dir).map_err(|e| about_path(&path, Kind::Value, e.to_string()))?;
+        let exec = threads_pool(threads)?;
+        run.config.threads = exec.threads();
+        Ok(Self { run, exec, outcome: None })
+    }
+
+    fn reopen(&mut self) {
+        if let Some(f) = self.outcome.take()
+            && f.added_row
+            && f.step == self.run.sim.state.clock.step
+        {
+            self.run.energy_series.pop();
+        }
+    }
+
+    /// Runs to the stop rule ([`ImpactRun::run_to_end_observed`], the
+    /// CLI's loop with its checkpoints and progress bar); stops after the
+    /// step at which `stop` is seen set and returns `None` then.
+    pub fn run_to_end(&mut self, stop: &AtomicBool) -> Result<Option<StopReason>> {
+        self.reopen();
+        match self.run.run_to_end_observed(&self.exec, &mut Interrupt(stop)) {
+            Ok(reason) => Ok(Some(reason)),
+            Err(ImpactError::Config(m)) if m == INTERRUPTED && stop.load(Ordering::Relaxed) => Ok(None),
+            Err(e) => Err(impact_failure(e)),
+        }
+    }
+
+    /// Up to `n` steps ([`ImpactRun::step`]), fewer when the stop rule
+    /// fires or `stop` is set; returns the steps taken.
+    pub fn step(&mut self, n: u64, stop: &AtomicBool) -> Result<u64> {
+        self.reopen();
+        let (run, exec) = (&mut self.run, &self.exec);
+        exec.scope(|| {
+            let mut taken = 0;
+            while taken < n && run.stop_reason().is_none() && !stop.load(Ordering::Relaxed) {
+                run.step(exec).map_err(impact_failure)?;
+                taken += 1;
+            }
+            Ok(taken)
+        })
+    }
+
+    /// Why the run is over, if it is.
+    pub fn stop_reason(&self) -> Option<&'static str> {
+        self.run.stop_reason().map(StopReason::name)
+    }
+
+    fn finished(&mut self) -> Result<&Finished> {
+        let step = self.run.sim.state.clock.step;
+        if self.outcome.as_ref().is_none_or(|f| f.step != step) {
+            self.reopen();
+            let reason = self.run.stop_reason();
+            let rows = self.run.energy_series.len();
+            let outcome = self.run.finish(reason).map_err(impact_failure)?;
+            let added_row = self.run.energy_series.len() > rows;
+            self.outcome = Some(Finished { step, outcome, reason, added_row });
+        }
+        Ok(self.outcome.as_ref().expect("set above"))
+    }
+
+    /// `summary.json`'s content for the current state.
+    pub fn summary_json(&mut self) -> Result<String> {
+        let f = self.finished()?;
+        serde_json::to_string(&f.outcome.summary).map_err(|e| fail(Kind::Runtime, e.to_string()))
+    }
+
+    /// Writes the files of `shatter impact` into `dir`: `summary.json`,
+    /// `fragments.csv`, `broken_beams.csv`, `energy.csv`,
+    /// `realization.json` and (unless `--no-pictures`) the pictures.
+    pub fn save(&mut self, dir: &Path, pictures_too: Option<bool>) -> Result<Vec<PathBuf>> {
+        let with_pictures = pictures_too.unwrap_or(self.run.config.pictures);
+        output::prepare_dir(dir).map_err(impact_failure)?;
+        self.finished()?;
+        let f = self.outcome.as_ref().expect("finished above");
+        let mut files = output::write_all(&self.run, &f.outcome, dir).map_err(impact_failure)?;
+        if with_pictures {
+            files.extend(pictures::write_pictures(&self.run, &f.outcome, dir).map_err(impact_failure)?);
+        }
+        let _ = f.reason;
+        Ok(files)
+    }
+
+    /// FNV-1a hash of the complete kernel state (the host's
+    /// `Simulation::state_hash`): equal hashes mean bit-identical runs.
+    pub fn state_hash(&self) -> u64 {
+        self.run.sim.state_hash()
+    }
+
+    /// Steps taken and simulated time \[s\].
+    pub fn clock(&self) -> (u64, f64) {
+        (self.run.sim.state.clock.step, self.run.sim.state.clock.time)
+    }
+
+    /// Time step \[s\].
+    pub fn dt_s(&self) -> f64 {
+        self.run.dt_s()
+    }
+
+    /// Impact speed \[m/s\].
+    pub fn velocity_m_s(&self) -> f64 {
+        self.run.config.velocity_m_s
+    }
+
+    /// Worker threads.
+    pub fn threads(&self) -> usize {
+        self.run.config.threads
+    }
+
+    /// The configuration as JSON (the checkpoint's record of it).
+    pub fn config_json(&self) -> String {
+        serde_json::to_string(&self.run.config).unwrap_or_default()
+    }
+
+    /// Positions \[m\] and velocities \[m/s\] (n x 3, row-major), radii \[m\]
+    /// and masses \[kg\] of the current state.
+    pub fn particles(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let ps = &self.run.sim.state.particles;
+        let pos = ps.positions().iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+        let vel = (0..ps.len()).flat_map(|i| {
+            let v = ps.velocity(i);
+            [v.x, v.y, v.z]
+        });
+        (pos, vel.collect(), ps.radii().to_vec(), ps.masses().to_vec())
+    }
+
+    /// Each beam's broken flag and particle pair, by beam id (the
+    /// specimen's beam order).
+    pub fn beams(&self) -> (Vec<bool>, Vec<u32>) {
+        let beams = &self.run.sim.state.beams;
+        let mut broken = vec![false; beams.len()];
+        for k in 0..beams.len() {
+            broken[beams.id(k) as usize] = beams.is_broken(k);
+        }
+        let ends = self.run.beam_ends_by_id().into_iter().flat_map(|(i, j)| [i, j]).collect();
+        (broken, ends)
+    }
+
+    /// The energy ledger now: each energy term as `NAME_j` and `total_j`
+    /// \[J\].
+    pub fn energy(&self) -> Vec<(String, f64)> {
+        let e = &self.run.sim.state.energy;
+        let mut v: Vec<(String, f64)> = energy_terms(e).map(|(n, x)| (format!("{n}_j"), x)).collect();
+        v.push(("total_j".into(), e.total()));
+        v
+    }
+
+    /// The fragments (`fragments.csv`'s columns) and each particle's
+    /// fragment.
+    pub fn fragments(&mut self) -> Result<(Table, Vec<u32>)> {
+        let f = &self.finished()?.outcome.fragmentation;
+        let g = &f.fragments;
+        let col = |k: fn(&analysis::Fragment) -> f64| Column::F64(g.iter().map(k).collect());
+        let table = vec![
+            ("id".to_string(), Column::U64((0..g.len() as u64).collect())),
+            ("mass_kg".into(), col(|x| x.mass_kg)),
+            ("particles".into(), Column::U64(g.iter().map(|x| x.particle_count).collect())),
+            ("com_x_m".into(), col(|x| x.centre_of_mass_m[0])),
+            ("com_y_m".into(), col(|x| x.centre_of_mass_m[1])),
+            ("com_z_m".into(), col(|x| x.centre_of_mass_m[2])),
+            ("vx_m_s".into(), col(|x| x.velocity_m_s[0])),
+            ("vy_m_s".into(), col(|x| x.velocity_m_s[1])),
+            ("vz_m_s".into(), col(|x| x.velocity_m_s[2])),
+            ("equivalent_diameter_m".into(), col(|x| x.equivalent_diameter_m)),
+        ];
+        Ok((table, f.particle_fragment.clone()))
+    }
+
+    /// The broken beams (`broken_beams.csv`'s columns), in order of
+    /// breaking.
+    pub fn broken_beams(&self) -> Table {
+        let ev = &self.run.events;
+        let ends = self.run.beam_ends_by_id();
+        let mids: Vec<[f64; 3]> = ev.iter().map(|e| self.run.initial_midpoint(ends[e.beam as usize])).collect();
+        let f = |k: &dyn Fn(usize) -> f64| Column::F64((0..ev.len()).map(k).collect());
+        vec![
+            ("beam".into(), Column::U64(ev.iter().map(|e| e.beam as u64).collect())),
+            ("step".into(), Column::U64(ev.iter().map(|e| e.step).collect())),
+            ("time_s".into(), f(&|i| ev[i].time)),
+            ("mid_x_m".into(), f(&|i| ev[i].midpoint.x)),
+            ("mid_y_m".into(), f(&|i| ev[i].midpoint.y)),
+            ("mid_z_m".into(), f(&|i| ev[i].midpoint.z)),
+            ("initial_mid_x_m".into(), f(&|i| mids[i][0])),
+            ("initial_mid_y_m".into(), f(&|i| mids[i][1])),
+            ("initial_mid_z_m".into(), f(&|i| mids[i][2])),
+            ("mode".into(), Column::Str(ev.iter().map(|e| e.mode.name().to_string()).collect())),
+            ("energy_j".into(), f(&|i| ev[i].energy)),
+        ]
+    }
+
+    /// The energy series (`energy.csv`'s columns).
+    pub fn energy_series(&self) -> Table {
+        let rows = &self.run.energy_series;
+        let mut t: Table = vec![
+            ("step".into(), Column::U64(rows.iter().map(|r| r.step).collect())),
+            ("time_s".into(), Column::F64(rows.iter().map(|r| r.time_s).collect())),
+        ];
+        let names: Vec<&str> = energy_terms(&EnergyLedger::default()).map(|(n, _)| n).collect();
+        for (k, name) in names.iter().enumerate() {
+            let v = rows.iter().map(|r| energy_terms(&r.energy).nth(k).map_or(f64::NAN, |(_, x)| x)).collect();
+            t.push((format!("{name}_j"), Column::F64(v)));
+        }
+        t.push(("total_j".into(), Column::F64(rows.iter().map(|r| r.energy.total()).collect())));
+        t.push(("broken_beams".into(), Column::U64(rows.iter().map(|r| r.broken_beams).collect())));
+        t.push(("plate_contacts".into(), Column::U64(rows.iter().map(|r| r.plate_contacts).collect())));
+        t.push(("plate_force_n".into(), Column::F64(rows.iter().map(|r| r.plate_force_n).collect())));
+        t
+    }
+}
+
+// ---------------------------------------------------------------- sweeps
+
+/// The arguments of `shatter sweep` (SI units).
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    /// `--velocities` (`100:140:10` or `100,120`; bare numbers m/s).
+    pub velocities: String,
+    /// `--realizations`.
+    pub realizations: u32,
+    /// `--seed` of realization 0.
+    pub seed: u64,
+    /// `--out`.
+    pub out: PathBuf,
+    /// `--specimen FILE`.
+    pub specimen: Option<PathBuf>,
+    /// `--preset`.
+    pub preset: Option<String>,
+    /// `--diameter` \[m\].
+    pub diameter_m: Option<f64>,
+    /// `--material` (written into the sweep folder as `material.json`).
+    pub material: Option<MaterialFile>,
+    /// The run settings (the stop, gap, energy, threads, pictures and
+    /// progress fields are read).
+    pub run: ImpactOptions,
+}
+
+/// What a sweep did (the CLI's report, summed over its batches).
+#[derive(Clone, Debug, Default)]
+pub struct SweepOutcome {
+    /// Runs asked for.
+    pub total: usize,
+    /// Runs found finished and not redone.
+    pub skipped: usize,
+    /// Runs finished now.
+    pub finished: Vec<String>,
+    /// Runs that failed, with the reason.
+    pub failed: Vec<(String, String)>,
+    /// Specimens generated now.
+    pub specimens_generated: usize,
+    /// Wall time \[s\].
+    pub wall_seconds: f64,
+    /// Whether `stop` ended it between batches.
+    pub interrupted: bool,
+}
+
+/// `shatter sweep` with `o`, in batches of velocities (each batch all
+/// realizations, at least as many runs as threads, so the cores stay
+/// busy), each batch the CLI's [`sweep::run`] into the same folder (a
+/// sweep resumes by design). `stop` is looked at between batches: the runs
+/// in flight finish, the folder stays a resumable sweep.
+pub fn run_sweep(o: &SweepOptions, stop: &AtomicBool) -> Result<SweepOutcome> {
+    let velocities = sweep::parse_velocities(&o.velocities).map_err(value)?;
+    if o.realizations == 0 {
+        return Err(value("--realizations must be at least 1"));
+    }
+    let preset = o.preset.as_deref().map(|p| parse_enum::<Preset>("preset", p)).transpose()?;
+    if let Some(p) = &o.specimen
+        && !p.exists()
+    {
+        return Err(fail(Kind::NotFound, format!("cannot read {}: No such file or directory", p.display())));
+    }
+    let material = match &o.material {
+        Some(m) => {
+            std::fs::create_dir_all(&o.out)
+                .map_err(|e| fail(io_kind(&e), format!("{}: cannot create the output folder: {e}", o.out.display())))?;
+            let path = o.out.join("material.json");
+            save_material(m, &path)?;
+            Some(path)
+        }
+        None => None,
+    };
+    let d = RunArgs::defaults();
+    let r = &o.run;
+    let run = RunArgs {
+        max_time: r.max_time_s,
+        stop_rule: parse_enum::<StopRule>("stop_rule", &r.stop_rule)?,
+        quiet_time: r.quiet_time_s.unwrap_or(d.quiet_time),
+        settle_tolerance: r.settle_tolerance.unwrap_or(d.settle_tolerance),
+        resolution: r.resolution.unwrap_or(d.resolution),
+        gap: r.gap_m.unwrap_or(d.gap),
+        energy_every: r.energy_every.unwrap_or(d.energy_every),
+    };
+    let threads = if r.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { r.threads };
+    let per_batch = threads.div_ceil(o.realizations as usize).max(1);
+    let start = std::time::Instant::now();
+    let mut out = SweepOutcome::default();
+    for batch in velocities.chunks(per_batch) {
+        if stop.load(Ordering::Relaxed) {
+            out.interrupted = true;
+            break;
+        }
+        let list: Vec<String> = batch.iter().map(|v| v.to_string()).collect();
+        let args = SweepArgs {
+            action: None,
+            velocities: Some(list.join(",")),
+            realizations: o.realizations,
+            seed: o.seed,
+            out: o.out.clone(),
+            choice: SpecimenChoice { specimen: o.specimen.clone(), preset, diameter: o.diameter_m },
+            material: material.clone(),
+            run: run.clone(),
+            threads: r.threads,
+            pictures: r.pictures,
+            no_analyze: true,
+            quiet: !r.progress,
+            slurm: false,
+            slurm_args: Default::default(),
+        };
+        let rep = sweep::run(&args).map_err(|e| about_path(&o.out, Kind::Value, e))?;
+        out.total += rep.total;
+        out.skipped += rep.skipped;
+        out.finished.extend(rep.finished);
+        out.failed.extend(rep.failed);
+        out.specimens_generated += rep.specimens_generated;
+    }
+    out.wall_seconds = start.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// `shatter analyze DIR [--config FILE] [--no-plots]`: `analysis.json`'s
+/// content (also written, with the plots, into `dir`).
+pub fn analyze(dir: &Path, config: Option<&Path>, plots: bool) -> Result<String> {
+    if !dir.exists() {
+        return Err(fail(Kind::NotFound, format!("{}: no such folder", dir.display())));
+    }
+    if let Some(c) = config
+        && !c.exists()
+    {
+        return Err(fail(Kind::NotFound, format!("{}: no such file", c.display())));
+    }
+    let args =
+        AnalyzeArgs { dir: dir.to_path_buf(), config: config.map(Path::to_path_buf), out: None, no_plots: !plots };
+    let (a, _) = analysis::cli::run(&args).map_err(|e| fail(Kind::Value, e))?;
+    serde_json::to_string(&a).map_err(|e| fail(Kind::Runtime, e.to_string()))
+}

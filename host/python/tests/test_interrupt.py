@@ -1,0 +1,73 @@
+"""Ctrl-C: SIGINT sent to a process running an impact stops it after the
+current step with KeyboardInterrupt; the impact stays usable, nothing is
+written."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import shatter
+
+SCRIPT = textwrap.dedent(
+    """
+    import sys
+    import shatter
+    out = sys.argv[1]
+    s = shatter.Specimen.generate(diameter=3e-3, seed=1)
+    # max-time 1 s: about 10^8 steps, far longer than the test waits.
+    imp = shatter.Impact(s, 150.0, stop_rule="max-time", max_time=1.0, progress=False)
+    print("running", flush=True)
+    try:
+        imp.run()
+        imp.save(out)
+    except KeyboardInterrupt:
+        print("interrupted at step", imp.steps, flush=True)
+        raise
+    """
+)
+
+
+def test_sigint_stops_a_running_impact_without_output(tmp_path):
+    out = tmp_path / "run"
+    child = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ.copy(),
+    )
+    assert child.stdout.readline().strip() == "running"
+    time.sleep(1.0)
+    started = time.monotonic()
+    child.send_signal(signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=60)
+    assert time.monotonic() - started < 5.0, "the run did not stop promptly"
+    assert child.returncode != 0
+    assert "KeyboardInterrupt" in stderr, stderr
+    steps = int(stdout.split("interrupted at step")[1].split()[0])
+    assert 0 < steps < 10**8
+    assert not out.exists()
+
+
+def test_interrupted_impact_goes_on_to_the_same_state(small):
+    """In-process: SIGINT from a timer thread; the interrupted run, run on,
+    ends where an uninterrupted one does."""
+    whole = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=300e-6, progress=False)
+    whole.run()
+    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=300e-6, progress=False)
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        imp.run()
+        interrupted = False
+    except KeyboardInterrupt:
+        interrupted = True
+    timer.join()
+    if interrupted:
+        assert 0 < imp.steps < whole.steps
+    imp.run()
+    assert imp.state_hash == whole.state_hash

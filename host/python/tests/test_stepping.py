@@ -1,0 +1,33 @@
+"""A run stepped in pieces ends in the state of the whole run."""
+
+import shatter
+
+
+def test_step_by_step_equals_a_whole_run(small):
+    whole = shatter.Impact(small, 180.0, max_time=60e-6, threads=2)
+    reason = whole.run()
+    pieces = shatter.Impact(small, 180.0, max_time=60e-6, threads=1)
+    calls = 0
+    while not pieces.finished:
+        taken = pieces.step(777)
+        calls += 1
+        assert taken > 0
+        if calls == 2:
+            # A look at the result on the way changes nothing.
+            assert pieces.result().summary["stop_reason"] is None
+    assert calls > 3
+    assert pieces.stop_reason == reason
+    assert pieces.steps == whole.steps
+    assert pieces.state_hash == whole.state_hash
+    a, b = whole.result(), pieces.result()
+    assert (a.energy == b.energy).all() and (a.fragments == b.fragments).all()
+    assert (a.broken_beams == b.broken_beams).all()
+
+
+def test_run_after_steps_continues(small):
+    whole = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=10e-6)
+    whole.run()
+    part = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=10e-6)
+    part.step(321)
+    part.run()
+    assert part.state_hash == whole.state_hash
