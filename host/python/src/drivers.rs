@@ -12,7 +12,7 @@
 //! exception it becomes.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use clap::ValueEnum;
 use shatter_host::analysis::cli::AnalyzeArgs;
@@ -395,16 +395,35 @@ struct Finished {
     added_row: bool,
 }
 
-/// The observer that ends a run once `flag` is set (Ctrl-C).
-struct Interrupt<'a>(&'a AtomicBool);
+/// What the waiting thread and a run share: the flag that stops the run
+/// (Ctrl-C) and the step it has reached (for a progress display).
+#[derive(Debug, Default)]
+pub struct Watch {
+    /// Set to stop the run after its current step.
+    pub stop: AtomicBool,
+    /// The run's step counter.
+    pub step: AtomicU64,
+}
+
+impl Watch {
+    fn stopped(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+/// The observer that publishes the step and ends a run once the watch's
+/// flag is set.
+struct Interrupt<'a>(&'a Watch);
 
 const INTERRUPTED: &str = "interrupted";
 
 impl Observer for Interrupt<'_> {
-    fn frame(&mut self, _: &ImpactRun) {}
+    fn frame(&mut self, run: &ImpactRun) {
+        self.0.step.store(run.sim.state.clock.step, Ordering::Relaxed);
+    }
     fn finish(&mut self, _: &ImpactRun) {}
     fn take_failure(&mut self) -> Option<ImpactError> {
-        self.0.load(Ordering::Relaxed).then(|| ImpactError::Config(INTERRUPTED.into()))
+        self.0.stopped().then(|| ImpactError::Config(INTERRUPTED.into()))
     }
 }
 
@@ -513,29 +532,39 @@ impl ImpactDriver {
 
     /// Runs to the stop rule ([`ImpactRun::run_to_end_observed`], the
     /// CLI's loop with its checkpoints and progress bar); stops after the
-    /// step at which `stop` is seen set and returns `None` then.
-    pub fn run_to_end(&mut self, stop: &AtomicBool) -> Result<Option<StopReason>> {
+    /// step at which the watch's flag is seen set and returns `None` then.
+    pub fn run_to_end(&mut self, watch: &Watch) -> Result<Option<StopReason>> {
         self.reopen();
-        match self.run.run_to_end_observed(&self.exec, &mut Interrupt(stop)) {
+        match self.run.run_to_end_observed(&self.exec, &mut Interrupt(watch)) {
             Ok(reason) => Ok(Some(reason)),
-            Err(ImpactError::Config(m)) if m == INTERRUPTED && stop.load(Ordering::Relaxed) => Ok(None),
+            Err(ImpactError::Config(m)) if m == INTERRUPTED && watch.stopped() => Ok(None),
             Err(e) => Err(impact_failure(e)),
         }
     }
 
     /// Up to `n` steps ([`ImpactRun::step`]), fewer when the stop rule
-    /// fires or `stop` is set; returns the steps taken.
-    pub fn step(&mut self, n: u64, stop: &AtomicBool) -> Result<u64> {
+    /// fires or the watch's flag is set; returns the steps taken.
+    pub fn step(&mut self, n: u64, watch: &Watch) -> Result<u64> {
         self.reopen();
         let (run, exec) = (&mut self.run, &self.exec);
         exec.scope(|| {
             let mut taken = 0;
-            while taken < n && run.stop_reason().is_none() && !stop.load(Ordering::Relaxed) {
+            while taken < n && run.stop_reason().is_none() && !watch.stopped() {
                 run.step(exec).map_err(impact_failure)?;
                 taken += 1;
+                watch.step.store(run.sim.state.clock.step, Ordering::Relaxed);
             }
             Ok(taken)
         })
+    }
+
+    /// The steps to the maximum time (a progress bar's length), if the
+    /// run was asked to show progress, and whether the host's own bar
+    /// shows (stderr a terminal, `CI` not set).
+    pub fn progress(&self) -> Option<(u64, bool)> {
+        let c = &self.run.config;
+        let total = (c.stop.max_time_s / self.run.dt_s()).ceil() as u64;
+        c.progress.then(|| (total, shatter_host::progress::visible(true)))
     }
 
     /// Why the run is over, if it is.
@@ -755,7 +784,7 @@ pub struct SweepOutcome {
 /// busy), each batch the CLI's [`sweep::run`] into the same folder (a
 /// sweep resumes by design). `stop` is looked at between batches: the runs
 /// in flight finish, the folder stays a resumable sweep.
-pub fn run_sweep(o: &SweepOptions, stop: &AtomicBool) -> Result<SweepOutcome> {
+pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
     let velocities = sweep::parse_velocities(&o.velocities).map_err(value)?;
     if o.realizations == 0 {
         return Err(value("--realizations must be at least 1"));
@@ -792,7 +821,7 @@ pub fn run_sweep(o: &SweepOptions, stop: &AtomicBool) -> Result<SweepOutcome> {
     let start = std::time::Instant::now();
     let mut out = SweepOutcome::default();
     for batch in velocities.chunks(per_batch) {
-        if stop.load(Ordering::Relaxed) {
+        if watch.stopped() {
             out.interrupted = true;
             break;
         }

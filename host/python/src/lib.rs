@@ -15,7 +15,7 @@ mod drivers;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::{Condvar, Mutex};
 use std::time::Duration;
 
@@ -58,16 +58,21 @@ fn released<T: Send>(py: Python<'_>, f: impl FnOnce() -> drivers::Result<T> + Se
 }
 
 /// Runs `work` on a worker thread while this thread waits without the GIL
-/// and checks for signals every 50 ms; a signal's exception (Ctrl-C's
+/// and, every 50 ms, checks for signals and calls `tick` with the step
+/// the work has reached. A signal's exception (Ctrl-C's
 /// `KeyboardInterrupt`) sets the flag `work` watches, and is returned once
 /// `work` has ended, in place of its result.
-fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> drivers::Result<T> + Send) -> PyResult<T> {
-    let stop = AtomicBool::new(false);
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    mut tick: impl FnMut(Python<'_>, u64),
+    work: impl FnOnce(&drivers::Watch) -> drivers::Result<T> + Send,
+) -> PyResult<T> {
+    let watch = drivers::Watch::default();
     let done = (Mutex::new(false), Condvar::new());
     let mut signal: Option<PyErr> = None;
     let outcome = std::thread::scope(|s| {
         let worker = s.spawn(|| {
-            let r = catch_unwind(AssertUnwindSafe(|| work(&stop)));
+            let r = catch_unwind(AssertUnwindSafe(|| work(&watch)));
             *done.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
             done.1.notify_all();
             r
@@ -81,6 +86,7 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> driv
                     .unwrap_or_else(|e| e.into_inner());
                 *guard
             });
+            tick(py, watch.step.load(Ordering::Relaxed));
             if finished {
                 break;
             }
@@ -88,7 +94,7 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> driv
                 && let Err(e) = py.check_signals()
             {
                 signal = Some(e);
-                stop.store(true, Ordering::SeqCst);
+                watch.stop.store(true, Ordering::SeqCst);
             }
         }
         worker.join()
@@ -100,6 +106,43 @@ fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> driv
     match signal {
         Some(e) => Err(e),
         None => result,
+    }
+}
+
+/// A progress bar in a notebook (`shatter._progress.notebook_bar`: tqdm
+/// under Jupyter), for a run whose host bar does not show; `tick` moves
+/// it, `close` ends it.
+struct NotebookBar<'py> {
+    bar: Option<Bound<'py, PyAny>>,
+    at: u64,
+}
+
+impl<'py> NotebookBar<'py> {
+    fn new(py: Python<'py>, progress: Option<(u64, bool)>, start: u64) -> Self {
+        let bar = match progress {
+            Some((total, false)) => py
+                .import("shatter._progress")
+                .and_then(|m| m.getattr("notebook_bar")?.call1((total, start)))
+                .ok()
+                .filter(|b| !b.is_none()),
+            _ => None,
+        };
+        Self { bar, at: start }
+    }
+
+    fn tick(&mut self, step: u64) {
+        if let Some(bar) = &self.bar
+            && step > self.at
+        {
+            let _ = bar.call_method1("update", (step - self.at,));
+            self.at = step;
+        }
+    }
+
+    fn close(self) {
+        if let Some(bar) = self.bar {
+            let _ = bar.call_method0("close");
+        }
     }
 }
 
@@ -529,8 +572,10 @@ impl PyImpact {
     /// KeyboardInterrupt after the current step.
     fn run(&mut self, py: Python<'_>) -> PyResult<Option<String>> {
         let driver = self.driver();
-        let reason = interruptible(py, |stop| driver.run_to_end(stop))?;
-        Ok(reason.map(|r| r.name().to_string()))
+        let mut bar = NotebookBar::new(py, driver.progress(), driver.clock().0);
+        let reason = interruptible(py, |_, step| bar.tick(step), |watch| driver.run_to_end(watch));
+        bar.close();
+        Ok(reason?.map(|r| r.name().to_string()))
     }
 
     /// Takes up to `n` steps (fewer when the stop rule fires); returns the
@@ -538,7 +583,7 @@ impl PyImpact {
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
         let driver = self.driver();
-        interruptible(py, |stop| driver.step(n, stop))
+        interruptible(py, |_, _| {}, |watch| driver.step(n, watch))
     }
 
     /// Whether the stop rule has fired.
@@ -738,7 +783,7 @@ fn _sweep<'py>(
             progress,
         },
     };
-    let r = interruptible(py, |stop| drivers::run_sweep(&options, stop))?;
+    let r = interruptible(py, |_, _| {}, |watch| drivers::run_sweep(&options, watch))?;
     let d = PyDict::new(py);
     d.set_item("total", r.total)?;
     d.set_item("skipped", r.skipped)?;

@@ -34,7 +34,7 @@ def test_impact_state_arrays(small):
     assert imp.broken.shape == (m,) and imp.broken.dtype == np.bool_ and not imp.broken.any()
     assert imp.beam_ends.shape == (m, 2) and (imp.beam_ends == small.beams).all()
     e0 = imp.energy
-    assert abs(e0["kinetic_j"] - 0.5 * small.mass * 150.0**2) < 1e-9 * e0["kinetic_j"]
+    assert abs(e0["kinetic_translational_j"] - 0.5 * small.mass * 150.0**2) < 1e-9 * e0["kinetic_translational_j"]
     assert "total_j" in e0
     assert imp.step(200) == 200 and imp.steps == 200
     assert abs(imp.time - 200 * imp.dt) < 1e-15

@@ -10,6 +10,8 @@ import textwrap
 import threading
 import time
 
+import pytest
+
 import shatter
 
 SCRIPT = textwrap.dedent(
@@ -54,20 +56,19 @@ def test_sigint_stops_a_running_impact_without_output(tmp_path):
 
 
 def test_interrupted_impact_goes_on_to_the_same_state(small):
-    """In-process: SIGINT from a timer thread; the interrupted run, run on,
-    ends where an uninterrupted one does."""
-    whole = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=300e-6, progress=False)
-    whole.run()
-    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=300e-6, progress=False)
+    """In-process: SIGINT from a timer thread during a run far longer than
+    the test; the interrupted impact, stepped on, is in the state of one
+    stepped there without interruption."""
+    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1.0, progress=False)
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
-    try:
+    with pytest.raises(KeyboardInterrupt):
         imp.run()
-        interrupted = False
-    except KeyboardInterrupt:
-        interrupted = True
     timer.join()
-    if interrupted:
-        assert 0 < imp.steps < whole.steps
-    imp.run()
-    assert imp.state_hash == whole.state_hash
+    k = imp.steps
+    assert k > 0 and not imp.finished
+    assert imp.step(500) == 500
+    same = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1.0, progress=False)
+    while same.steps < k + 500:
+        same.step(min(4096, k + 500 - same.steps))
+    assert same.state_hash == imp.state_hash
