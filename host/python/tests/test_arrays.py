@@ -25,7 +25,7 @@ def test_specimen_arrays(small):
 
 
 def test_impact_state_arrays(small):
-    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=5e-6)
+    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=5e-6, threads=1)
     n, m = small.n_particles, small.n_beams
     assert imp.positions.shape == (n, 3) and imp.velocities.dtype == np.float64
     assert np.allclose(imp.velocities[:, 2], -150.0) and np.allclose(imp.velocities[:, :2], 0.0)
@@ -44,7 +44,7 @@ def test_impact_state_arrays(small):
 
 
 def test_result_tables_match_the_csv_headers(small, tmp_path):
-    imp = shatter.Impact(small, 200.0, stop_rule="max-time", max_time=40e-6, pictures=False)
+    imp = shatter.Impact(small, 200.0, stop_rule="max-time", max_time=40e-6, pictures=False, threads=1)
     imp.run()
     r = imp.result()
     imp.save(tmp_path)
@@ -66,7 +66,7 @@ def test_result_tables_match_the_csv_headers(small, tmp_path):
 
 def test_to_pandas(small):
     pd = pytest.importorskip("pandas")
-    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=5e-6)
+    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=5e-6, threads=1)
     imp.run()
     frames = imp.result().to_pandas()
     assert set(frames) == {"fragments", "broken_beams", "energy"}

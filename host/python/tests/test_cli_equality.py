@@ -20,7 +20,7 @@ def test_state_hash_equals_the_cli_run(cli, small, small_file, tmp_path):
     assert from_cli.steps == py.steps == 3000
     assert from_cli.state_hash == py.state_hash
     # A different run has a different hash (the comparison can fail).
-    other = shatter.Impact(small, 151.0, stop_rule="max-time", max_time=MAX_TIME)
+    other = shatter.Impact(small, 151.0, stop_rule="max-time", max_time=MAX_TIME, threads=1)
     other.run()
     assert other.state_hash != py.state_hash
 
@@ -36,11 +36,11 @@ def test_saved_files_equal_the_cli_files(cli, small, tmp_path):
     """The default settled rule on a generated specimen: `shatter impact
     --diameter 3mm --seed 1 --velocity 150m/s`."""
     out = tmp_path / "cli"
-    cli("impact", "--diameter", "3mm", "--seed", "1", "--velocity", "150m/s", "--no-pictures", "--out", out)
-    imp = shatter.Impact(small, 150.0, pictures=False)
+    cli("impact", "--diameter", "3mm", "--seed", "1", "--velocity", "150m/s", "--no-pictures", "--threads", "1", "--out", out)
+    imp = shatter.Impact(small, 150.0, pictures=False, threads=1)
     reason = imp.run()
     written = imp.save(tmp_path / "py")
-    names = sorted(p.name for p in map(__import__("pathlib").Path, written))
+    names = sorted(p.name for p in written)
     assert names == sorted(p.name for p in out.iterdir() if p.is_file())
     for name in ("fragments.csv", "broken_beams.csv", "energy.csv"):
         assert (tmp_path / "py" / name).read_text() == (out / name).read_text(), name

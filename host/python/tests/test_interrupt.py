@@ -21,7 +21,7 @@ SCRIPT = textwrap.dedent(
     out = sys.argv[1]
     s = shatter.Specimen.generate(diameter=3e-3, seed=1)
     # max-time 1 s: about 10^8 steps, far longer than the test waits.
-    imp = shatter.Impact(s, 150.0, stop_rule="max-time", max_time=1.0, progress=False)
+    imp = shatter.Impact(s, 150.0, stop_rule="max-time", max_time=1.0, progress=False, threads=1)
     print("running", flush=True)
     try:
         imp.run()
@@ -59,7 +59,7 @@ def test_interrupted_impact_goes_on_to_the_same_state(small):
     """In-process: SIGINT from a timer thread during a run far longer than
     the test; the interrupted impact, stepped on, is in the state of one
     stepped there without interruption."""
-    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1.0, progress=False)
+    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1.0, progress=False, threads=1)
     timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     with pytest.raises(KeyboardInterrupt):
@@ -68,7 +68,7 @@ def test_interrupted_impact_goes_on_to_the_same_state(small):
     k = imp.steps
     assert k > 0 and not imp.finished
     assert imp.step(500) == 500
-    same = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1.0, progress=False)
+    same = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1.0, progress=False, threads=1)
     while same.steps < k + 500:
         same.step(min(4096, k + 500 - same.steps))
     assert same.state_hash == imp.state_hash

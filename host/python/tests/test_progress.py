@@ -21,13 +21,13 @@ class FakeBar:
 def test_a_run_moves_the_notebook_bar(small, monkeypatch):
     bars = []
     monkeypatch.setattr(shatter._progress, "notebook_bar", lambda total, start: bars.append(FakeBar(total, start)) or bars[-1])
-    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=200e-6)
+    imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=200e-6, threads=1)
     imp.run()
     [bar] = bars
     assert bar.total == 20000 and bar.closed
     assert bar.n == imp.steps == 20000
     # progress=False: no bar at all.
-    shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1e-6, progress=False).run()
+    shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1e-6, progress=False, threads=1).run()
     assert len(bars) == 1
 
 

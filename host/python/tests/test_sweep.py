@@ -39,7 +39,7 @@ def test_sweep_has_the_cli_layout_and_resumes(cli, tmp_path):
 
 
 def test_analyze_a_saved_impact(small, tmp_path):
-    imp = shatter.Impact(small, 200.0, stop_rule="max-time", max_time=40e-6, pictures=False)
+    imp = shatter.Impact(small, 200.0, stop_rule="max-time", max_time=40e-6, pictures=False, threads=1)
     imp.run()
     imp.save(tmp_path)
     a = shatter.analyze(tmp_path, plots=False)

@@ -1,6 +1,7 @@
 """Type stubs of the native module ``shatter._shatter`` (SI units throughout)."""
 
 import os
+from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
@@ -198,7 +199,7 @@ class Impact:
         """The energy ledger now [J]."""
     def result(self) -> ImpactResult:
         """Summary, fragments, broken beams and energy series."""
-    def save(self, dir: _Path, pictures: Optional[bool] = None) -> List[str]:
+    def save(self, dir: _Path, pictures: Optional[bool] = None) -> List[Path]:
         """Writes the files of ``shatter impact --out DIR``."""
 
 def _sweep(*args: Any) -> Dict[str, Any]: ...
