@@ -72,7 +72,9 @@ def sweep(
     (``"100:140:10"``, ``"100,120"``). Realization r uses seed ``seed + r``
     for its specimen (``preset``, a sphere of ``diameter`` [m], or the file
     ``specimen`` with its thresholds redrawn), the same at every velocity.
-    The run settings are :class:`Impact`'s keywords (SI units).
+    The run settings are :class:`Impact`'s keywords (SI units). A
+    ``material`` is written to ``out/material.json`` and passed on as
+    ``--material`` (the folder is bound to its content).
 
     A finished run is never redone: calling again with the same or more
     velocities or realizations resumes. Runs go in batches of velocities;
