@@ -15,13 +15,13 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use clap::ValueEnum;
-use shatter_host::analysis::cli::AnalyzeArgs;
-use shatter_host::calibration::cli::CalibrateArgs;
+use shatter_host::cli::analyze::AnalyzeArgs;
+use shatter_host::cli::calibrate::CalibrateArgs;
 use shatter_host::calibration::{AngleReading, BreakingReading};
 use shatter_host::impact::cli::RunArgs;
 use shatter_host::impact::observe::Observer;
 use shatter_host::impact::output::{self, energy_terms};
-use shatter_host::impact::run::ImpactOutcome;
+use shatter_host::impact::ImpactOutcome;
 use shatter_host::impact::{
     ImpactArgs, ImpactError, ImpactRun, ImpactSpecimen, StopReason, StopRule, checkpoint, pictures,
 };
@@ -325,10 +325,11 @@ pub fn fit_material(r: &FitRequest) -> Result<(MaterialFile, String)> {
     {
         return Err(fail(Kind::NotFound, format!("cannot read specimen {}: no such file", p.display())));
     }
-    calibration::cli::run(&args).map_err(|e| match e {
+    let to_error = |e: calibration::CalibrationError| match e {
         calibration::CalibrationError::Config(m) => value(m),
         e => fail(Kind::Runtime, e.to_string()),
-    })?;
+    };
+    calibration::run(&args.plan().map_err(to_error)?).map_err(to_error)?;
     let material = load_material(&r.out.join("material.json"))?;
     let fit = std::fs::read_to_string(r.out.join("fit.json")).map_err(|e| fail(io_kind(&e), e.to_string()))?;
     Ok((material, fit))
@@ -866,6 +867,7 @@ pub fn analyze(dir: &Path, config: Option<&Path>, plots: bool) -> Result<String>
     }
     let args =
         AnalyzeArgs { dir: dir.to_path_buf(), config: config.map(Path::to_path_buf), out: None, no_plots: !plots };
-    let (a, _) = analysis::cli::run(&args).map_err(|e| fail(Kind::Value, e))?;
+    let plan = args.plan().map_err(|e| fail(Kind::Value, e))?;
+    let (a, _) = analysis::folder::run(&plan).map_err(|e| fail(Kind::Value, e))?;
     serde_json::to_string(&a).map_err(|e| fail(Kind::Runtime, e.to_string()))
 }
