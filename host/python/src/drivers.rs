@@ -15,13 +15,13 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use clap::ValueEnum;
+use shatter_host::calibration::{AngleReading, BreakingReading};
 use shatter_host::cli::analyze::AnalyzeArgs;
 use shatter_host::cli::calibrate::CalibrateArgs;
-use shatter_host::calibration::{AngleReading, BreakingReading};
+use shatter_host::impact::ImpactOutcome;
 use shatter_host::impact::cli::RunArgs;
 use shatter_host::impact::observe::Observer;
 use shatter_host::impact::output::{self, energy_terms};
-use shatter_host::impact::ImpactOutcome;
 use shatter_host::impact::{
     ImpactArgs, ImpactError, ImpactRun, ImpactSpecimen, StopReason, StopRule, checkpoint, pictures,
 };
@@ -253,7 +253,11 @@ pub struct FitRequest {
     /// Target Poisson ratio \[-\].
     pub poisson_ratio: f64,
     /// Target compressive strength \[Pa\].
-    pub compressive_strength_pa: f64,
+    pub compressive_strength_pa: Option<f64>,
+    /// Target tensile strength \[Pa\] (`--target-tensile-strength`).
+    pub tensile_strength_pa: Option<f64>,
+    /// Target strain at the tensile peak \[-\] (`--target-tensile-strain`).
+    pub tensile_strain: Option<f64>,
     /// Absolute tolerance on the Poisson ratio.
     pub poisson_tolerance: Option<f64>,
     /// Seed of the bar and its thresholds.
@@ -298,9 +302,17 @@ pub fn fit_material(r: &FitRequest) -> Result<(MaterialFile, String)> {
         format!("{}Pa", r.youngs_modulus_pa),
         "--target-poisson-ratio".into(),
         r.poisson_ratio.to_string(),
-        "--target-strength".into(),
-        format!("{}Pa", r.compressive_strength_pa),
     ];
+    // None of the three: the built-in strength targets, as on the command line.
+    if let Some(v) = r.compressive_strength_pa {
+        flags.extend(["--target-strength".into(), format!("{v}Pa")]);
+    }
+    if let Some(v) = r.tensile_strength_pa {
+        flags.extend(["--target-tensile-strength".into(), format!("{v}Pa")]);
+    }
+    if let Some(v) = r.tensile_strain {
+        flags.extend(["--target-tensile-strain".into(), v.to_string()]);
+    }
     if let Some(t) = r.poisson_tolerance {
         flags.extend(["--fit-poisson-tolerance".into(), t.to_string()]);
     }

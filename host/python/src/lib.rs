@@ -370,21 +370,25 @@ impl PyMaterial {
         guarded(|| drivers::save_material(&self.material, &path))
     }
 
-    /// `shatter calibrate --fit`: fits this material's E_b, nu_b and one
-    /// scale on its thresholds on the calibration bar until Young's
-    /// modulus `youngs_modulus` [Pa], Poisson ratio `poisson_ratio` and the
-    /// compressive strength `compressive_strength` [Pa] are met. Writes
+    /// `shatter calibrate --fit`: fits this material's E_b, nu_b and its
+    /// threshold scales on the calibration bar until Young's modulus
+    /// `youngs_modulus` [Pa], Poisson ratio `poisson_ratio` and the strength
+    /// targets are met: one or two of `compressive_strength` [Pa],
+    /// `tensile_strength` [Pa], `tensile_strain` [-] (strain at the tensile
+    /// peak); none: the built-in targets (the tensile failure at 0.019). Writes
     /// `material.json`, `fit.json` and the calibration files into `out`
     /// (default: a temporary folder, removed). Returns `(material, fit)`,
     /// `fit` being fit.json's content. Takes minutes.
-    #[pyo3(signature = (*, youngs_modulus=7.4e9, poisson_ratio=0.2, compressive_strength=1.1e8, poisson_tolerance=None, seed=1, particle_diameter=None, specimen=None, threads=0, out=None, progress=true))]
+    #[pyo3(signature = (*, youngs_modulus=7.4e9, poisson_ratio=0.2, compressive_strength=None, tensile_strength=None, tensile_strain=None, poisson_tolerance=None, seed=1, particle_diameter=None, specimen=None, threads=0, out=None, progress=true))]
     #[allow(clippy::too_many_arguments)]
     fn fit<'py>(
         &self,
         py: Python<'py>,
         youngs_modulus: f64,
         poisson_ratio: f64,
-        compressive_strength: f64,
+        compressive_strength: Option<f64>,
+        tensile_strength: Option<f64>,
+        tensile_strain: Option<f64>,
         poisson_tolerance: Option<f64>,
         seed: u64,
         particle_diameter: Option<f64>,
@@ -402,6 +406,8 @@ impl PyMaterial {
             youngs_modulus_pa: youngs_modulus,
             poisson_ratio,
             compressive_strength_pa: compressive_strength,
+            tensile_strength_pa: tensile_strength,
+            tensile_strain,
             poisson_tolerance,
             seed,
             particle_diameter_m: particle_diameter,

@@ -62,15 +62,16 @@ pub struct Targets {
 
 impl Default for Targets {
     /// Table 1's E and nu; the strength stage aims at the tensile test of
-    /// \[C08\] (failure at eps = 0.019) and Table 1's 110 MPa as the
-    /// compressive strength (docs/calibration.md, "Chosen defaults and why").
+    /// \[C08\] (failure at eps = 0.019), with one scale on both thresholds
+    /// (docs/calibration.md, "Chosen defaults and why (session 5)"): the
+    /// fit that gave the built-in thresholds.
     fn default() -> Self {
         Self {
             youngs_modulus_pa: 7.4e9,
             poisson_ratio: 0.2,
-            compressive_strength_pa: Some(1.1e8),
+            compressive_strength_pa: None,
             tensile_strength_pa: None,
-            tensile_strain_at_peak: None,
+            tensile_strain_at_peak: Some(0.019),
         }
     }
 }

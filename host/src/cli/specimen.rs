@@ -48,6 +48,10 @@ pub struct SpecimenArgs {
     /// Larger particle diameter D_max, e.g. `0.5mm`.
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = units::positive_length)]
     d_max: Option<f64>,
+    /// Beam diameter D_b, e.g. `0.35mm` (default: D_max times the preset's
+    /// D_b/D_max, 1 for Table 1).
+    #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = units::positive_length)]
+    beam_diameter: Option<f64>,
     /// Lattice spacing, e.g. `0.6mm` (default 1.2 D_max).
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = units::positive_length)]
     spacing: Option<f64>,
@@ -129,10 +133,18 @@ impl SpecimenArgs {
             p.lattice = n;
         }
         if let Some(d) = self.d_max {
+            // The beam diameter follows D_max (Table 1: D_b = D = 0.5 mm), so
+            // that a finer specimen keeps the material: a beam is as thick,
+            // relative to its particles, at every resolution (the rule of the
+            // calibration bars too). `--beam-diameter` sets it instead.
+            p.material.beam_diameter *= d / p.d_max;
             p.d_max = d;
             if self.spacing.is_none() {
                 p.spacing = 1.2 * d;
             }
+        }
+        if let Some(b) = self.beam_diameter {
+            p.material.beam_diameter = b;
         }
         if let Some(a) = self.spacing {
             p.spacing = a;
@@ -345,6 +357,12 @@ fn print_summary(s: &Specimen, json: bool) {
         report.cluster_radius * 1e3
     );
     println!(
+        "  D_max {:.3} mm, beam diameter {:.3} mm (D_b/D_max {:.3})",
+        p.d_max * 1e3,
+        p.material.beam_diameter * 1e3,
+        p.material.beam_diameter / p.d_max
+    );
+    println!(
         "  particles          {:>10}   (paper {PAPER_PARTICLES}: {:+.1} %)",
         m.particles,
         100.0 * paper.particles_deviation
@@ -422,5 +440,16 @@ mod tests {
         assert_eq!(params(&["--diameter", "4mm", "--lattice", "9"]).lattice, [9; 3]);
         assert_eq!(params(&["--shape", "bar"]).lattice, [37; 3]);
         assert_eq!(params(&["--d-max", "1mm"]).lattice, [15; 3]);
+    }
+
+    /// `--d-max 0.35mm` kept the beam diameter at 0.5 mm: beams thicker than
+    /// their particles, a lattice about twice as stiff, another material.
+    #[test]
+    fn the_beam_diameter_follows_d_max() {
+        let paper = SpecimenParams::paper();
+        assert_eq!(params(&["--d-max", "0.5mm"]).material, paper.material);
+        let fine = params(&["--d-max", "0.35mm"]);
+        assert!((fine.material.beam_diameter / fine.d_max - paper.material.beam_diameter / paper.d_max).abs() < 1e-12);
+        assert_eq!(params(&["--d-max", "0.35mm", "--beam-diameter", "0.5mm"]).material.beam_diameter, 0.5e-3);
     }
 }

@@ -101,6 +101,14 @@ pub struct RunArgs {
     /// One row of `energy.csv` every N steps.
     #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_ENERGY_EVERY)]
     pub energy_every: u64,
+    /// Reading of the contacts' gamma_n, gamma_t: `rate` (per unit reduced
+    /// mass) or `ratio` (damping ratios) (docs/model.md, "Contacts").
+    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().damping)]
+    pub damping: crate::material::DampingReading,
+    /// Hertz prefactor between particles: `standard` or `literal` (Eq. 1 as
+    /// printed).
+    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().prefactor)]
+    pub hertz_prefactor: crate::material::PrefactorReading,
 }
 
 impl RunArgs {
@@ -117,6 +125,8 @@ impl RunArgs {
             resolution: stop.resolution_particles,
             gap: DEFAULT_GAP_M,
             energy_every: DEFAULT_ENERGY_EVERY,
+            damping: crate::material::Readings::default().damping,
+            hertz_prefactor: crate::material::Readings::default().prefactor,
         }
     }
 
@@ -133,6 +143,8 @@ impl RunArgs {
                 ..config.stop
             },
             energy_every: self.energy_every,
+            damping: self.damping,
+            prefactor: self.hertz_prefactor,
             ..config
         }
     }
@@ -256,5 +268,21 @@ mod tests {
         assert_eq!(parsed.gap.to_bits(), DEFAULT_GAP_M.to_bits());
         let config = parsed.apply(ImpactConfig::default());
         assert_eq!(config, ImpactConfig::default());
+    }
+
+    /// The contact readings reach the run's kernel model from the flags
+    /// (they were settable only for `calibrate`).
+    #[test]
+    fn the_contact_readings_reach_the_model() {
+        use crate::material::{DampingReading, Material, PrefactorReading, Purpose, model};
+        let run = Cmd::try_parse_from(["impact", "--damping", "ratio", "--hertz-prefactor", "literal"]).unwrap().run;
+        let config = run.apply(ImpactConfig::default());
+        let readings = config.readings();
+        assert_eq!((readings.damping, readings.prefactor), (DampingReading::Ratio, PrefactorReading::Literal));
+        let m = model(&Material::default(), Purpose::Impact { readings }, 1e-8);
+        assert_eq!(m.contact.damping, DampingReading::Ratio.into());
+        assert_eq!(m.contact.prefactor, PrefactorReading::Literal.into());
+        let plain = model(&Material::default(), Purpose::Impact { readings: ImpactConfig::default().readings() }, 1e-8);
+        assert_ne!(m.contact, plain.contact);
     }
 }

@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::KernelError;
 use shatter_kernel::params::DEFAULT_DT_S;
 
-use crate::material::{AngleReading, BreakingReading, Readings};
+use crate::material::{AngleReading, BreakingReading, DampingReading, PrefactorReading, Readings};
 pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
@@ -189,6 +189,20 @@ pub struct ImpactConfig {
     /// The angle of the breaking rule (default the end bending angle).
     #[serde(default = "default_angle_rule")]
     pub angle_rule: AngleReading,
+    /// The reading of the contacts' damping constants (default rates).
+    #[serde(default = "default_damping")]
+    pub damping: DampingReading,
+    /// The Hertz prefactor between particles (default standard).
+    #[serde(default = "default_prefactor")]
+    pub prefactor: PrefactorReading,
+}
+
+fn default_damping() -> DampingReading {
+    Readings::default().damping
+}
+
+fn default_prefactor() -> PrefactorReading {
+    Readings::default().prefactor
 }
 
 fn default_strain_rule() -> BreakingReading {
@@ -215,14 +229,23 @@ impl Default for ImpactConfig {
             preset: None,
             strain_rule: default_strain_rule(),
             angle_rule: default_angle_rule(),
+            damping: default_damping(),
+            prefactor: default_prefactor(),
         }
     }
 }
 
 impl ImpactConfig {
-    /// The readings of the run: its breaking rule, the rest the defaults.
+    /// The readings of the run: its breaking rule and contact readings, the
+    /// rest the defaults.
     pub fn readings(&self) -> Readings {
-        Readings { breaking: self.strain_rule, angle: self.angle_rule, ..Readings::default() }
+        Readings {
+            breaking: self.strain_rule,
+            angle: self.angle_rule,
+            damping: self.damping,
+            prefactor: self.prefactor,
+            ..Readings::default()
+        }
     }
 
     /// Checks every setting; the message names the one that is wrong.

@@ -106,20 +106,22 @@ impl From<BreakingReading> for StrainRule {
 }
 
 /// The reading of gamma_n, gamma_t (mirrors [`Damping`] (a) and (b) with Table 1's numbers).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum DampingReading {
     /// Rates per unit reduced mass, gamma_n = 0.25 1/s, gamma_t = 0.05 1/s.
+    #[default]
     Rate,
     /// Damping ratios zeta_n = 0.25, zeta_t = 0.05.
     Ratio,
 }
 
 /// The Hertz prefactor (mirrors [`HertzPrefactor`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum PrefactorReading {
     /// Standard Hertz combination of the two moduli.
+    #[default]
     Standard,
     /// Eq. 1 as printed (twice the standard value between equal spheres).
     Literal,

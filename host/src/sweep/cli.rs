@@ -213,6 +213,8 @@ impl SweepArgs {
             stop: c.stop,
             dt_s: c.dt_s,
             energy_every: c.energy_every,
+            damping: c.damping,
+            prefactor: c.prefactor,
         };
         // The same checks as a single impact, before any time is spent.
         task::impact_config(&m, &self.settings(), self.choice.default_velocity(), PathBuf::new(), 1)

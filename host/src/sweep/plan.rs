@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::impact::ImpactStop;
-use crate::material::MaterialFile;
+use crate::material::{DampingReading, MaterialFile, PrefactorReading};
 use crate::specimen::Preset;
 use crate::specimen::SpecimenParams;
 use crate::units;
@@ -120,6 +120,21 @@ pub struct Manifest {
     /// also in the recipe).
     #[serde(default)]
     pub material: Option<MaterialFile>,
+    /// The reading of the contacts' damping constants (older manifests:
+    /// the default).
+    #[serde(default = "default_damping")]
+    pub damping: DampingReading,
+    /// The Hertz prefactor between particles (older manifests: the default).
+    #[serde(default = "default_prefactor")]
+    pub prefactor: PrefactorReading,
+}
+
+fn default_damping() -> DampingReading {
+    crate::material::Readings::default().damping
+}
+
+fn default_prefactor() -> PrefactorReading {
+    crate::material::Readings::default().prefactor
 }
 
 /// The manifest format written by this version.
@@ -253,6 +268,8 @@ fn difference(a: &Manifest, b: &Manifest) -> &'static str {
         "stopping rule"
     } else if a.material != b.material {
         "material"
+    } else if (a.damping, a.prefactor) != (b.damping, b.prefactor) {
+        "contact readings"
     } else if a.dt_s != b.dt_s {
         "time step"
     } else {

@@ -446,6 +446,8 @@ pub(crate) fn impact_config(
         progress: false,
         out_dir,
         preset: settings.preset,
+        damping: m.damping,
+        prefactor: m.prefactor,
         ..ImpactConfig::default()
     }
 }
