@@ -159,9 +159,14 @@ fn undamped_cluster_decays_no_faster_than_the_top_mode() {
 /// that the multistep history of Gear-6 absorbs with a small error, so the
 /// balance closes to a few 1e-4 of the initial kinetic energy with about a
 /// thousand breaks (and to 1e-6 without breaking).
+/// The previous calibration's thresholds (2.7 times weaker than the
+/// built-in ones), so that the 4 x 4 x 4 block breaks about a thousand
+/// beams at 60 m/s.
+const WEAK: WeibullParams = WeibullParams { eps_0: 0.014845197055545123, theta_0: 0.038864635008994494, shape: 3.0 };
+
 fn impact_balance(damped: bool, breaking: bool) -> (f64, usize, EnergyLedger) {
     let a = 2f64.sqrt() * 2.0 * RADIUS * 1.02;
-    let (mut ps, bs) = fcc_block([4, 4, 4], a, 1e-5, 1.2 * 2.0 * RADIUS, Some(&WeibullParams::default()), 5, 1e-7);
+    let (mut ps, bs) = fcc_block([4, 4, 4], a, 1e-5, 1.2 * 2.0 * RADIUS, Some(&WEAK), 5, 1e-7);
     for p in &mut ps {
         p.velocity = Vec3::new(0.0, 0.0, -60.0);
     }

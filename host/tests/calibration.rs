@@ -206,6 +206,18 @@ fn chain_highest_frequency_is_above_the_axial_cutoff() {
 }
 
 /// A tiny generated 3 x 2 x 2 mm bar in `dir`, its file path.
+/// The tiny bar's material for the fit and scaling tests: the built-in
+/// beams with the previous calibration's thresholds (2.7 times weaker than
+/// the built-in ones), so that the bar fails well inside the tests' strain
+/// limits.
+fn weak_material() -> shatter_host::material::MaterialFile {
+    shatter_host::material::MaterialFile {
+        eps_0: shatter_host::impact::fcc::STAND_IN_THRESHOLDS.eps_0,
+        theta_0_rad: shatter_host::impact::fcc::STAND_IN_THRESHOLDS.theta_0,
+        ..Default::default()
+    }
+}
+
 fn tiny_bar(dir: &std::path::Path) -> std::path::PathBuf {
     let shs = dir.join("bar.shs");
     #[rustfmt::skip]
@@ -321,6 +333,8 @@ fn fit_recovers_a_known_material() {
         serde_json::from_slice::<serde_json::Value>(&run.stdout).unwrap()
     };
     let truth = measure(&["--material", known_path.to_str().unwrap()], dir.join("known").to_str().unwrap());
+    let start_path = dir.join("start.json");
+    weak_material().save(&start_path).unwrap();
     let (e, nu, sigma) = (
         truth["youngs_modulus_pa"].as_f64().unwrap(),
         truth["poisson_ratio"].as_f64().unwrap(),
@@ -328,10 +342,10 @@ fn fit_recovers_a_known_material() {
     );
     let fit_dir = dir.join("fit");
     let (e_s, nu_s, sigma_s) = (format!("{e}Pa"), nu.to_string(), format!("{sigma}Pa"));
-    let fitted = measure(
-        &["--fit", "--target-youngs-modulus", &e_s, "--target-poisson-ratio", &nu_s, "--target-strength", &sigma_s],
-        fit_dir.to_str().unwrap(),
-    );
+    #[rustfmt::skip]
+    let flags = ["--fit", "--material", start_path.to_str().unwrap(), "--target-youngs-modulus", &e_s,
+        "--target-poisson-ratio", &nu_s, "--target-strength", &sigma_s];
+    let fitted = measure(&flags, fit_dir.to_str().unwrap());
     assert!(fitted["warnings"].as_array().unwrap().is_empty(), "{}", fitted["warnings"]);
     assert!((fitted["youngs_modulus_pa"].as_f64().unwrap() / e - 1.0).abs() < 0.011);
     assert!((fitted["poisson_ratio"].as_f64().unwrap() - nu).abs() < 0.0051);
@@ -355,7 +369,9 @@ fn two_strength_targets_recover_both_threshold_scales() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let shs = tiny_bar(&dir);
-    let base = shatter_host::material::MaterialFile::default();
+    let base = weak_material();
+    let start_path = dir.join("start.json");
+    base.save(&start_path).unwrap();
     let known =
         shatter_host::material::MaterialFile { eps_0: 0.5 * base.eps_0, theta_0_rad: 1.5 * base.theta_0_rad, ..base };
     let known_path = dir.join("known.json");
@@ -385,8 +401,8 @@ fn two_strength_targets_recover_both_threshold_scales() {
     let (e_s, nu_s, sigma_s, strain_s) = (format!("{e}Pa"), nu.to_string(), format!("{sigma_c}Pa"), strain.to_string());
     #[rustfmt::skip]
     let (fitted, fitted_strain) = measure(
-        &["--fit", "--target-youngs-modulus", &e_s, "--target-poisson-ratio", &nu_s, "--target-strength", &sigma_s,
-          "--target-tensile-strain", &strain_s, "--fit-strength-tolerance", "0.03"],
+        &["--fit", "--material", start_path.to_str().unwrap(), "--target-youngs-modulus", &e_s, "--target-poisson-ratio",
+          &nu_s, "--target-strength", &sigma_s, "--target-tensile-strain", &strain_s, "--fit-strength-tolerance", "0.03"],
         fit_dir.to_str().unwrap(),
     );
     assert!(fitted["warnings"].as_array().unwrap().is_empty(), "{}", fitted["warnings"]);
@@ -414,7 +430,7 @@ fn one_threshold_scale_scales_the_tensile_curve() {
     std::fs::create_dir_all(&dir).unwrap();
     let shs = tiny_bar(&dir);
     let bar = ImpactSpecimen::from_specimen(&shatter_host::specimen::Specimen::load(&shs).unwrap());
-    let base = shatter_host::material::MaterialFile::default();
+    let base = weak_material();
     let tension = |scale: f64| {
         let m = shatter_host::material::MaterialFile {
             eps_0: scale * base.eps_0,

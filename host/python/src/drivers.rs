@@ -471,6 +471,7 @@ impl ImpactDriver {
             resolution: o.resolution.unwrap_or(defaults.resolution),
             gap: o.gap_m.unwrap_or(defaults.gap),
             energy_every: o.energy_every.unwrap_or(defaults.energy_every),
+            ..defaults
         };
         let base = ImpactArgs::defaults();
         let args = ImpactArgs {
@@ -828,6 +829,7 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
         resolution: r.resolution.unwrap_or(d.resolution),
         gap: r.gap_m.unwrap_or(d.gap),
         energy_every: r.energy_every.unwrap_or(d.energy_every),
+        ..d
     };
     let threads = if r.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { r.threads };
     let per_batch = threads.div_ceil(o.realizations as usize).max(1);

@@ -16,8 +16,16 @@ use shatter_kernel::weibull::{self, WeibullParams};
 use super::ImpactSpecimen;
 use crate::material::Material;
 
+/// The stand-in's thresholds: k = 3 with the scales of the previous
+/// calibration (sessions 3-4: eps_0 0.01485, theta_0 2.23 deg), 2.7 times
+/// weaker than the built-in ones, so that a sphere of a few hundred
+/// particles breaks at the tests' speeds (the fast tests are about the
+/// driver and the outputs, not the material).
+pub const STAND_IN_THRESHOLDS: WeibullParams =
+    WeibullParams { eps_0: 0.014845197055545123, theta_0: 0.038864635008994494, shape: 3.0 };
+
 /// An fcc sphere of diameter `diameter` \[m\] (nearest neighbours
-/// D_max = 0.5 mm apart), thresholds drawn under `seed`.
+/// D_max = 0.5 mm apart), thresholds ([`STAND_IN_THRESHOLDS`]) drawn under `seed`.
 pub fn fcc_sphere(diameter: f64, seed: u64) -> ImpactSpecimen {
     let material = Material::default();
     let d_max = 5.0e-4;
@@ -40,7 +48,7 @@ pub fn fcc_sphere(diameter: f64, seed: u64) -> ImpactSpecimen {
     }
     let cutoff = 1.1 * d_max;
     let mut beams = Vec::new();
-    let thresholds = WeibullParams::default();
+    let thresholds = STAND_IN_THRESHOLDS;
     for i in 0..particles.len() {
         for j in i + 1..particles.len() {
             let (p, q) = (&particles[i], &particles[j]);
