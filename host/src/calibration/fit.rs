@@ -29,7 +29,7 @@
 //!      and a Newton step solves both; each further evaluation updates g
 //!      by a secant. Where g_1 = g_2 the two targets respond alike to the
 //!      ratio and cannot both be met: the fit says so.
-
+//!
 //! Why not a general optimiser (argmin is a dependency): each evaluation is
 //! a whole simulated test of minutes; a bracketing root finder spends two
 //! evaluations on its bracket before it starts, and a three-parameter

@@ -2,7 +2,7 @@
 //!
 //! * [`Material`]: the particles' and beams' materials of a specimen
 //!   (Table 1 of \[W08\]);
-//! * [`MaterialFile`] ([`file`]): a calibrated material as `shatter
+//! * [`MaterialFile`] ([`file`](mod@file)): a calibrated material as `shatter
 //!   calibrate --fit` writes it and `--material FILE` reads it;
 //! * [`Readings`] ([`readings`]): the readings of the paper's open points;
 //! * [`model`]: the kernel model of a material for a [`Purpose`] (the
