@@ -567,10 +567,7 @@ impl Session<'_> {
         let loadings: Vec<Loading> =
             [(Loading::Tension, Measurement::Tension), (Loading::Compression, Measurement::Compression)]
                 .into_iter()
-                .filter(|&(_, m)| {
-                    plan.wants(Measurement::Strength)
-                        || (!plan.measurements.is_empty() && plan.measurements.contains(&m))
-                })
+                .filter(|&(_, m)| plan.wants(Measurement::Strength) || plan.measurements.contains(&m))
                 .map(|(l, _)| l)
                 .collect();
         if !loadings.is_empty() {

@@ -445,9 +445,3 @@ fn fit_strength<E: Executor>(
     }
     Ok((m, false))
 }
-
-/// The compression test of the fit: the strength test of `shatter
-/// calibrate` at `rate` \[1/s\] to `max_strain`, time step `dt` \[s\].
-pub fn compression_test(rate: f64, max_strain: f64, dt: f64) -> UniaxialConfig {
-    StrengthTests::new(rate, max_strain, dt).compression
-}
