@@ -338,7 +338,7 @@ pub fn run(args: &BenchArgs) -> Result<BenchResult, ImpactError> {
         no_pictures: true,
         ..ImpactArgs::defaults()
     };
-    let mut config = impact.config();
+    let mut config = impact.config()?;
     config.threads = threads;
     config.validate()?;
     let specimen = impact.specimen()?;

@@ -95,6 +95,18 @@ fn realizations_are_grouped_by_velocity_and_masses_sum_to_the_total() {
     assert!(a.largest_masses[0].largest_mass_fraction.std_dev.is_some());
     // Per-realization rows keep the input order.
     assert_eq!(a.per_realization[0].velocity_m_s, 130.0);
+    // The classes hold at most the whole mass, and their means are the
+    // realizations' means.
+    for r in &a.per_realization {
+        let c = r.classes;
+        assert!(c.single_particle_mass_fraction + c.intermediate_mass_fraction <= 1.0 + 1e-12, "{c:?}");
+        assert!(c.large_mass_fraction >= r.moments.largest_mass_fraction * (c.large_fragments > 0) as u8 as f64);
+    }
+    let at = |v: f64| a.per_realization.iter().filter(move |r| r.velocity_m_s == v);
+    let mean_singles = at(100.0).map(|r| r.classes.single_particle_mass_fraction).sum::<f64>() / 3.0;
+    assert!((a.largest_masses[0].single_particle_mass_fraction.mean - mean_singles).abs() < 1e-12);
+    let mean_large = at(130.0).map(|r| r.classes.large_fragments as f64).sum::<f64>() / 3.0;
+    assert!((a.largest_masses[2].large_fragments.mean - mean_large).abs() < 1e-12);
     // g(theta) of all beams and of those broken by 5 us.
     let g = &a.velocities[0].angular;
     assert_eq!(g.len(), 2);
@@ -162,8 +174,8 @@ fn plots_are_written_as_png_and_svg() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let files = write_plots(&a, &dir, &[PlotFormat::Png, PlotFormat::Svg]).unwrap();
-    // Two overview plots and three per velocity, in each format.
-    assert_eq!(files.len(), 2 * (2 + 3 * 3));
+    // Three overview plots and three per velocity, in each format.
+    assert_eq!(files.len(), 2 * (3 + 3 * 3));
     for f in &files {
         let bytes = std::fs::read(f).unwrap();
         assert!(bytes.len() > 1000, "{} has {} bytes", f.display(), bytes.len());

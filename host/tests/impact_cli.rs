@@ -183,10 +183,10 @@ fn conflicting_arguments_are_refused() {
     assert!(parse(&["--specimen", "x", "--preset", "paper"]).is_err());
     let a = parse(&[]).unwrap();
     assert_eq!(a, ImpactArgs::defaults());
-    assert_eq!(a.config().velocity_m_s, Preset::Default.default_velocity());
-    assert_eq!(parse(&["--preset", "paper"]).unwrap().config().velocity_m_s, 120.0);
-    assert_eq!(parse(&["--diameter", "6mm"]).unwrap().config().velocity_m_s, preset::DEFAULT_VELOCITY);
-    assert_eq!(parse(&["--specimen", "x.shs"]).unwrap().config().velocity_m_s, preset::DEFAULT_VELOCITY);
+    assert_eq!(a.config().unwrap().velocity_m_s, Preset::Default.default_velocity());
+    assert_eq!(parse(&["--preset", "paper"]).unwrap().config().unwrap().velocity_m_s, 120.0);
+    assert_eq!(parse(&["--diameter", "6mm"]).unwrap().config().unwrap().velocity_m_s, preset::DEFAULT_VELOCITY);
+    assert_eq!(parse(&["--specimen", "x.shs"]).unwrap().config().unwrap().velocity_m_s, preset::DEFAULT_VELOCITY);
 }
 
 #[test]

@@ -478,14 +478,12 @@ impl ImpactDriver {
             choice: SpecimenChoice { specimen: None, preset: specimen.preset, diameter: specimen.diameter_m },
             velocity: o.velocity_m_s,
             seed: o.seed,
-            breaking_rule: match &o.breaking_rule {
-                Some(r) => parse_enum::<BreakingReading>("breaking_rule", r)?,
-                None => base.breaking_rule,
-            },
-            angle_rule: match &o.angle_rule {
-                Some(r) => parse_enum::<AngleReading>("angle_rule", r)?,
-                None => base.angle_rule,
-            },
+            breaking_rule: o
+                .breaking_rule
+                .as_deref()
+                .map(|r| parse_enum::<BreakingReading>("breaking_rule", r))
+                .transpose()?,
+            angle_rule: o.angle_rule.as_deref().map(|r| parse_enum::<AngleReading>("angle_rule", r)).transpose()?,
             out: o.out.clone().unwrap_or(base.out.clone()),
             run,
             checkpoint_every: o.checkpoint_every,
@@ -493,7 +491,15 @@ impl ImpactDriver {
             no_pictures: !o.pictures,
             ..base
         };
-        let mut config = args.config();
+        let mut config = args.config().map_err(impact_failure)?;
+        // The material's readings where no keyword names them (the CLI's
+        // `--material` file, given here as a value).
+        if let Some(m) = &o.material {
+            let file = config.clone().with_readings(m);
+            config.strain_rule = if o.breaking_rule.is_some() { config.strain_rule } else { file.strain_rule };
+            config.angle_rule = if o.angle_rule.is_some() { config.angle_rule } else { file.angle_rule };
+            (config.damping, config.prefactor) = (file.damping, file.prefactor);
+        }
         // A loaded specimen is not a preset's (the CLI's `--specimen`).
         if specimen.preset.is_none() && specimen.diameter_m.is_none() {
             config.preset = None;

@@ -69,16 +69,21 @@ pub fn run(plan: &FolderPlan) -> Result<(Analysis, Vec<PathBuf>), String> {
     Ok((analysis, files))
 }
 
-/// A short table of an analysis.
+/// A short table of an analysis: a row per velocity (means over its
+/// realizations), then a row per realization.
 pub fn table(a: &Analysis) -> String {
     let mut s = String::new();
+    let large = format!("> {}%", a.config.large_fragment_mass_fraction * 100.0);
     let _ = writeln!(s, "realizations       {}", a.realizations);
-    let _ = writeln!(s, "velocity [m/s]  runs  fragments  M_max/M   M_2nd/M   M2/M1      tau_LS  tau_MLE");
+    let _ = writeln!(
+        s,
+        "velocity [m/s]  runs  fragments  M_max/M   M_2nd/M   M2/M1      tau_LS  tau_MLE  singles/M  {large:>6}"
+    );
     for (l, v) in a.largest_masses.iter().zip(&a.velocities) {
         let tau = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3}"));
         let _ = writeln!(
             s,
-            "{:>14.2} {:>5} {:>10.1} {:>9.4} {:>9.4} {:>10.3e} {:>7} {:>8}",
+            "{:>14.2} {:>5} {:>10.1} {:>9.4} {:>9.4} {:>10.3e} {:>7} {:>8} {:>10.4} {:>6.2}",
             l.velocity_m_s,
             l.realizations,
             l.fragments.mean,
@@ -87,9 +92,28 @@ pub fn table(a: &Analysis) -> String {
             l.mean_fragment_mass_m2_m1.mean,
             tau(v.power_law.tau_least_squares),
             tau(v.power_law.tau_mle),
+            l.single_particle_mass_fraction.mean,
+            l.large_fragments.mean,
         );
     }
     let vth = a.transition.transition_velocity_m_s.map_or("not found".to_string(), |v| format!("{v:.2} m/s"));
     let _ = writeln!(s, "transition         {vth} ({})", a.transition.estimator);
+    if a.per_realization.len() > a.largest_masses.len() {
+        let _ = writeln!(s, "velocity [m/s]  seed  fragments  M_max/M   M_2nd/M   singles/M  {large:>6}");
+        for r in &a.per_realization {
+            let seed = r.seed.map_or("-".to_string(), |x| x.to_string());
+            let _ = writeln!(
+                s,
+                "{:>14.2} {:>5} {:>10} {:>9.4} {:>9.4} {:>10.4} {:>6}",
+                r.velocity_m_s,
+                seed,
+                r.moments.fragments,
+                r.moments.largest_mass_fraction,
+                r.moments.second_largest_mass_fraction,
+                r.classes.single_particle_mass_fraction,
+                r.classes.large_fragments,
+            );
+        }
+    }
     s
 }

@@ -15,13 +15,17 @@
 //! 4. the fits of Eq. 7 and Eq. 8 to `F(m)` ([`fits`]);
 //! 5. `Q3(s)` with its Weibull fits, linearised and mass-weighted maximum
 //!    likelihood ([`distribution`], [`fits`]);
-//! 6. `g(theta)` of the broken-beam azimuths ([`angular`]).
+//! 6. `g(theta)` of the broken-beam azimuths ([`angular`]);
+//! 7. the mass in single particles, in the power-law range and in large
+//!    fragments, and how many large fragments ([`classes`]): what tells a
+//!    damaged whole sphere from a fragmented one.
 //!
 //! The result serialises to `analysis.json`; [`plots`] draws it. Masses in
 //! the analysis are fractions of the specimen mass, sizes are equivalent
 //! diameters over the specimen diameter; everything else is SI.
 
 pub mod angular;
+pub mod classes;
 pub mod damage;
 pub mod distribution;
 pub mod fits;
@@ -35,6 +39,7 @@ pub mod transition;
 use serde::{Deserialize, Serialize};
 
 pub use angular::{AngularConfig, AngularDistribution, AngularZone, MidpointAt};
+pub use classes::{ClassBounds, FragmentClasses};
 pub use distribution::{MassBins, MassDistribution, SizeDistribution, SizeSample};
 pub use fits::{BumpFit, SizeWeibull, TwoTermFit};
 pub use fragments::{Fragment, FragmentInput, Fragmentation, find_fragments};
@@ -142,6 +147,11 @@ impl Realization {
         moments::mass_moments(&masses, self.total_mass_kg)
     }
 
+    /// Its fragments by class, with the bounds of `cfg`.
+    pub fn classes(&self, cfg: &AnalysisConfig) -> FragmentClasses {
+        classes::classify(&self.fragments, self.total_mass_kg, cfg.class_bounds())
+    }
+
     fn validate(&self, index: usize) -> Result<(), AnalysisError> {
         let positive = |what, value: f64| {
             if value.is_finite() && value > 0.0 { Ok(()) } else { Err(AnalysisError::InvalidValue { what, value }) }
@@ -190,6 +200,21 @@ pub struct AnalysisConfig {
     pub angular: AngularConfig,
     /// Velocities closer than this are one group \[m/s\].
     pub velocity_tolerance_m_s: f64,
+    /// A fragment above this fraction of the specimen mass is large
+    /// ([`classes`]) \[-\].
+    pub large_fragment_mass_fraction: f64,
+}
+
+impl AnalysisConfig {
+    /// The bounds of the fragment classes: the power-law range's and the
+    /// large fragments'.
+    pub fn class_bounds(&self) -> ClassBounds {
+        ClassBounds {
+            min_particles: self.power_law_min_particles.max(1.0).ceil() as u64,
+            max_mass_fraction: self.power_law_max_mass_fraction,
+            large_mass_fraction: self.large_fragment_mass_fraction,
+        }
+    }
 }
 
 impl Default for AnalysisConfig {
@@ -206,12 +231,13 @@ impl Default for AnalysisConfig {
             q3_stored_points: 2000,
             angular: AngularConfig::default(),
             velocity_tolerance_m_s: 1e-6,
+            large_fragment_mass_fraction: 0.05,
         }
     }
 }
 
 /// Mean and sample standard deviation over realizations.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct MeanStd {
     /// Mean.
     pub mean: f64,
@@ -245,6 +271,15 @@ pub struct LargestMasses {
     pub mean_fragment_mass_m2_m1: MeanStd,
     /// `<M_2> / <M_1>`: the ratio of the averaged moments.
     pub m2_over_m1_of_means: f64,
+    /// Mass in single particles over `M_tot` ([`FragmentClasses`]).
+    #[serde(default)]
+    pub single_particle_mass_fraction: MeanStd,
+    /// Mass in the power-law range over `M_tot`.
+    #[serde(default)]
+    pub intermediate_mass_fraction: MeanStd,
+    /// Fragments above `large_fragment_mass_fraction` of `M_tot`.
+    #[serde(default)]
+    pub large_fragments: MeanStd,
 }
 
 /// `tau` by both estimators, with bootstrap intervals.
@@ -319,6 +354,9 @@ pub struct RealizationSummary {
     pub seed: Option<u64>,
     /// Its masses and moments.
     pub moments: MassMoments,
+    /// Its fragments by class.
+    #[serde(default)]
+    pub classes: FragmentClasses,
 }
 
 /// Everything `shatter analyze` reports.
@@ -358,9 +396,11 @@ fn velocity_groups(realizations: &[Realization], tolerance: f64) -> Vec<Vec<usiz
 }
 
 /// Largest masses over a group.
-fn largest_masses(group: &[&Realization]) -> LargestMasses {
+fn largest_masses(group: &[&Realization], cfg: &AnalysisConfig) -> LargestMasses {
     let m: Vec<MassMoments> = group.iter().map(|r| r.mass_moments()).collect();
     let field = |f: fn(&MassMoments) -> f64| MeanStd::of(&m.iter().map(f).collect::<Vec<f64>>());
+    let c: Vec<FragmentClasses> = group.iter().map(|r| r.classes(cfg)).collect();
+    let class = |f: fn(&FragmentClasses) -> f64| MeanStd::of(&c.iter().map(f).collect::<Vec<f64>>());
     let (m1, m2) = (field(|x| x.m1).mean, field(|x| x.m2).mean);
     LargestMasses {
         velocity_m_s: group_velocity(group),
@@ -370,6 +410,9 @@ fn largest_masses(group: &[&Realization]) -> LargestMasses {
         second_largest_mass_fraction: field(|x| x.second_largest_mass_fraction),
         mean_fragment_mass_m2_m1: field(|x| x.mean_fragment_mass_m2_m1),
         m2_over_m1_of_means: if m1 > 0.0 { m2 / m1 } else { 0.0 },
+        single_particle_mass_fraction: class(|x| x.single_particle_mass_fraction),
+        intermediate_mass_fraction: class(|x| x.intermediate_mass_fraction),
+        large_fragments: class(|x| x.large_fragments as f64),
     }
 }
 
@@ -496,7 +539,7 @@ pub fn analyze(realizations: &[Realization], cfg: &AnalysisConfig) -> Result<Ana
         .into_iter()
         .map(|g| g.into_iter().map(|i| &realizations[i]).collect())
         .collect();
-    let largest: Vec<LargestMasses> = groups.iter().map(|g| largest_masses(g)).collect();
+    let largest: Vec<LargestMasses> = groups.iter().map(|g| largest_masses(g, cfg)).collect();
     let column = |f: fn(&LargestMasses) -> f64| largest.iter().map(f).collect::<Vec<f64>>();
     let transition = transition::estimate_transition(
         &column(|p| p.velocity_m_s),
@@ -512,7 +555,12 @@ pub fn analyze(realizations: &[Realization], cfg: &AnalysisConfig) -> Result<Ana
         transition,
         per_realization: realizations
             .iter()
-            .map(|r| RealizationSummary { velocity_m_s: r.velocity_m_s, seed: r.seed, moments: r.mass_moments() })
+            .map(|r| RealizationSummary {
+                velocity_m_s: r.velocity_m_s,
+                seed: r.seed,
+                moments: r.mass_moments(),
+                classes: r.classes(cfg),
+            })
             .collect(),
     })
 }

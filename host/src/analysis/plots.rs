@@ -1,5 +1,6 @@
 //! Plots of an [`Analysis`] (PNG and SVG, plotters): the largest masses
-//! against velocity, `F(m)` on log-log axes with its fits (per velocity, and
+//! against velocity, the mass by fragment class and the large fragments'
+//! count against velocity, `F(m)` on log-log axes with its fits (per velocity, and
 //! all velocities overlaid), `Q3(s)` with its Weibull fits, and `g(theta)`.
 //!
 //! Text is set in DejaVu Sans (`host/assets/DejaVuSans.ttf`, licence beside
@@ -170,7 +171,6 @@ impl Plot for LargestMassesPlot<'_> {
         let v: Vec<f64> = self.points.iter().map(|p| p.velocity_m_s).collect();
         let (v_lo, v_hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
         let pad = ((v_hi - v_lo) * 0.05).max(1.0);
-        type Pick = fn(&LargestMasses) -> (f64, Option<f64>);
         let series: [(&str, Pick); 3] = [
             ("M_max / M_tot", |p| (p.largest_mass_fraction.mean, p.largest_mass_fraction.std_dev)),
             ("M_2nd / M_tot", |p| (p.second_largest_mass_fraction.mean, p.second_largest_mass_fraction.std_dev)),
@@ -223,6 +223,90 @@ impl Plot for LargestMassesPlot<'_> {
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
         }
         legend(&mut chart, SeriesLabelPosition::LowerLeft)
+    }
+}
+
+/// The damage regime against velocity: on the left the mass of the largest
+/// fragment, of the single particles and of the power-law range (linear
+/// axis, the spread of the realizations as bars), on the right the number of
+/// large fragments.
+struct ClassesPlot<'a> {
+    points: &'a [LargestMasses],
+    large_mass_fraction: f64,
+}
+
+type Pick = fn(&LargestMasses) -> (f64, Option<f64>);
+
+fn mean_sd(m: &super::MeanStd) -> (f64, Option<f64>) {
+    (m.mean, m.std_dev)
+}
+
+impl ClassesPlot<'_> {
+    fn panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        caption: &str,
+        y_desc: &str,
+        y_hi: f64,
+        series: &[(String, Pick)],
+    ) -> DrawResult {
+        let (v_lo, v_hi) = self
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.velocity_m_s), b.max(p.velocity_m_s)));
+        let pad = ((v_hi - v_lo) * 0.05).max(1.0);
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d((v_lo - pad)..(v_hi + pad), 0.0..y_hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("impact velocity [m/s]")
+            .y_desc(y_desc)
+            .label_style(("sans-serif", 16))
+            .x_labels(8)
+            .y_labels(10)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .draw()
+            .map_err(err)?;
+        for (i, (name, pick)) in series.iter().enumerate() {
+            let c = colour(i);
+            let data: Vec<(f64, f64)> = self.points.iter().map(|p| (p.velocity_m_s, pick(p).0)).collect();
+            chart
+                .draw_series(LineSeries::new(data.clone(), c.stroke_width(2)))
+                .map_err(err)?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            chart.draw_series(data.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
+            let bars = self.points.iter().filter_map(|p| {
+                let (mean, sd) = pick(p);
+                let sd = sd?;
+                Some(PathElement::new(vec![(p.velocity_m_s, (mean - sd).max(0.0)), (p.velocity_m_s, mean + sd)], c))
+            });
+            chart.draw_series(bars).map_err(err)?;
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperRight)
+    }
+}
+
+impl Plot for ClassesPlot<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        let (left, right) = root.split_horizontally(root.dim_in_pixel().0 * 3 / 5);
+        let mass: [(String, Pick); 3] = [
+            ("largest fragment".into(), |p| mean_sd(&p.largest_mass_fraction)),
+            ("single particles".into(), |p| mean_sd(&p.single_particle_mass_fraction)),
+            ("power-law range".into(), |p| mean_sd(&p.intermediate_mass_fraction)),
+        ];
+        self.panel(&left, "Where the mass goes", "mass fraction", 1.05, &mass)?;
+        let most = self.points.iter().map(|p| p.large_fragments.mean + p.large_fragments.std_dev.unwrap_or(0.0));
+        let y_hi = (most.fold(1.0, f64::max) * 1.15).ceil();
+        let large: [(String, Pick); 1] =
+            [(format!("fragments > {}% of M", self.large_mass_fraction * 100.0), |p| mean_sd(&p.large_fragments))];
+        self.panel(&right, "Large fragments", "fragments per run", y_hi, &large)
     }
 }
 
@@ -427,6 +511,16 @@ pub fn plot_largest_masses(analysis: &Analysis, path: &Path, format: PlotFormat)
     render(&plot, path, format)
 }
 
+/// The mass by fragment class and the count of large fragments against
+/// velocity.
+pub fn plot_classes(analysis: &Analysis, path: &Path, format: PlotFormat) -> Result<(), PlotError> {
+    let plot = ClassesPlot {
+        points: &analysis.largest_masses,
+        large_mass_fraction: analysis.config.large_fragment_mass_fraction,
+    };
+    render(&plot, path, format)
+}
+
 /// `F(m)`: one velocity with all its fits, or several overlaid.
 pub fn plot_mass_distribution(
     velocities: &[VelocityAnalysis],
@@ -452,7 +546,7 @@ pub fn velocity_tag(velocity_m_s: f64) -> String {
 }
 
 /// All plots of `analysis` into `dir` (which must exist), in each of
-/// `formats`: `largest_masses`, `mass_distributions` (all velocities), and
+/// `formats`: `largest_masses`, `fragment_classes`, `mass_distributions` (all velocities), and
 /// per velocity `mass_distribution_<tag>`, `size_distribution_<tag>`,
 /// `angular_<tag>` ([`velocity_tag`]). Returns the files written.
 pub fn write_plots(analysis: &Analysis, dir: &Path, formats: &[PlotFormat]) -> Result<Vec<PathBuf>, PlotError> {
@@ -461,6 +555,9 @@ pub fn write_plots(analysis: &Analysis, dir: &Path, formats: &[PlotFormat]) -> R
         let file = |stem: &str| dir.join(format!("{stem}.{}", format.extension()));
         let path = file("largest_masses");
         plot_largest_masses(analysis, &path, format)?;
+        written.push(path);
+        let path = file("fragment_classes");
+        plot_classes(analysis, &path, format)?;
         written.push(path);
         let path = file("mass_distributions");
         plot_mass_distribution(&analysis.velocities, &path, format)?;

@@ -454,7 +454,7 @@ impl Session<'_> {
             ..UniaxialConfig::elastic(Loading::Tension)
         };
         let strength = fit::StrengthTests::new(plan.strength_rate, plan.max_strain, plan.dt_s);
-        let (r, _) = self.timed("fit", |t| {
+        let (mut r, _) = self.timed("fit", |t| {
             fit::fit(
                 bar,
                 plan.seed,
@@ -468,6 +468,8 @@ impl Session<'_> {
                 t,
             )
         })?;
+        // The material carries the readings it was fitted under.
+        r.material = r.material.with_readings(&self.readings);
         let path = plan.out_dir.join("material.json");
         r.material.save(&path).map_err(CalibrationError::Io)?;
         files.push(path);

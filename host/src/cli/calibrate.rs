@@ -68,18 +68,22 @@ pub struct CalibrateArgs {
     /// The beam law.
     #[arg(long, value_enum, default_value_t = Readings::default().beam_law)]
     pub beam_law: BeamLawName,
-    /// The angle of the breaking rule.
-    #[arg(long, value_enum, default_value_t = Readings::default().angle)]
-    pub angle_rule: AngleReading,
-    /// Strain term of the breaking rule.
-    #[arg(long, value_enum, default_value_t = Readings::default().breaking)]
-    pub breaking_rule: BreakingReading,
-    /// Reading of gamma_n, gamma_t.
-    #[arg(long, value_enum, default_value_t = DampingReading::Rate)]
-    pub damping: DampingReading,
-    /// Hertz prefactor between particles.
-    #[arg(long, value_enum, default_value_t = PrefactorReading::Standard)]
-    pub hertz_prefactor: PrefactorReading,
+    /// The angle of the breaking rule (default: the `--material` file's,
+    /// else end-bending).
+    #[arg(long, value_enum)]
+    pub angle_rule: Option<AngleReading>,
+    /// Strain term of the breaking rule (default: the `--material` file's,
+    /// else tension-only).
+    #[arg(long, value_enum)]
+    pub breaking_rule: Option<BreakingReading>,
+    /// Reading of gamma_n, gamma_t (default: the `--material` file's, else
+    /// rate).
+    #[arg(long, value_enum)]
+    pub damping: Option<DampingReading>,
+    /// Hertz prefactor between particles (default: the `--material` file's,
+    /// else standard).
+    #[arg(long, value_enum)]
+    pub hertz_prefactor: Option<PrefactorReading>,
     /// Nominal strain rate of the strength tests, in 1/s.
     #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = 62.5)]
     pub strength_rate: f64,
@@ -146,6 +150,10 @@ impl CalibrateArgs {
     /// The plan these flags ask for, checked (the message names the flag),
     /// with the `--material` file read.
     pub fn plan(&self) -> Result<CalibrationPlan, CalibrationError> {
+        let material = match &self.material {
+            Some(p) => Some(MaterialFile::load(p).map_err(CalibrationError::Config)?),
+            None => None,
+        };
         let mut plan = CalibrationPlan {
             bar: self.specimen.clone(),
             sphere: self.sphere.clone(),
@@ -157,7 +165,7 @@ impl CalibrateArgs {
             threads: self.threads,
             progress: !self.quiet,
             dt_s: self.dt,
-            readings: self.readings(),
+            readings: self.readings(material.as_ref()),
             strength_rate: self.strength_rate,
             elastic_rate: self.elastic_rate,
             max_strain: self.max_strain,
@@ -173,10 +181,7 @@ impl CalibrateArgs {
             }),
         };
         plan.validate()?;
-        plan.material = match &self.material {
-            Some(p) => Some(MaterialFile::load(p).map_err(CalibrationError::Config)?),
-            None => None,
-        };
+        plan.material = material;
         Ok(plan)
     }
 
@@ -195,15 +200,17 @@ impl CalibrateArgs {
         }
     }
 
-    /// The readings these flags ask for.
-    pub fn readings(&self) -> Readings {
+    /// The readings these flags ask for: each flag's, else the material
+    /// file's, else the default.
+    pub fn readings(&self, material: Option<&MaterialFile>) -> Readings {
+        let base = Readings { beam_law: self.beam_law, weibull_shape: self.weibull_shape, ..Readings::default() };
+        let r = material.map_or(base, |m| m.readings_over(base));
         Readings {
-            beam_law: self.beam_law,
-            angle: self.angle_rule,
-            weibull_shape: self.weibull_shape,
-            breaking: self.breaking_rule,
-            damping: self.damping,
-            prefactor: self.hertz_prefactor,
+            angle: self.angle_rule.unwrap_or(r.angle),
+            breaking: self.breaking_rule.unwrap_or(r.breaking),
+            damping: self.damping.unwrap_or(r.damping),
+            prefactor: self.hertz_prefactor.unwrap_or(r.prefactor),
+            ..r
         }
     }
 }

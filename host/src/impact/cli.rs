@@ -28,19 +28,21 @@ pub struct ImpactArgs {
     /// redrawn with it.
     #[arg(long, allow_hyphen_values = true)]
     pub seed: Option<u64>,
-    /// A material file (from `shatter calibrate --fit`): beam moduli, law
-    /// and thresholds; default: the built-in calibrated material.
+    /// A material file (from `shatter calibrate --fit`): beam moduli, law,
+    /// thresholds and the readings it names; default: the built-in
+    /// calibrated material.
     #[arg(long, value_name = "FILE")]
     pub material: Option<PathBuf>,
-    /// The strain term of the breaking rule.
-    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().breaking)]
-    pub breaking_rule: crate::material::BreakingReading,
+    /// The strain term of the breaking rule: `tension-only` or `squared`
+    /// (default: the material file's, else tension-only).
+    #[arg(long, value_enum)]
+    pub breaking_rule: Option<crate::material::BreakingReading>,
     /// The angle of the breaking rule: `end-bending` (the larger end angle
     /// from the chord), `curvature` (half the ends' relative rotation),
     /// `moment` (the larger end moment over the end stiffness) or
-    /// `bending-and-twist`.
-    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().angle)]
-    pub angle_rule: crate::material::AngleReading,
+    /// `bending-and-twist` (default: the material file's, else end-bending).
+    #[arg(long, value_enum)]
+    pub angle_rule: Option<crate::material::AngleReading>,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "impact")]
     pub out: PathBuf,
@@ -102,13 +104,14 @@ pub struct RunArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_ENERGY_EVERY)]
     pub energy_every: u64,
     /// Reading of the contacts' gamma_n, gamma_t: `rate` (per unit reduced
-    /// mass) or `ratio` (damping ratios) (docs/model.md, "Contacts").
-    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().damping)]
-    pub damping: crate::material::DampingReading,
+    /// mass) or `ratio` (damping ratios) (docs/model.md, "Contacts";
+    /// default: the material file's, else rate).
+    #[arg(long, value_enum)]
+    pub damping: Option<crate::material::DampingReading>,
     /// Hertz prefactor between particles: `standard` or `literal` (Eq. 1 as
-    /// printed).
-    #[arg(long, value_enum, default_value_t = crate::material::Readings::default().prefactor)]
-    pub hertz_prefactor: crate::material::PrefactorReading,
+    /// printed; default: the material file's, else standard).
+    #[arg(long, value_enum)]
+    pub hertz_prefactor: Option<crate::material::PrefactorReading>,
 }
 
 impl RunArgs {
@@ -125,12 +128,13 @@ impl RunArgs {
             resolution: stop.resolution_particles,
             gap: DEFAULT_GAP_M,
             energy_every: DEFAULT_ENERGY_EVERY,
-            damping: crate::material::Readings::default().damping,
-            hertz_prefactor: crate::material::Readings::default().prefactor,
+            damping: None,
+            hertz_prefactor: None,
         }
     }
 
-    /// `config` with these settings.
+    /// `config` with these settings (a contact reading that is not given
+    /// stays `config`'s).
     pub fn apply(&self, config: ImpactConfig) -> ImpactConfig {
         ImpactConfig {
             gap_m: self.gap,
@@ -143,8 +147,8 @@ impl RunArgs {
                 ..config.stop
             },
             energy_every: self.energy_every,
-            damping: self.damping,
-            prefactor: self.hertz_prefactor,
+            damping: self.damping.unwrap_or(config.damping),
+            prefactor: self.hertz_prefactor.unwrap_or(config.prefactor),
             ..config
         }
     }
@@ -154,37 +158,38 @@ impl ImpactArgs {
     /// The arguments of a plain `shatter impact` (clap's defaults).
     pub fn defaults() -> Self {
         // Parsed like clap parses the defaults, to the same bits.
-        Self {
-            out: PathBuf::from("impact"),
-            run: RunArgs::defaults(),
-            breaking_rule: crate::material::Readings::default().breaking,
-            angle_rule: crate::material::Readings::default().angle,
-            ..Self::default()
-        }
+        Self { out: PathBuf::from("impact"), run: RunArgs::defaults(), ..Self::default() }
     }
 
-    /// The impact settings these arguments ask for (the specimen aside).
-    pub fn config(&self) -> ImpactConfig {
-        self.run.apply(ImpactConfig {
+    /// The impact settings these arguments ask for (the specimen aside):
+    /// each reading from its flag, else from the `--material` file, else
+    /// the default.
+    pub fn config(&self) -> Result<ImpactConfig, ImpactError> {
+        let base = ImpactConfig::default().with_readings(&self.material_file()?.unwrap_or_default());
+        let config = self.run.apply(ImpactConfig {
             velocity_m_s: self.velocity.unwrap_or_else(|| self.choice.default_velocity()),
             checkpoint_every: self.checkpoint_every,
             threads: self.threads,
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
             preset: self.choice.preset(),
-            strain_rule: self.breaking_rule,
-            angle_rule: self.angle_rule,
-            ..ImpactConfig::default()
+            ..base
+        });
+        Ok(ImpactConfig {
+            strain_rule: self.breaking_rule.unwrap_or(config.strain_rule),
+            angle_rule: self.angle_rule.unwrap_or(config.angle_rule),
+            ..config
         })
+    }
+
+    fn material_file(&self) -> Result<Option<MaterialFile>, ImpactError> {
+        self.material.as_deref().map(MaterialFile::load).transpose().map_err(ImpactError::Config)
     }
 
     /// The specimen: the file, or the recipe of [`SpecimenChoice::recipe`]
     /// generated (and cached).
     pub fn specimen(&self) -> Result<ImpactSpecimen, ImpactError> {
-        let material = match &self.material {
-            Some(path) => Some(MaterialFile::load(path).map_err(ImpactError::Config)?),
-            None => None,
-        };
+        let material = self.material_file()?;
         if let Some(path) = &self.choice.specimen {
             let mut s = Specimen::load(path)?;
             if let Some(seed) = self.seed {
@@ -230,7 +235,7 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
             run
         }
         None => {
-            let config = args.config();
+            let config = args.config()?;
             config.validate()?;
             output::prepare_dir(&config.out_dir)?;
             let specimen = args.specimen()?;
@@ -284,5 +289,40 @@ mod tests {
         assert_eq!(m.contact.prefactor, PrefactorReading::Literal.into());
         let plain = model(&Material::default(), Purpose::Impact { readings: ImpactConfig::default().readings() }, 1e-8);
         assert_ne!(m.contact, plain.contact);
+    }
+
+    /// A material file's readings reach the run; a flag overrides the file.
+    #[test]
+    fn the_material_files_readings_reach_the_run_and_flags_override_them() {
+        use crate::material::{AngleReading, BreakingReading, DampingReading, Readings};
+        #[derive(Parser)]
+        struct Impact {
+            #[command(flatten)]
+            args: ImpactArgs,
+        }
+        let dir = std::env::temp_dir().join(format!("shatter-impact-readings-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("squared.json");
+        let named =
+            Readings { breaking: BreakingReading::Squared, damping: DampingReading::Ratio, ..Readings::default() };
+        MaterialFile::default().with_readings(&named).save(&path).unwrap();
+        let file = path.to_str().unwrap();
+        let parse = |extra: &[&str]| {
+            let argv = ["impact", "--material", file].into_iter().chain(extra.iter().copied());
+            Impact::try_parse_from(argv).unwrap().args.config().unwrap()
+        };
+        let c = parse(&[]);
+        assert_eq!(
+            (c.strain_rule, c.damping, c.angle_rule),
+            (BreakingReading::Squared, DampingReading::Ratio, AngleReading::EndBending)
+        );
+        let c = parse(&["--breaking-rule", "tension-only", "--damping", "rate"]);
+        assert_eq!((c.strain_rule, c.damping), (BreakingReading::TensionOnly, DampingReading::Rate));
+        let plain = Impact::try_parse_from(["impact"]).unwrap().args.config().unwrap();
+        assert_eq!(plain.readings(), Readings::default());
+        let e =
+            Impact::try_parse_from(["impact", "--material", "/nonexistent/m.json"]).unwrap().args.config().unwrap_err();
+        assert!(e.to_string().contains("cannot read material"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -248,6 +248,13 @@ impl ImpactConfig {
         }
     }
 
+    /// This configuration with the readings that material file `m` names
+    /// (the others stay).
+    pub fn with_readings(self, m: &crate::material::MaterialFile) -> Self {
+        let r = m.readings_over(self.readings());
+        Self { strain_rule: r.breaking, angle_rule: r.angle, damping: r.damping, prefactor: r.prefactor, ..self }
+    }
+
     /// Checks every setting; the message names the one that is wrong.
     pub fn validate(&self) -> Result<(), ImpactError> {
         let bad = |m: String| Err(ImpactError::Config(m));

@@ -3,8 +3,13 @@
 //! `sweep` and `calibrate` take them (`--material FILE`).
 //!
 //! A material is what the reset specimen does not fix: the beams' Young's
-//! modulus and Poisson ratio, their law, and the threshold distributions
-//! (scales and Weibull shape). The geometry (packing, beam network, rest
+//! modulus and Poisson ratio, their law, the threshold distributions
+//! (scales and Weibull shape), and, where the file names them, the readings
+//! the material was fitted under (the breaking rule's strain term and
+//! angle, the contact law's damping reading and Hertz prefactor: a
+//! threshold scale fitted under one breaking rule is not the material under
+//! another). A reading the file leaves out is the built-in default; a
+//! command-line flag overrides the file. The geometry (packing, beam network, rest
 //! lengths) is the specimen's; the reset makes it stress-free under any
 //! material, so one specimen serves every material (docs/model.md,
 //! "Specimen"). The file is JSON with SI units; unknown keys are refused so
@@ -16,7 +21,9 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::params::BeamParams;
 use shatter_kernel::weibull::WeibullParams;
 
-use super::{BeamLawName, Material, Thresholds};
+use super::{
+    AngleReading, BeamLawName, BreakingReading, DampingReading, Material, PrefactorReading, Readings, Thresholds,
+};
 
 /// The material file's format version.
 pub const FORMAT: u32 = 1;
@@ -39,6 +46,20 @@ pub struct MaterialFile {
     pub theta_0_rad: f64,
     /// Weibull shape k \[-\].
     pub weibull_shape: f64,
+    /// The strain term of the breaking rule (absent: the built-in default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub breaking_rule: Option<BreakingReading>,
+    /// The angle of the breaking rule (absent: the built-in default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angle_rule: Option<AngleReading>,
+    /// The reading of the contacts' damping constants (absent: the built-in
+    /// default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<DampingReading>,
+    /// The Hertz prefactor between particles (absent: the built-in
+    /// default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hertz_prefactor: Option<PrefactorReading>,
 }
 
 impl Default for MaterialFile {
@@ -53,6 +74,10 @@ impl Default for MaterialFile {
             eps_0: w.eps_0,
             theta_0_rad: w.theta_0,
             weibull_shape: w.shape,
+            breaking_rule: None,
+            angle_rule: None,
+            damping: None,
+            hertz_prefactor: None,
         }
     }
 }
@@ -94,6 +119,28 @@ impl MaterialFile {
         crate::files::write_atomic(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))
     }
 
+    /// `base` with the readings this file names.
+    pub fn readings_over(&self, base: Readings) -> Readings {
+        Readings {
+            breaking: self.breaking_rule.unwrap_or(base.breaking),
+            angle: self.angle_rule.unwrap_or(base.angle),
+            damping: self.damping.unwrap_or(base.damping),
+            prefactor: self.hertz_prefactor.unwrap_or(base.prefactor),
+            ..base
+        }
+    }
+
+    /// This file naming every reading of `r` that a material file holds.
+    pub fn with_readings(self, r: &Readings) -> Self {
+        Self {
+            breaking_rule: Some(r.breaking),
+            angle_rule: Some(r.angle),
+            damping: Some(r.damping),
+            hertz_prefactor: Some(r.prefactor),
+            ..self
+        }
+    }
+
     /// The threshold distributions.
     pub fn thresholds(&self) -> Thresholds {
         Thresholds { eps_0: self.eps_0, theta_0: self.theta_0_rad, shape: self.weibull_shape }
@@ -129,6 +176,24 @@ mod tests {
         std::fs::write(&path, r#"{"format": 1, "beam_modulus": 1}"#).unwrap();
         let e = MaterialFile::load(&path).unwrap_err();
         assert!(e.contains("not a material file"), "{e}");
+        // The readings: absent in older files, then the defaults; named,
+        // they travel with the material and a misspelt one is an error.
+        let old = serde_json::to_value(m).unwrap();
+        assert!(old.get("damping").is_none(), "absent readings are not written: {old}");
+        let named = m.with_readings(&Readings {
+            breaking: BreakingReading::Squared,
+            damping: DampingReading::Ratio,
+            ..Readings::default()
+        });
+        named.save(&path).unwrap();
+        let back = MaterialFile::load(&path).unwrap();
+        assert_eq!(back, named);
+        let r = back.readings_over(Readings::default());
+        assert_eq!((r.breaking, r.damping), (BreakingReading::Squared, DampingReading::Ratio));
+        assert_eq!(m.readings_over(Readings::default()), Readings::default());
+        let text = std::fs::read_to_string(&path).unwrap().replace("\"ratio\"", "\"ratios\"");
+        std::fs::write(&path, text).unwrap();
+        assert!(MaterialFile::load(&path).unwrap_err().contains("not a material file"));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

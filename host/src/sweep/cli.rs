@@ -49,7 +49,9 @@ pub struct SweepArgs {
     /// (generated per realization).
     #[command(flatten)]
     pub choice: SpecimenChoice,
-    /// A material file (from `shatter calibrate --fit`) for every run.
+    /// A material file (from `shatter calibrate --fit`) for every run; the
+    /// readings it names (breaking rule, contact law) apply unless a flag
+    /// names them.
     #[arg(long, value_name = "FILE")]
     pub material: Option<PathBuf>,
     /// How each run is set up, stopped and recorded.
@@ -203,7 +205,10 @@ impl SweepArgs {
             }
             (s, _) => s,
         };
-        let c = self.run.apply(ImpactConfig::default());
+        // The contact readings: the flags', else the material file's, else
+        // the defaults.
+        let base = material.map_or_else(ImpactConfig::default, |f| ImpactConfig::default().with_readings(&f));
+        let c = self.run.apply(base);
         let m = Manifest {
             material,
             format: plan::MANIFEST_FORMAT,

@@ -448,7 +448,8 @@ pub(crate) fn impact_config(
         preset: settings.preset,
         damping: m.damping,
         prefactor: m.prefactor,
-        ..ImpactConfig::default()
+        // The material's breaking rule, if its file names one.
+        ..m.material.map_or_else(ImpactConfig::default, |f| ImpactConfig::default().with_readings(&f))
     }
 }
 
