@@ -138,6 +138,37 @@ fn a_sweep_run_is_bit_identical_to_the_same_single_impact() {
     }
 }
 
+/// The readings a material file names reach every run of a sweep (its
+/// breaking rule too, which `sweep` has no flag for): the same bits as
+/// `impact` with the readings as flags.
+#[test]
+fn a_material_files_readings_reach_the_sweeps_runs() {
+    let dir = tmp("readings");
+    let material = dir.join("squared.json");
+    let mut m = json(Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/calibration/material.json").as_path());
+    m["breaking_rule"] = "squared".into();
+    m["damping"] = "ratio".into();
+    std::fs::write(&material, m.to_string()).unwrap();
+    let file = material.to_str().unwrap();
+    let swept = dir.join("sweep");
+    ok(&sweep(&swept, &["--velocities", "140", "--seed", "3", "--no-analyze", "--material", file]));
+    assert_eq!(json(&swept.join("sweep.json"))["damping"], "ratio");
+    let single = dir.join("single");
+    let mut args = vec!["impact", "--velocity", "140m/s", "--seed", "3", "--threads", "1", "--no-pictures"];
+    args.extend_from_slice(&["--breaking-rule", "squared", "--damping", "ratio", "--out", single.to_str().unwrap()]);
+    args.extend_from_slice(&COMMON);
+    ok(&shatter(&args));
+    let plain = dir.join("plain");
+    let mut args = vec!["impact", "--velocity", "140m/s", "--seed", "3", "--threads", "1", "--no-pictures"];
+    args.extend_from_slice(&["--out", plain.to_str().unwrap()]);
+    args.extend_from_slice(&COMMON);
+    ok(&shatter(&args));
+    let read = |d: &Path| std::fs::read(d.join("energy.csv")).unwrap();
+    let run = swept.join("v0140.000-r0000");
+    assert!(read(&run) == read(&single), "the sweep's run differs from impact with the readings as flags");
+    assert!(read(&run) != read(&plain), "the material's readings changed nothing");
+}
+
 #[test]
 fn bad_sweeps_fail_with_one_line() {
     let dir = tmp("bad");
