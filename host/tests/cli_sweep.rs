@@ -125,12 +125,19 @@ fn a_sweep_runs_every_pair_resumes_and_extends() {
 #[test]
 fn a_sweep_run_is_bit_identical_to_the_same_single_impact() {
     let dir = tmp("identical");
-    ok(&sweep(&dir.join("sweep"), &["--velocities", "140", "--seed", "3", "--no-analyze"]));
+    let swept = sweep(&dir.join("sweep"), &["--velocities", "140", "--seed", "3", "--no-analyze"]);
+    ok(&swept);
     let single = dir.join("single");
     let mut args = vec!["impact", "--velocity", "140m/s", "--seed", "3", "--threads", "1", "--no-pictures", "--out"];
     args.push(single.to_str().unwrap());
     args.extend_from_slice(&COMMON);
-    ok(&shatter(&args));
+    let one = shatter(&args);
+    ok(&one);
+    // The phase table is the impact command's; a sweep's runs do not
+    // print one each on stderr.
+    let table = "wall time of the steps by phase";
+    assert!(String::from_utf8_lossy(&one.stderr).contains(table));
+    assert!(!String::from_utf8_lossy(&swept.stderr).contains(table));
     for f in ["fragments.csv", "broken_beams.csv", "energy.csv"] {
         let a = std::fs::read(dir.join("sweep/v0140.000-r0000").join(f)).unwrap();
         let b = std::fs::read(single.join(f)).unwrap();

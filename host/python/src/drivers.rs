@@ -25,7 +25,7 @@ use shatter_host::impact::output::{self, energy_terms};
 use shatter_host::impact::{
     ImpactArgs, ImpactError, ImpactRun, ImpactSpecimen, StopReason, StopRule, checkpoint, pictures,
 };
-use shatter_host::material::MaterialFile;
+use shatter_host::material::{DampingReading, MaterialFile, PrefactorReading};
 use shatter_host::parallel::Rayon;
 use shatter_host::specimen::preset::{default_velocity, generate_cached};
 use shatter_host::specimen::{self, BeamLawName, Preset, Specimen, SpecimenChoice};
@@ -381,6 +381,11 @@ pub struct ImpactOptions {
     pub breaking_rule: Option<String>,
     /// `--angle-rule`.
     pub angle_rule: Option<String>,
+    /// `--damping` (`rate` or `ratio`; none: the material's, else rate).
+    pub damping: Option<String>,
+    /// `--hertz-prefactor` (`standard` or `literal`; none: the material's,
+    /// else standard).
+    pub hertz_prefactor: Option<String>,
     /// `--checkpoint-every` \[steps\], into `out/checkpoint/`.
     pub checkpoint_every: Option<u64>,
     /// `--out` (where checkpoints go; `save` takes its own folder).
@@ -471,6 +476,12 @@ impl ImpactDriver {
             resolution: o.resolution.unwrap_or(defaults.resolution),
             gap: o.gap_m.unwrap_or(defaults.gap),
             energy_every: o.energy_every.unwrap_or(defaults.energy_every),
+            damping: o.damping.as_deref().map(|r| parse_enum::<DampingReading>("damping", r)).transpose()?,
+            hertz_prefactor: o
+                .hertz_prefactor
+                .as_deref()
+                .map(|r| parse_enum::<PrefactorReading>("hertz_prefactor", r))
+                .transpose()?,
             ..defaults
         };
         let base = ImpactArgs::defaults();
@@ -498,7 +509,8 @@ impl ImpactDriver {
             let file = config.clone().with_readings(m);
             config.strain_rule = if o.breaking_rule.is_some() { config.strain_rule } else { file.strain_rule };
             config.angle_rule = if o.angle_rule.is_some() { config.angle_rule } else { file.angle_rule };
-            (config.damping, config.prefactor) = (file.damping, file.prefactor);
+            config.damping = if o.damping.is_some() { config.damping } else { file.damping };
+            config.prefactor = if o.hertz_prefactor.is_some() { config.prefactor } else { file.prefactor };
         }
         // A loaded specimen is not a preset's (the CLI's `--specimen`).
         if specimen.preset.is_none() && specimen.diameter_m.is_none() {
@@ -835,6 +847,12 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
         resolution: r.resolution.unwrap_or(d.resolution),
         gap: r.gap_m.unwrap_or(d.gap),
         energy_every: r.energy_every.unwrap_or(d.energy_every),
+        damping: r.damping.as_deref().map(|x| parse_enum::<DampingReading>("damping", x)).transpose()?,
+        hertz_prefactor: r
+            .hertz_prefactor
+            .as_deref()
+            .map(|x| parse_enum::<PrefactorReading>("hertz_prefactor", x))
+            .transpose()?,
         ..d
     };
     let threads = if r.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { r.threads };

@@ -515,7 +515,7 @@ impl PyImpact {
 #[pymethods]
 impl PyImpact {
     #[new]
-    #[pyo3(signature = (specimen, velocity=None, *, material=None, seed=None, threads=0, stop_rule="settled".to_string(), max_time=None, quiet_time=None, settle_tolerance=None, resolution=None, gap=None, energy_every=None, dt=None, breaking_rule=None, angle_rule=None, checkpoint_every=None, out=None, pictures=true, progress=true))]
+    #[pyo3(signature = (specimen, velocity=None, *, material=None, seed=None, threads=0, stop_rule="settled".to_string(), max_time=None, quiet_time=None, settle_tolerance=None, resolution=None, gap=None, energy_every=None, dt=None, breaking_rule=None, angle_rule=None, damping=None, hertz_prefactor=None, checkpoint_every=None, out=None, pictures=true, progress=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -534,6 +534,8 @@ impl PyImpact {
         dt: Option<f64>,
         breaking_rule: Option<String>,
         angle_rule: Option<String>,
+        damping: Option<String>,
+        hertz_prefactor: Option<String>,
         checkpoint_every: Option<u64>,
         out: Option<PathBuf>,
         pictures: bool,
@@ -554,6 +556,8 @@ impl PyImpact {
             dt_s: dt,
             breaking_rule,
             angle_rule,
+            damping,
+            hertz_prefactor,
             checkpoint_every,
             out,
             pictures,
@@ -736,7 +740,7 @@ impl PyImpact {
 
 /// `shatter sweep`: the native part of `shatter.sweep` (see there).
 #[pyfunction]
-#[pyo3(signature = (velocities, realizations, seed, out, specimen, preset, diameter, material, threads, stop_rule, max_time, quiet_time, settle_tolerance, resolution, gap, energy_every, pictures, progress))]
+#[pyo3(signature = (velocities, realizations, seed, out, specimen, preset, diameter, material, threads, stop_rule, max_time, quiet_time, settle_tolerance, resolution, gap, energy_every, damping, hertz_prefactor, pictures, progress))]
 #[allow(clippy::too_many_arguments)]
 fn _sweep<'py>(
     py: Python<'py>,
@@ -756,6 +760,8 @@ fn _sweep<'py>(
     resolution: Option<u64>,
     gap: Option<f64>,
     energy_every: Option<u64>,
+    damping: Option<String>,
+    hertz_prefactor: Option<String>,
     pictures: bool,
     progress: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -783,6 +789,8 @@ fn _sweep<'py>(
             dt_s: None,
             breaking_rule: None,
             angle_rule: None,
+            damping,
+            hertz_prefactor,
             checkpoint_every: None,
             out: None,
             pictures,

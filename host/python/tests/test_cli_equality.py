@@ -48,3 +48,20 @@ def test_saved_files_equal_the_cli_files(cli, small, tmp_path):
     assert reason == json.loads((out / "summary.json").read_text())["stop_reason"]
     r = imp.result()
     assert r.summary["broken_beams"] == len(r.broken_beams) > 0
+
+
+def test_contact_readings_equal_the_cli_flags(cli, small, small_file, tmp_path):
+    """`damping` and `hertz_prefactor` are the CLI's `--damping` and
+    `--hertz-prefactor`: the same state hash, and another than the
+    defaults'."""
+    out = tmp_path / "cli"
+    cli("impact", "--specimen", small_file, "--velocity", "150m/s", "--stop-rule", "max-time", "--max-time", "30us",
+        "--damping", "ratio", "--hertz-prefactor", "literal", "--checkpoint-every", "1000", "--no-pictures",
+        "--threads", "1", "--out", out)
+    py = shatter.Impact(shatter.Specimen.load(small_file), 150.0, stop_rule="max-time", max_time=MAX_TIME, threads=1,
+                        damping="ratio", hertz_prefactor="literal")
+    py.run()
+    assert shatter.Impact.resume(out).state_hash == py.state_hash
+    plain = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=MAX_TIME, threads=1)
+    plain.run()
+    assert plain.state_hash != py.state_hash

@@ -36,6 +36,10 @@ def test_bad_stop_settings(cli, small, small_file, tmp_path):
         shatter.Impact(small, 100.0, angle_rule="sideways")
     # The CLI's names and spellings both work.
     shatter.Impact(small, 100.0, stop_rule="max_time", angle_rule="curvature", breaking_rule="tension-only")
+    with pytest.raises(ValueError, match="for damping"):
+        shatter.Impact(small, 100.0, damping="sticky")
+    with pytest.raises(ValueError, match="for hertz_prefactor"):
+        shatter.Impact(small, 100.0, hertz_prefactor="doubled")
 
 
 def test_missing_and_malformed_files(cli, tmp_path):

@@ -247,9 +247,12 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
     if let Some(stream) = stream {
         let mut observer = super::viz::RerunObserver::new(stream, &args.viz, &run)?;
         let summary = super::finish_observed(&mut run, &exec, &mut observer)?;
+        eprintln!("{}", super::phase_table(&run));
         return observer.into_result().map(|()| summary);
     }
-    super::finish(&mut run, &exec)
+    let summary = super::finish(&mut run, &exec)?;
+    eprintln!("{}", super::phase_table(&run));
+    Ok(summary)
 }
 
 #[cfg(test)]

@@ -102,15 +102,21 @@ pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
         }
     };
     run.phases.driver_lap();
-    let phases = run.phases.ordered();
-    let wall: f64 = phases.iter().map(|(_, s)| s).sum();
-    eprintln!("wall time of the steps by phase ({wall:.1} s in this process)\n{}", timing::table(&phases, wall));
     let outcome = run.finish(Some(reason))?;
     output::write_all(run, &outcome, &dir)?;
     if run.config.pictures {
         pictures::write_pictures(run, &outcome, &dir)?;
     }
     Ok(outcome.summary)
+}
+
+/// The wall time of the run's steps by phase, as a table (what `shatter
+/// impact` prints after a run; a library caller or a sweep's task asks for
+/// it rather than getting it on stderr).
+pub fn phase_table(run: &ImpactRun) -> String {
+    let phases = run.phases.ordered();
+    let wall: f64 = phases.iter().map(|(_, s)| s).sum();
+    format!("wall time of the steps by phase ({wall:.1} s in this process)\n{}", timing::table(&phases, wall))
 }
 
 /// The progress bar: simulated time, broken beams and fragments, on a

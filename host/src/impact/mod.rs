@@ -55,7 +55,7 @@ pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
 pub use cli::ImpactArgs;
-pub use driver::{finish, finish_observed, run};
+pub use driver::{finish, finish_observed, phase_table, run};
 pub use fcc::fcc_sphere;
 pub use output::{ImpactOutcome, ImpactSummary};
 pub use record::{ImpactRun, StopReason};

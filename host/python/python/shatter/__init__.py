@@ -59,6 +59,8 @@ def sweep(
     resolution: Optional[int] = None,
     gap: Optional[float] = None,
     energy_every: Optional[int] = None,
+    damping: Optional[str] = None,
+    hertz_prefactor: Optional[str] = None,
     pictures: bool = False,
     analyze: bool = True,
     plots: bool = True,
@@ -102,6 +104,8 @@ def sweep(
         resolution,
         gap,
         energy_every,
+        damping,
+        hertz_prefactor,
         pictures,
         progress,
     )

@@ -146,6 +146,8 @@ class Impact:
         dt: Optional[float] = None,
         breaking_rule: Optional[str] = None,
         angle_rule: Optional[str] = None,
+        damping: Optional[str] = None,
+        hertz_prefactor: Optional[str] = None,
         checkpoint_every: Optional[int] = None,
         out: Optional[_Path] = None,
         pictures: bool = True,
