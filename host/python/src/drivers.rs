@@ -462,28 +462,33 @@ fn threads_pool(threads: usize) -> Result<Rayon> {
     Rayon::new(threads).map_err(|e| fail(Kind::Runtime, format!("cannot start the thread pool: {e}")))
 }
 
+/// The run flags of `o` (`shatter impact`'s and `shatter sweep`'s
+/// [`RunArgs`]), each the CLI's default where not given.
+fn run_args(o: &ImpactOptions) -> Result<RunArgs> {
+    let d = RunArgs::defaults();
+    Ok(RunArgs {
+        max_time: o.max_time_s,
+        stop_rule: parse_enum::<StopRule>("stop_rule", &o.stop_rule)?,
+        quiet_time: o.quiet_time_s.unwrap_or(d.quiet_time),
+        settle_tolerance: o.settle_tolerance.unwrap_or(d.settle_tolerance),
+        resolution: o.resolution.unwrap_or(d.resolution),
+        gap: o.gap_m.unwrap_or(d.gap),
+        energy_every: o.energy_every.unwrap_or(d.energy_every),
+        damping: o.damping.as_deref().map(|x| parse_enum::<DampingReading>("damping", x)).transpose()?,
+        hertz_prefactor: o
+            .hertz_prefactor
+            .as_deref()
+            .map(|x| parse_enum::<PrefactorReading>("hertz_prefactor", x))
+            .transpose()?,
+    })
+}
+
 impl ImpactDriver {
     /// `shatter impact` on `specimen` with `o`: the CLI's configuration
     /// ([`ImpactArgs::config`]), its specimen rules (a seed redraws the
     /// thresholds, a material applies to the beams) and its run.
     pub fn new(specimen: &SpecimenData, o: &ImpactOptions) -> Result<Self> {
-        let defaults = RunArgs::defaults();
-        let run = RunArgs {
-            max_time: o.max_time_s,
-            stop_rule: parse_enum::<StopRule>("stop_rule", &o.stop_rule)?,
-            quiet_time: o.quiet_time_s.unwrap_or(defaults.quiet_time),
-            settle_tolerance: o.settle_tolerance.unwrap_or(defaults.settle_tolerance),
-            resolution: o.resolution.unwrap_or(defaults.resolution),
-            gap: o.gap_m.unwrap_or(defaults.gap),
-            energy_every: o.energy_every.unwrap_or(defaults.energy_every),
-            damping: o.damping.as_deref().map(|r| parse_enum::<DampingReading>("damping", r)).transpose()?,
-            hertz_prefactor: o
-                .hertz_prefactor
-                .as_deref()
-                .map(|r| parse_enum::<PrefactorReading>("hertz_prefactor", r))
-                .transpose()?,
-            ..defaults
-        };
+        let run = run_args(o)?;
         let base = ImpactArgs::defaults();
         let args = ImpactArgs {
             choice: SpecimenChoice { specimen: None, preset: specimen.preset, diameter: specimen.diameter_m },
@@ -837,24 +842,8 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
         }
         None => None,
     };
-    let d = RunArgs::defaults();
     let r = &o.run;
-    let run = RunArgs {
-        max_time: r.max_time_s,
-        stop_rule: parse_enum::<StopRule>("stop_rule", &r.stop_rule)?,
-        quiet_time: r.quiet_time_s.unwrap_or(d.quiet_time),
-        settle_tolerance: r.settle_tolerance.unwrap_or(d.settle_tolerance),
-        resolution: r.resolution.unwrap_or(d.resolution),
-        gap: r.gap_m.unwrap_or(d.gap),
-        energy_every: r.energy_every.unwrap_or(d.energy_every),
-        damping: r.damping.as_deref().map(|x| parse_enum::<DampingReading>("damping", x)).transpose()?,
-        hertz_prefactor: r
-            .hertz_prefactor
-            .as_deref()
-            .map(|x| parse_enum::<PrefactorReading>("hertz_prefactor", x))
-            .transpose()?,
-        ..d
-    };
+    let run = run_args(r)?;
     let threads = if r.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { r.threads };
     let per_batch = threads.div_ceil(o.realizations as usize).max(1);
     let start = std::time::Instant::now();

@@ -1,6 +1,6 @@
 //! The fragments of one realization sorted into the three classes that tell
 //! the damage regime from fragmentation (docs/model.md, "Analysis"): single
-//! particles (the crushed zone's debris: [W08]'s "unnatural strongly
+//! particles (the crushed zone's debris: \[W08\]'s "unnatural strongly
 //! fragmented cone of numerous single element fragments" is what a model
 //! gets wrong when they carry much mass), the intermediate fragments of the
 //! power-law range (from `power_law_min_particles` particles up to
