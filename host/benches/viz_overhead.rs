@@ -23,7 +23,7 @@ struct Cli {
 
 /// A run placed and stepped to its first plate contact.
 fn start(specimen: &ImpactSpecimen, exec: &Rayon) -> Result<ImpactRun, ImpactError> {
-    let mut config = ImpactArgs { no_pictures: true, ..ImpactArgs::defaults() }.config();
+    let mut config = ImpactArgs { no_pictures: true, ..ImpactArgs::defaults() }.config()?;
     config.progress = false;
     let mut run = ImpactRun::new(config, specimen, exec)?;
     while run.termination.contact_start_s.is_none() {
@@ -93,7 +93,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "{} particles, {steps} steps ({:.1} us simulated) from first contact, {} threads, best of {repeats}",
         specimen.particles.len(),
-        steps as f64 * ImpactArgs::defaults().config().dt_s * 1e6,
+        steps as f64 * ImpactArgs::defaults().config()?.dt_s * 1e6,
         exec.threads()
     );
     println!("plain            {plain:.3} s");
