@@ -8,8 +8,8 @@ use shatter_host::simulation::Simulation;
 use shatter_host::storage::VecStorage;
 use shatter_kernel::codec::{Codec, Count, DecodeError, SliceSink, Source};
 use shatter_kernel::math::Vec3;
-use shatter_kernel::params::{AngleRule, Attraction, Damping, PlateParams};
-use shatter_kernel::sets::{BeamArena, ParticleArena};
+use shatter_kernel::params::{AngleRule, Attraction, Damping, PlateParams, Tangential};
+use shatter_kernel::sets::{BeamArena, HistoryArena, ParticleArena};
 use shatter_kernel::state::StateHeader;
 use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{Model, Serial, State};
@@ -18,6 +18,11 @@ use shatter_suite::{L0, fcc_block};
 /// A small block that has hit the plate for 150 steps: some beams broken
 /// and compacted away, some pending, contacts in the neighbour list.
 fn broken_block() -> Simulation {
+    broken_block_under(Model::default())
+}
+
+/// [`broken_block`] under `model`.
+fn broken_block_under(model: Model) -> Simulation {
     let a = std::f64::consts::SQRT_2 * L0 * 1.03;
     let (mut ps, bs) = fcc_block([3, 3, 3], a, 1.0e-5, 1.2 * L0, Some(&WeibullParams::default()), 0xC0DEC, 1.0e-6);
     for (i, p) in ps.iter_mut().enumerate() {
@@ -25,7 +30,7 @@ fn broken_block() -> Simulation {
         p.velocity = Vec3::new(0.3 * k, 0.0, -180.0);
         p.angular_velocity = Vec3::new(0.0, 80.0 * k, 0.0);
     }
-    let mut sim = Simulation::new(Model::default(), &ps, &bs).expect("valid block");
+    let mut sim = Simulation::new(model, &ps, &bs).expect("valid block");
     sim.run(150, &Serial).expect("steps");
     assert!(sim.state.beams.broken_count() > 0, "the fixture should break beams");
     sim
@@ -52,6 +57,7 @@ fn decode(bytes: &[u8]) -> Result<(Model, State<VecStorage>), DecodeError> {
         h,
         ParticleArena::<VecStorage>::allocate(h.particle_capacity),
         BeamArena::<VecStorage>::allocate(h.beam_capacity),
+        h.spring_capacity.filter(|&c| c <= 100_000).map(HistoryArena::<VecStorage>::allocate),
         &mut r,
     )?;
     if r.remaining() != 0 {
@@ -62,7 +68,22 @@ fn decode(bytes: &[u8]) -> Result<(Model, State<VecStorage>), DecodeError> {
 
 #[test]
 fn a_decoded_state_continues_bit_identically() {
-    let mut original = broken_block();
+    continues_bit_identically(broken_block());
+}
+
+#[test]
+fn a_decoded_state_with_friction_springs_continues_bit_identically() {
+    let mut model = Model::default();
+    model.contact.tangential = model.contact.spring();
+    let sim = broken_block_under(model);
+    let springs = sim.state.history.as_ref().map_or(0, |h| h.len());
+    let plate = sim.state.particles.arena().plate_spring.iter().filter(|s| **s != Vec3::zeros()).count();
+    assert!(springs > 0 && plate > 0, "the fixture should load springs: {springs} pairs, {plate} on the plate");
+    assert_ne!(sim.state_hash(), broken_block().state_hash(), "friction changes the run");
+    continues_bit_identically(sim);
+}
+
+fn continues_bit_identically(mut original: Simulation) {
     let bytes = encode(&original);
     let (model, state) = decode(&bytes).expect("decodes");
     let mut restored = Simulation::new(model, &[], &[]).expect("empty");
@@ -113,6 +134,7 @@ fn every_model_variant_round_trips_and_bad_tags_are_named() {
     m.field.attraction = Attraction::Harmonic(2.5e3);
     m.plate = Some(PlateParams { height: -1e-3, youngs_modulus: 7e10, poisson_ratio: 0.25 });
     m.breaking.angle_rule = AngleRule::Moment;
+    m.contact.tangential = Tangential::Spring { stiffness_ratio: 0.7, bonded_pairs: true };
     m.groups[2].axes = [true, false, true];
     let mut w = shatter_host::files::Writer::default();
     w.put(&m);

@@ -20,8 +20,9 @@ const STEPS: u64 = 240;
 /// Steps between compared state hashes.
 const CHECK_EVERY: u64 = 20;
 
-/// The seeded impact: a block 1 µm above the plate falling at 150 m/s.
-fn impact() -> Simulation {
+/// The seeded impact under `model`: a block 1 µm above the plate falling
+/// at 150 m/s.
+fn impact_under(model: Model) -> Simulation {
     let a = std::f64::consts::SQRT_2 * L0 * 1.03;
     let (mut ps, bs) = fcc_block([6, 6, 6], a, 1.0e-5, 1.2 * L0, Some(&WeibullParams::default()), 0xD5, 1.0e-6);
     for (i, p) in ps.iter_mut().enumerate() {
@@ -31,7 +32,14 @@ fn impact() -> Simulation {
         p.velocity = Vec3::new(0.5 * k, -0.25 * k, -150.0);
         p.angular_velocity = Vec3::new(100.0 * k, 0.0, -50.0 * k);
     }
-    Simulation::new(Model::default(), &ps, &bs).expect("valid specimen")
+    Simulation::new(model, &ps, &bs).expect("valid specimen")
+}
+
+/// The default model with the Cundall-Strack friction springs.
+fn friction_model() -> Model {
+    let mut m = Model::default();
+    m.contact.tangential = m.contact.spring();
+    m
 }
 
 /// A break event as raw bits, so that equality means bit equality.
@@ -70,7 +78,11 @@ struct Outcome {
 }
 
 fn run<E: Executor>(exec: &E) -> Outcome {
-    let mut sim = impact();
+    run_under(exec, Model::default())
+}
+
+fn run_under<E: Executor>(exec: &E, model: Model) -> Outcome {
+    let mut sim = impact_under(model);
     let mut out = Outcome {
         hashes: Vec::new(),
         events: Vec::new(),
@@ -163,4 +175,16 @@ fn serial_and_rayon_pools_of_1_2_3_threads_give_identical_bits() {
         assert_same(&format!("rayon with {threads} threads vs serial"), &reference, &o);
     }
     assert_same("reversed task order vs serial", &reference, &run(&Reversed));
+}
+
+#[test]
+fn friction_springs_give_identical_bits_for_every_executor() {
+    let reference = run_under(&Serial, friction_model());
+    assert_eventful(&reference);
+    assert_ne!(reference.hashes.last(), run(&Serial).hashes.last(), "the springs should change the run");
+    for threads in [2, 3] {
+        let pool = Rayon::new(threads).expect("rayon pool");
+        assert_same(&format!("friction, rayon {threads} threads"), &reference, &run_under(&pool, friction_model()));
+    }
+    assert_same("friction, reversed task order", &reference, &run_under(&Reversed, friction_model()));
 }

@@ -1,7 +1,7 @@
 //! A kernel state with its stepper and model, owned by the host: the unit
 //! that impacts, calibration and benchmarks drive.
 
-use shatter_kernel::sets::{BeamArena, BeamInit, ParticleArena, ParticleInit};
+use shatter_kernel::sets::{BeamArena, BeamInit, ContactHistory, ParticleArena, ParticleInit};
 use shatter_kernel::{
     BeamSet, Capacity, Executor, KernelError, Model, ParticleSet, PhaseClock, State, StepReport, Stepper,
 };
@@ -42,7 +42,10 @@ impl Simulation {
         for b in beams {
             bs.push(*b)?;
         }
-        Ok(Self { model, state: State::new(ps, bs), stepper: Stepper::allocate(cap), last: None })
+        // Room for a spring per contact, whichever tangential law the model
+        // has now or is given later.
+        let state = State::with_history(ps, bs, ContactHistory::allocate(cap.contacts));
+        Ok(Self { model, state, stepper: Stepper::allocate(cap), last: None })
     }
 
     /// One step.

@@ -26,7 +26,7 @@ use core::fmt;
 use crate::math::{Quat, Vec3};
 use crate::params::{
     AngleRule, Attraction, BeamLaw, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GroupMotion,
-    HertzPrefactor, Model, PlateParams, StrainRule,
+    HertzPrefactor, Model, PlateParams, StrainRule, Tangential,
 };
 use crate::{EnergyLedger, KernelError};
 
@@ -308,11 +308,28 @@ codec_tags!(AngleRule "angle rule" { EndBending = 0, BendingAndTwist = 1, Curvat
 codec_tags!(HertzPrefactor "Hertz prefactor" { Standard = 0, Literal = 1 });
 codec_struct!(BeamParams { youngs_modulus, poisson_ratio, diameter, law, stiffness_scale });
 codec_struct!(BreakingParams { enabled, strain_rule, angle_rule });
-codec_struct!(ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor });
+codec_struct!(ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor, tangential });
 codec_struct!(PlateParams { height, youngs_modulus, poisson_ratio });
 codec_struct!(FieldParams { center, attraction, damping });
 codec_struct!(GroupMotion { velocity, axes, fix_rotation, force, torque });
 codec_struct!(Model { dt, beam, breaking, contact, plate, field, groups, gear_c0, skin });
+
+/// A tag, then the spring's ratio and flag.
+impl Codec for Tangential {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        match *self {
+            Tangential::Viscous => 0u8.encode(w),
+            Tangential::Spring { stiffness_ratio, bonded_pairs } => (1u8, stiffness_ratio, bonded_pairs).encode(w),
+        }
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        match u8::decode(r)? {
+            0 => Ok(Tangential::Viscous),
+            1 => Ok(Tangential::Spring { stiffness_ratio: Codec::decode(r)?, bonded_pairs: Codec::decode(r)? }),
+            tag => Err(DecodeError::BadTag { what: "tangential law", tag }),
+        }
+    }
+}
 
 /// A tag and both parameters.
 impl Codec for Damping {

@@ -12,7 +12,8 @@
 //! bonded pair's initial overlap xi0 (stored with its beam, kept after the
 //! beam breaks) is subtracted for the whole run, so the reference state is
 //! force-free. With the history-free Haff-Werner friction the contact list
-//! is rebuilt every step and holds no state.
+//! is rebuilt every step and holds no state; the Cundall-Strack springs
+//! live in [`crate::ContactHistory`], in the list's canonical order.
 
 use crate::grid::Grid;
 use crate::hertz::{self, ContactKinematics};
@@ -182,16 +183,16 @@ pub struct PairResponse {
     pub power: f64,
 }
 
-/// The contact between `a` (i) and `b` (j) with initial overlap `xi0` \[m\],
-/// effective modulus `e_star` \[Pa\] and friction `mu` \[-\]. Zero when the
-/// pair no longer overlaps beyond xi0.
+/// The normal, the kinematics and the lever arms of the contact between
+/// `a` (i) and `b` (j) with initial overlap `xi0` \[m\]; `None` when the pair
+/// no longer overlaps beyond xi0.
 #[inline(always)]
-pub fn respond(a: &Body, b: &Body, xi0: f64, e_star: f64, mu: f64, damping: &Damping) -> PairResponse {
+fn kinematics(a: &Body, b: &Body, xi0: f64, e_star: f64) -> Option<(Vec3, ContactKinematics)> {
     let d = b.x - a.x;
     let dist = d.norm();
     let overlap = a.r + b.r - dist - xi0;
     if overlap <= 0.0 || dist <= 0.0 {
-        return PairResponse { f_j: Vec3::zeros(), t_i: Vec3::zeros(), t_j: Vec3::zeros(), energy: 0.0, power: 0.0 };
+        return None;
     }
     let n = d / dist;
     let dv = b.v - a.v;
@@ -204,12 +205,71 @@ pub fn respond(a: &Body, b: &Body, xi0: f64, e_star: f64, mu: f64, damping: &Dam
         m_eff: a.m * b.m / (a.m + b.m),
         e_star,
     };
-    let h = hertz::respond(&c, mu, damping);
+    Some((n, c))
+}
+
+/// The pair's forces and torques from the Hertz response `h` along `n`.
+#[inline(always)]
+fn pair(a: &Body, b: &Body, n: &Vec3, h: &hertz::ContactResponse) -> PairResponse {
     PairResponse {
         f_j: n * h.normal + h.tangential,
         t_i: (n * a.r).cross(&-h.tangential),
         t_j: (n * -b.r).cross(&h.tangential),
         energy: h.energy,
         power: h.power,
+    }
+}
+
+const NO_CONTACT: PairResponse = PairResponse {
+    f_j: Vec3::new(0.0, 0.0, 0.0),
+    t_i: Vec3::new(0.0, 0.0, 0.0),
+    t_j: Vec3::new(0.0, 0.0, 0.0),
+    energy: 0.0,
+    power: 0.0,
+};
+
+/// The contact between `a` (i) and `b` (j) with initial overlap `xi0` \[m\],
+/// effective modulus `e_star` \[Pa\] and friction `mu` \[-\] under the
+/// history-free tangential law. Zero when the pair no longer overlaps
+/// beyond xi0.
+#[inline(always)]
+pub fn respond(a: &Body, b: &Body, xi0: f64, e_star: f64, mu: f64, damping: &Damping) -> PairResponse {
+    match kinematics(a, b, xi0, e_star) {
+        None => NO_CONTACT,
+        Some((n, c)) => pair(a, b, &n, &hertz::respond(&c, mu, damping)),
+    }
+}
+
+/// [`respond`] under the Cundall-Strack law of [`hertz::respond_spring`]:
+/// `spring` \[m\] and `energy` \[J\] are the pair's spring and its energy
+/// after the last step (the spring turned here into the current tangent
+/// plane), `advance` and `dt` \[s\] as there, k_t = `ratio` k_n. Returns the
+/// response, the new spring \[m\] and its energy \[J\] (zero without
+/// contact, where the power books the spring's lost energy).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn respond_spring(
+    a: &Body,
+    b: &Body,
+    xi0: f64,
+    e_star: f64,
+    mu: f64,
+    ratio: f64,
+    damping: &Damping,
+    spring: &Vec3,
+    energy: f64,
+    advance: f64,
+    dt: f64,
+) -> (PairResponse, Vec3, f64) {
+    match kinematics(a, b, xi0, e_star) {
+        None => {
+            let power = if advance > 0.0 { energy / dt } else { 0.0 };
+            (PairResponse { power, ..NO_CONTACT }, Vec3::zeros(), 0.0)
+        }
+        Some((n, c)) => {
+            let s = hertz::onto_plane(spring, &n);
+            let (h, s, u) = hertz::respond_spring(&c, s, energy, advance, dt, mu, ratio, damping);
+            (pair(a, b, &n, &h), s, u)
+        }
     }
 }

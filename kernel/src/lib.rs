@@ -52,7 +52,7 @@ pub use events::{BreakEvent, BreakMode, EventBuffer};
 pub use exec::{Executor, Serial};
 pub use math::{Quat, Vec3};
 pub use params::Model;
-pub use sets::{BeamSet, ParticleSet};
+pub use sets::{BeamSet, ContactHistory, ParticleSet};
 pub use state::State;
 pub use stepper::{Capacity, NoClock, Phase, PhaseClock, StepReport, Stepper};
 pub use storage::{Allocate, Borrowed, Storage};

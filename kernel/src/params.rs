@@ -173,6 +173,32 @@ pub enum HertzPrefactor {
     Literal,
 }
 
+/// The tangential (friction) law of a contact (docs/model.md, "Contacts").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tangential {
+    /// Haff and Werner: F_t = -min(gamma_t' |v_t|, mu F_n) v_t/|v_t|, a
+    /// viscous force capped by Coulomb's limit, with no history (default;
+    /// under the rate reading of gamma_t practically frictionless).
+    Viscous,
+    /// Cundall and Strack: a tangential spring s \[m\] accumulates the
+    /// tangential displacement of the contact point (s += v_t dt, turned into
+    /// the current tangent plane each step), F_t = -k_t s - gamma_t' v_t with
+    /// k_t = `stiffness_ratio` k_n(xi), k_n = 2 E* sqrt(R_eff xi); where
+    /// |F_t| > mu F_n the contact slides: F_t is scaled to mu F_n and s to the
+    /// spring of that force. The springs are state ([`crate::ContactHistory`]
+    /// for pairs, the particles' `plate_spring` for the plate).
+    Spring {
+        /// k_t/k_n \[-\] (Mindlin's 2(1 - nu)/(2 - nu) for two equal
+        /// particles: [`ContactParams::mindlin_ratio`]).
+        stiffness_ratio: f64,
+        /// Whether pairs joined by an intact beam carry a spring too (false:
+        /// the beam is their cemented interface and already resists shear;
+        /// they keep the viscous law, and friction acts once the beam broke
+        /// or between particles that were never bonded).
+        bonded_pairs: bool,
+    },
+}
+
 /// Particle-particle contacts (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactParams {
@@ -186,6 +212,8 @@ pub struct ContactParams {
     pub damping: Damping,
     /// Hertz prefactor between particles.
     pub prefactor: HertzPrefactor,
+    /// Tangential law.
+    pub tangential: Tangential,
 }
 
 impl Default for ContactParams {
@@ -196,11 +224,26 @@ impl Default for ContactParams {
             friction: 1.0,
             damping: Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 },
             prefactor: HertzPrefactor::Standard,
+            tangential: Tangential::Viscous,
         }
     }
 }
 
 impl ContactParams {
+    /// Mindlin's ratio of the tangential to the normal stiffness of two
+    /// equal elastic spheres, k_t/k_n = 2(1 - nu_p)/(2 - nu_p) \[-\] (0.889 for
+    /// nu_p = 0.2).
+    pub fn mindlin_ratio(&self) -> f64 {
+        let nu = self.poisson_ratio;
+        2.0 * (1.0 - nu) / (2.0 - nu)
+    }
+
+    /// The Cundall-Strack law with Mindlin's stiffness ratio, friction only
+    /// between particles not joined by an intact beam.
+    pub fn spring(&self) -> Tangential {
+        Tangential::Spring { stiffness_ratio: self.mindlin_ratio(), bonded_pairs: false }
+    }
+
     /// The effective modulus E* between two particles \[Pa\].
     pub fn pair_modulus(&self) -> f64 {
         let e = self.youngs_modulus / (1.0 - self.poisson_ratio * self.poisson_ratio);
@@ -385,6 +428,9 @@ impl Model {
                 non_negative("contact.damping.a", a)?;
                 non_negative("contact.damping.gamma_t", gamma_t)?;
             }
+        }
+        if let Tangential::Spring { stiffness_ratio, .. } = self.contact.tangential {
+            positive("contact.tangential.stiffness_ratio", stiffness_ratio)?;
         }
         if let Some(p) = &self.plate {
             if !p.height.is_finite() {

@@ -25,7 +25,7 @@ use shatter_host::impact::output::{self, energy_terms};
 use shatter_host::impact::{
     ImpactArgs, ImpactError, ImpactRun, ImpactSpecimen, StopReason, StopRule, checkpoint, pictures,
 };
-use shatter_host::material::{DampingReading, MaterialFile, PrefactorReading};
+use shatter_host::material::{DampingReading, FrictionReading, MaterialFile, PrefactorReading};
 use shatter_host::parallel::Rayon;
 use shatter_host::specimen::preset::{default_velocity, generate_cached};
 use shatter_host::specimen::{self, BeamLawName, Preset, Specimen, SpecimenChoice};
@@ -386,6 +386,9 @@ pub struct ImpactOptions {
     /// `--hertz-prefactor` (`standard` or `literal`; none: the material's,
     /// else standard).
     pub hertz_prefactor: Option<String>,
+    /// `--friction` (`viscous` or `spring`; none: the material's, else
+    /// viscous).
+    pub friction: Option<String>,
     /// `--checkpoint-every` \[steps\], into `out/checkpoint/`.
     pub checkpoint_every: Option<u64>,
     /// `--out` (where checkpoints go; `save` takes its own folder).
@@ -480,6 +483,7 @@ fn run_args(o: &ImpactOptions) -> Result<RunArgs> {
             .as_deref()
             .map(|x| parse_enum::<PrefactorReading>("hertz_prefactor", x))
             .transpose()?,
+        friction: o.friction.as_deref().map(|x| parse_enum::<FrictionReading>("friction", x)).transpose()?,
     })
 }
 
@@ -516,6 +520,7 @@ impl ImpactDriver {
             config.angle_rule = if o.angle_rule.is_some() { config.angle_rule } else { file.angle_rule };
             config.damping = if o.damping.is_some() { config.damping } else { file.damping };
             config.prefactor = if o.hertz_prefactor.is_some() { config.prefactor } else { file.prefactor };
+            config.friction = if o.friction.is_some() { config.friction } else { file.friction };
         }
         // A loaded specimen is not a preset's (the CLI's `--specimen`).
         if specimen.preset.is_none() && specimen.diameter_m.is_none() {

@@ -515,7 +515,7 @@ impl PyImpact {
 #[pymethods]
 impl PyImpact {
     #[new]
-    #[pyo3(signature = (specimen, velocity=None, *, material=None, seed=None, threads=0, stop_rule="settled".to_string(), max_time=None, quiet_time=None, settle_tolerance=None, resolution=None, gap=None, energy_every=None, dt=None, breaking_rule=None, angle_rule=None, damping=None, hertz_prefactor=None, checkpoint_every=None, out=None, pictures=true, progress=true))]
+    #[pyo3(signature = (specimen, velocity=None, *, material=None, seed=None, threads=0, stop_rule="settled".to_string(), max_time=None, quiet_time=None, settle_tolerance=None, resolution=None, gap=None, energy_every=None, dt=None, breaking_rule=None, angle_rule=None, damping=None, hertz_prefactor=None, friction=None, checkpoint_every=None, out=None, pictures=true, progress=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -536,6 +536,7 @@ impl PyImpact {
         angle_rule: Option<String>,
         damping: Option<String>,
         hertz_prefactor: Option<String>,
+        friction: Option<String>,
         checkpoint_every: Option<u64>,
         out: Option<PathBuf>,
         pictures: bool,
@@ -558,6 +559,7 @@ impl PyImpact {
             angle_rule,
             damping,
             hertz_prefactor,
+            friction,
             checkpoint_every,
             out,
             pictures,
@@ -740,7 +742,7 @@ impl PyImpact {
 
 /// `shatter sweep`: the native part of `shatter.sweep` (see there).
 #[pyfunction]
-#[pyo3(signature = (velocities, realizations, seed, out, specimen, preset, diameter, material, threads, stop_rule, max_time, quiet_time, settle_tolerance, resolution, gap, energy_every, damping, hertz_prefactor, pictures, progress))]
+#[pyo3(signature = (velocities, realizations, seed, out, specimen, preset, diameter, material, threads, stop_rule, max_time, quiet_time, settle_tolerance, resolution, gap, energy_every, damping, hertz_prefactor, friction, pictures, progress))]
 #[allow(clippy::too_many_arguments)]
 fn _sweep<'py>(
     py: Python<'py>,
@@ -762,6 +764,7 @@ fn _sweep<'py>(
     energy_every: Option<u64>,
     damping: Option<String>,
     hertz_prefactor: Option<String>,
+    friction: Option<String>,
     pictures: bool,
     progress: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -791,6 +794,7 @@ fn _sweep<'py>(
             angle_rule: None,
             damping,
             hertz_prefactor,
+            friction,
             checkpoint_every: None,
             out: None,
             pictures,

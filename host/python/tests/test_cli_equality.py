@@ -51,15 +51,16 @@ def test_saved_files_equal_the_cli_files(cli, small, tmp_path):
 
 
 def test_contact_readings_equal_the_cli_flags(cli, small, small_file, tmp_path):
-    """`damping` and `hertz_prefactor` are the CLI's `--damping` and
-    `--hertz-prefactor`: the same state hash, and another than the
-    defaults'."""
+    """`damping`, `hertz_prefactor` and `friction` are the CLI's
+    `--damping`, `--hertz-prefactor` and `--friction`: the same state hash,
+    and another than the defaults'."""
     out = tmp_path / "cli"
     cli("impact", "--specimen", small_file, "--velocity", "150m/s", "--stop-rule", "max-time", "--max-time", "30us",
-        "--damping", "ratio", "--hertz-prefactor", "literal", "--checkpoint-every", "1000", "--no-pictures",
+        "--damping", "ratio", "--hertz-prefactor", "literal", "--friction", "spring", "--checkpoint-every", "1000",
+        "--no-pictures",
         "--threads", "1", "--out", out)
     py = shatter.Impact(shatter.Specimen.load(small_file), 150.0, stop_rule="max-time", max_time=MAX_TIME, threads=1,
-                        damping="ratio", hertz_prefactor="literal")
+                        damping="ratio", hertz_prefactor="literal", friction="spring")
     py.run()
     assert shatter.Impact.resume(out).state_hash == py.state_hash
     plain = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=MAX_TIME, threads=1)

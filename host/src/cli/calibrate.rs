@@ -9,7 +9,7 @@ use crate::calibration::{
     AngleReading, BreakingReading, Calibration, CalibrationError, CalibrationPlan, DampingReading, FitPlan,
     Measurement, PrefactorReading, Readings, fit,
 };
-use crate::material::{BeamLawName, MaterialFile};
+use crate::material::{BeamLawName, FrictionReading, MaterialFile};
 use crate::units;
 
 /// Runs `shatter calibrate` with `args` ([`crate::calibration::run`]):
@@ -84,6 +84,10 @@ pub struct CalibrateArgs {
     /// else standard).
     #[arg(long, value_enum)]
     pub hertz_prefactor: Option<PrefactorReading>,
+    /// Tangential law of the contacts, `viscous` or `spring` (default: the
+    /// `--material` file's, else viscous).
+    #[arg(long, value_enum)]
+    pub friction: Option<FrictionReading>,
     /// Nominal strain rate of the strength tests, in 1/s.
     #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = 62.5)]
     pub strength_rate: f64,
@@ -210,6 +214,7 @@ impl CalibrateArgs {
             breaking: self.breaking_rule.unwrap_or(r.breaking),
             damping: self.damping.unwrap_or(r.damping),
             prefactor: self.hertz_prefactor.unwrap_or(r.prefactor),
+            friction: self.friction.unwrap_or(r.friction),
             ..r
         }
     }

@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 use shatter_kernel::codec::Codec;
 use shatter_kernel::math::Vec3;
-use shatter_kernel::sets::{BeamArena, ParticleArena};
+use shatter_kernel::sets::{BeamArena, HistoryArena, ParticleArena};
 use shatter_kernel::state::StateHeader;
 use shatter_kernel::{BreakEvent, BreakMode, Capacity, Model, State, Stepper};
 
@@ -38,7 +38,7 @@ pub const DIR: &str = "checkpoint";
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"SHATCKPT";
 /// Format version; a file of another version is refused.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// The checkpoint file of the run whose output folder is `out_dir`.
 pub fn path_in(out_dir: &Path) -> PathBuf {
@@ -194,9 +194,15 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
     if !roomy(header.particle_capacity, n) || !roomy(header.beam_capacity, nb) {
         return Err(format!("implausible capacity {} / {}", header.particle_capacity, header.beam_capacity));
     }
+    if let Some(springs) = header.spring_capacity
+        && springs > 4 * Capacity::for_sets(n, nb).contacts + 4096
+    {
+        return Err(format!("implausible contact-history capacity {springs}"));
+    }
     let arenas = (ParticleArena::allocate(header.particle_capacity), BeamArena::allocate(header.beam_capacity));
-    let state =
-        State::<VecStorage>::decode(header, arenas.0, arenas.1, r.0.source()).map_err(|e| format!("bad state: {e}"))?;
+    let history = header.spring_capacity.map(HistoryArena::allocate);
+    let state = State::<VecStorage>::decode(header, arenas.0, arenas.1, history, r.0.source())
+        .map_err(|e| format!("bad state: {e}"))?;
     let mut c = [0usize; 6];
     for v in &mut c {
         *v = r.len()?;

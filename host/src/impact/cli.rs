@@ -112,6 +112,11 @@ pub struct RunArgs {
     /// printed; default: the material file's, else standard).
     #[arg(long, value_enum)]
     pub hertz_prefactor: Option<crate::material::PrefactorReading>,
+    /// Tangential law of the contacts: `viscous` (Haff-Werner, no history)
+    /// or `spring` (Cundall-Strack spring sliding at mu F_n, mu = 1)
+    /// (docs/model.md, "Contacts"; default: the material file's, else viscous).
+    #[arg(long, value_enum)]
+    pub friction: Option<crate::material::FrictionReading>,
 }
 
 impl RunArgs {
@@ -130,6 +135,7 @@ impl RunArgs {
             energy_every: DEFAULT_ENERGY_EVERY,
             damping: None,
             hertz_prefactor: None,
+            friction: None,
         }
     }
 
@@ -149,6 +155,7 @@ impl RunArgs {
             energy_every: self.energy_every,
             damping: self.damping.unwrap_or(config.damping),
             prefactor: self.hertz_prefactor.unwrap_or(config.prefactor),
+            friction: self.friction.unwrap_or(config.friction),
             ..config
         }
     }

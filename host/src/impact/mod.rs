@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::KernelError;
 use shatter_kernel::params::DEFAULT_DT_S;
 
-use crate::material::{AngleReading, BreakingReading, DampingReading, PrefactorReading, Readings};
+use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings};
 pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
@@ -195,6 +195,9 @@ pub struct ImpactConfig {
     /// The Hertz prefactor between particles (default standard).
     #[serde(default = "default_prefactor")]
     pub prefactor: PrefactorReading,
+    /// The tangential law of the contacts (default viscous).
+    #[serde(default)]
+    pub friction: FrictionReading,
 }
 
 fn default_damping() -> DampingReading {
@@ -231,6 +234,7 @@ impl Default for ImpactConfig {
             angle_rule: default_angle_rule(),
             damping: default_damping(),
             prefactor: default_prefactor(),
+            friction: Readings::default().friction,
         }
     }
 }
@@ -244,6 +248,7 @@ impl ImpactConfig {
             angle: self.angle_rule,
             damping: self.damping,
             prefactor: self.prefactor,
+            friction: self.friction,
             ..Readings::default()
         }
     }
@@ -252,7 +257,14 @@ impl ImpactConfig {
     /// (the others stay).
     pub fn with_readings(self, m: &crate::material::MaterialFile) -> Self {
         let r = m.readings_over(self.readings());
-        Self { strain_rule: r.breaking, angle_rule: r.angle, damping: r.damping, prefactor: r.prefactor, ..self }
+        Self {
+            strain_rule: r.breaking,
+            angle_rule: r.angle,
+            damping: r.damping,
+            prefactor: r.prefactor,
+            friction: r.friction,
+            ..self
+        }
     }
 
     /// Checks every setting; the message names the one that is wrong.

@@ -6,7 +6,8 @@
 //! modulus and Poisson ratio, their law, the threshold distributions
 //! (scales and Weibull shape), and, where the file names them, the readings
 //! the material was fitted under (the breaking rule's strain term and
-//! angle, the contact law's damping reading and Hertz prefactor: a
+//! angle, the contact law's damping reading, Hertz prefactor and friction
+//! law: a
 //! threshold scale fitted under one breaking rule is not the material under
 //! another). A reading the file leaves out is the built-in default; a
 //! command-line flag overrides the file. The geometry (packing, beam network, rest
@@ -22,7 +23,8 @@ use shatter_kernel::params::BeamParams;
 use shatter_kernel::weibull::WeibullParams;
 
 use super::{
-    AngleReading, BeamLawName, BreakingReading, DampingReading, Material, PrefactorReading, Readings, Thresholds,
+    AngleReading, BeamLawName, BreakingReading, DampingReading, FrictionReading, Material, PrefactorReading, Readings,
+    Thresholds,
 };
 
 /// The material file's format version.
@@ -60,6 +62,9 @@ pub struct MaterialFile {
     /// default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hertz_prefactor: Option<PrefactorReading>,
+    /// The tangential law of the contacts (absent: the built-in default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionReading>,
 }
 
 impl Default for MaterialFile {
@@ -78,6 +83,7 @@ impl Default for MaterialFile {
             angle_rule: None,
             damping: None,
             hertz_prefactor: None,
+            friction: None,
         }
     }
 }
@@ -126,6 +132,7 @@ impl MaterialFile {
             angle: self.angle_rule.unwrap_or(base.angle),
             damping: self.damping.unwrap_or(base.damping),
             prefactor: self.hertz_prefactor.unwrap_or(base.prefactor),
+            friction: self.friction.unwrap_or(base.friction),
             ..base
         }
     }
@@ -137,6 +144,7 @@ impl MaterialFile {
             angle_rule: Some(r.angle),
             damping: Some(r.damping),
             hertz_prefactor: Some(r.prefactor),
+            friction: Some(r.friction),
             ..self
         }
     }
@@ -183,6 +191,7 @@ mod tests {
         let named = m.with_readings(&Readings {
             breaking: BreakingReading::Squared,
             damping: DampingReading::Ratio,
+            friction: FrictionReading::Spring,
             ..Readings::default()
         });
         named.save(&path).unwrap();
@@ -190,6 +199,7 @@ mod tests {
         assert_eq!(back, named);
         let r = back.readings_over(Readings::default());
         assert_eq!((r.breaking, r.damping), (BreakingReading::Squared, DampingReading::Ratio));
+        assert_eq!(r.friction, FrictionReading::Spring);
         assert_eq!(m.readings_over(Readings::default()), Readings::default());
         let text = std::fs::read_to_string(&path).unwrap().replace("\"ratio\"", "\"ratios\"");
         std::fs::write(&path, text).unwrap();

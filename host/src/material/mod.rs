@@ -13,7 +13,7 @@ pub mod file;
 pub mod readings;
 
 pub use file::MaterialFile;
-pub use readings::{AngleReading, BreakingReading, DampingReading, PrefactorReading, Readings};
+pub use readings::{AngleReading, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings};
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::Model;
@@ -158,6 +158,7 @@ pub fn model(material: &Material, purpose: Purpose, dt: f64) -> Model {
         BreakingParams { enabled: breaking, strain_rule: readings.breaking.into(), angle_rule: readings.angle.into() };
     m.contact.damping = readings.damping.into();
     m.contact.prefactor = readings.prefactor.into();
+    m.contact.tangential = readings.friction.law(&m.contact);
     m
 }
 
@@ -180,5 +181,8 @@ mod tests {
         assert_eq!((prep.plate, prep.breaking.enabled), (None, false));
         let literal = Readings { prefactor: PrefactorReading::Literal, ..readings };
         assert_ne!(model(&material, Purpose::Impact { readings: literal }, 1e-9).contact, impact.contact);
+        let spring = Readings { friction: FrictionReading::Spring, ..readings };
+        let law = model(&material, Purpose::Impact { readings: spring }, 1e-9).contact.tangential;
+        assert_eq!(law, shatter_kernel::params::Tangential::Spring { stiffness_ratio: 1.6 / 1.8, bonded_pairs: false });
     }
 }

@@ -4,14 +4,16 @@
 //! and in files.
 
 use serde::{Deserialize, Serialize};
-use shatter_kernel::params::{AngleRule, BeamParams, BreakingParams, Damping, HertzPrefactor, StrainRule};
+use shatter_kernel::params::{
+    AngleRule, BeamParams, BreakingParams, ContactParams, Damping, HertzPrefactor, StrainRule,
+};
 use shatter_kernel::weibull::WeibullParams;
 
 use super::BeamLawName;
 
 /// The readings of the open points (docs/model.md, "Readings") that change a measured
 /// property; everything else is the kernel's default. The contact law
-/// (`damping`, `prefactor`) and the breaking rule (`angle`, `breaking`)
+/// (`damping`, `prefactor`, `friction`) and the breaking rule (`angle`, `breaking`)
 /// reach the model through [`super::Purpose`]; the beam law and the Weibull
 /// shape are choices of the material (its beams, its thresholds) that a
 /// calibration varies.
@@ -29,6 +31,9 @@ pub struct Readings {
     pub damping: DampingReading,
     /// The Hertz prefactor between particles.
     pub prefactor: PrefactorReading,
+    /// The tangential (friction) law of the contacts.
+    #[serde(default)]
+    pub friction: FrictionReading,
 }
 
 impl Default for Readings {
@@ -44,6 +49,7 @@ impl Default for Readings {
             },
             damping: DampingReading::Rate,
             prefactor: PrefactorReading::Standard,
+            friction: FrictionReading::Viscous,
         }
     }
 }
@@ -127,6 +133,31 @@ pub enum PrefactorReading {
     Literal,
 }
 
+/// The tangential law of the contacts (mirrors
+/// [`shatter_kernel::params::Tangential`]; Table 1's mu = 1 either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrictionReading {
+    /// Haff and Werner's history-free viscous force capped at mu F_n (under
+    /// the rate reading of gamma_t practically frictionless).
+    #[default]
+    Viscous,
+    /// Cundall and Strack's tangential spring (k_t/k_n Mindlin's 2(1 -
+    /// nu_p)/(2 - nu_p)) sliding at mu F_n, between particles not joined by
+    /// an intact beam.
+    Spring,
+}
+
+impl FrictionReading {
+    /// The kernel's tangential law for the contact parameters `c`.
+    pub fn law(self, c: &ContactParams) -> shatter_kernel::params::Tangential {
+        match self {
+            FrictionReading::Viscous => shatter_kernel::params::Tangential::Viscous,
+            FrictionReading::Spring => c.spring(),
+        }
+    }
+}
+
 impl From<DampingReading> for Damping {
     fn from(d: DampingReading) -> Self {
         match d {
@@ -170,6 +201,10 @@ impl Readings {
             PrefactorReading::Standard => "standard",
             PrefactorReading::Literal => "literal",
         };
-        format!("{law}-k{}-{breaking}{angle}-{damping}-{prefactor}", self.weibull_shape)
+        let friction = match self.friction {
+            FrictionReading::Viscous => "",
+            FrictionReading::Spring => "-spring",
+        };
+        format!("{law}-k{}-{breaking}{angle}-{damping}-{prefactor}{friction}", self.weibull_shape)
     }
 }

@@ -220,6 +220,7 @@ impl SweepArgs {
             energy_every: c.energy_every,
             damping: c.damping,
             prefactor: c.prefactor,
+            friction: c.friction,
         };
         // The same checks as a single impact, before any time is spent.
         task::impact_config(&m, &self.settings(), self.choice.default_velocity(), PathBuf::new(), 1)

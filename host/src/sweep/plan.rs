@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::impact::ImpactStop;
-use crate::material::{DampingReading, MaterialFile, PrefactorReading};
+use crate::material::{DampingReading, FrictionReading, MaterialFile, PrefactorReading};
 use crate::specimen::Preset;
 use crate::specimen::SpecimenParams;
 use crate::units;
@@ -127,6 +127,9 @@ pub struct Manifest {
     /// The Hertz prefactor between particles (older manifests: the default).
     #[serde(default = "default_prefactor")]
     pub prefactor: PrefactorReading,
+    /// The tangential law of the contacts (older manifests: the default).
+    #[serde(default)]
+    pub friction: FrictionReading,
 }
 
 fn default_damping() -> DampingReading {
@@ -268,7 +271,7 @@ fn difference(a: &Manifest, b: &Manifest) -> &'static str {
         "stopping rule"
     } else if a.material != b.material {
         "material"
-    } else if (a.damping, a.prefactor) != (b.damping, b.prefactor) {
+    } else if (a.damping, a.prefactor, a.friction) != (b.damping, b.prefactor, b.friction) {
         "contact readings"
     } else if a.dt_s != b.dt_s {
         "time step"

@@ -448,6 +448,7 @@ pub(crate) fn impact_config(
         preset: settings.preset,
         damping: m.damping,
         prefactor: m.prefactor,
+        friction: m.friction,
         // The material's breaking rule, if its file names one.
         ..m.material.map_or_else(ImpactConfig::default, |f| ImpactConfig::default().with_readings(&f))
     }

@@ -36,18 +36,6 @@ arena! {
     }
 }
 
-impl<S: Storage> BeamArena<S> {
-    fn capacity(&self) -> usize {
-        self.i.as_ref().len()
-    }
-
-    fn check(&self) -> Result<usize, KernelError> {
-        let n = self.capacity();
-        self.check_columns(n)?;
-        Ok(n)
-    }
-}
-
 /// The reference (stress-free) state of a beam (docs/model.md, "Beam" and "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamReference {

@@ -1,5 +1,6 @@
 //! The persistent state of a simulation, as sets over caller-provided arenas
-//! (structure of arrays): [`ParticleSet`] and [`BeamSet`]. A checkpoint is
+//! (structure of arrays): [`ParticleSet`], [`BeamSet`] and the tangential
+//! springs of the contacts, [`ContactHistory`]. A checkpoint is
 //! these sets plus the [`crate::State`]'s clock and energy ledger.
 
 use crate::KernelError;
@@ -42,12 +43,15 @@ macro_rules! column {
         $c.iter_mut().try_for_each(|b| $crate::sets::decode_column(b.as_mut(), $n, $r))
     };
     (@decode $c:expr, $t:ty, $n:expr, $r:expr) => { $crate::sets::decode_column($c.as_mut(), $n, $r) };
+    (@len $c:expr, [$t:ty; $k:literal]) => { $c[0].as_ref().len() };
+    (@len $c:expr, $t:ty) => { $c.as_ref().len() };
 }
 
 /// Declares an arena once: the struct of its columns (each `name: kind =
 /// initial value`, an array kind taking `|k| value`), and from the same
-/// list `allocate`, the length check, `swap` and the codec (columns in
-/// declaration order, each up to the set's length).
+/// list `allocate`, the capacity (the first column's length) and the
+/// length check, `swap` and the codec (columns in declaration order, each up
+/// to the set's length).
 macro_rules! arena {
     (
         $(#[$meta:meta])*
@@ -69,10 +73,22 @@ macro_rules! arena {
         }
 
         impl<S: Storage> $name<S> {
+            /// Entries of the first column: the arena's capacity.
+            fn capacity(&self) -> usize {
+                [$( column!(@len self.$field, $kind) ),+][0]
+            }
+
             /// Checks that every column has `n` entries.
             fn check_columns(&self, n: usize) -> Result<(), KernelError> {
                 $( column!(@check self.$field, $kind, n, concat!($label, ".", stringify!($field)))?; )+
                 Ok(())
+            }
+
+            /// Checks that every column has the capacity's entries; returns it.
+            fn check(&self) -> Result<usize, KernelError> {
+                let n = self.capacity();
+                self.check_columns(n)?;
+                Ok(n)
             }
 
             /// Swaps entries `a` and `b` in every column.
@@ -105,7 +121,10 @@ pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Re
 }
 
 mod beams;
+mod history;
 mod particles;
 
 pub use beams::{BeamArena, BeamInit, BeamReference, BeamSet};
+pub(crate) use history::lower_bound;
+pub use history::{ContactHistory, HistoryArena};
 pub use particles::{ParticleArena, ParticleInit, ParticleSet};

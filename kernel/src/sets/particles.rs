@@ -21,18 +21,11 @@ arena! {
         inertia: f64 = 0.0,
         /// Motion group (0 free, 1.. prescribed, see [`crate::params::GroupMotion`]).
         group: u8 = 0,
-    }
-}
-
-impl<S: Storage> ParticleArena<S> {
-    fn capacity(&self) -> usize {
-        self.radius.as_ref().len()
-    }
-
-    fn check(&self) -> Result<usize, KernelError> {
-        let n = self.capacity();
-        self.check_columns(n)?;
-        Ok(n)
+        /// Tangential spring of the contact with the plate \[m\] (the
+        /// Cundall-Strack law of [`crate::params::Tangential`]; zero off the plate).
+        plate_spring: Vec3 = Vec3::zeros(),
+        /// That spring's energy after the last step \[J\].
+        plate_spring_energy: f64 = 0.0,
     }
 }
 
@@ -169,6 +162,8 @@ impl<S: Storage> ParticleSet<S> {
         a.mass.as_mut()[i] = p.mass;
         a.inertia.as_mut()[i] = p.inertia;
         a.group.as_mut()[i] = p.group;
+        a.plate_spring.as_mut()[i] = Vec3::zeros();
+        a.plate_spring_energy.as_mut()[i] = 0.0;
         a.q[0].as_mut()[i] = normalized(&p.orientation);
         self.set_position(i, p.position);
         self.set_velocity(i, p.velocity);

@@ -8,7 +8,16 @@ use super::{Mode, StepReport, Stepper};
 
 impl<S: Storage> Stepper<S> {
     /// Phase 7.
-    pub(super) fn account(&mut self, model: &Model, state: &mut State<S>, mode: Mode, released: f64) -> StepReport {
+    /// `released`: the energy of the beams broken in this step; `ended`: of
+    /// the friction springs of contacts that ended in it \[J\].
+    pub(super) fn account(
+        &mut self,
+        model: &Model,
+        state: &mut State<S>,
+        mode: Mode,
+        released: f64,
+        ended: f64,
+    ) -> StepReport {
         let n = state.particles.len();
         let live = state.beams.live();
         let mut e = state.energy;
@@ -50,7 +59,7 @@ impl<S: Storage> Stepper<S> {
         let p_bnd = sums.boundary_power;
         let dt = model.dt;
         if mode == Mode::Step {
-            e.dissipated_contacts += 0.5 * dt * (e.last_dissipation_power + p_diss);
+            e.dissipated_contacts += 0.5 * dt * (e.last_dissipation_power + p_diss) + ended;
             e.dissipated_global += 0.5 * dt * (e.last_global_power + p_glob);
             e.boundary_work += 0.5 * dt * (e.last_boundary_power + p_bnd);
             e.released_breaking += released;

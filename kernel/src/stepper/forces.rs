@@ -1,13 +1,14 @@
 //! Phases 3 to 5: beam forces with the breaking rule, contact forces, and
 //! the marking of the beams that broke.
 
+use crate::KernelError;
 use crate::beam::{self, BeamAxes};
 use crate::breaking;
 use crate::contacts::{self, Body};
 use crate::events::{BreakEvent, BreakMode};
 use crate::exec::Executor;
 use crate::math::Vec3;
-use crate::params::Model;
+use crate::params::{Model, Tangential};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
@@ -99,27 +100,51 @@ impl<S: Storage> Stepper<S> {
         tasks.iter().map(|t| t.breaks).sum()
     }
 
-    /// Phase 4.
-    pub(super) fn contact_forces<E: Executor>(&mut self, model: &Model, state: &State<S>, exec: &E) {
+    /// Phase 4. Under the Cundall-Strack law each task finds the springs
+    /// of its contacts by one merge with the (canonically ordered) contact
+    /// history, from a binary search for its first contact.
+    pub(super) fn contact_forces<E: Executor>(
+        &mut self,
+        model: &Model,
+        state: &State<S>,
+        exec: &E,
+        mode: Mode,
+    ) -> Result<(), KernelError> {
         struct Task<'a> {
             start: usize,
             f: &'a mut [Vec3],
             t: &'a mut [[Vec3; 2]],
             u: &'a mut [f64],
             p: &'a mut [f64],
+            s: &'a mut [Vec3],
+            e: &'a mut [f64],
         }
         let nc = self.contacts;
+        let spring = match model.contact.tangential {
+            Tangential::Viscous => None,
+            Tangential::Spring { stiffness_ratio, bonded_pairs } => {
+                let history = state.history.as_ref();
+                if nc > 0 && history.is_none() {
+                    return Err(KernelError::CapacityExceeded { what: "contact history", capacity: 0 });
+                }
+                history.map(|h| (h, stiffness_ratio, bonded_pairs))
+            }
+        };
         let s = &mut self.s;
         let mut fs = Splitter::new(&mut s.contact_force.as_mut()[..nc]);
         let mut ts = Splitter::new(&mut s.contact_torque.as_mut()[..nc]);
         let mut us = Splitter::new(&mut s.contact_energy.as_mut()[..nc]);
         let mut ps = Splitter::new(&mut s.contact_power.as_mut()[..nc]);
+        let mut ss = Splitter::new(&mut s.contact_spring.as_mut()[..nc]);
+        let mut es = Splitter::new(&mut s.contact_spring_energy.as_mut()[..nc]);
         let mut tasks = split(nc, exec.threads(), |r| Task {
             start: r.start,
             f: fs.take(r.len()),
             t: ts.take(r.len()),
             u: us.take(r.len()),
             p: ps.take(r.len()),
+            s: ss.take(r.len()),
+            e: es.take(r.len()),
         });
         let p = &state.particles.arena;
         let (x, r, m) = (p.x[0].as_ref(), p.radius.as_ref(), p.mass.as_ref());
@@ -129,17 +154,83 @@ impl<S: Storage> Stepper<S> {
         let mu = model.contact.friction;
         let damping = model.contact.damping;
         let body = |i: usize| Body { x: x[i], v: vel[i], omega: omega[i], r: r[i], m: m[i] };
+        let Some((history, ratio, bonded_pairs)) = spring else {
+            exec.run(&mut tasks, &|t: &mut Task<'_>| {
+                for o in 0..t.f.len() {
+                    let c = t.start + o;
+                    let resp =
+                        contacts::respond(&body(ci[c] as usize), &body(cj[c] as usize), cxi0[c], e_star, mu, &damping);
+                    t.f[o] = resp.f_j;
+                    t.t[o] = [resp.t_i, resp.t_j];
+                    t.u[o] = resp.energy;
+                    t.p[o] = resp.power;
+                }
+            });
+            return Ok(());
+        };
+        let (advance, dt) = (if mode == Mode::Prime { 0.0 } else { model.dt }, model.dt);
+        let ha = history.arena();
+        let n_h = history.len();
+        let (hi, hj, hs, he) =
+            (&ha.i.as_ref()[..n_h], &ha.j.as_ref()[..n_h], &ha.spring.as_ref()[..n_h], &ha.energy.as_ref()[..n_h]);
+        let (b_rows, b_inc) = (s.beam_rows.as_ref(), s.beam_incidence.as_ref());
+        let beams = &state.beams.arena;
+        let (bi, bj, broken, breaking) =
+            (beams.i.as_ref(), beams.j.as_ref(), beams.broken.as_ref(), s.beam_break.as_ref());
+        // Whether i and j are joined by a beam that is intact after this
+        // step's breaks.
+        let bonded = |i: usize, j: u32| {
+            b_inc[b_rows[i] as usize..b_rows[i + 1] as usize].iter().any(|&e| {
+                let k = (e >> 1) as usize;
+                let other = if e & 1 == 0 { bj[k] } else { bi[k] };
+                other == j && broken[k] == 0 && breaking[k] == 0
+            })
+        };
         exec.run(&mut tasks, &|t: &mut Task<'_>| {
+            let mut h = match t.f.len() {
+                0 => 0,
+                _ => crate::sets::lower_bound(hi, hj, ci[t.start], cj[t.start]),
+            };
             for o in 0..t.f.len() {
                 let c = t.start + o;
-                let resp =
-                    contacts::respond(&body(ci[c] as usize), &body(cj[c] as usize), cxi0[c], e_star, mu, &damping);
+                let (i, j) = (ci[c], cj[c]);
+                while h < hi.len() && (hi[h], hj[h]) < (i, j) {
+                    h += 1;
+                }
+                let (a, b) = (body(i as usize), body(j as usize));
+                let (resp, new, u) = if !bonded_pairs && bonded(i as usize, j) {
+                    (contacts::respond(&a, &b, cxi0[c], e_star, mu, &damping), Vec3::zeros(), 0.0)
+                } else {
+                    let found = h < hi.len() && (hi[h], hj[h]) == (i, j);
+                    let (old, energy) = if found { (hs[h], he[h]) } else { (Vec3::zeros(), 0.0) };
+                    contacts::respond_spring(&a, &b, cxi0[c], e_star, mu, ratio, &damping, &old, energy, advance, dt)
+                };
                 t.f[o] = resp.f_j;
                 t.t[o] = [resp.t_i, resp.t_j];
                 t.u[o] = resp.energy;
                 t.p[o] = resp.power;
+                t.s[o] = new;
+                t.e[o] = u;
             }
         });
+        Ok(())
+    }
+
+    /// After a step's contact phase under the Cundall-Strack law: the new
+    /// springs replace the history (the contacts are in canonical order);
+    /// returns the energy of the springs whose pairs no longer touch \[J\]
+    /// (dissipated as the contact ends).
+    pub(super) fn commit_springs(&mut self, model: &Model, state: &mut State<S>) -> Result<f64, KernelError> {
+        if model.contact.tangential == Tangential::Viscous {
+            return Ok(0.0);
+        }
+        let Some(history) = state.history.as_mut() else { return Ok(0.0) };
+        let nc = self.contacts;
+        let s = &self.s;
+        let (i, j) = (&s.contact_i.as_ref()[..nc], &s.contact_j.as_ref()[..nc]);
+        let lost = history.left_behind(i, j);
+        history.replace(i, j, &s.contact_spring.as_ref()[..nc], &s.contact_spring_energy.as_ref()[..nc])?;
+        Ok(lost)
     }
 
     /// Phase 5: (beams broken, energy released \[J\], events lost).

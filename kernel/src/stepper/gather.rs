@@ -2,11 +2,12 @@
 //! order, adds the plate, the field and its group's load, and the corrector
 //! of [`super::integrate`] advances it.
 
+use crate::contacts::Body;
 use crate::exec::Executor;
 use crate::field;
 use crate::math::{Quat, Vec3, normalized};
-use crate::params::{Attraction, GroupMotion, Model};
-use crate::plate;
+use crate::params::{Attraction, GroupMotion, Model, Tangential};
+use crate::plate::{self, PlateSpring};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
@@ -31,6 +32,8 @@ impl<S: Storage> Stepper<S> {
             torque: &'a mut [Vec3],
             terms: &'a mut [ParticleTerms],
             save: &'a mut [Saved],
+            plate_spring: &'a mut [Vec3],
+            plate_spring_energy: &'a mut [f64],
             bad: Option<usize>,
         }
         let n = state.particles.len();
@@ -60,6 +63,8 @@ impl<S: Storage> Stepper<S> {
         let mut ts = Splitter::new(&mut torque.as_mut()[..n]);
         let mut es = Splitter::new(&mut terms.as_mut()[..n]);
         let mut ss = Splitter::new(&mut save.as_mut()[..n]);
+        let mut ps = Splitter::new(&mut a.plate_spring.as_mut()[..n]);
+        let mut pe = Splitter::new(&mut a.plate_spring_energy.as_mut()[..n]);
         let mut tasks = split(n, exec.threads(), |r| Task {
             start: r.start,
             x: xs.each_mut().map(|s| s.take(r.len())),
@@ -68,6 +73,8 @@ impl<S: Storage> Stepper<S> {
             torque: ts.take(r.len()),
             terms: es.take(r.len()),
             save: ss.take(r.len()),
+            plate_spring: ps.take(r.len()),
+            plate_spring_energy: pe.take(r.len()),
             bad: None,
         });
         let (qn, omega, vel) = (orientation.as_ref(), omega.as_ref(), velocity.as_ref());
@@ -80,6 +87,11 @@ impl<S: Storage> Stepper<S> {
         let plate = model.plate.map(|p| (p.height, model.plate_modulus(&p)));
         let mu = model.contact.friction;
         let damping = model.contact.damping;
+        let spring_ratio = match model.contact.tangential {
+            Tangential::Viscous => None,
+            Tangential::Spring { stiffness_ratio, .. } => Some(stiffness_ratio),
+        };
+        let advance = if mode == Mode::Prime { 0.0 } else { dt };
         let field_on = model.field.damping > 0.0 || model.field.attraction != Attraction::None;
         let groups = &model.groups;
         exec.run(&mut tasks, &|t: &mut Task<'_>| {
@@ -102,10 +114,26 @@ impl<S: Storage> Stepper<S> {
                 }
                 let x0 = t.x[0][o];
                 let mut term = ParticleTerms::default();
-                if let Some((z_w, e_star)) = plate
-                    && let Some(p) =
-                        plate::respond(&x0, &vel[i], &omega[i], radius[i], mass[i], z_w, e_star, mu, &damping)
-                {
+                let body = Body { x: x0, v: vel[i], omega: omega[i], r: radius[i], m: mass[i] };
+                let touch = match (plate, spring_ratio) {
+                    (None, _) => None,
+                    (Some((z_w, e_star)), None) => plate::respond(&body, z_w, e_star, mu, &damping),
+                    (Some((z_w, e_star)), Some(ratio)) => {
+                        let old = t.plate_spring_energy[o];
+                        let sp = PlateSpring { spring: t.plate_spring[o], energy: old, ratio, advance, dt };
+                        let r = plate::respond_spring(&body, z_w, e_star, mu, &damping, &sp);
+                        if r.is_none() && advance > 0.0 {
+                            // Left the plate: its spring's energy ends with it.
+                            term.plate_power = old / dt;
+                        }
+                        if mode == Mode::Step {
+                            (t.plate_spring[o], t.plate_spring_energy[o]) =
+                                r.map_or((Vec3::zeros(), 0.0), |(_, s, u)| (s, u));
+                        }
+                        r.map(|(p, _, _)| p)
+                    }
+                };
+                if let Some(p) = touch {
                     f += p.force;
                     tq += p.torque;
                     term.plate_energy = p.energy;

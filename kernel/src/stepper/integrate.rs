@@ -143,10 +143,12 @@ impl<S: Storage> Stepper<S> {
         }
         let contacts = self.contacts;
         let moved = self.predict(model, state, exec, Mode::Step);
-        let detected = self.detect(model, state, exec, moved);
+        let mut detected = self.detect(model, state, exec, moved);
         if detected.is_ok() {
             self.beam_forces(model, state, exec, Mode::Probe);
-            self.contact_forces(model, state, exec);
+            detected = self.contact_forces(model, state, exec, Mode::Probe);
+        }
+        if detected.is_ok() {
             self.gather_correct(model, state, exec, Mode::Probe);
         }
         let a = &mut state.particles.arena;

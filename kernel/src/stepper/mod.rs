@@ -8,7 +8,9 @@
 //! 3. **beams** (per beam): the beam force law of [`crate::beam`] and the
 //!    breaking rule of [`crate::breaking`] on the predicted state; a beam
 //!    that breaks contributes nothing from this step on.
-//! 4. **contacts** (per contact): Hertz forces of [`crate::contacts`].
+//! 4. **contacts** (per contact): Hertz forces of [`crate::contacts`]; under
+//!    the Cundall-Strack law the new tangential springs then replace the
+//!    state's contact history (serial, contact order).
 //! 5. **break** (serial, beam order): broken beams are marked, their energy
 //!    booked as released and one [`BreakEvent`](crate::BreakEvent) each is
 //!    reported.
@@ -306,13 +308,14 @@ impl<S: Storage> Stepper<S> {
         clock.lap(Phase::Detect);
         let breaks = self.beam_forces(model, state, exec, mode);
         clock.lap(Phase::Beams);
-        self.contact_forces(model, state, exec);
+        self.contact_forces(model, state, exec, mode)?;
+        let springs_ended = if mode == Mode::Step { self.commit_springs(model, state)? } else { 0.0 };
         clock.lap(Phase::Contacts);
         let (broken, released, lost) = if breaks > 0 { self.apply_breaks(state) } else { (0, 0.0, 0) };
         clock.lap(Phase::Breaks);
         let bad = self.gather_correct(model, state, exec, mode);
         clock.lap(Phase::Correct);
-        let mut report = self.account(model, state, mode, released);
+        let mut report = self.account(model, state, mode, released, springs_ended);
         clock.lap(Phase::Account);
         report.broken = broken;
         report.events_lost = lost;

@@ -127,6 +127,11 @@ pub struct Scratch<S: Storage> {
     pub contact_energy: S::Buf<f64>,
     /// Power dissipated in each contact \[W\].
     pub contact_power: S::Buf<f64>,
+    /// Tangential spring of each contact after this evaluation (the
+    /// Cundall-Strack law; zero under the history-free one) \[m\].
+    pub contact_spring: S::Buf<Vec3>,
+    /// That spring's energy \[J\].
+    pub contact_spring_energy: S::Buf<f64>,
     /// Grid bucket of each particle.
     pub grid_key: S::Buf<u32>,
     /// Grid bucket ends (buckets + 1 entries).
@@ -178,6 +183,8 @@ impl<S: Allocate> Scratch<S> {
             contact_torque: S::filled(c, [z; 2]),
             contact_energy: S::filled(c, 0.0),
             contact_power: S::filled(c, 0.0),
+            contact_spring: S::filled(c, z),
+            contact_spring_energy: S::filled(c, 0.0),
             grid_key: S::filled(n, 0),
             grid_start: S::filled(h + 1, 0),
             grid_sorted: S::filled(n, 0),
@@ -225,6 +232,8 @@ impl<S: Storage> Scratch<S> {
             ("scratch.contact_torque", c, self.contact_torque.as_ref().len()),
             ("scratch.contact_energy", c, self.contact_energy.as_ref().len()),
             ("scratch.contact_power", c, self.contact_power.as_ref().len()),
+            ("scratch.contact_spring", c, self.contact_spring.as_ref().len()),
+            ("scratch.contact_spring_energy", c, self.contact_spring_energy.as_ref().len()),
             ("scratch.grid_key", n, self.grid_key.as_ref().len()),
             ("scratch.grid_sorted", n, self.grid_sorted.as_ref().len()),
             ("scratch.grid_cell", n, self.grid_cell.as_ref().len()),

@@ -61,6 +61,7 @@ def sweep(
     energy_every: Optional[int] = None,
     damping: Optional[str] = None,
     hertz_prefactor: Optional[str] = None,
+    friction: Optional[str] = None,
     pictures: bool = False,
     analyze: bool = True,
     plots: bool = True,
@@ -106,6 +107,7 @@ def sweep(
         energy_every,
         damping,
         hertz_prefactor,
+        friction,
         pictures,
         progress,
     )

@@ -148,6 +148,7 @@ class Impact:
         angle_rule: Optional[str] = None,
         damping: Optional[str] = None,
         hertz_prefactor: Optional[str] = None,
+        friction: Optional[str] = None,
         checkpoint_every: Optional[int] = None,
         out: Optional[_Path] = None,
         pictures: bool = True,
