@@ -264,7 +264,7 @@ fn calibrate_on_a_tiny_bar_prints_json_and_writes_its_files() {
     #[rustfmt::skip]
     let run = shatter(&[
         "calibrate", "--specimen", bar, "--sphere", bar, "--threads", "1", "--json", "--out", out,
-        "--max-strain", "0.02", "--impact-speed", "20m/s",
+        "--max-strain", "0.02", "--impact-speed", "20m/s", "--particle-diameter", "1mm",
     ]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "stderr: {stderr}");
@@ -284,6 +284,10 @@ fn calibrate_on_a_tiny_bar_prints_json_and_writes_its_files() {
         assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key}: {}", v[key]);
     }
     assert!(v["youngs_modulus_pa"].as_f64().unwrap() > 1e8);
+    // The record names the given bar's D_max (0.5 mm), not the flag's,
+    // which only sizes generated specimens.
+    let d = v["particle_diameter_m"].as_f64().unwrap();
+    assert!((d - 5e-4).abs() < 1e-12, "particle_diameter_m {d}");
     for file in [
         "calibration.json",
         "stress_strain_elastic.csv",

@@ -300,7 +300,8 @@ pub struct Calibration {
     pub readings: Readings,
     /// Time step \[s\].
     pub dt_s: f64,
-    /// D_max of generated specimens \[m\].
+    /// D_max of the bar tested \[m\]: its largest particle's diameter when
+    /// the bar was given (`--specimen`), else the generated specimens' D_max.
     pub particle_diameter_m: f64,
     /// Seed.
     pub seed: u64,
@@ -489,11 +490,16 @@ impl Session<'_> {
     fn empty_result(&mut self, bar: Option<&ImpactSpecimen>) -> Calibration {
         let plan = self.plan;
         let (mut bar_particles, mut bar_beams, mut bar_size) = (0, 0, [0.0; 3]);
+        let mut particle_diameter_m = plan.particle_diameter_m;
         if let Some(b) = bar {
             let (lo, hi) = bounding_box(b);
             bar_size = [hi.x - lo.x, hi.y - lo.y, hi.z - lo.z];
             bar_particles = b.particles.len();
             bar_beams = b.beams.len();
+            if plan.bar.is_some() {
+                // A given specimen has its own D_max, not the flag's.
+                particle_diameter_m = 2.0 * b.particles.iter().map(|p| p.radius).fold(0.0, f64::max);
+            }
             if plan.bar.is_none() {
                 let nominal = [0.016, 0.008, 0.008];
                 if bar_size.iter().zip(nominal).any(|(s, n)| *s < 0.97 * n) {
@@ -525,7 +531,7 @@ impl Session<'_> {
             omega_max_dt: None,
             readings: self.readings,
             dt_s: plan.dt_s,
-            particle_diameter_m: plan.particle_diameter_m,
+            particle_diameter_m,
             seed: plan.seed,
             bar_particles,
             bar_beams,
