@@ -59,7 +59,7 @@ pub enum Measurement {
     Wave,
     /// Sphere-on-plate contact time, breaking off and on.
     Contact,
-    /// Highest natural frequency and omega_max dt.
+    /// Highest natural frequency and omega_max dt of the bar (`--specimen`, which may be a sphere).
     Eigen,
     /// Density.
     Density,
