@@ -28,7 +28,7 @@ use crate::params::{
     AngleRule, Attraction, BeamLaw, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GroupMotion,
     HertzPrefactor, Model, PlateParams, StrainRule, Tangential,
 };
-use crate::{EnergyLedger, KernelError};
+use crate::{BreakEvent, BreakMode, EnergyLedger, KernelError};
 
 /// Where encoded bytes go.
 pub trait Sink {
@@ -269,16 +269,19 @@ impl<T: Codec + Copy + Default> Codec for Option<T> {
     }
 }
 
-/// The codec of a plain struct from its field names (the decoder's struct
-/// literal fails to compile if one is left out).
+/// The codec of a plain struct from its field names, in declaration
+/// order (the decoder's struct literal fails to compile if one is left
+/// out). Exported, so that a host declares its own records once too:
+/// `shatter_kernel::codec_struct!(MyRecord { a, b });`.
+#[macro_export]
 macro_rules! codec_struct {
     ($t:ty { $($f:ident),+ $(,)? }) => {
-        impl Codec for $t {
-            fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
-                $(self.$f.encode(w);)+
+        impl $crate::codec::Codec for $t {
+            fn encode<W: $crate::codec::Sink + ?Sized>(&self, w: &mut W) {
+                $($crate::codec::Codec::encode(&self.$f, w);)+
             }
-            fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
-                Ok(Self { $($f: Codec::decode(r)?,)+ })
+            fn decode(r: &mut $crate::codec::Source<'_>) -> Result<Self, $crate::codec::DecodeError> {
+                Ok(Self { $($f: $crate::codec::Codec::decode(r)?,)+ })
             }
         }
     };
@@ -306,6 +309,8 @@ codec_tags!(BeamLaw "beam law" { EulerBernoulli = 0, Timoshenko = 1 });
 codec_tags!(StrainRule "strain rule" { TensionOnly = 0, Squared = 1 });
 codec_tags!(AngleRule "angle rule" { EndBending = 0, BendingAndTwist = 1, Curvature = 2, Moment = 3 });
 codec_tags!(HertzPrefactor "Hertz prefactor" { Standard = 0, Literal = 1 });
+codec_tags!(BreakMode "break mode" { Stretch = 1, Bend = 2, Both = 3 });
+codec_struct!(BreakEvent { beam, step, time, midpoint, mode, energy });
 codec_struct!(BeamParams { youngs_modulus, poisson_ratio, diameter, law, stiffness_scale });
 codec_struct!(BreakingParams { enabled, strain_rule, angle_rule });
 codec_struct!(ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor, tangential });

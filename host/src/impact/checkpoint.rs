@@ -8,7 +8,8 @@
 //! energy ledger), both in the kernel's own encoding
 //! ([`shatter_kernel::codec`]: the field lists live in the kernel, declared
 //! once), then this driver's records (break events, energy series, contact
-//! and break times, initial positions, configuration). The stepper is scratch: a fresh one reproduces the run
+//! and break times, initial positions, configuration), each in the same
+//! encoding from its field list (`codec_struct!` beside the record's type). The stepper is scratch: a fresh one reproduces the run
 //! (the kernel rebuilds its neighbour list and beam tables canonically).
 //!
 //! Layout: the magic `SHATCKPT`, a little-endian `u32` version, the payload
@@ -22,11 +23,11 @@ use shatter_kernel::codec::Codec;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::sets::{BeamArena, HistoryArena, ParticleArena};
 use shatter_kernel::state::StateHeader;
-use shatter_kernel::{BreakEvent, BreakMode, Capacity, Model, State, Stepper};
+use shatter_kernel::{BreakEvent, Capacity, Model, State, Stepper};
 
 use super::observe::Observer;
 use super::record::{EnergySample, ImpactRun, SpecimenInfo};
-use super::termination::{Outcome, Termination};
+use super::termination::Termination;
 use super::{ImpactConfig, ImpactError};
 use crate::files::{self, Writer, fnv1a64};
 use crate::simulation::Simulation;
@@ -117,48 +118,15 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
         w.u64(v as u64);
     }
 
-    let s = &run.specimen;
-    w.u64(s.seed);
-    w.f64(s.volume_m3);
-    w.f64(s.mass_kg);
-    s.centre_m.iter().for_each(|&v| w.f64(v));
+    w.put(&run.specimen);
     w.u64(run.initial_positions.len() as u64);
     run.initial_positions.iter().for_each(|v| w.vec3(v));
-
     w.u64(run.events.len() as u64);
-    for e in &run.events {
-        w.u32(e.beam);
-        w.u64(e.step);
-        w.f64(e.time);
-        w.vec3(&e.midpoint);
-        w.u8(e.mode as u8);
-        w.f64(e.energy);
-    }
+    run.events.iter().for_each(|e| w.put(e));
     w.u64(run.events_lost);
     w.u64(run.energy_series.len() as u64);
-    for r in &run.energy_series {
-        w.u64(r.step);
-        w.f64(r.time_s);
-        w.put(&r.energy);
-        w.u64(r.broken_beams);
-        w.u64(r.plate_contacts);
-        w.f64(r.plate_force_n);
-    }
-    let t = &run.termination;
-    for v in [t.contact_start_s, t.contact_end_s, t.released_s] {
-        w.opt_f64(v);
-    }
-    w.f64(t.peak_force_n);
-    w.opt_f64(t.last_break_s);
-    w.u64(t.broken);
-    w.u8(t.reference.is_some() as u8);
-    let o = t.reference.unwrap_or_default();
-    w.f64(o.largest_kg);
-    w.f64(o.second_kg);
-    w.u64(o.resolved);
-    w.opt_f64(t.settled_since_s);
-    w.u64(t.broken_at_settle);
-    w.opt_f64(t.last_check_s);
+    run.energy_series.iter().for_each(|r| w.put(r));
+    w.put(&run.termination);
     w.f64(run.wall_seconds());
 
     w.finish_with_checksum()
@@ -223,64 +191,28 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
         return Err("bad stepper capacity".into());
     }
 
-    let seed = r.u64()?;
-    let volume_m3 = r.f64()?;
-    let mass_kg = r.f64()?;
-    let centre_m = [r.f64()?, r.f64()?, r.f64()?];
+    let info: SpecimenInfo = r.0.get().map_err(truncated)?;
     let n0 = r.len()?;
     if n0 != n {
         return Err(format!("{n0} initial positions for {n} particles"));
     }
     let initial_positions = (0..n0).map(|_| r.vec3()).collect::<Result<Vec<_>, _>>()?;
-
     let ne = r.len()?;
     let mut events = Vec::with_capacity(ne.min(nb));
     for _ in 0..ne {
-        let beam = r.u32()?;
-        let step = r.u64()?;
-        let time = r.f64()?;
-        let midpoint = r.vec3()?;
-        let mode = match r.u8()? {
-            1 => BreakMode::Stretch,
-            2 => BreakMode::Bend,
-            3 => BreakMode::Both,
-            m => return Err(format!("unknown break mode {m}")),
-        };
-        let energy = r.f64()?;
-        if beam as usize >= nb {
-            return Err(format!("break event of missing beam {beam}"));
+        let e: BreakEvent = r.0.get().map_err(|_| "bad break event (truncated or an unknown mode)".to_string())?;
+        if e.beam as usize >= nb {
+            return Err(format!("break event of missing beam {}", e.beam));
         }
-        events.push(BreakEvent { beam, step, time, midpoint, mode, energy });
+        events.push(e);
     }
     let events_lost = r.u64()?;
     let ns = r.len()?;
     let mut energy_series = Vec::with_capacity(ns.min(1 << 24));
     for _ in 0..ns {
-        energy_series.push(EnergySample {
-            step: r.u64()?,
-            time_s: r.f64()?,
-            energy: r.0.get().map_err(truncated)?,
-            broken_beams: r.u64()?,
-            plate_contacts: r.u64()?,
-            plate_force_n: r.f64()?,
-        });
+        energy_series.push(r.0.get::<EnergySample>().map_err(truncated)?);
     }
-    let termination = Termination {
-        contact_start_s: r.opt_f64()?,
-        contact_end_s: r.opt_f64()?,
-        released_s: r.opt_f64()?,
-        peak_force_n: r.f64()?,
-        last_break_s: r.opt_f64()?,
-        broken: r.u64()?,
-        reference: {
-            let some = r.bool()?;
-            let o = Outcome { largest_kg: r.f64()?, second_kg: r.f64()?, resolved: r.u64()? };
-            some.then_some(o)
-        },
-        settled_since_s: r.opt_f64()?,
-        broken_at_settle: r.u64()?,
-        last_check_s: r.opt_f64()?,
-    };
+    let termination: Termination = r.0.get().map_err(truncated)?;
     let wall = r.f64()?;
     if r.0.remaining() != 0 {
         return Err(format!("{} unexpected bytes at the end", r.0.remaining()));
@@ -289,7 +221,6 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
     let mut sim = Simulation::with_capacity(model, &[], &[], Capacity::for_sets(0, 0)).map_err(|e| e.to_string())?;
     sim.state = state;
     sim.stepper = Stepper::allocate(cap);
-    let info = SpecimenInfo { seed, volume_m3, mass_kg, centre_m };
     let mut run = ImpactRun::assemble(config, sim, initial_positions, info);
     run.events = events;
     run.events_lost = events_lost;
@@ -311,12 +242,6 @@ impl<'a> Reader<'a> {
     fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
         self.0.take(n).map_err(truncated)
     }
-    fn u8(&mut self) -> Result<u8, String> {
-        self.0.u8().map_err(truncated)
-    }
-    fn u32(&mut self) -> Result<u32, String> {
-        self.0.u32().map_err(truncated)
-    }
     fn u64(&mut self) -> Result<u64, String> {
         self.0.u64().map_err(truncated)
     }
@@ -334,17 +259,11 @@ impl<'a> Reader<'a> {
     fn f64(&mut self) -> Result<f64, String> {
         self.0.f64().map_err(truncated)
     }
-    fn opt_f64(&mut self) -> Result<Option<f64>, String> {
-        self.0.opt_f64().map_err(truncated)
-    }
     fn vec3(&mut self) -> Result<Vec3, String> {
         self.0.vec3().map_err(truncated)
     }
     fn blob(&mut self) -> Result<&'a [u8], String> {
         let n = self.len()?;
         self.take(n)
-    }
-    fn bool(&mut self) -> Result<bool, String> {
-        Ok(self.u8()? != 0)
     }
 }

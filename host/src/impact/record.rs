@@ -34,6 +34,10 @@ pub struct EnergySample {
     pub plate_force_n: f64,
 }
 
+// The checkpoint's encodings of the records, from their field lists.
+shatter_kernel::codec_struct!(EnergySample { step, time_s, energy, broken_beams, plate_contacts, plate_force_n });
+shatter_kernel::codec_struct!(SpecimenInfo { seed, volume_m3, mass_kg, centre_m });
+
 impl EnergySample {
     pub(crate) fn of(r: &StepReport, broken_beams: u64) -> Self {
         Self {

@@ -199,6 +199,21 @@ impl Outcome {
     }
 }
 
+// The checkpoint's encodings, from the field lists.
+shatter_kernel::codec_struct!(Outcome { largest_kg, second_kg, resolved });
+shatter_kernel::codec_struct!(Termination {
+    contact_start_s,
+    contact_end_s,
+    released_s,
+    peak_force_n,
+    last_break_s,
+    broken,
+    reference,
+    settled_since_s,
+    broken_at_settle,
+    last_check_s,
+});
+
 /// The contact and breaking history the stopping rules need; part of a
 /// checkpoint.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
