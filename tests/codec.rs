@@ -134,7 +134,7 @@ fn every_model_variant_round_trips_and_bad_tags_are_named() {
     m.field.attraction = Attraction::Harmonic(2.5e3);
     m.plate = Some(PlateParams { height: -1e-3, youngs_modulus: 7e10, poisson_ratio: 0.25 });
     m.breaking.angle_rule = AngleRule::Moment;
-    m.contact.tangential = Tangential::Spring { stiffness_ratio: 0.7, bonded_pairs: true };
+    m.contact.tangential = Tangential::Spring { stiffness_ratio: 0.7, bonded_pairs: true, plate: false };
     m.groups[2].axes = [true, false, true];
     let mut w = shatter_host::files::Writer::default();
     w.put(&m);

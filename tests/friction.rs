@@ -202,6 +202,16 @@ fn two_spheres_sliding_past_each_other_end_rolling_at_five_sevenths() {
 }
 
 #[test]
+fn the_spring_law_can_leave_the_plate_frictionless() {
+    let mut model = spring_model();
+    model.contact.damping = Model::default().contact.damping;
+    model.contact.tangential = Tangential::Spring { stiffness_ratio: 0.9, bonded_pairs: false, plate: false };
+    let s = on_plate(model, 2_000);
+    let v = *s.speed.last().unwrap();
+    assert!((v / V0 - 1.0).abs() < 1e-6, "the sphere slowed to {v} m/s on a frictionless plate");
+}
+
+#[test]
 fn the_history_free_law_is_practically_frictionless_under_the_rate_reading() {
     let mut model = elastic_model(DT);
     model.contact.damping = Model::default().contact.damping;
@@ -225,7 +235,7 @@ fn a_spring_law_without_a_history_arena_is_an_error_not_a_panic() {
     let err = stepper.step(&model, &mut state, &Serial).map(|_| ()).unwrap_err();
     assert_eq!(err, KernelError::CapacityExceeded { what: "contact history", capacity: 0 });
     let mut bad = model;
-    bad.contact.tangential = Tangential::Spring { stiffness_ratio: f64::NAN, bonded_pairs: false };
+    bad.contact.tangential = Tangential::Spring { stiffness_ratio: f64::NAN, bonded_pairs: false, plate: true };
     assert!(matches!(bad.validate(), Err(KernelError::BadParameter { .. })));
 }
 

@@ -324,13 +324,20 @@ impl Codec for Tangential {
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         match *self {
             Tangential::Viscous => 0u8.encode(w),
-            Tangential::Spring { stiffness_ratio, bonded_pairs } => (1u8, stiffness_ratio, bonded_pairs).encode(w),
+            Tangential::Spring { stiffness_ratio, bonded_pairs, plate } => {
+                (1u8, stiffness_ratio, bonded_pairs).encode(w);
+                plate.encode(w);
+            }
         }
     }
     fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
         match u8::decode(r)? {
             0 => Ok(Tangential::Viscous),
-            1 => Ok(Tangential::Spring { stiffness_ratio: Codec::decode(r)?, bonded_pairs: Codec::decode(r)? }),
+            1 => Ok(Tangential::Spring {
+                stiffness_ratio: Codec::decode(r)?,
+                bonded_pairs: Codec::decode(r)?,
+                plate: Codec::decode(r)?,
+            }),
             tag => Err(DecodeError::BadTag { what: "tangential law", tag }),
         }
     }

@@ -196,6 +196,10 @@ pub enum Tangential {
         /// they keep the viscous law, and friction acts once the beam broke
         /// or between particles that were never bonded).
         bonded_pairs: bool,
+        /// Whether the plate contact carries a spring too (false: the plate
+        /// keeps the viscous law, practically frictionless under the rate
+        /// reading, as \[C08\] calls the plate).
+        plate: bool,
     },
 }
 
@@ -238,10 +242,10 @@ impl ContactParams {
         2.0 * (1.0 - nu) / (2.0 - nu)
     }
 
-    /// The Cundall-Strack law with Mindlin's stiffness ratio, friction only
-    /// between particles not joined by an intact beam.
+    /// The Cundall-Strack law with Mindlin's stiffness ratio, friction
+    /// between particles not joined by an intact beam and at the plate.
     pub fn spring(&self) -> Tangential {
-        Tangential::Spring { stiffness_ratio: self.mindlin_ratio(), bonded_pairs: false }
+        Tangential::Spring { stiffness_ratio: self.mindlin_ratio(), bonded_pairs: false, plate: true }
     }
 
     /// The effective modulus E* between two particles \[Pa\].

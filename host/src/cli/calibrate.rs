@@ -84,7 +84,7 @@ pub struct CalibrateArgs {
     /// else standard).
     #[arg(long, value_enum)]
     pub hertz_prefactor: Option<PrefactorReading>,
-    /// Tangential law of the contacts, `viscous` or `spring` (default: the
+    /// Tangential law of the contacts, `viscous`, `spring` or `spring-particles` (default: the
     /// `--material` file's, else viscous).
     #[arg(long, value_enum)]
     pub friction: Option<FrictionReading>,

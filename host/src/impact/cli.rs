@@ -112,8 +112,9 @@ pub struct RunArgs {
     /// printed; default: the material file's, else standard).
     #[arg(long, value_enum)]
     pub hertz_prefactor: Option<crate::material::PrefactorReading>,
-    /// Tangential law of the contacts: `viscous` (Haff-Werner, no history)
-    /// or `spring` (Cundall-Strack spring sliding at mu F_n, mu = 1)
+    /// Tangential law of the contacts: `viscous` (Haff-Werner, no history),
+    /// `spring` (Cundall-Strack spring sliding at mu F_n, mu = 1, at the
+    /// plate too) or `spring-particles` (the plate frictionless)
     /// (docs/model.md, "Contacts"; default: the material file's, else viscous).
     #[arg(long, value_enum)]
     pub friction: Option<crate::material::FrictionReading>,

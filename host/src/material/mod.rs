@@ -183,6 +183,16 @@ mod tests {
         assert_ne!(model(&material, Purpose::Impact { readings: literal }, 1e-9).contact, impact.contact);
         let spring = Readings { friction: FrictionReading::Spring, ..readings };
         let law = model(&material, Purpose::Impact { readings: spring }, 1e-9).contact.tangential;
-        assert_eq!(law, shatter_kernel::params::Tangential::Spring { stiffness_ratio: 1.6 / 1.8, bonded_pairs: false });
+        let mindlin =
+            shatter_kernel::params::Tangential::Spring { stiffness_ratio: 1.6 / 1.8, bonded_pairs: false, plate: true };
+        assert_eq!(law, mindlin);
+        let free_plate = Readings { friction: FrictionReading::SpringParticles, ..readings };
+        let law = model(&material, Purpose::Impact { readings: free_plate }, 1e-9).contact.tangential;
+        let free = shatter_kernel::params::Tangential::Spring {
+            stiffness_ratio: 1.6 / 1.8,
+            bonded_pairs: false,
+            plate: false,
+        };
+        assert_eq!(law, free);
     }
 }

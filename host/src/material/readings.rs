@@ -144,8 +144,11 @@ pub enum FrictionReading {
     Viscous,
     /// Cundall and Strack's tangential spring (k_t/k_n Mindlin's 2(1 -
     /// nu_p)/(2 - nu_p)) sliding at mu F_n, between particles not joined by
-    /// an intact beam.
+    /// an intact beam and at the plate.
     Spring,
+    /// The same spring between particles only; the plate keeps the
+    /// history-free law (frictionless, as the companion paper calls it).
+    SpringParticles,
 }
 
 impl FrictionReading {
@@ -154,6 +157,12 @@ impl FrictionReading {
         match self {
             FrictionReading::Viscous => shatter_kernel::params::Tangential::Viscous,
             FrictionReading::Spring => c.spring(),
+            FrictionReading::SpringParticles => match c.spring() {
+                shatter_kernel::params::Tangential::Spring { stiffness_ratio, bonded_pairs, .. } => {
+                    shatter_kernel::params::Tangential::Spring { stiffness_ratio, bonded_pairs, plate: false }
+                }
+                viscous => viscous,
+            },
         }
     }
 }
@@ -204,6 +213,7 @@ impl Readings {
         let friction = match self.friction {
             FrictionReading::Viscous => "",
             FrictionReading::Spring => "-spring",
+            FrictionReading::SpringParticles => "-spring-particles",
         };
         format!("{law}-k{}-{breaking}{angle}-{damping}-{prefactor}{friction}", self.weibull_shape)
     }

@@ -122,7 +122,7 @@ impl<S: Storage> Stepper<S> {
         let nc = self.contacts;
         let spring = match model.contact.tangential {
             Tangential::Viscous => None,
-            Tangential::Spring { stiffness_ratio, bonded_pairs } => {
+            Tangential::Spring { stiffness_ratio, bonded_pairs, .. } => {
                 let history = state.history.as_ref();
                 if nc > 0 && history.is_none() {
                     return Err(KernelError::CapacityExceeded { what: "contact history", capacity: 0 });

@@ -88,8 +88,8 @@ impl<S: Storage> Stepper<S> {
         let mu = model.contact.friction;
         let damping = model.contact.damping;
         let spring_ratio = match model.contact.tangential {
-            Tangential::Viscous => None,
-            Tangential::Spring { stiffness_ratio, .. } => Some(stiffness_ratio),
+            Tangential::Spring { stiffness_ratio, plate: true, .. } => Some(stiffness_ratio),
+            _ => None,
         };
         let advance = if mode == Mode::Prime { 0.0 } else { dt };
         let field_on = model.field.damping > 0.0 || model.field.attraction != Attraction::None;
