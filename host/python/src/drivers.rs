@@ -875,7 +875,7 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
             slurm: false,
             slurm_args: Default::default(),
         };
-        let rep = sweep::run(&args).map_err(|e| about_path(&o.out, Kind::Value, e))?;
+        let rep = args.plan().and_then(|p| sweep::run(&p)).map_err(|e| about_path(&o.out, Kind::Value, e))?;
         out.total += rep.total;
         out.skipped += rep.skipped;
         out.finished.extend(rep.finished);

@@ -110,8 +110,10 @@ pub fn main() -> ExitCode {
             .map_err(|e| e.to_string()),
         Command::Sweep(args) => match &args.action {
             Some(action) => crate::sweep::act(action).map(|text| print!("{text}")),
-            None if args.slurm => crate::sweep::run_slurm(args).map(|s| print!("{}", s.table())),
-            None => crate::sweep::run(args).and_then(|r| {
+            None if args.slurm => {
+                args.plan().and_then(|p| crate::sweep::run_slurm(&p, &args.slurm_args)).map(|s| print!("{}", s.table()))
+            }
+            None => args.plan().and_then(|p| crate::sweep::run(&p)).and_then(|r| {
                 print!("{}", r.table());
                 if r.failed.is_empty() {
                     Ok(())

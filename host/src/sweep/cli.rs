@@ -1,22 +1,17 @@
 //! The arguments of `shatter sweep` (and of its subcommands `run-task`,
-//! `status` and `slurm`) and the functions that run them.
+//! `status` and `slurm`): the sweep's flags make a [`SweepPlan`], which
+//! [`super::driver`] runs; the subcommands run here.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
-
+use super::driver::SweepPlan;
 use super::plan::{self, Manifest, Plan, RunKey, SpecimenSource};
-use super::slurm::{self, SlurmArgs, Submission};
+use super::slurm::{self, SlurmArgs};
 use super::task::{self, Outcome, RunSettings, Runner, TaskState};
-use super::{PARTIAL_DIR, SPECIMEN_DIR};
-use crate::analysis::folder::{self, FolderPlan};
+use crate::impact::ImpactConfig;
 use crate::impact::cli::RunArgs;
-use crate::impact::{ImpactConfig, output};
 use crate::material::MaterialFile;
-use crate::parallel::Rayon;
 use crate::specimen::{SpecimenChoice, SpecimenParams};
 
 pub use super::task::{is_finished, run_dir};
@@ -143,47 +138,6 @@ pub struct SlurmDirArgs {
     pub no_analyze: bool,
 }
 
-/// What a sweep did.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SweepReport {
-    /// Runs the sweep asks for.
-    pub total: usize,
-    /// Runs found finished and not redone.
-    pub skipped: usize,
-    /// Runs finished now, with their folder names.
-    pub finished: Vec<String>,
-    /// Runs that failed, with the one-line reason.
-    pub failed: Vec<(String, String)>,
-    /// Specimens generated now.
-    pub specimens_generated: usize,
-    /// The analysis table, if the analysis ran.
-    pub analysis: Option<String>,
-    /// Wall time \[s\].
-    pub wall_seconds: f64,
-}
-
-impl SweepReport {
-    /// A short text report.
-    pub fn table(&self) -> String {
-        let mut s = format!(
-            "sweep: {} runs: {} finished now, {} already done, {} failed ({} specimens generated) in {:.1} s\n",
-            self.total,
-            self.finished.len(),
-            self.skipped,
-            self.failed.len(),
-            self.specimens_generated,
-            self.wall_seconds
-        );
-        for (name, e) in &self.failed {
-            s.push_str(&format!("  failed {name}: {e}\n"));
-        }
-        if let Some(a) = &self.analysis {
-            s.push_str(a);
-        }
-        s
-    }
-}
-
 impl SweepArgs {
     /// The manifest these arguments bind the folder to.
     pub fn manifest(&self) -> Result<Manifest, String> {
@@ -229,6 +183,26 @@ impl SweepArgs {
         Ok(m)
     }
 
+    /// The plan these arguments ask for ([`super::run`] runs it,
+    /// [`super::run_slurm`] submits it).
+    pub fn plan(&self) -> Result<SweepPlan, String> {
+        if !self.slurm && self.slurm_args != SlurmArgs::default() {
+            return Err("--cpus-per-task, --time, --partition, --max-running and --submit go with --slurm".into());
+        }
+        Ok(SweepPlan {
+            keys: self.keys()?,
+            manifest: self.manifest()?,
+            out: self.out.clone(),
+            specimen_file: self.choice.specimen.clone(),
+            settings: self.settings(),
+            threads: self.threads,
+            analyze: !self.no_analyze,
+            progress: !self.quiet,
+            #[cfg(feature = "viz")]
+            viz: (self.viz.clone(), self.viz_run.clone()),
+        })
+    }
+
     /// The generation recipe (seed 0: each realization sets its own).
     fn recipe(&self) -> SpecimenParams {
         SpecimenParams { seed: 0, ..self.choice.recipe() }
@@ -250,129 +224,6 @@ impl SweepArgs {
             .flat_map(|&v| (0..self.realizations).map(move |r| RunKey { velocity_m_s: v, realization: r }))
             .collect())
     }
-
-    /// Binds the folder to these arguments and merges their runs into its
-    /// plan; returns the manifest, the plan, and this command's runs.
-    fn bind(&self) -> Result<(Manifest, Plan, Vec<RunKey>), String> {
-        let keys = self.keys()?;
-        let manifest = self.manifest()?;
-        let dir = &self.out;
-        output::prepare_dir(dir).map_err(|e| e.to_string())?;
-        plan::bind(dir, &manifest)?;
-        let specimen_file = match &self.choice.specimen {
-            Some(p) => Some(std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()))?),
-            None => None,
-        };
-        let settings = self.settings();
-        let fresh = Plan {
-            format: plan::PLAN_FORMAT,
-            tasks: keys.clone(),
-            specimen_file,
-            preset: settings.preset,
-            pictures: settings.pictures,
-        };
-        Ok((manifest, fresh.merge_into(dir)?, keys))
-    }
-}
-
-/// Runs `shatter sweep` with `args` on this machine.
-pub fn run(args: &SweepArgs) -> Result<SweepReport, String> {
-    let start = Instant::now();
-    if args.slurm_args != SlurmArgs::default() {
-        return Err("--cpus-per-task, --time, --partition, --max-running and --submit go with --slurm".into());
-    }
-    let (manifest, _, keys) = args.bind()?;
-    let dir = &args.out;
-    // Attempts killed in flight left only partial folders: start them
-    // afresh. Live ones (a Slurm task sharing the folder) are left alone.
-    task::clear_all_stale(dir)?;
-    for sub in [&dir.join(PARTIAL_DIR), &dir.join(SPECIMEN_DIR)] {
-        std::fs::create_dir_all(sub).map_err(|e| format!("{}: {e}", sub.display()))?;
-    }
-
-    let pending: Vec<RunKey> = keys.iter().copied().filter(|k| !is_finished(dir, k)).collect();
-    let mut report = SweepReport { total: keys.len(), skipped: keys.len() - pending.len(), ..Default::default() };
-
-    let threads =
-        if args.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { args.threads };
-    // A one-off file specimen is read once; generated ones are made (in
-    // parallel, one thread each) before the runs that need them.
-    let runner = Runner::new(dir, manifest, args.settings(), args.choice.specimen.as_deref())?;
-    let mut needed: Vec<u32> = pending.iter().map(|k| k.realization).collect();
-    needed.sort_unstable();
-    needed.dedup();
-    let missing: Vec<u32> = needed.into_iter().filter(|&r| runner.needs_specimen(r)).collect();
-
-    let bar = progress_bar(!args.quiet, (missing.len() + pending.len()) as u64);
-    let jobs = threads.min(pending.len().max(missing.len())).max(1);
-    let pool = Rayon::new(jobs).map_err(|e| format!("cannot start {jobs} threads: {e}"))?;
-    let generated = pool.install(|| {
-        missing
-            .par_iter()
-            .with_max_len(1)
-            .map(|&r| {
-                let out = runner.generated_specimen(r).map(|s| s.is_some_and(|(_, now)| now));
-                bar.inc(1);
-                out
-            })
-            .collect::<Vec<_>>()
-    });
-    for result in generated {
-        if result? {
-            report.specimens_generated += 1;
-        }
-    }
-
-    #[cfg(feature = "viz")]
-    let streamed = Mutex::new(open_stream(args, &pending)?);
-    #[cfg(not(feature = "viz"))]
-    let streamed = Mutex::new(None::<(String, task::Stream<'_>)>);
-    // Threads left over when there are fewer runs than threads go to the
-    // runs themselves; the results do not depend on it.
-    let per_run = (threads / pending.len().max(1)).max(1);
-    let failed = Mutex::new(Vec::new());
-    let finished = Mutex::new(Vec::new());
-    // Finished meanwhile by another process sharing the folder.
-    let done_elsewhere = std::sync::atomic::AtomicUsize::new(0);
-    pool.install(|| {
-        pending.par_iter().with_max_len(1).for_each(|key| {
-            let name = key.name();
-            let stream = {
-                let mut s = streamed.lock().expect("no panics while held");
-                if s.as_ref().is_some_and(|(n, _)| *n == name) { s.take().map(|(_, st)| st) } else { None }
-            };
-            match runner.run(key, per_run, stream) {
-                Ok(Outcome::Finished) => finished.lock().expect("no panics while held").push(name),
-                Ok(Outcome::AlreadyDone) => {
-                    done_elsewhere.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                }
-                Err(e) => failed.lock().expect("no panics while held").push((name, e)),
-            }
-            bar.inc(1);
-        })
-    });
-    bar.finish_and_clear();
-    // Only when empty: nothing is in flight any more.
-    let _ = std::fs::remove_dir(dir.join(PARTIAL_DIR));
-    report.skipped += done_elsewhere.into_inner();
-    report.finished = finished.into_inner().unwrap_or_default();
-    report.finished.sort();
-    report.failed = failed.into_inner().unwrap_or_default();
-    report.failed.sort();
-    if !args.no_analyze && report.skipped + report.finished.len() > 0 {
-        let a = FolderPlan { dir: dir.clone(), plots: true, ..FolderPlan::default() };
-        let (analysis, _) = folder::run(&a).map_err(|e| format!("analysis: {e}"))?;
-        report.analysis = Some(folder::table(&analysis));
-    }
-    report.wall_seconds = start.elapsed().as_secs_f64();
-    Ok(report)
-}
-
-/// `shatter sweep --slurm`: binds the folder and writes its plan as a local
-/// sweep would, runs nothing, and writes (and submits) the Slurm array.
-pub fn run_slurm(args: &SweepArgs) -> Result<Submission, String> {
-    let (_, plan, _) = args.bind()?;
-    slurm::prepare(&args.out, &plan, &args.slurm_args, !args.no_analyze)
 }
 
 /// Runs a subcommand of `shatter sweep`; returns what to print.
@@ -445,33 +296,4 @@ fn status(dir: &Path, json: bool) -> Result<String, String> {
         }
     }
     Ok(s)
-}
-
-fn progress_bar(wanted: bool, total: u64) -> ProgressBar {
-    let show = crate::progress::visible(wanted);
-    let bar = if show { ProgressBar::new(total) } else { ProgressBar::hidden() };
-    if let Ok(style) =
-        ProgressStyle::with_template("{bar:30} {pos}/{len} specimens and runs [{elapsed_precise}, eta {eta}]")
-    {
-        bar.set_style(style);
-    }
-    bar
-}
-
-/// The recording of `--viz-run` (or of the first run to do) when a Rerun
-/// option is given, opened before any run starts.
-#[cfg(feature = "viz")]
-fn open_stream<'a>(args: &'a SweepArgs, pending: &[RunKey]) -> Result<Option<(String, task::Stream<'a>)>, String> {
-    let Some((stream, guard)) = args.viz.open().map_err(|e| e.to_string())? else {
-        return Ok(None);
-    };
-    let name = match &args.viz_run {
-        Some(n) if pending.iter().any(|k| k.name() == *n) => n.clone(),
-        Some(n) => return Err(format!("--viz-run {n}: no such run left to do in this sweep")),
-        None => match pending.first() {
-            Some(k) => k.name(),
-            None => return Ok(None),
-        },
-    };
-    Ok(Some((name, (stream, guard, &args.viz))))
 }

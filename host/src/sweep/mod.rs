@@ -41,11 +41,13 @@
 //! scheduling never changes a number.
 
 pub mod cli;
+pub mod driver;
 pub mod plan;
 pub mod slurm;
 pub mod task;
 
-pub use cli::{SweepAction, SweepArgs, SweepReport, act, run, run_slurm};
+pub use cli::{SweepAction, SweepArgs, act};
+pub use driver::{SweepPlan, SweepReport, run, run_slurm};
 pub use plan::{Manifest, Plan, RunKey, parse_velocities};
 
 /// The manifest file in a sweep folder.
