@@ -109,6 +109,11 @@ fn parse_enum<T: ValueEnum>(keyword: &str, text: &str) -> Result<T> {
         .map_err(|_| value(format!("invalid value '{text}' for {keyword} [possible values: {}]", names.join(", "))))
 }
 
+/// [`parse_enum`] of an optional keyword (none stays none).
+fn parse_opt<T: ValueEnum>(keyword: &str, text: &Option<String>) -> Result<Option<T>> {
+    text.as_deref().map(|t| parse_enum(keyword, t)).transpose()
+}
+
 // ---------------------------------------------------------------- specimens
 
 /// A specimen and how it was chosen (the CLI's `--preset/--diameter`), for
@@ -477,13 +482,9 @@ fn run_args(o: &ImpactOptions) -> Result<RunArgs> {
         resolution: o.resolution.unwrap_or(d.resolution),
         gap: o.gap_m.unwrap_or(d.gap),
         energy_every: o.energy_every.unwrap_or(d.energy_every),
-        damping: o.damping.as_deref().map(|x| parse_enum::<DampingReading>("damping", x)).transpose()?,
-        hertz_prefactor: o
-            .hertz_prefactor
-            .as_deref()
-            .map(|x| parse_enum::<PrefactorReading>("hertz_prefactor", x))
-            .transpose()?,
-        friction: o.friction.as_deref().map(|x| parse_enum::<FrictionReading>("friction", x)).transpose()?,
+        damping: parse_opt::<DampingReading>("damping", &o.damping)?,
+        hertz_prefactor: parse_opt::<PrefactorReading>("hertz_prefactor", &o.hertz_prefactor)?,
+        friction: parse_opt::<FrictionReading>("friction", &o.friction)?,
     })
 }
 
@@ -498,12 +499,8 @@ impl ImpactDriver {
             choice: SpecimenChoice { specimen: None, preset: specimen.preset, diameter: specimen.diameter_m },
             velocity: o.velocity_m_s,
             seed: o.seed,
-            breaking_rule: o
-                .breaking_rule
-                .as_deref()
-                .map(|r| parse_enum::<BreakingReading>("breaking_rule", r))
-                .transpose()?,
-            angle_rule: o.angle_rule.as_deref().map(|r| parse_enum::<AngleReading>("angle_rule", r)).transpose()?,
+            breaking_rule: parse_opt::<BreakingReading>("breaking_rule", &o.breaking_rule)?,
+            angle_rule: parse_opt::<AngleReading>("angle_rule", &o.angle_rule)?,
             out: o.out.clone().unwrap_or(base.out.clone()),
             run,
             checkpoint_every: o.checkpoint_every,
@@ -831,7 +828,7 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
     if o.realizations == 0 {
         return Err(value("--realizations must be at least 1"));
     }
-    let preset = o.preset.as_deref().map(|p| parse_enum::<Preset>("preset", p)).transpose()?;
+    let preset = parse_opt::<Preset>("preset", &o.preset)?;
     if let Some(p) = &o.specimen
         && !p.exists()
     {

@@ -97,18 +97,6 @@ impl<S: Storage> ContactHistory<S> {
         self.arena.capacity()
     }
 
-    /// The spring of pair (i, j), i < j, zero where the pair holds none \[m\].
-    pub fn spring(&self, i: u32, j: u32) -> Vec3 {
-        let (a, b) = (&self.arena.i.as_ref()[..self.len], &self.arena.j.as_ref()[..self.len]);
-        let k = lower_bound(a, b, i, j);
-        if k < self.len && a[k] == i && b[k] == j { self.arena.spring.as_ref()[k] } else { Vec3::zeros() }
-    }
-
-    /// Drops every spring (e.g. when the host moves particles by hand).
-    pub fn clear(&mut self) {
-        self.len = 0;
-    }
-
     /// The energy \[J\] of the springs of pairs that are not among the
     /// contacts `(i[c], j[c])` (canonical order): what ends with them.
     pub(crate) fn left_behind(&self, i: &[u32], j: &[u32]) -> f64 {
