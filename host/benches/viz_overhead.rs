@@ -11,8 +11,9 @@ use std::time::Instant;
 use clap::Parser;
 use shatter_host::impact::observe::{NoObserver, Observer};
 use shatter_host::impact::viz::{RerunObserver, VizArgs};
-use shatter_host::impact::{ImpactArgs, ImpactError, ImpactRun, ImpactSpecimen};
+use shatter_host::impact::{ImpactError, ImpactRequest, ImpactRun, ImpactSpecimen};
 use shatter_host::parallel::Rayon;
+use shatter_host::specimen::{Preset, SpecimenChoice};
 use shatter_kernel::Executor;
 
 #[derive(Parser)]
@@ -23,7 +24,7 @@ struct Cli {
 
 /// A run placed and stepped to its first plate contact.
 fn start(specimen: &ImpactSpecimen, exec: &Rayon) -> Result<ImpactRun, ImpactError> {
-    let mut config = ImpactArgs { no_pictures: true, ..ImpactArgs::defaults() }.config()?;
+    let mut config = ImpactRequest { pictures: false, ..ImpactRequest::default() }.config(Some(Preset::Default));
     config.progress = false;
     let mut run = ImpactRun::new(config, specimen, exec)?;
     while run.termination.contact_start_s.is_none() {
@@ -69,7 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let steps = args.first().copied().unwrap_or(3000);
     let repeats = args.get(1).copied().unwrap_or(2);
     let exec = Rayon::new(0)?;
-    let specimen = ImpactArgs::defaults().specimen()?;
+    let specimen = ImpactRequest::default().specimen(&SpecimenChoice::default())?;
     let file = std::env::temp_dir().join(format!("shatter-viz-overhead-{}.rrd", std::process::id()));
     let viz = Cli::try_parse_from(["bench", "--save", file.to_str().ok_or("temp path is not UTF-8")?])?.viz;
     let (mut plain, mut streamed, mut in_observer, mut frames) = (f64::INFINITY, f64::INFINITY, 0.0, 0);
@@ -93,7 +94,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "{} particles, {steps} steps ({:.1} us simulated) from first contact, {} threads, best of {repeats}",
         specimen.particles.len(),
-        steps as f64 * ImpactArgs::defaults().config()?.dt_s * 1e6,
+        steps as f64 * ImpactRequest::default().config(None).dt_s * 1e6,
         exec.threads()
     );
     println!("plain            {plain:.3} s");

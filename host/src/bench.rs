@@ -11,50 +11,32 @@ use std::time::Instant;
 use serde::Serialize;
 use shatter_kernel::Executor;
 
-use crate::impact::{ImpactArgs, ImpactError, ImpactRun};
+use crate::impact::{ImpactError, ImpactRequest, ImpactRun};
 use crate::parallel::Rayon;
 use crate::specimen::SpecimenChoice;
 use crate::timing::{self, PhaseTimer};
-use crate::units;
 
 /// Most untimed steps to wait for the first plate contact.
 const MAX_APPROACH_STEPS: u64 = 1_000_000;
 
-/// The arguments of `shatter bench`.
-#[derive(Clone, Debug, clap::Args)]
-pub struct BenchArgs {
-    /// The specimen, as `shatter impact` takes it.
-    #[command(flatten)]
+/// A benchmark as plain values (`shatter bench`'s flags:
+/// `crate::cli::bench`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchPlan {
+    /// The specimen, as an impact takes it.
     pub choice: SpecimenChoice,
-    /// Timed steps.
-    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Timed steps (at least 1).
     pub steps: u64,
-    /// Threads (1 runs the plain serial executor's path on one pool thread).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1024))]
-    pub threads: u64,
-    /// Impact speed, e.g. `120m/s`.
-    #[arg(long, value_name = "SPEED", value_parser = units::speed, default_value = "120m/s", allow_hyphen_values = true)]
-    pub velocity: f64,
-    /// Print the result as one JSON object.
-    #[arg(long)]
-    pub json: bool,
-    /// Log every neighbour-list rebuild of the timed steps: the interval,
-    /// the largest displacement since the last build (relative to particle
-    /// 0's) and whether the particle that moved it is debris (a fragment of
-    /// fewer than 10 particles); a table per 1,000 steps.
-    #[arg(long)]
+    /// Threads (1 runs the plain serial executor's path on one pool
+    /// thread).
+    pub threads: usize,
+    /// Impact speed \[m/s\], positive.
+    pub velocity_m_s: f64,
+    /// Whether to log every neighbour-list rebuild of the timed steps.
     pub rebuilds: bool,
-    /// The neighbour-list skin, in units of the largest radius, instead of
-    /// the model's (the results do not depend on it, only the cost).
-    #[arg(long, value_name = "FACTOR", value_parser = skin_factor)]
+    /// The neighbour-list skin in units of the largest radius, instead of
+    /// the model's (`None`: the model's).
     pub skin: Option<f64>,
-}
-
-fn skin_factor(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("--skin must be a number >= 0, got {s}")),
-    }
 }
 
 /// The neighbour-list rebuilds of 1,000 timed steps (`--rebuilds`).
@@ -326,22 +308,20 @@ impl BenchResult {
 }
 
 /// Runs the benchmark.
-pub fn run(args: &BenchArgs) -> Result<BenchResult, ImpactError> {
-    if !(args.velocity.is_finite() && args.velocity > 0.0) {
-        return Err(ImpactError::Config(format!("--velocity must be positive, got {} m/s", args.velocity)));
+pub fn run(args: &BenchPlan) -> Result<BenchResult, ImpactError> {
+    if !(args.velocity_m_s.is_finite() && args.velocity_m_s > 0.0) {
+        return Err(ImpactError::Config(format!("--velocity must be positive, got {} m/s", args.velocity_m_s)));
     }
-    let threads = usize::try_from(args.threads).unwrap_or(1);
+    if args.steps == 0 {
+        return Err(ImpactError::Config("--steps must be at least 1".into()));
+    }
+    let threads = args.threads.max(1);
     let exec = Rayon::new(threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
-    let impact = ImpactArgs {
-        choice: args.choice.clone(),
-        velocity: Some(args.velocity),
-        no_pictures: true,
-        ..ImpactArgs::defaults()
-    };
-    let mut config = impact.config()?;
-    config.threads = threads;
+    let impact =
+        ImpactRequest { velocity_m_s: Some(args.velocity_m_s), pictures: false, threads, ..ImpactRequest::default() };
+    let config = impact.config(args.choice.preset());
     config.validate()?;
-    let specimen = impact.specimen()?;
+    let specimen = impact.specimen(&args.choice)?;
     let mut run = ImpactRun::new(config, &specimen, &exec)?;
     if let Some(skin) = args.skin {
         run.sim.model.skin = skin;

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use clap::Parser;
-use shatter_host::impact::{ImpactArgs, ImpactError, cli, fcc_sphere};
+use shatter_host::cli::impact::{self as cli, ImpactArgs};
+use shatter_host::impact::{ImpactError, ImpactRequest, fcc_sphere};
 use shatter_host::specimen::Specimen;
 use shatter_host::specimen::preset::{self, Preset};
 
@@ -182,7 +183,7 @@ fn conflicting_arguments_are_refused() {
     assert!(parse(&["--resume", "x", "--velocity", "100m/s"]).is_err());
     assert!(parse(&["--specimen", "x", "--preset", "paper"]).is_err());
     let a = parse(&[]).unwrap();
-    assert_eq!(a, ImpactArgs::defaults());
+    assert_eq!(a.request().unwrap(), ImpactRequest::default());
     assert_eq!(a.config().unwrap().velocity_m_s, Preset::Default.default_velocity());
     assert_eq!(parse(&["--preset", "paper"]).unwrap().config().unwrap().velocity_m_s, 120.0);
     assert_eq!(parse(&["--diameter", "6mm"]).unwrap().config().unwrap().velocity_m_s, preset::DEFAULT_VELOCITY);

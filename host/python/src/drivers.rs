@@ -4,8 +4,8 @@
 //! per command) only this file is re-pointed.
 //!
 //! Nothing here is a second implementation: a specimen is made by the
-//! host's generator and cache, an impact is the host's [`ImpactRun`] with
-//! the CLI's configuration ([`ImpactArgs::config`]), its files are the
+//! host's generator and cache, an impact is the host's [`ImpactRun`] of an
+//! [`ImpactRequest`] (the CLI's own), its files are the
 //! host's writers, a sweep is `shatter sweep`'s [`sweep::run`] and an
 //! analysis `shatter analyze`'s [`analysis::cli::run`]. Errors come back as
 //! [`Failure`]s carrying the host's one-line message and the kind of Python
@@ -15,21 +15,20 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use clap::ValueEnum;
+use shatter_host::calibration::fit::{Targets, Tolerances};
 use shatter_host::calibration::{AngleReading, BreakingReading};
-use shatter_host::cli::analyze::AnalyzeArgs;
-use shatter_host::cli::calibrate::CalibrateArgs;
-use shatter_host::impact::ImpactOutcome;
-use shatter_host::impact::cli::RunArgs;
+use shatter_host::calibration::{CalibrationPlan, FitPlan, Measurement};
 use shatter_host::impact::observe::Observer;
 use shatter_host::impact::output::{self, energy_terms};
 use shatter_host::impact::{
-    ImpactArgs, ImpactError, ImpactRun, ImpactSpecimen, StopReason, StopRule, checkpoint, pictures,
+    DropSettings, ImpactError, ImpactOutcome, ImpactRequest, ImpactRun, ReadingChoice, StopReason, StopRule,
+    checkpoint, pictures,
 };
 use shatter_host::material::{DampingReading, FrictionReading, MaterialFile, PrefactorReading};
 use shatter_host::parallel::Rayon;
-use shatter_host::specimen::preset::{default_velocity, generate_cached};
+use shatter_host::specimen::preset::generate_cached;
 use shatter_host::specimen::{self, BeamLawName, Preset, Specimen, SpecimenChoice};
-use shatter_host::sweep::{self, SweepArgs};
+use shatter_host::sweep::{self, SweepRequest};
 use shatter_host::{analysis, calibration};
 use shatter_kernel::{EnergyLedger, Executor};
 
@@ -283,70 +282,45 @@ pub struct FitRequest {
 /// fit, then the (cheap) density with the fitted material. Returns the
 /// fitted material and `fit.json`'s content.
 pub fn fit_material(r: &FitRequest) -> Result<(MaterialFile, String)> {
-    let start = match &r.start {
-        Some(m) => {
-            std::fs::create_dir_all(&r.out)
-                .map_err(|e| fail(io_kind(&e), format!("cannot create {}: {e}", r.out.display())))?;
-            let path = r.out.join("start-material.json");
-            save_material(m, &path)?;
-            Some(path)
-        }
-        None => None,
-    };
-    let mut flags: Vec<String> = vec![
-        "--fit".into(),
-        "--only".into(),
-        "density".into(),
-        "--out".into(),
-        r.out.display().to_string(),
-        "--seed".into(),
-        r.seed.to_string(),
-        "--threads".into(),
-        r.threads.to_string(),
-        "--target-youngs-modulus".into(),
-        format!("{}Pa", r.youngs_modulus_pa),
-        "--target-poisson-ratio".into(),
-        r.poisson_ratio.to_string(),
-    ];
-    // None of the three: the built-in strength targets, as on the command line.
-    if let Some(v) = r.compressive_strength_pa {
-        flags.extend(["--target-strength".into(), format!("{v}Pa")]);
-    }
-    if let Some(v) = r.tensile_strength_pa {
-        flags.extend(["--target-tensile-strength".into(), format!("{v}Pa")]);
-    }
-    if let Some(v) = r.tensile_strain {
-        flags.extend(["--target-tensile-strain".into(), v.to_string()]);
-    }
-    if let Some(t) = r.poisson_tolerance {
-        flags.extend(["--fit-poisson-tolerance".into(), t.to_string()]);
-    }
-    if let Some(d) = r.particle_diameter_m {
-        flags.extend(["--particle-diameter".into(), format!("{d}m")]);
-    }
-    if let Some(p) = &r.specimen {
-        flags.extend(["--specimen".into(), p.display().to_string()]);
-    }
-    if let Some(p) = &start {
-        flags.extend(["--material".into(), p.display().to_string()]);
-    }
-    if !r.progress {
-        flags.push("--quiet".into());
-    }
-    let refs: Vec<&str> = flags.iter().map(String::as_str).collect();
-    // clap's message, first line only, without its `error: ` prefix.
-    let args = CalibrateArgs::parse_from(&refs)
-        .map_err(|e| value(e.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ").to_string()))?;
     if let Some(p) = &r.specimen
         && !p.exists()
     {
         return Err(fail(Kind::NotFound, format!("cannot read specimen {}: no such file", p.display())));
     }
+    let d = CalibrationPlan::default();
+    // The start's readings where it names them, as `--material` gives them.
+    let readings = r.start.map_or(d.readings, |m| m.readings_over(d.readings));
+    let plan = CalibrationPlan {
+        bar: r.specimen.clone(),
+        seed: r.seed,
+        particle_diameter_m: r.particle_diameter_m.unwrap_or(d.particle_diameter_m),
+        measurements: vec![Measurement::Density],
+        out_dir: r.out.clone(),
+        threads: r.threads,
+        progress: r.progress,
+        readings,
+        material: r.start,
+        targets: Targets::with_strengths(
+            r.youngs_modulus_pa,
+            r.poisson_ratio,
+            r.compressive_strength_pa,
+            r.tensile_strength_pa,
+            r.tensile_strain,
+        ),
+        fit: Some(FitPlan {
+            tolerances: Tolerances {
+                poisson_ratio: r.poisson_tolerance.unwrap_or(Tolerances::default().poisson_ratio),
+                ..Tolerances::default()
+            },
+        }),
+        ..d
+    };
     let to_error = |e: calibration::CalibrationError| match e {
         calibration::CalibrationError::Config(m) => value(m),
         e => fail(Kind::Runtime, e.to_string()),
     };
-    calibration::run(&args.plan().map_err(to_error)?).map_err(to_error)?;
+    plan.validate().map_err(to_error)?;
+    calibration::run(&plan).map_err(to_error)?;
     let material = load_material(&r.out.join("material.json"))?;
     let fit = std::fs::read_to_string(r.out.join("fit.json")).map_err(|e| fail(io_kind(&e), e.to_string()))?;
     Ok((material, fit))
@@ -470,81 +444,56 @@ fn threads_pool(threads: usize) -> Result<Rayon> {
     Rayon::new(threads).map_err(|e| fail(Kind::Runtime, format!("cannot start the thread pool: {e}")))
 }
 
-/// The run flags of `o` (`shatter impact`'s and `shatter sweep`'s
-/// [`RunArgs`]), each the CLI's default where not given.
-fn run_args(o: &ImpactOptions) -> Result<RunArgs> {
-    let d = RunArgs::defaults();
-    Ok(RunArgs {
-        max_time: o.max_time_s,
+/// The drop settings of `o` (what `shatter impact` and `shatter sweep`
+/// share: [`DropSettings`]), each the default where not given.
+fn drop_settings(o: &ImpactOptions) -> Result<DropSettings> {
+    let d = DropSettings::default();
+    Ok(DropSettings {
+        max_time_s: o.max_time_s,
         stop_rule: parse_enum::<StopRule>("stop_rule", &o.stop_rule)?,
-        quiet_time: o.quiet_time_s.unwrap_or(d.quiet_time),
+        quiet_time_s: o.quiet_time_s.unwrap_or(d.quiet_time_s),
         settle_tolerance: o.settle_tolerance.unwrap_or(d.settle_tolerance),
-        resolution: o.resolution.unwrap_or(d.resolution),
-        gap: o.gap_m.unwrap_or(d.gap),
+        resolution_particles: o.resolution.unwrap_or(d.resolution_particles),
+        gap_m: o.gap_m.unwrap_or(d.gap_m),
         energy_every: o.energy_every.unwrap_or(d.energy_every),
-        damping: parse_opt::<DampingReading>("damping", &o.damping)?,
-        hertz_prefactor: parse_opt::<PrefactorReading>("hertz_prefactor", &o.hertz_prefactor)?,
-        friction: parse_opt::<FrictionReading>("friction", &o.friction)?,
+        readings: ReadingChoice {
+            breaking: parse_opt::<BreakingReading>("breaking_rule", &o.breaking_rule)?,
+            angle: parse_opt::<AngleReading>("angle_rule", &o.angle_rule)?,
+            damping: parse_opt::<DampingReading>("damping", &o.damping)?,
+            prefactor: parse_opt::<PrefactorReading>("hertz_prefactor", &o.hertz_prefactor)?,
+            friction: parse_opt::<FrictionReading>("friction", &o.friction)?,
+        },
     })
 }
 
 impl ImpactDriver {
-    /// `shatter impact` on `specimen` with `o`: the CLI's configuration
-    /// ([`ImpactArgs::config`]), its specimen rules (a seed redraws the
-    /// thresholds, a material applies to the beams) and its run.
+    /// `shatter impact` on `specimen` with `o`: the host's
+    /// [`ImpactRequest`] (its readings' precedence, its specimen rules: a
+    /// seed redraws the thresholds, a material applies to the beams) and
+    /// its run.
     pub fn new(specimen: &SpecimenData, o: &ImpactOptions) -> Result<Self> {
-        let run = run_args(o)?;
-        let base = ImpactArgs::defaults();
-        let args = ImpactArgs {
-            choice: SpecimenChoice { specimen: None, preset: specimen.preset, diameter: specimen.diameter_m },
-            velocity: o.velocity_m_s,
+        let base = ImpactRequest::default();
+        let request = ImpactRequest {
+            drop: drop_settings(o)?,
+            velocity_m_s: o.velocity_m_s,
             seed: o.seed,
-            breaking_rule: parse_opt::<BreakingReading>("breaking_rule", &o.breaking_rule)?,
-            angle_rule: parse_opt::<AngleReading>("angle_rule", &o.angle_rule)?,
-            out: o.out.clone().unwrap_or(base.out.clone()),
-            run,
+            material: o.material,
             checkpoint_every: o.checkpoint_every,
             threads: o.threads,
-            no_pictures: !o.pictures,
-            ..base
+            pictures: o.pictures,
+            progress: o.progress,
+            out_dir: o.out.clone().unwrap_or(base.out_dir),
+            dt_s: o.dt_s,
         };
-        let mut config = args.config().map_err(impact_failure)?;
-        // The material's readings where no keyword names them (the CLI's
-        // `--material` file, given here as a value).
-        if let Some(m) = &o.material {
-            let file = config.clone().with_readings(m);
-            config.strain_rule = if o.breaking_rule.is_some() { config.strain_rule } else { file.strain_rule };
-            config.angle_rule = if o.angle_rule.is_some() { config.angle_rule } else { file.angle_rule };
-            config.damping = if o.damping.is_some() { config.damping } else { file.damping };
-            config.prefactor = if o.hertz_prefactor.is_some() { config.prefactor } else { file.prefactor };
-            config.friction = if o.friction.is_some() { config.friction } else { file.friction };
-        }
-        // A loaded specimen is not a preset's (the CLI's `--specimen`).
-        if specimen.preset.is_none() && specimen.diameter_m.is_none() {
-            config.preset = None;
-            if o.velocity_m_s.is_none() {
-                config.velocity_m_s = default_velocity(None);
-            }
-        }
-        if let Some(dt) = o.dt_s {
-            config.dt_s = dt;
-        }
-        config.progress = o.progress;
+        // A loaded specimen is not a preset's (the CLI's `--specimen`); a
+        // sphere of a diameter neither.
+        let preset = if specimen.diameter_m.is_some() { None } else { specimen.preset };
+        let config = request.config(preset);
         config.validate().map_err(impact_failure)?;
         if o.checkpoint_every.is_some() {
             output::prepare_dir(&config.out_dir).map_err(impact_failure)?;
         }
-        // As `ImpactArgs::specimen` does for a file: the seed redraws the
-        // thresholds, then the material applies with the specimen's seed.
-        let mut s = specimen.specimen.clone();
-        if let Some(seed) = o.seed {
-            let t = s.params.thresholds;
-            s.redraw_thresholds(seed, t);
-        }
-        let mut imp = ImpactSpecimen::from_specimen(&s);
-        if let Some(m) = &o.material {
-            m.apply_specimen(&mut imp, s.params.seed);
-        }
+        let imp = request.specimen_from(specimen.specimen.clone());
         let exec = threads_pool(o.threads)?;
         let mut run = ImpactRun::new(config, &imp, &exec).map_err(impact_failure)?;
         run.config.threads = exec.threads();
@@ -792,7 +741,7 @@ pub struct SweepOptions {
     pub preset: Option<String>,
     /// `--diameter` \[m\].
     pub diameter_m: Option<f64>,
-    /// `--material` (written into the sweep folder as `material.json`).
+    /// `--material` (recorded in the folder's `sweep.json`).
     pub material: Option<MaterialFile>,
     /// The run settings (the stop, gap, energy, threads, pictures and
     /// progress fields are read).
@@ -834,18 +783,8 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
     {
         return Err(fail(Kind::NotFound, format!("cannot read {}: No such file or directory", p.display())));
     }
-    let material = match &o.material {
-        Some(m) => {
-            std::fs::create_dir_all(&o.out)
-                .map_err(|e| fail(io_kind(&e), format!("{}: cannot create the output folder: {e}", o.out.display())))?;
-            let path = o.out.join("material.json");
-            save_material(m, &path)?;
-            Some(path)
-        }
-        None => None,
-    };
     let r = &o.run;
-    let run = run_args(r)?;
+    let drop = drop_settings(r)?;
     let threads = if r.threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { r.threads };
     let per_batch = threads.div_ceil(o.realizations as usize).max(1);
     let start = std::time::Instant::now();
@@ -855,24 +794,20 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
             out.interrupted = true;
             break;
         }
-        let list: Vec<String> = batch.iter().map(|v| v.to_string()).collect();
-        let args = SweepArgs {
-            action: None,
-            velocities: Some(list.join(",")),
+        let request = SweepRequest {
+            velocities: batch.to_vec(),
             realizations: o.realizations,
             seed: o.seed,
             out: o.out.clone(),
             choice: SpecimenChoice { specimen: o.specimen.clone(), preset, diameter: o.diameter_m },
-            material: material.clone(),
-            run: run.clone(),
+            material: o.material,
+            drop: drop.clone(),
             threads: r.threads,
             pictures: r.pictures,
-            no_analyze: true,
-            quiet: !r.progress,
-            slurm: false,
-            slurm_args: Default::default(),
+            analyze: false,
+            progress: r.progress,
         };
-        let rep = args.plan().and_then(|p| sweep::run(&p)).map_err(|e| about_path(&o.out, Kind::Value, e))?;
+        let rep = request.plan().and_then(|p| sweep::run(&p)).map_err(|e| about_path(&o.out, Kind::Value, e))?;
         out.total += rep.total;
         out.skipped += rep.skipped;
         out.finished.extend(rep.finished);
@@ -894,9 +829,13 @@ pub fn analyze(dir: &Path, config: Option<&Path>, plots: bool) -> Result<String>
     {
         return Err(fail(Kind::NotFound, format!("{}: no such file", c.display())));
     }
-    let args =
-        AnalyzeArgs { dir: dir.to_path_buf(), config: config.map(Path::to_path_buf), out: None, no_plots: !plots };
-    let plan = args.plan().map_err(|e| fail(Kind::Value, e))?;
+    let config = config.map_or_else(|| Ok(analysis::AnalysisConfig::default()), analysis::AnalysisConfig::load);
+    let plan = analysis::folder::FolderPlan {
+        dir: dir.to_path_buf(),
+        config: config.map_err(|e| fail(Kind::Value, e))?,
+        out: None,
+        plots,
+    };
     let (a, _) = analysis::folder::run(&plan).map_err(|e| fail(Kind::Value, e))?;
     serde_json::to_string(&a).map_err(|e| fail(Kind::Runtime, e.to_string()))
 }

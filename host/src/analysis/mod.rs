@@ -206,6 +206,13 @@ pub struct AnalysisConfig {
 }
 
 impl AnalysisConfig {
+    /// The settings in the JSON file at `path` (keys of this struct;
+    /// missing keys keep their defaults); the message names the file.
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
     /// The bounds of the fragment classes: the power-law range's and the
     /// large fragments'.
     pub fn class_bounds(&self) -> ClassBounds {

@@ -120,6 +120,36 @@ pub struct CalibrationPlan {
     pub fit: Option<FitPlan>,
 }
 
+impl Default for CalibrationPlan {
+    /// A plain `shatter calibrate` (its flags' defaults read from here; a
+    /// test checks the two agree): every measurement of the generated
+    /// bar and sphere at D_max 0.5 mm, seed 1, dt 10 ns, strength tests at
+    /// 62.5 /s to 4 % strain, the elastic test at 10 /s, the contact test
+    /// at 115 m/s, no fit.
+    fn default() -> Self {
+        Self {
+            bar: None,
+            sphere: None,
+            cut: None,
+            seed: 1,
+            particle_diameter_m: 0.5e-3,
+            measurements: Vec::new(),
+            out_dir: PathBuf::from("calibration"),
+            threads: 0,
+            progress: true,
+            dt_s: shatter_kernel::params::DEFAULT_DT_S,
+            readings: Readings::default(),
+            strength_rate: 62.5,
+            elastic_rate: 10.0,
+            max_strain: 0.04,
+            impact_speed_m_s: 115.0,
+            material: None,
+            targets: fit::Targets::default(),
+            fit: None,
+        }
+    }
+}
+
 impl CalibrationPlan {
     /// Whether `m` is to be measured.
     pub fn wants(&self, m: Measurement) -> bool {

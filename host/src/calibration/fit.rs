@@ -76,6 +76,28 @@ impl Default for Targets {
     }
 }
 
+impl Targets {
+    /// Targets E \[Pa\] and nu \[-\] with the strength-stage targets given
+    /// (compressive strength \[Pa\], tensile strength \[Pa\], strain at the
+    /// tensile peak \[-\]); where none of the three is given, the built-in
+    /// ones ([`Targets::default`]'s).
+    pub fn with_strengths(
+        youngs_modulus_pa: f64,
+        poisson_ratio: f64,
+        compressive_strength_pa: Option<f64>,
+        tensile_strength_pa: Option<f64>,
+        tensile_strain_at_peak: Option<f64>,
+    ) -> Self {
+        let given = [compressive_strength_pa, tensile_strength_pa, tensile_strain_at_peak];
+        let strengths = if given.iter().all(Option::is_none) {
+            Self::default()
+        } else {
+            Self { compressive_strength_pa, tensile_strength_pa, tensile_strain_at_peak, ..Self::default() }
+        };
+        Self { youngs_modulus_pa, poisson_ratio, ..strengths }
+    }
+}
+
 /// A quantity of the strength stage.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]

@@ -26,13 +26,7 @@ pub struct AnalyzeArgs {
 impl AnalyzeArgs {
     /// The plan these flags ask for, with the `--config` file read.
     pub fn plan(&self) -> Result<FolderPlan, String> {
-        let config: AnalysisConfig = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
-            }
-            None => AnalysisConfig::default(),
-        };
+        let config = self.config.as_deref().map_or_else(|| Ok(AnalysisConfig::default()), AnalysisConfig::load)?;
         Ok(FolderPlan { dir: self.dir.clone(), config, out: self.out.clone(), plots: !self.no_plots })
     }
 }

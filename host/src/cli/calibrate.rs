@@ -38,7 +38,7 @@ pub struct CalibrateArgs {
     pub cut: Option<[f64; 3]>,
     /// Seed of generated specimens and of the thresholds (redrawn with the
     /// `--weibull-shape`).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = CalibrationPlan::default().seed)]
     pub seed: u64,
     /// D_max of generated specimens, e.g. `1mm`; the lattice, the spacing
     /// and the beam diameter scale with it (same physics per bond).
@@ -89,13 +89,13 @@ pub struct CalibrateArgs {
     #[arg(long, value_enum)]
     pub friction: Option<FrictionReading>,
     /// Nominal strain rate of the strength tests, in 1/s.
-    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = 62.5)]
+    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = CalibrationPlan::default().strength_rate)]
     pub strength_rate: f64,
     /// Nominal strain rate of the elastic test, in 1/s.
-    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = 10.0)]
+    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = CalibrationPlan::default().elastic_rate)]
     pub elastic_rate: f64,
     /// Largest strain of the strength tests.
-    #[arg(long, allow_hyphen_values = true, value_name = "STRAIN", default_value_t = 0.04)]
+    #[arg(long, allow_hyphen_values = true, value_name = "STRAIN", default_value_t = CalibrationPlan::default().max_strain)]
     pub max_strain: f64,
     /// Impact speed of the contact-time test, e.g. `115m/s`.
     #[arg(long, allow_hyphen_values = true, value_name = "SPEED", value_parser = units::speed, default_value = "115m/s")]
@@ -116,7 +116,7 @@ pub struct CalibrateArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure, default_value = "7.4GPa")]
     pub target_youngs_modulus: f64,
     /// Target Poisson's ratio of the fit.
-    #[arg(long, allow_hyphen_values = true, value_name = "NU", default_value_t = 0.2)]
+    #[arg(long, allow_hyphen_values = true, value_name = "NU", default_value_t = fit::Targets::default().poisson_ratio)]
     pub target_poisson_ratio: f64,
     /// Tolerance of the fit on Poisson's ratio (absolute).
     #[arg(long, value_name = "NU", default_value_t = fit::Tolerances::default().poisson_ratio)]
@@ -189,19 +189,16 @@ impl CalibrateArgs {
         Ok(plan)
     }
 
-    /// The fit's targets these flags ask for: the strength flags given, or
-    /// the built-in strength targets where none is.
+    /// The fit's targets these flags ask for
+    /// ([`fit::Targets::with_strengths`]).
     pub fn targets(&self) -> fit::Targets {
-        let d = fit::Targets::default();
-        let given = [self.target_strength, self.target_tensile_strength, self.target_tensile_strain];
-        let none = given.iter().all(Option::is_none);
-        fit::Targets {
-            youngs_modulus_pa: self.target_youngs_modulus,
-            poisson_ratio: self.target_poisson_ratio,
-            compressive_strength_pa: if none { d.compressive_strength_pa } else { self.target_strength },
-            tensile_strength_pa: if none { d.tensile_strength_pa } else { self.target_tensile_strength },
-            tensile_strain_at_peak: if none { d.tensile_strain_at_peak } else { self.target_tensile_strain },
-        }
+        fit::Targets::with_strengths(
+            self.target_youngs_modulus,
+            self.target_poisson_ratio,
+            self.target_strength,
+            self.target_tensile_strength,
+            self.target_tensile_strain,
+        )
     }
 
     /// The readings these flags ask for: each flag's, else the material
@@ -337,5 +334,15 @@ mod tests {
         // default time step, to the bit.
         let args = Cmd::try_parse_from(["calibrate"]).expect("the defaults parse").args;
         assert_eq!(args.dt.to_bits(), shatter_kernel::params::DEFAULT_DT_S.to_bits());
+    }
+
+    /// The flags' defaults are [`CalibrationPlan::default`] (the binding
+    /// builds its plans from it), to the bit.
+    #[test]
+    fn the_flags_defaults_are_the_plans() {
+        let args = Cmd::try_parse_from(["calibrate"]).expect("the defaults parse").args;
+        let plan = args.plan().expect("the defaults are valid");
+        assert_eq!(plan, super::CalibrationPlan::default());
+        assert_eq!(plan.dt_s.to_bits(), shatter_kernel::params::DEFAULT_DT_S.to_bits());
     }
 }

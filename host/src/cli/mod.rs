@@ -1,8 +1,9 @@
 //! The `shatter` command line, the top floor of the house: one file per
-//! command ([`specimen`], [`calibrate`], [`analyze`]; `impact`, `sweep` and
-//! `bench` keep their flags in their wings for now), each turning its flags
-//! into the plain plan of a driver and printing what the driver returns.
-//! No other wing imports this one.
+//! command ([`impact`], [`sweep`], [`bench`], [`specimen`], [`calibrate`],
+//! [`analyze`]), each turning its flags into the plain request or plan of
+//! a driver and printing what the driver returns; the run flags that
+//! `impact` and `sweep` share are [`impact::RunArgs`]. No other wing
+//! imports this one.
 //!
 //! `shatter impact` runs a specimen against the plate (the main job; a
 //! built-in small default without arguments), `shatter sweep` runs impacts
@@ -18,19 +19,22 @@
 //! escaped brackets), which `host/tests/cli_help.rs` checks.
 
 pub mod analyze;
+pub mod bench;
 pub mod calibrate;
+pub mod impact;
 pub mod specimen;
+pub mod sweep;
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use crate::bench::BenchArgs;
-use crate::impact::ImpactArgs;
-use crate::sweep::SweepArgs;
 use analyze::AnalyzeArgs;
+use bench::BenchArgs;
 use calibrate::CalibrateArgs;
+use impact::ImpactArgs;
 use specimen::SpecimenArgs;
+use sweep::SweepArgs;
 
 #[derive(Parser, Debug)]
 #[command(name = "shatter", version, about = "Bonded-sphere DEM of impact fragmentation (Wittel et al. 2008)")]
@@ -99,7 +103,7 @@ pub fn main() -> ExitCode {
                 println!("wrote {}", f.display());
             }
         }),
-        Command::Bench(args) => crate::bench::run(args)
+        Command::Bench(args) => crate::bench::run(&args.plan())
             .map(|r| {
                 if args.json {
                     println!("{}", serde_json::to_string(&r).unwrap_or_default());
@@ -109,7 +113,7 @@ pub fn main() -> ExitCode {
             })
             .map_err(|e| e.to_string()),
         Command::Sweep(args) => match &args.action {
-            Some(action) => crate::sweep::act(action).map(|text| print!("{text}")),
+            Some(action) => sweep::act(action).map(|text| print!("{text}")),
             None if args.slurm => {
                 args.plan().and_then(|p| crate::sweep::run_slurm(&p, &args.slurm_args)).map(|s| print!("{}", s.table()))
             }
@@ -138,9 +142,7 @@ pub fn main() -> ExitCode {
                 }
             })
             .map_err(|e| e.to_string()),
-        Command::Impact(args) => {
-            crate::impact::cli::run(args).map(|s| print!("{}", s.table())).map_err(|e| e.to_string())
-        }
+        Command::Impact(args) => impact::run(args).map(|s| print!("{}", s.table())).map_err(|e| e.to_string()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

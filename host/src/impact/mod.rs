@@ -23,8 +23,10 @@
 //!   `energy.csv`, each written to a temporary file and renamed;
 //! * [`pictures`]: crack pattern, broken beams by time of failure and the
 //!   meridional cut, PNG and SVG;
-//! * [`cli`]: the `clap` arguments and [`cli::run`] (the specimen flags
-//!   are [`crate::specimen::SpecimenChoice`]);
+//! * [`request`]: what a run asks for as plain values ([`ImpactRequest`],
+//!   [`DropSettings`]) and the one place their precedence is settled (a
+//!   named reading, else the material file's, else the default); the
+//!   command's flags (`crate::cli::impact`) and the Python binding build it;
 //! * [`fcc`]: a stand-in fcc sphere for fast tests (not the paper's
 //!   specimen);
 //! * [`observe`]: the hook the checkpoints and a live view follow a run by;
@@ -32,13 +34,13 @@
 //!   `--connect`, `--save FILE.rrd`.
 
 pub mod checkpoint;
-pub mod cli;
 pub mod driver;
 pub mod fcc;
 pub mod observe;
 pub mod output;
 pub mod pictures;
 pub mod record;
+pub mod request;
 pub mod termination;
 #[cfg(feature = "viz")]
 pub mod viz;
@@ -54,11 +56,11 @@ use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionRea
 pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
-pub use cli::ImpactArgs;
 pub use driver::{finish, finish_observed, phase_table, run};
 pub use fcc::fcc_sphere;
 pub use output::{ImpactOutcome, ImpactSummary};
 pub use record::{ImpactRun, StopReason};
+pub use request::{DropSettings, ImpactRequest, ReadingChoice, resume};
 pub use termination::{DEFAULT_QUIET_TIME_S, ImpactStop, StopRule};
 
 /// Why an impact could not be run or its results not written. Every

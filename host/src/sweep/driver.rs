@@ -1,21 +1,134 @@
 //! The sweep's drivers: the local sweep and the Slurm submission as plain
-//! functions over a [`SweepPlan`], the plain data that `shatter sweep`
-//! ([`super::cli::SweepArgs::plan`]) and the Python binding build.
+//! functions over a [`SweepPlan`], which a [`SweepRequest`] (the plain
+//! values that `shatter sweep`'s flags, `crate::cli::sweep`, and the Python
+//! binding give) makes; and the subcommands on a sweep folder
+//! ([`run_task`], [`status`], [`prepare_slurm`]).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use super::plan::{self, Manifest, Plan, RunKey};
+use super::plan::{self, Manifest, Plan, RunKey, SpecimenSource};
 use super::slurm::{self, SlurmArgs, Submission};
-use super::task::{self, Outcome, RunSettings, Runner, is_finished};
-use super::{PARTIAL_DIR, SPECIMEN_DIR};
+use super::task::{self, Outcome, RunSettings, Runner, TaskState, is_finished};
+use super::{FAILED_DIR, PARTIAL_DIR, SPECIMEN_DIR};
 use crate::analysis::folder::{self, FolderPlan};
-use crate::impact::output;
+use crate::impact::{DropSettings, output};
+use crate::material::MaterialFile;
 use crate::parallel::Rayon;
+use crate::specimen::{SpecimenChoice, SpecimenParams};
+
+/// A sweep as plain values, as asked for: the velocities, the
+/// realizations, the specimen and the material, and how each run drops.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRequest {
+    /// Impact speeds \[m/s\].
+    pub velocities: Vec<f64>,
+    /// Realizations per velocity (at least 1); realization r draws with
+    /// seed `seed + r`.
+    pub realizations: u32,
+    /// Seed of realization 0.
+    pub seed: u64,
+    /// The sweep folder.
+    pub out: PathBuf,
+    /// The specimen of every realization: a file (each redraws its
+    /// thresholds), a preset or a sphere of a diameter (generated per
+    /// realization).
+    pub choice: SpecimenChoice,
+    /// The material of every run (`None`: the built-in one); the readings
+    /// it names apply unless `drop` names them.
+    pub material: Option<MaterialFile>,
+    /// How each run is set up, stopped and recorded.
+    pub drop: DropSettings,
+    /// Worker threads for the whole sweep (0: one per core).
+    pub threads: usize,
+    /// Whether each run draws its pictures.
+    pub pictures: bool,
+    /// Whether the folder is analysed at the end.
+    pub analyze: bool,
+    /// A progress bar (shown on a terminal, never in CI).
+    pub progress: bool,
+    /// The Rerun options for one run, and that run's folder name (none:
+    /// the first still to do).
+    #[cfg(feature = "viz")]
+    pub viz: (crate::impact::viz::VizArgs, Option<String>),
+}
+
+impl SweepRequest {
+    /// The manifest the request binds the folder to: the specimens (a
+    /// file by its content hash, else the recipe with the material's
+    /// beams), the material and the physics of every run.
+    pub fn manifest(&self) -> Result<Manifest, String> {
+        let specimen = match &self.choice.specimen {
+            Some(path) => {
+                let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+                SpecimenSource::File { content_hash: crate::files::fnv1a64(&bytes) }
+            }
+            None => {
+                // Seed 0: each realization sets its own.
+                let mut params = Box::new(SpecimenParams { seed: 0, ..self.choice.recipe() });
+                if let Some(m) = &self.material {
+                    m.apply_params(&mut params);
+                }
+                SpecimenSource::Generated { params }
+            }
+        };
+        let c = self.drop.config(self.material.as_ref());
+        let m = Manifest {
+            material: self.material,
+            format: plan::MANIFEST_FORMAT,
+            specimen,
+            first_seed: self.seed,
+            gap_m: c.gap_m,
+            stop: c.stop,
+            dt_s: c.dt_s,
+            energy_every: c.energy_every,
+            damping: c.damping,
+            prefactor: c.prefactor,
+            friction: c.friction,
+        };
+        // The same checks as a single impact, before any time is spent.
+        task::impact_config(&m, &self.settings(), self.choice.default_velocity(), PathBuf::new(), 1)
+            .validate()
+            .map_err(|e| e.to_string())?;
+        Ok(m)
+    }
+
+    /// The plan of the request ([`run`] runs it, [`run_slurm`] submits it).
+    pub fn plan(&self) -> Result<SweepPlan, String> {
+        if self.realizations == 0 {
+            return Err("--realizations must be at least 1".into());
+        }
+        if self.velocities.is_empty() {
+            return Err("a sweep needs at least one velocity".into());
+        }
+        let keys = self
+            .velocities
+            .iter()
+            .flat_map(|&v| (0..self.realizations).map(move |r| RunKey { velocity_m_s: v, realization: r }))
+            .collect();
+        Ok(SweepPlan {
+            keys,
+            manifest: self.manifest()?,
+            out: self.out.clone(),
+            specimen_file: self.choice.specimen.clone(),
+            settings: self.settings(),
+            threads: self.threads,
+            analyze: self.analyze,
+            progress: self.progress,
+            #[cfg(feature = "viz")]
+            viz: self.viz.clone(),
+        })
+    }
+
+    /// The per-run settings that are not physics.
+    fn settings(&self) -> RunSettings {
+        RunSettings { preset: self.choice.preset(), pictures: self.pictures }
+    }
+}
 
 /// A sweep as plain data: its runs, the settings its folder is bound to,
 /// and how to run them here.
@@ -231,4 +344,71 @@ fn open_stream<'a>(plan: &'a SweepPlan, pending: &[RunKey]) -> Result<Option<(St
         },
     };
     Ok(Some((name, (stream, guard, viz))))
+}
+
+/// `shatter sweep run-task DIR --index I`: task `index` of the folder's
+/// plan, by the same runner as the local sweep, on `threads` threads (0:
+/// one per core); returns the line to print.
+pub fn run_task(dir: &Path, index: usize, threads: usize) -> Result<String, String> {
+    let start = Instant::now();
+    let (runner, plan) = Runner::open(dir)?;
+    let key = plan.task(index)?;
+    let threads = if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads };
+    let name = key.name();
+    match runner.run(&key, threads, None) {
+        Ok(Outcome::Finished) => {
+            Ok(format!("task {index}: {name} finished in {:.1} s\n", start.elapsed().as_secs_f64()))
+        }
+        Ok(Outcome::AlreadyDone) => Ok(format!("task {index}: {name} was already done\n")),
+        Err(e) => Err(format!("task {index}: {name} failed: {e} (what it recorded is in {FAILED_DIR}/{name})")),
+    }
+}
+
+/// `shatter sweep slurm DIR`: the Slurm array over the folder's tasks
+/// still to do, written (and submitted, as `slurm` asks).
+pub fn prepare_slurm(dir: &Path, slurm: &SlurmArgs, analyze: bool) -> Result<Submission, String> {
+    let plan = Plan::load(dir)?;
+    plan::load_manifest(dir)?;
+    slurm::prepare(dir, &plan, slurm, analyze)
+}
+
+/// `shatter sweep status DIR`: how many tasks are done, running, failed
+/// and to do, as a table or (`json`) one JSON object.
+pub fn status(dir: &Path, json: bool) -> Result<String, String> {
+    plan::load_manifest(dir)?;
+    let plan = Plan::load(dir)?;
+    let states: Vec<TaskState> = plan.tasks.iter().map(|k| TaskState::of(dir, k)).collect();
+    let count = |label: &str| states.iter().filter(|s| s.label() == label).count();
+    let (done, running, failed, todo) = (count("done"), count("running"), count("failed"), count("todo"));
+    if json {
+        let tasks: Vec<serde_json::Value> = plan
+            .tasks
+            .iter()
+            .zip(&states)
+            .enumerate()
+            .map(|(i, (k, s))| serde_json::json!({"index": i, "name": k.name(), "state": s.label()}))
+            .collect();
+        let v = serde_json::json!({
+            "total": plan.tasks.len(), "done": done, "running": running, "failed": failed, "todo": todo, "tasks": tasks
+        });
+        return Ok(format!("{v}\n"));
+    }
+    let mut s = format!(
+        "{}: {} tasks: {done} done, {running} running, {failed} failed, {todo} to do\n",
+        dir.display(),
+        plan.tasks.len()
+    );
+    for (i, (k, st)) in plan.tasks.iter().zip(&states).enumerate() {
+        match st {
+            TaskState::Running(attempts) => {
+                for a in attempts {
+                    let job = a.slurm_job.as_ref().map_or_else(String::new, |j| format!(", Slurm job {j}"));
+                    s.push_str(&format!("  running {i} {}: on {} (pid {}{job})\n", k.name(), a.host, a.pid));
+                }
+            }
+            TaskState::Failed(e) => s.push_str(&format!("  failed  {i} {}: {e}\n", k.name())),
+            _ => {}
+        }
+    }
+    Ok(s)
 }

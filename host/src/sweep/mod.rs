@@ -40,15 +40,14 @@
 //! is independent of its thread count (the kernel's determinism), so the
 //! scheduling never changes a number.
 
-pub mod cli;
 pub mod driver;
 pub mod plan;
 pub mod slurm;
 pub mod task;
 
-pub use cli::{SweepAction, SweepArgs, act};
-pub use driver::{SweepPlan, SweepReport, run, run_slurm};
+pub use driver::{SweepPlan, SweepReport, SweepRequest, prepare_slurm, run, run_slurm, run_task, status};
 pub use plan::{Manifest, Plan, RunKey, parse_velocities};
+pub use task::{is_finished, run_dir};
 
 /// The manifest file in a sweep folder.
 pub const MANIFEST_FILE: &str = "sweep.json";

@@ -76,8 +76,8 @@ def sweep(
     for its specimen (``preset``, a sphere of ``diameter`` [m], or the file
     ``specimen`` with its thresholds redrawn), the same at every velocity.
     The run settings are :class:`Impact`'s keywords (SI units). A
-    ``material`` is written to ``out/material.json`` and passed on as
-    ``--material`` (the folder is bound to its content).
+    ``material`` applies to every run, as the CLI's ``--material`` file
+    does (the folder is bound to its content, in ``sweep.json``).
 
     A finished run is never redone: calling again with the same or more
     velocities or realizations resumes. Runs go in batches of velocities;

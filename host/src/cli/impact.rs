@@ -1,16 +1,16 @@
-//! The arguments of `shatter impact` and the function that runs them.
+//! `shatter impact`: its flags, the run flags `shatter sweep` shares
+//! ([`RunArgs`]), and the command, which turns them into an
+//! [`ImpactRequest`] and runs it (or resumes a checkpoint).
 
 use std::path::PathBuf;
 
-use super::output::{self, ImpactSummary};
-use super::record::ImpactRun;
-use super::{
-    DEFAULT_ENERGY_EVERY, DEFAULT_GAP_M, ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule, checkpoint,
+use crate::impact::{
+    self, DEFAULT_ENERGY_EVERY, DropSettings, ImpactConfig, ImpactError, ImpactRequest, ImpactStop, ImpactSummary,
+    ReadingChoice, StopRule,
 };
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
-use crate::specimen::Specimen;
-use crate::specimen::preset::{SpecimenChoice, generate_cached};
+use crate::specimen::preset::SpecimenChoice;
 use crate::units;
 use shatter_kernel::Executor;
 
@@ -66,7 +66,7 @@ pub struct ImpactArgs {
     /// The live Rerun view (`--spawn`, `--connect`, `--save FILE.rrd`).
     #[cfg(feature = "viz")]
     #[command(flatten)]
-    pub viz: super::viz::VizArgs,
+    pub viz: crate::impact::viz::VizArgs,
 }
 
 /// The settings of a drop that `shatter impact` and `shatter sweep` share:
@@ -121,103 +121,50 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
-    /// clap's defaults: the impact's own ([`ImpactStop::default`],
-    /// [`DEFAULT_GAP_M`], [`DEFAULT_ENERGY_EVERY`]), which clap's texts
-    /// parse to, to the bit (a test checks it).
-    pub fn defaults() -> Self {
-        let stop = ImpactStop::default();
-        Self {
-            max_time: None,
-            stop_rule: stop.rule,
-            quiet_time: stop.quiet_time_s,
-            settle_tolerance: stop.mass_tolerance,
-            resolution: stop.resolution_particles,
-            gap: DEFAULT_GAP_M,
-            energy_every: DEFAULT_ENERGY_EVERY,
-            damping: None,
-            hertz_prefactor: None,
-            friction: None,
-        }
-    }
-
-    /// `config` with these settings (a contact reading that is not given
-    /// stays `config`'s).
-    pub fn apply(&self, config: ImpactConfig) -> ImpactConfig {
-        ImpactConfig {
+    /// The drop these flags ask for ([`DropSettings`]); clap's defaults are
+    /// [`DropSettings::default`], to the bit (a test checks it).
+    pub fn settings(&self) -> DropSettings {
+        DropSettings {
+            max_time_s: self.max_time,
+            stop_rule: self.stop_rule,
+            quiet_time_s: self.quiet_time,
+            settle_tolerance: self.settle_tolerance,
+            resolution_particles: self.resolution,
             gap_m: self.gap,
-            stop: ImpactStop {
-                rule: self.stop_rule,
-                quiet_time_s: self.quiet_time,
-                max_time_s: self.max_time.unwrap_or(config.stop.max_time_s),
-                mass_tolerance: self.settle_tolerance,
-                resolution_particles: self.resolution,
-                ..config.stop
-            },
             energy_every: self.energy_every,
-            damping: self.damping.unwrap_or(config.damping),
-            prefactor: self.hertz_prefactor.unwrap_or(config.prefactor),
-            friction: self.friction.unwrap_or(config.friction),
-            ..config
+            readings: ReadingChoice {
+                damping: self.damping,
+                prefactor: self.hertz_prefactor,
+                friction: self.friction,
+                ..ReadingChoice::default()
+            },
         }
     }
 }
 
 impl ImpactArgs {
-    /// The arguments of a plain `shatter impact` (clap's defaults).
-    pub fn defaults() -> Self {
-        // Parsed like clap parses the defaults, to the same bits.
-        Self { out: PathBuf::from("impact"), run: RunArgs::defaults(), ..Self::default() }
-    }
-
-    /// The impact settings these arguments ask for (the specimen aside):
-    /// each reading from its flag, else from the `--material` file, else
-    /// the default.
-    pub fn config(&self) -> Result<ImpactConfig, ImpactError> {
-        let base = ImpactConfig::default().with_readings(&self.material_file()?.unwrap_or_default());
-        let config = self.run.apply(ImpactConfig {
-            velocity_m_s: self.velocity.unwrap_or_else(|| self.choice.default_velocity()),
+    /// The request these flags make (the `--material` file read).
+    pub fn request(&self) -> Result<ImpactRequest, ImpactError> {
+        let material = self.material.as_deref().map(MaterialFile::load).transpose().map_err(ImpactError::Config)?;
+        let mut drop = self.run.settings();
+        drop.readings.breaking = self.breaking_rule;
+        drop.readings.angle = self.angle_rule;
+        Ok(ImpactRequest {
+            drop,
+            velocity_m_s: self.velocity,
+            seed: self.seed,
+            material,
             checkpoint_every: self.checkpoint_every,
             threads: self.threads,
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
-            preset: self.choice.preset(),
-            ..base
-        });
-        Ok(ImpactConfig {
-            strain_rule: self.breaking_rule.unwrap_or(config.strain_rule),
-            angle_rule: self.angle_rule.unwrap_or(config.angle_rule),
-            ..config
+            ..ImpactRequest::default()
         })
     }
 
-    fn material_file(&self) -> Result<Option<MaterialFile>, ImpactError> {
-        self.material.as_deref().map(MaterialFile::load).transpose().map_err(ImpactError::Config)
-    }
-
-    /// The specimen: the file, or the recipe of [`SpecimenChoice::recipe`]
-    /// generated (and cached).
-    pub fn specimen(&self) -> Result<ImpactSpecimen, ImpactError> {
-        let material = self.material_file()?;
-        if let Some(path) = &self.choice.specimen {
-            let mut s = Specimen::load(path)?;
-            if let Some(seed) = self.seed {
-                let t = s.params.thresholds;
-                s.redraw_thresholds(seed, t);
-            }
-            let mut imp = ImpactSpecimen::from_specimen(&s);
-            if let Some(m) = material {
-                m.apply_specimen(&mut imp, s.params.seed);
-            }
-            return Ok(imp);
-        }
-        let mut params = self.choice.recipe();
-        if let Some(seed) = self.seed {
-            params.seed = seed;
-        }
-        if let Some(m) = material {
-            m.apply_params(&mut params);
-        }
-        Ok(ImpactSpecimen::from_specimen(&generate_cached(&params)?))
+    /// The impact settings these flags ask for (the specimen aside).
+    pub fn config(&self) -> Result<ImpactConfig, ImpactError> {
+        Ok(self.request()?.config(self.choice.preset()))
     }
 }
 
@@ -231,35 +178,19 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
     #[cfg(feature = "viz")]
     let stream = args.viz.open()?;
     let mut run = match &args.resume {
-        Some(dir) => {
-            let mut run = checkpoint::load(dir)?;
-            // What does not change the physics may change on resume.
-            if args.checkpoint_every.is_some() {
-                run.config.checkpoint_every = args.checkpoint_every;
-                run.config.validate()?;
-            }
-            run.config.pictures &= !args.no_pictures;
-            output::prepare_dir(dir)?;
-            run
-        }
-        None => {
-            let config = args.config()?;
-            config.validate()?;
-            output::prepare_dir(&config.out_dir)?;
-            let specimen = args.specimen()?;
-            ImpactRun::new(config, &specimen, &exec)?
-        }
+        Some(dir) => impact::resume(dir, args.checkpoint_every, !args.no_pictures)?,
+        None => args.request()?.start(&args.choice, &exec)?,
     };
     run.config.threads = exec.threads();
     #[cfg(feature = "viz")]
     if let Some(stream) = stream {
-        let mut observer = super::viz::RerunObserver::new(stream, &args.viz, &run)?;
-        let summary = super::finish_observed(&mut run, &exec, &mut observer)?;
-        eprintln!("{}", super::phase_table(&run));
+        let mut observer = impact::viz::RerunObserver::new(stream, &args.viz, &run)?;
+        let summary = impact::finish_observed(&mut run, &exec, &mut observer)?;
+        eprintln!("{}", impact::phase_table(&run));
         return observer.into_result().map(|()| summary);
     }
-    let summary = super::finish(&mut run, &exec)?;
-    eprintln!("{}", super::phase_table(&run));
+    let summary = impact::finish(&mut run, &exec)?;
+    eprintln!("{}", impact::phase_table(&run));
     Ok(summary)
 }
 
@@ -267,8 +198,8 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
 mod tests {
     use clap::Parser;
 
-    use super::super::DEFAULT_QUIET_TIME_S;
     use super::*;
+    use crate::impact::{DEFAULT_GAP_M, DEFAULT_QUIET_TIME_S};
 
     #[derive(Parser)]
     struct Cmd {
@@ -278,12 +209,11 @@ mod tests {
 
     #[test]
     fn the_flags_defaults_are_the_impacts() {
-        let parsed = Cmd::try_parse_from(["impact"]).expect("the defaults parse").run;
-        assert_eq!(parsed, RunArgs::defaults());
-        assert_eq!(parsed.quiet_time.to_bits(), DEFAULT_QUIET_TIME_S.to_bits());
-        assert_eq!(parsed.gap.to_bits(), DEFAULT_GAP_M.to_bits());
-        let config = parsed.apply(ImpactConfig::default());
-        assert_eq!(config, ImpactConfig::default());
+        let parsed = Cmd::try_parse_from(["impact"]).expect("the defaults parse").run.settings();
+        assert_eq!(parsed, DropSettings::default());
+        assert_eq!(parsed.quiet_time_s.to_bits(), DEFAULT_QUIET_TIME_S.to_bits());
+        assert_eq!(parsed.gap_m.to_bits(), DEFAULT_GAP_M.to_bits());
+        assert_eq!(parsed.config(None), ImpactConfig::default());
     }
 
     /// The contact readings reach the run's kernel model from the flags
@@ -292,7 +222,7 @@ mod tests {
     fn the_contact_readings_reach_the_model() {
         use crate::material::{DampingReading, Material, PrefactorReading, Purpose, model};
         let run = Cmd::try_parse_from(["impact", "--damping", "ratio", "--hertz-prefactor", "literal"]).unwrap().run;
-        let config = run.apply(ImpactConfig::default());
+        let config = run.settings().config(None);
         let readings = config.readings();
         assert_eq!((readings.damping, readings.prefactor), (DampingReading::Ratio, PrefactorReading::Literal));
         let m = model(&Material::default(), Purpose::Impact { readings }, 1e-8);

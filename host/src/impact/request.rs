@@ -1,0 +1,273 @@
+//! What one run asks for, as plain values, and the one place where its
+//! precedence is settled: a reading the request names, else the material
+//! file's, else the default. `shatter impact` (`crate::cli::impact`), the
+//! sweep's runs and the Python binding all build an [`ImpactRequest`] or a
+//! [`DropSettings`] and ask them for the [`ImpactConfig`] and the
+//! [`ImpactSpecimen`]; none of them repeats the rules.
+
+use std::path::{Path, PathBuf};
+
+use shatter_kernel::Executor;
+
+use super::record::ImpactRun;
+use super::{DEFAULT_ENERGY_EVERY, DEFAULT_GAP_M, ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule};
+use super::{checkpoint, output};
+use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionReading, MaterialFile, PrefactorReading};
+use crate::specimen::Specimen;
+use crate::specimen::preset::{Preset, SpecimenChoice, default_velocity, generate_cached};
+
+/// The readings a run names; each `None` is the material file's, else the
+/// default ([`crate::material::Readings::default`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReadingChoice {
+    /// The strain term of the breaking rule.
+    pub breaking: Option<BreakingReading>,
+    /// The angle of the breaking rule.
+    pub angle: Option<AngleReading>,
+    /// The reading of the contacts' damping constants.
+    pub damping: Option<DampingReading>,
+    /// The Hertz prefactor between particles.
+    pub prefactor: Option<PrefactorReading>,
+    /// The tangential law of the contacts.
+    pub friction: Option<FrictionReading>,
+}
+
+/// How a drop is set up, stopped and recorded: what one impact and every
+/// run of a sweep share. The defaults are the impact's own
+/// ([`ImpactStop::default`], [`DEFAULT_GAP_M`], [`DEFAULT_ENERGY_EVERY`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DropSettings {
+    /// Latest end of the run \[s\] (`None`: [`ImpactStop::default`]'s).
+    pub max_time_s: Option<f64>,
+    /// What ends the run before the maximum time.
+    pub stop_rule: StopRule,
+    /// How long the outcome must stay settled \[s\].
+    pub quiet_time_s: f64,
+    /// Largest relative change of the two largest fragment masses that
+    /// counts as settled \[-\].
+    pub settle_tolerance: f64,
+    /// Smallest fragment (in particles) whose appearance unsettles the
+    /// outcome.
+    pub resolution_particles: u64,
+    /// Gap between the plate and the specimen's lowest point at the start
+    /// \[m\].
+    pub gap_m: f64,
+    /// One row of the energy series every this many steps.
+    pub energy_every: u64,
+    /// The readings named for the run.
+    pub readings: ReadingChoice,
+}
+
+impl Default for DropSettings {
+    fn default() -> Self {
+        let stop = ImpactStop::default();
+        Self {
+            max_time_s: None,
+            stop_rule: stop.rule,
+            quiet_time_s: stop.quiet_time_s,
+            settle_tolerance: stop.mass_tolerance,
+            resolution_particles: stop.resolution_particles,
+            gap_m: DEFAULT_GAP_M,
+            energy_every: DEFAULT_ENERGY_EVERY,
+            readings: ReadingChoice::default(),
+        }
+    }
+}
+
+impl DropSettings {
+    /// [`ImpactConfig::default`] with the readings of `material` and then
+    /// these settings: each reading named here, else the material file's,
+    /// else the default.
+    pub fn config(&self, material: Option<&MaterialFile>) -> ImpactConfig {
+        let base = material.map_or_else(ImpactConfig::default, |m| ImpactConfig::default().with_readings(m));
+        let r = &self.readings;
+        ImpactConfig {
+            gap_m: self.gap_m,
+            stop: ImpactStop {
+                rule: self.stop_rule,
+                quiet_time_s: self.quiet_time_s,
+                max_time_s: self.max_time_s.unwrap_or(base.stop.max_time_s),
+                mass_tolerance: self.settle_tolerance,
+                resolution_particles: self.resolution_particles,
+                ..base.stop
+            },
+            energy_every: self.energy_every,
+            strain_rule: r.breaking.unwrap_or(base.strain_rule),
+            angle_rule: r.angle.unwrap_or(base.angle_rule),
+            damping: r.damping.unwrap_or(base.damping),
+            prefactor: r.prefactor.unwrap_or(base.prefactor),
+            friction: r.friction.unwrap_or(base.friction),
+            ..base
+        }
+    }
+}
+
+/// One impact as plain values: what `shatter impact`'s flags and the
+/// Python `Impact` ask for (the specimen aside).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImpactRequest {
+    /// Set-up, stop rule, energy series and readings.
+    pub drop: DropSettings,
+    /// Impact speed \[m/s\] (`None`: [`default_velocity`] of the preset).
+    pub velocity_m_s: Option<f64>,
+    /// Seed of a generated specimen; for a given specimen, the seed its
+    /// thresholds are redrawn with.
+    pub seed: Option<u64>,
+    /// The material (beam moduli, law, thresholds and the readings it
+    /// names); `None`: the built-in calibrated material.
+    pub material: Option<MaterialFile>,
+    /// A checkpoint every this many steps (`None`: none).
+    pub checkpoint_every: Option<u64>,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+    /// Whether to draw the pictures.
+    pub pictures: bool,
+    /// Whether to show a progress bar (on a terminal, never in CI).
+    pub progress: bool,
+    /// Where the outputs go.
+    pub out_dir: PathBuf,
+    /// Time step \[s\] (`None`: the kernel's default).
+    pub dt_s: Option<f64>,
+}
+
+impl Default for ImpactRequest {
+    /// A plain `shatter impact`: the defaults everywhere.
+    fn default() -> Self {
+        let c = ImpactConfig::default();
+        Self {
+            drop: DropSettings::default(),
+            velocity_m_s: None,
+            seed: None,
+            material: None,
+            checkpoint_every: None,
+            threads: c.threads,
+            pictures: c.pictures,
+            progress: c.progress,
+            out_dir: c.out_dir,
+            dt_s: None,
+        }
+    }
+}
+
+impl ImpactRequest {
+    /// The run's settings for a specimen of `preset` (`None`: a specimen
+    /// file or a sphere of a given diameter), which picks the default
+    /// speed.
+    pub fn config(&self, preset: Option<Preset>) -> ImpactConfig {
+        let c = self.drop.config(self.material.as_ref());
+        ImpactConfig {
+            velocity_m_s: self.velocity_m_s.unwrap_or_else(|| default_velocity(preset)),
+            checkpoint_every: self.checkpoint_every,
+            threads: self.threads,
+            pictures: self.pictures,
+            progress: self.progress,
+            out_dir: self.out_dir.clone(),
+            preset,
+            dt_s: self.dt_s.unwrap_or(c.dt_s),
+            ..c
+        }
+    }
+
+    /// The impact specimen made of `s`: the seed redraws its thresholds,
+    /// then the material applies with the specimen's seed.
+    pub fn specimen_from(&self, mut s: Specimen) -> ImpactSpecimen {
+        if let Some(seed) = self.seed {
+            let t = s.params.thresholds;
+            s.redraw_thresholds(seed, t);
+        }
+        let mut imp = ImpactSpecimen::from_specimen(&s);
+        if let Some(m) = &self.material {
+            m.apply_specimen(&mut imp, s.params.seed);
+        }
+        imp
+    }
+
+    /// The specimen `choice` names: the file (as [`Self::specimen_from`]),
+    /// or the recipe of [`SpecimenChoice::recipe`] with this seed and
+    /// material, generated (and cached).
+    pub fn specimen(&self, choice: &SpecimenChoice) -> Result<ImpactSpecimen, ImpactError> {
+        if let Some(path) = &choice.specimen {
+            return Ok(self.specimen_from(Specimen::load(path)?));
+        }
+        let mut params = choice.recipe();
+        if let Some(seed) = self.seed {
+            params.seed = seed;
+        }
+        if let Some(m) = &self.material {
+            m.apply_params(&mut params);
+        }
+        Ok(ImpactSpecimen::from_specimen(&generate_cached(&params)?))
+    }
+
+    /// A new run of the specimen `choice` names, its settings checked and
+    /// its output folder ready.
+    pub fn start<E: Executor>(&self, choice: &SpecimenChoice, exec: &E) -> Result<ImpactRun, ImpactError> {
+        let config = self.config(choice.preset());
+        config.validate()?;
+        output::prepare_dir(&config.out_dir)?;
+        let specimen = self.specimen(choice)?;
+        ImpactRun::new(config, &specimen, exec)
+    }
+}
+
+/// The killed run in `dir`, from its last checkpoint; what does not change
+/// the physics may change: the checkpoint interval (`None`: keep it) and
+/// the pictures (`false` turns them off).
+pub fn resume(dir: &Path, checkpoint_every: Option<u64>, pictures: bool) -> Result<ImpactRun, ImpactError> {
+    let mut run = checkpoint::load(dir)?;
+    if checkpoint_every.is_some() {
+        run.config.checkpoint_every = checkpoint_every;
+        run.config.validate()?;
+    }
+    run.config.pictures &= pictures;
+    output::prepare_dir(dir)?;
+    Ok(run)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Readings;
+
+    #[test]
+    fn the_default_request_is_the_default_config() {
+        let c = ImpactRequest::default().config(Some(Preset::Default));
+        assert_eq!(
+            c,
+            ImpactConfig {
+                velocity_m_s: default_velocity(Some(Preset::Default)),
+                preset: Some(Preset::Default),
+                ..ImpactConfig::default()
+            }
+        );
+        assert_eq!(DropSettings::default().config(None), ImpactConfig::default());
+    }
+
+    /// A named reading beats the material file's; an unnamed one is the
+    /// file's, else the default.
+    #[test]
+    fn named_readings_beat_the_material_files() {
+        let named =
+            Readings { breaking: BreakingReading::Squared, damping: DampingReading::Ratio, ..Readings::default() };
+        let file = MaterialFile::default().with_readings(&named);
+        let c = DropSettings::default().config(Some(&file));
+        assert_eq!(
+            (c.strain_rule, c.damping, c.angle_rule),
+            (BreakingReading::Squared, DampingReading::Ratio, AngleReading::EndBending)
+        );
+        let drop = DropSettings {
+            readings: ReadingChoice {
+                breaking: Some(BreakingReading::TensionOnly),
+                friction: Some(FrictionReading::Spring),
+                ..ReadingChoice::default()
+            },
+            ..DropSettings::default()
+        };
+        let c = drop.config(Some(&file));
+        assert_eq!(
+            (c.strain_rule, c.damping, c.friction),
+            (BreakingReading::TensionOnly, DampingReading::Ratio, FrictionReading::Spring)
+        );
+        assert_eq!(DropSettings::default().config(None).readings(), Readings::default());
+    }
+}
