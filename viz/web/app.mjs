@@ -8,7 +8,12 @@
 import { Shatter, Simulation } from './shatter.mjs';
 import { loadImpact } from './impact.mjs';
 
-const STEPS_PER_FRAME = 50; // 0.5 us of simulated time per drawn frame
+// Steps per drawn frame: as many as take about FRAME_MS of kernel time at
+// the measured pace (so the page stays interactive on a slow machine), at
+// most MAX_STEPS_PER_FRAME (0.5 us of simulated time).
+const FRAME_MS = 25;
+const MIN_STEPS_PER_FRAME = 5;
+const MAX_STEPS_PER_FRAME = 50;
 const MAX_TIME = 200e-6; // the run pauses here [s]
 
 const $ = (id) => document.getElementById(id);
@@ -17,6 +22,9 @@ const canvas = $('view');
 const ctx = canvas.getContext('2d');
 
 let kernel; let specimen; let sim; let running = false; let broken; let report;
+// The kernel's speed in this browser: steps and wall time of sim.step, as
+// a moving window over the last frames (drawing excluded).
+const pace = { steps: 0, ms: 0 };
 
 function fail(error) {
   $('error').textContent = String(error?.stack ?? error);
@@ -26,6 +34,7 @@ function fail(error) {
 
 function reset() {
   report = loadImpact(sim, specimen, Number($('speed').value));
+  pace.steps = 0; pace.ms = 0;
   const beams = specimen.beams.i.length;
   broken = { at: new Float64Array(3 * beams), seen: new Uint8Array(beams) };
   draw();
@@ -120,10 +129,23 @@ function draw() {
   $('energy').textContent = (sim.energy().total * 1e3).toFixed(4);
 }
 
+/** Steps `n` and books their wall time in `pace` (halved every ~2 s, so
+ * the figure follows the run). */
+function timedStep(n) {
+  const t0 = performance.now();
+  const r = sim.step(n);
+  pace.ms += performance.now() - t0;
+  pace.steps += n;
+  if (pace.ms > 2000) { pace.ms /= 2; pace.steps /= 2; }
+  if (pace.ms > 0) $('rate').textContent = (1e3 * pace.steps / pace.ms).toFixed(0);
+  return r;
+}
+
 function frame() {
   if (!running) return;
   try {
-    report = sim.step(STEPS_PER_FRAME);
+    const fit = pace.ms > 0 ? Math.round(FRAME_MS * pace.steps / pace.ms) : MIN_STEPS_PER_FRAME;
+    report = timedStep(Math.max(MIN_STEPS_PER_FRAME, Math.min(MAX_STEPS_PER_FRAME, fit)));
     draw();
     if (report.time >= MAX_TIME) toggle(false);
     else requestAnimationFrame(frame);
@@ -145,7 +167,7 @@ function autorun(total) {
   const chunk = () => {
     try {
       const n = Math.min(500, total - report.step);
-      report = sim.step(n);
+      report = timedStep(n);
       history.push(report.broken);
       draw();
       if (report.step < total) return setTimeout(chunk, 0);
@@ -155,7 +177,7 @@ function autorun(total) {
       $('autorun').textContent = JSON.stringify({
         steps: report.step, time: report.time, particles: report.particles, beams: report.beams,
         broken: report.broken, broken_history: history, fragments: Number($('fragments').textContent),
-        colours: colours.size, hash: sim.hash(),
+        colours: colours.size, hash: sim.hash(), steps_per_second: 1e3 * pace.steps / Math.max(pace.ms, 1e-9),
       });
       document.body.dataset.done = '1';
     } catch (e) {

@@ -85,10 +85,13 @@ test('the page\'s impact in WASM ends in the host\'s hash', { skip: !impactHash 
     const [speed, gap, dt, n] = impact.split(' ').map(Number);
     const sim = new Simulation(kernel, specimen.particles.radius.length, specimen.beams.i.length);
     loadImpact(sim, specimen, speed, gap, dt);
+    const t0 = performance.now();
     const report = sim.step(n);
+    const seconds = (performance.now() - t0) / 1e3;
     const hash = sim.hash();
     console.log(`wasm impact: ${report.step} steps at ${speed} m/s, broken ${report.broken} of ${report.beams}, ` +
-      `contacts ${report.contacts}, hash ${hash}`);
+      `contacts ${report.contacts}, hash ${hash}, ${report.particles} particles, ` +
+      `${(n / seconds).toFixed(1)} steps/s (${seconds.toFixed(2)} s)`);
     assert.ok(report.broken > 0);
     assert.equal(hash, impactHash, 'the page\'s impact and the host\'s differ');
   });
