@@ -1,14 +1,17 @@
 //! Physics invariants of the beam law and the assembled step, as property
 //! tests: action equals reaction, the pair's torque balance, zero force in
-//! the reference state, and conservation of linear and angular momentum.
+//! the reference state, and conservation of linear and angular momentum;
+//! and the lane paths of the beam law (`beam_lanes`) give the scalar law's
+//! bits on every path.
 
 use proptest::prelude::*;
 use shatter_host::simulation::Simulation;
-use shatter_kernel::Serial;
-use shatter_kernel::beam::{self, BeamFrame, BeamStiffness};
-use shatter_kernel::math::{self, Quat, Vec3};
+use shatter_kernel::beam::{self, BeamAxes, BeamConstants, BeamFrame, BeamResponse, BeamStiffness};
+use shatter_kernel::beam_lanes::{self, BeamInput};
+use shatter_kernel::math::{self, Quat, Rotation, Vec3};
 use shatter_kernel::params::BeamParams;
 use shatter_kernel::sets::BeamReference;
+use shatter_kernel::{BeamPath, Serial};
 use shatter_suite::{L0, RADIUS, UNBREAKABLE, beam as beam_init, elastic_model, sphere};
 
 fn unit_quat(a: [f64; 4]) -> Quat {
@@ -120,4 +123,123 @@ proptest! {
         prop_assert!(total.norm() < 1e-13 * scale, "net force {:e} of {:e}", total.norm(), scale);
         prop_assert!(moment.norm() < 1e-13 * scale * L0, "net moment {:e}", moment.norm());
     }
+}
+
+/// Every f64 of a response, as bits (so that equality is bit equality,
+/// signed zeros included), every NaN as one canonical NaN: neither IEEE 754
+/// nor Rust fixes a NaN's sign and payload (the compiler may swap the
+/// operands of a commutative operation, and x86 returns the first one's
+/// NaN), so two compilations of the same scalar law may differ there; a
+/// NaN in the state is an error the step reports in any case.
+fn response_bits(r: &BeamResponse) -> Vec<u64> {
+    let d = &r.deformation;
+    let mut v = vec![r.energy, d.strain, d.angle_i, d.angle_j, d.twist, d.coupling];
+    for w in [r.f_j, r.t_i, r.t_j, d.theta_i, d.theta_j] {
+        v.extend([w.x, w.y, w.z]);
+    }
+    v.into_iter().map(|x| if x.is_nan() { f64::NAN.to_bits() } else { x.to_bits() }).collect()
+}
+
+/// The lane paths this machine can run.
+fn lane_paths() -> Vec<BeamPath> {
+    let mut paths = vec![BeamPath::Lanes];
+    paths.extend(shatter_host::parallel::avx2().map(BeamPath::Avx2));
+    paths
+}
+
+/// One random beam: a rest state at random orientations, then end
+/// rotations of size `bend` \[rad\] (up to beyond pi: the atan2 branch and
+/// antiparallel ends), a relative stretch `stretch` (-1: both ends at one
+/// point, the degenerate chord) and a random twist reference.
+#[allow(clippy::too_many_arguments)]
+fn random_beam(
+    qi0: [f64; 4],
+    qj0: [f64; 4],
+    dir: [f64; 3],
+    dqi: [f64; 3],
+    dqj: [f64; 3],
+    bend: f64,
+    stretch: f64,
+    shear: [f64; 3],
+) -> BeamInput {
+    let d0 = vec3(dir);
+    let d0 = if d0.norm() > 0.1 { d0.normalize() } else { Vec3::x() };
+    let (qi0, qj0) = (unit_quat(qi0), unit_quat(qj0));
+    let r = BeamReference::from_state(Vec3::zeros(), d0 * L0, qi0, qj0, RADIUS, RADIUS);
+    let k = BeamStiffness::from_params(&BeamParams::default());
+    let rot = |dq: [f64; 3], q0: Quat| {
+        let v = vec3(dq) * bend;
+        let h = 0.5 * v.norm();
+        let s = if h > 0.0 { h.sin() / v.norm() } else { 0.5 };
+        Rotation::from_unit(&(Quat::new(h.cos(), s * v.x, s * v.y, s * v.z) * q0))
+    };
+    BeamInput {
+        x_i: Vec3::new(1e-3, -2e-3, 3e-3),
+        x_j: Vec3::new(1e-3, -2e-3, 3e-3) + d0 * (L0 * (1.0 + stretch)) + vec3(shear) * (L0 * bend),
+        r_i: rot(dqi, qi0),
+        r_j: rot(dqj, qj0),
+        axes: BeamAxes { b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j },
+        constants: BeamConstants::new(r.l0, &k),
+    }
+}
+
+fn beam_strategy() -> impl Strategy<Value = BeamInput> {
+    let bend = prop_oneof![Just(0.0), 1e-9f64..1e-6, 1e-6f64..1e-3, 1e-3f64..0.05, 0.05f64..4.0];
+    let stretch = prop_oneof![Just(0.0), -1e-3f64..1e-3, -0.5f64..0.5, Just(-1.0), -1.0f64..-0.999_999];
+    (
+        (quat_strategy(), quat_strategy(), prop::array::uniform3(-1.0f64..1.0)),
+        (prop::array::uniform3(-1.0f64..1.0), prop::array::uniform3(-1.0f64..1.0), prop::array::uniform3(-1.0f64..1.0)),
+        bend,
+        stretch,
+    )
+        .prop_map(|((qi0, qj0, dir), (dqi, dqj, shear), bend, stretch)| {
+            random_beam(qi0, qj0, dir, dqi, dqj, bend, stretch, shear)
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// The lanes give the scalar law's bits for every beam they take, on
+    /// every lane path, for small and large rotations, strains up to a
+    /// vanishing chord, and mixed blocks (the lanes outside the
+    /// small-angle branches come from the scalar law).
+    #[test]
+    fn lane_paths_give_the_scalar_bits(b in prop::array::uniform4(beam_strategy())) {
+        let scalar: Vec<_> = b
+            .iter()
+            .map(|b| response_bits(&beam::respond_rotated(&b.x_i, &b.x_j, &b.r_i, &b.r_j, &b.axes, &b.constants)))
+            .collect();
+        for path in [BeamPath::Scalar].into_iter().chain(lane_paths()) {
+            let (r, _) = beam_lanes::respond_block(path, &b);
+            for k in 0..4 {
+                prop_assert_eq!(&response_bits(&r[k]), &scalar[k], "{:?}, lane {}", path, k);
+            }
+        }
+    }
+}
+
+/// The lanes take the beams of ordinary deformations (so the comparison
+/// above compares lane results), and leave those needing atan2.
+#[test]
+fn lanes_take_small_angles_and_leave_large_ones() {
+    let beam = |bend: f64, s: f64| {
+        random_beam(
+            [0.3, -0.2, 0.9, 0.1],
+            [-0.5, 0.4, 0.1, 0.7],
+            [0.2, 1.0, -0.4],
+            [0.3, -0.8, 0.5],
+            [-0.6, 0.2, 0.9],
+            bend,
+            s,
+            [0.1, 0.2, -0.3],
+        )
+    };
+    let small = [beam(1e-3, 1e-3), beam(2e-4, -5e-4), beam(0.0, 0.0), beam(5e-3, 0.01)];
+    let large = [beam(1.0, 0.0), beam(3.0, 0.0), beam(1e-3, -1.0), beam(1e-3, 0.0)];
+    for path in lane_paths() {
+        assert_eq!(beam_lanes::respond_block(path, &small).1, [true; 4], "{path:?}");
+        assert_eq!(beam_lanes::respond_block(path, &large).1, [false, false, false, true], "{path:?}");
+    }
+    assert_eq!(beam_lanes::respond_block(BeamPath::Scalar, &small).1, [false; 4]);
 }

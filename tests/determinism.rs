@@ -1,6 +1,6 @@
 //! Determinism (STYLE.md point 5): a seeded impact with breaking gives the
-//! same bits every time it runs, whatever executor, thread count or task
-//! order runs its phases.
+//! same bits every time it runs, whatever executor, thread count, task
+//! order or beam path (scalar, lanes, AVX2 lanes) runs its phases.
 //!
 //! The specimen is a jittered FCC block of 6 x 6 x 6 cells (864 particles,
 //! 4,356 beams with Weibull thresholds) hitting the plate at 150 m/s;
@@ -12,7 +12,7 @@ use shatter_host::parallel::Rayon;
 use shatter_host::simulation::Simulation;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::weibull::WeibullParams;
-use shatter_kernel::{BreakEvent, Executor, Model, Serial};
+use shatter_kernel::{BeamPath, BreakEvent, Executor, Model, Serial};
 use shatter_suite::{L0, fcc_block};
 
 /// Steps of each run.
@@ -187,4 +187,47 @@ fn friction_springs_give_identical_bits_for_every_executor() {
         assert_same(&format!("friction, rayon {threads} threads"), &reference, &run_under(&pool, friction_model()));
     }
     assert_same("friction, reversed task order", &reference, &run_under(&Reversed, friction_model()));
+}
+
+/// An executor on a chosen beam path.
+struct OnPath<'a, E>(&'a E, BeamPath);
+
+impl<E: Executor> Executor for OnPath<'_, E> {
+    fn threads(&self) -> usize {
+        self.0.threads()
+    }
+
+    fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F) {
+        self.0.run(tasks, f)
+    }
+
+    fn scope<R: Send, F: FnOnce() -> R + Send>(&self, f: F) -> R {
+        self.0.scope(f)
+    }
+
+    fn beam_path(&self) -> BeamPath {
+        self.1
+    }
+}
+
+#[test]
+fn every_beam_path_gives_identical_bits_for_every_executor() {
+    let reference = run(&OnPath(&Serial, BeamPath::Scalar));
+    assert_eventful(&reference);
+    let mut paths = vec![BeamPath::Scalar, BeamPath::Lanes];
+    paths.extend(shatter_host::parallel::avx2().map(BeamPath::Avx2));
+    assert!(paths.contains(&Serial.beam_path()), "Serial's default path is among those tested");
+    for &path in &paths {
+        assert_same(&format!("serial on {path:?}"), &reference, &run(&OnPath(&Serial, path)));
+        assert_same(&format!("reversed on {path:?}"), &reference, &run(&OnPath(&Reversed, path)));
+        for threads in [1, 2] {
+            let pool = Rayon::new(threads).expect("rayon pool").with_beam_path(path);
+            assert_same(&format!("rayon with {threads} threads on {path:?}"), &reference, &run(&pool));
+        }
+    }
+    let friction = run_under(&OnPath(&Serial, BeamPath::Scalar), friction_model());
+    for &path in &paths[1..] {
+        let pool = Rayon::new(2).expect("rayon pool").with_beam_path(path);
+        assert_same(&format!("friction, rayon 2 threads on {path:?}"), &friction, &run_under(&pool, friction_model()));
+    }
 }

@@ -20,6 +20,13 @@
 //! produces no force; the shear force follows from moment balance, so
 //! action-reaction and the pair's torque balance T_i + T_j + d x F_j = 0 hold
 //! exactly.
+//!
+//! The stepper evaluates most beams four at a time with
+//! [`crate::beam_lanes`], which performs exactly the operations of
+//! [`respond_rotated`] in each vector lane and so gives the same bits; a
+//! change to the arithmetic here must be made there too (the tests
+//! `lane_paths_give_the_scalar_bits` and
+//! `every_beam_path_gives_identical_bits_for_every_executor` fail until it is).
 
 use crate::breaking::Deformation;
 use crate::math::{Quat, Rotation, Vec3, signed_angle};

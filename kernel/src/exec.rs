@@ -20,6 +20,51 @@ pub trait Executor {
     fn scope<R: Send, F: FnOnce() -> R + Send>(&self, f: F) -> R {
         f()
     }
+
+    /// The code the beam phase runs on ([`BeamPath`]; every path gives the
+    /// same bits). The default is [`BeamPath::Lanes`], the target's
+    /// baseline vector code; a host that detects AVX2 at run time may say
+    /// [`BeamPath::Avx2`].
+    fn beam_path(&self) -> BeamPath {
+        BeamPath::Lanes
+    }
+}
+
+/// Which code evaluates the beam phase. The kernel is `no_std` and cannot
+/// detect CPU features, so the host chooses (through
+/// [`Executor::beam_path`]). Every path gives bit for bit the same results
+/// (see [`crate::beam_lanes`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BeamPath {
+    /// One beam at a time, the scalar law.
+    Scalar,
+    /// Blocks of four beams in lanes, compiled for the target's baseline
+    /// (SSE2 on x86_64; simd128 on wasm32 where the build enables it).
+    Lanes,
+    /// Blocks of four beams in lanes compiled for AVX2 (one 256-bit
+    /// register per four `f64`) on x86_64; elsewhere the same as
+    /// [`BeamPath::Lanes`]. Only code that knows the CPU has AVX2 can make
+    /// the token.
+    Avx2(Avx2),
+}
+
+/// A token saying that the CPU running the kernel supports AVX2; made only
+/// by the `unsafe` [`Avx2::new_unchecked`], so safe code cannot select AVX2
+/// code on a CPU without it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Avx2(());
+
+impl Avx2 {
+    /// The token.
+    ///
+    /// # Safety
+    ///
+    /// Every CPU that runs kernel code with this token must support AVX2
+    /// (for instance, `std::is_x86_feature_detected!("avx2")` returned true
+    /// on a machine whose cores are all alike).
+    pub const unsafe fn new_unchecked() -> Self {
+        Self(())
+    }
 }
 
 /// The plain single-threaded executor.

@@ -26,6 +26,7 @@
 #![warn(missing_docs)]
 
 pub mod beam;
+pub mod beam_lanes;
 pub mod breaking;
 pub mod codec;
 pub mod contacts;
@@ -37,6 +38,7 @@ pub mod field;
 pub mod gear;
 pub mod grid;
 pub mod hertz;
+pub mod lanes;
 pub mod math;
 pub mod params;
 pub mod plate;
@@ -49,7 +51,7 @@ pub mod weibull;
 pub use energy::EnergyLedger;
 pub use error::KernelError;
 pub use events::{BreakEvent, BreakMode, EventBuffer};
-pub use exec::{Executor, Serial};
+pub use exec::{Avx2, BeamPath, Executor, Serial};
 pub use math::{Quat, Vec3};
 pub use params::Model;
 pub use sets::{BeamSet, ContactHistory, ParticleSet};

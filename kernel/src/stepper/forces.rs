@@ -2,21 +2,182 @@
 //! the marking of the beams that broke.
 
 use crate::KernelError;
-use crate::beam::{self, BeamAxes};
+use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse};
+use crate::beam_lanes::{self, Constants4, Rot4};
 use crate::breaking;
 use crate::contacts::{self, Body};
 use crate::events::{BreakEvent, BreakMode};
-use crate::exec::Executor;
-use crate::math::Vec3;
-use crate::params::{Model, Tangential};
+use crate::exec::{BeamPath, Executor};
+use crate::lanes::V3;
+use crate::math::{Rotation, Vec3};
+use crate::params::{BreakingParams, Model, Tangential};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
 use super::tasks::split;
 use super::{Mode, Stepper};
 
+/// One task of the beam phase: a range of beams and its outputs.
+struct BeamTask<'a> {
+    start: usize,
+    f: &'a mut [Vec3],
+    t: &'a mut [[Vec3; 2]],
+    u: &'a mut [f64],
+    state: &'a mut [u8],
+    last_u: &'a mut [f64],
+    breaks: usize,
+}
+
+/// What every task of the beam phase reads.
+struct BeamInputs<'a> {
+    bi: &'a [u32],
+    bj: &'a [u32],
+    b_i: &'a [Vec3],
+    b_j: &'a [Vec3],
+    c_i: &'a [Vec3],
+    c_j: &'a [Vec3],
+    eps_th: &'a [f64],
+    theta_th: &'a [f64],
+    broken: &'a [u8],
+    constants: &'a [BeamConstants],
+    x: &'a [Vec3],
+    rot: &'a [Rotation],
+    breaking: BreakingParams,
+    can_break: bool,
+    record: bool,
+}
+
+impl BeamTask<'_> {
+    /// The outputs of a beam that is (already) broken.
+    #[inline(always)]
+    fn zero(&mut self, o: usize) {
+        self.f[o] = Vec3::zeros();
+        self.t[o] = [Vec3::zeros(); 2];
+        self.u[o] = 0.0;
+        self.state[o] = 0;
+    }
+
+    /// Beam `o` of the task from its response `r`: the breaking rule and
+    /// the outputs.
+    #[inline(always)]
+    fn finish(&mut self, o: usize, r: &BeamResponse, p: &BeamInputs<'_>) {
+        let m = self.start + o;
+        self.u[o] = r.energy;
+        let mode =
+            if p.can_break { breaking::check(&r.deformation, p.eps_th[m], p.theta_th[m], &p.breaking) } else { None };
+        match mode {
+            None => {
+                self.f[o] = r.f_j;
+                self.t[o] = [r.t_i, r.t_j];
+                self.state[o] = 0;
+                if p.record {
+                    self.last_u[o] = r.energy;
+                }
+            }
+            Some(bm) => {
+                self.f[o] = Vec3::zeros();
+                self.t[o] = [Vec3::zeros(); 2];
+                self.state[o] = bm as u8;
+                // The force acted at the last evaluation, not at this
+                // one: release the trapezoidal mean of the two energies.
+                self.u[o] = 0.5 * (self.last_u[o] + r.energy);
+                self.last_u[o] = 0.0;
+                self.breaks += 1;
+            }
+        }
+    }
+
+    /// Beam `o` of the task by the scalar law.
+    #[inline(always)]
+    fn scalar(&mut self, o: usize, p: &BeamInputs<'_>) {
+        let m = self.start + o;
+        if p.broken[m] != 0 {
+            self.zero(o);
+            return;
+        }
+        let (i, j) = (p.bi[m] as usize, p.bj[m] as usize);
+        let axes = BeamAxes { b_i: p.b_i[m], b_j: p.b_j[m], c_i: p.c_i[m], c_j: p.c_j[m] };
+        let r = beam::respond_rotated(&p.x[i], &p.x[j], &p.rot[i], &p.rot[j], &axes, &p.constants[m]);
+        self.finish(o, &r, p);
+    }
+
+    /// Beams `o..o + 4` of the task in lanes; the broken ones are zeroed,
+    /// and a lane outside the small-angle branches is redone by the
+    /// scalar law.
+    #[inline(always)]
+    fn block(&mut self, o: usize, p: &BeamInputs<'_>) {
+        let m = self.start + o;
+        let lanes = |a: &[u32]| {
+            let i = &a[m..m + 4];
+            [i[0] as usize, i[1] as usize, i[2] as usize, i[3] as usize]
+        };
+        let (i, j) = (lanes(p.bi), lanes(p.bj));
+        let v = |a: &[Vec3]| V3::gather([&a[m], &a[m + 1], &a[m + 2], &a[m + 3]]);
+        let l = beam_lanes::respond4(
+            &V3::gather([&p.x[i[0]], &p.x[i[1]], &p.x[i[2]], &p.x[i[3]]]),
+            &V3::gather([&p.x[j[0]], &p.x[j[1]], &p.x[j[2]], &p.x[j[3]]]),
+            &Rot4::gather([&p.rot[i[0]], &p.rot[i[1]], &p.rot[i[2]], &p.rot[i[3]]]),
+            &Rot4::gather([&p.rot[j[0]], &p.rot[j[1]], &p.rot[j[2]], &p.rot[j[3]]]),
+            &v(p.b_i),
+            &v(p.b_j),
+            &v(p.c_i),
+            &v(p.c_j),
+            &Constants4::gather([&p.constants[m], &p.constants[m + 1], &p.constants[m + 2], &p.constants[m + 3]]),
+        );
+        for k in 0..4 {
+            if p.broken[m + k] != 0 {
+                self.zero(o + k);
+            } else if l.ok.0[k] {
+                self.finish(o + k, &l.response(k), p);
+            } else {
+                self.scalar(o + k, p);
+            }
+        }
+    }
+
+    /// All beams of the task: in blocks of four lanes if `LANES`, the
+    /// remainder (and everything otherwise) by the scalar law.
+    #[inline(always)]
+    fn run<const LANES: bool>(&mut self, p: &BeamInputs<'_>) {
+        let n = self.u.len();
+        let mut o = 0;
+        if LANES {
+            while o + 4 <= n {
+                let m = self.start + o;
+                if p.broken[m..m + 4].iter().all(|&b| b != 0) {
+                    (o..o + 4).for_each(|o| self.zero(o));
+                } else {
+                    self.block(o, p);
+                }
+                o += 4;
+            }
+        }
+        for o in o..n {
+            self.scalar(o, p);
+        }
+    }
+}
+
+/// [`BeamTask::run`] by the scalar law.
+fn beam_task_scalar(t: &mut BeamTask<'_>, p: &BeamInputs<'_>) {
+    t.run::<false>(p);
+}
+
+/// [`BeamTask::run`] in lanes, compiled for the target's baseline.
+fn beam_task_lanes(t: &mut BeamTask<'_>, p: &BeamInputs<'_>) {
+    t.run::<true>(p);
+}
+
+/// [`BeamTask::run`] in lanes, compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn beam_task_avx2(t: &mut BeamTask<'_>, p: &BeamInputs<'_>) {
+    t.run::<true>(p);
+}
+
 impl<S: Storage> Stepper<S> {
-    /// Phase 3; returns the number of beams that broke.
+    /// Phase 3; returns the number of beams that broke. Runs on the
+    /// executor's [`BeamPath`]; every path gives the same bits.
     pub(super) fn beam_forces<E: Executor>(
         &mut self,
         model: &Model,
@@ -24,15 +185,6 @@ impl<S: Storage> Stepper<S> {
         exec: &E,
         mode: Mode,
     ) -> usize {
-        struct Task<'a> {
-            start: usize,
-            f: &'a mut [Vec3],
-            t: &'a mut [[Vec3; 2]],
-            u: &'a mut [f64],
-            state: &'a mut [u8],
-            last_u: &'a mut [f64],
-            breaks: usize,
-        }
         let live = state.beams.live();
         let s = &mut self.s;
         let mut fs = Splitter::new(&mut s.beam_force.as_mut()[..live]);
@@ -41,7 +193,7 @@ impl<S: Storage> Stepper<S> {
         let mut ss = Splitter::new(&mut s.beam_break.as_mut()[..live]);
         let b = &mut state.beams.arena;
         let mut ls = Splitter::new(&mut b.energy.as_mut()[..live]);
-        let mut tasks = split(live, exec.threads(), |r| Task {
+        let mut tasks = split(live, exec.threads(), |r| BeamTask {
             start: r.start,
             f: fs.take(r.len()),
             t: ts.take(r.len()),
@@ -50,53 +202,34 @@ impl<S: Storage> Stepper<S> {
             last_u: ls.take(r.len()),
             breaks: 0,
         });
-        let (bi, bj) = (b.i.as_ref(), b.j.as_ref());
-        let (b_i, b_j, c_i, c_j) = (b.b_i.as_ref(), b.b_j.as_ref(), b.c_i.as_ref(), b.c_j.as_ref());
-        let (eps_th, theta_th, broken) = (b.eps_th.as_ref(), b.theta_th.as_ref(), b.broken.as_ref());
-        let constants = s.beam_constants.as_ref();
-        let x = state.particles.arena.x[0].as_ref();
-        let rot = s.rotation.as_ref();
-        let breaking = model.breaking;
-        let can_break = breaking.enabled && mode == Mode::Step;
-        let record = mode != Mode::Probe;
-        exec.run(&mut tasks, &|t: &mut Task<'_>| {
-            for o in 0..t.u.len() {
-                let m = t.start + o;
-                if broken[m] != 0 {
-                    t.f[o] = Vec3::zeros();
-                    t.t[o] = [Vec3::zeros(); 2];
-                    t.u[o] = 0.0;
-                    t.state[o] = 0;
-                    continue;
-                }
-                let (i, j) = (bi[m] as usize, bj[m] as usize);
-                let axes = BeamAxes { b_i: b_i[m], b_j: b_j[m], c_i: c_i[m], c_j: c_j[m] };
-                let r = beam::respond_rotated(&x[i], &x[j], &rot[i], &rot[j], &axes, &constants[m]);
-                t.u[o] = r.energy;
-                let mode =
-                    if can_break { breaking::check(&r.deformation, eps_th[m], theta_th[m], &breaking) } else { None };
-                match mode {
-                    None => {
-                        t.f[o] = r.f_j;
-                        t.t[o] = [r.t_i, r.t_j];
-                        t.state[o] = 0;
-                        if record {
-                            t.last_u[o] = r.energy;
-                        }
-                    }
-                    Some(bm) => {
-                        t.f[o] = Vec3::zeros();
-                        t.t[o] = [Vec3::zeros(); 2];
-                        t.state[o] = bm as u8;
-                        // The force acted at the last evaluation, not at this
-                        // one: release the trapezoidal mean of the two energies.
-                        t.u[o] = 0.5 * (t.last_u[o] + r.energy);
-                        t.last_u[o] = 0.0;
-                        t.breaks += 1;
-                    }
-                }
-            }
-        });
+        let inputs = BeamInputs {
+            bi: b.i.as_ref(),
+            bj: b.j.as_ref(),
+            b_i: b.b_i.as_ref(),
+            b_j: b.b_j.as_ref(),
+            c_i: b.c_i.as_ref(),
+            c_j: b.c_j.as_ref(),
+            eps_th: b.eps_th.as_ref(),
+            theta_th: b.theta_th.as_ref(),
+            broken: b.broken.as_ref(),
+            constants: s.beam_constants.as_ref(),
+            x: state.particles.arena.x[0].as_ref(),
+            rot: s.rotation.as_ref(),
+            breaking: model.breaking,
+            can_break: model.breaking.enabled && mode == Mode::Step,
+            record: mode != Mode::Probe,
+        };
+        let p = &inputs;
+        match exec.beam_path() {
+            BeamPath::Scalar => exec.run(&mut tasks, &|t: &mut BeamTask<'_>| beam_task_scalar(t, p)),
+            BeamPath::Lanes => exec.run(&mut tasks, &|t: &mut BeamTask<'_>| beam_task_lanes(t, p)),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the token says the CPU has AVX2 (its constructor's
+            // contract).
+            BeamPath::Avx2(_) => exec.run(&mut tasks, &|t: &mut BeamTask<'_>| unsafe { beam_task_avx2(t, p) }),
+            #[cfg(not(target_arch = "x86_64"))]
+            BeamPath::Avx2(_) => exec.run(&mut tasks, &|t: &mut BeamTask<'_>| beam_task_lanes(t, p)),
+        }
         tasks.iter().map(|t| t.breaks).sum()
     }
 
