@@ -1,5 +1,6 @@
 //! The beam law of [`crate::beam::respond_rotated`] for four beams at once,
-//! one per lane of [`F4`] (the lane paths of the beam phase, issue 19).
+//! one per lane of a four-lane vector (`lanes.rs`; the lane paths of the
+//! beam phase, issue 19).
 //!
 //! Why: the beam phase is the largest share of a step, and its arithmetic
 //! is the same straight-line code for every intact beam in the common case
@@ -25,70 +26,75 @@
 use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse};
 use crate::breaking::Deformation;
 use crate::exec::BeamPath;
-use crate::lanes::{F4, M4, V3};
+use crate::lanes::{F4, Lane, V3};
 use crate::math::{Rotation, Vec3};
+use crate::params::{AngleRule, BreakingParams, StrainRule};
 
 /// The results of four beams, one per lane.
 #[derive(Clone, Copy, Debug)]
-pub struct Lanes4 {
+pub(crate) struct Lanes4<L: Lane> {
     /// Forces on the j ends \[N\].
-    pub f_j: V3,
+    pub f_j: V3<L>,
     /// Torques on the i ends (lab frame) \[N m\].
-    pub t_i: V3,
+    pub t_i: V3<L>,
     /// Torques on the j ends (lab frame) \[N m\].
-    pub t_j: V3,
+    pub t_j: V3<L>,
     /// Elastic energies \[J\].
-    pub energy: F4,
+    pub energy: L,
     /// Axial strains \[-\].
-    pub strain: F4,
+    pub strain: L,
     /// End bending angles |theta_i| \[rad\].
-    pub angle_i: F4,
+    pub angle_i: L,
     /// End bending angles |theta_j| \[rad\].
-    pub angle_j: F4,
+    pub angle_j: L,
     /// Twists \[rad\].
-    pub twist: F4,
+    pub twist: L,
     /// End bending rotation vectors theta_i \[rad\].
-    pub theta_i: V3,
+    pub theta_i: V3<L>,
     /// End bending rotation vectors theta_j \[rad\].
-    pub theta_j: V3,
+    pub theta_j: V3<L>,
     /// (2 - Phi)/(4 + Phi) \[-\].
-    pub coupling: F4,
+    pub coupling: L,
     /// The lanes whose beams took the small-angle branches everywhere:
     /// only these lanes hold the scalar law's results.
-    pub ok: M4,
+    pub ok: L::Mask,
 }
 
-impl Lanes4 {
-    /// Lane `k` as the scalar law's [`BeamResponse`] (meaningful where
-    /// `ok.0[k]`).
+impl<L: Lane> Lanes4<L> {
+    /// The four lanes as the scalar law's [`BeamResponse`]s (meaningful
+    /// where `ok` holds).
     #[inline(always)]
-    pub fn response(&self, k: usize) -> BeamResponse {
-        BeamResponse {
-            f_j: self.f_j.lane(k),
-            t_i: self.t_i.lane(k),
-            t_j: self.t_j.lane(k),
-            energy: self.energy.0[k],
+    pub fn responses(&self) -> [BeamResponse; 4] {
+        let (f_j, t_i, t_j) = (self.f_j.lanes(), self.t_i.lanes(), self.t_j.lanes());
+        let (theta_i, theta_j) = (self.theta_i.lanes(), self.theta_j.lanes());
+        let (energy, strain, coupling) = (self.energy.to_array(), self.strain.to_array(), self.coupling.to_array());
+        let (angle_i, angle_j, twist) = (self.angle_i.to_array(), self.angle_j.to_array(), self.twist.to_array());
+        core::array::from_fn(|k| BeamResponse {
+            f_j: f_j[k],
+            t_i: t_i[k],
+            t_j: t_j[k],
+            energy: energy[k],
             deformation: Deformation {
-                strain: self.strain.0[k],
-                angle_i: self.angle_i.0[k],
-                angle_j: self.angle_j.0[k],
-                twist: self.twist.0[k],
-                theta_i: self.theta_i.lane(k),
-                theta_j: self.theta_j.lane(k),
-                coupling: self.coupling.0[k],
+                strain: strain[k],
+                angle_i: angle_i[k],
+                angle_j: angle_j[k],
+                twist: twist[k],
+                theta_i: theta_i[k],
+                theta_j: theta_j[k],
+                coupling: coupling[k],
             },
-        }
+        })
     }
 }
 
 /// Four rotation matrices by columns, one per lane.
 #[derive(Clone, Copy, Debug)]
-pub struct Rot4 {
+pub(crate) struct Rot4<L> {
     /// The lab images of the body axes.
-    pub cols: [V3; 3],
+    pub cols: [V3<L>; 3],
 }
 
-impl Rot4 {
+impl<L: Lane> Rot4<L> {
     /// The lanes `r[0]`..`r[3]`.
     #[inline(always)]
     pub fn gather(r: [&Rotation; 4]) -> Self {
@@ -98,28 +104,28 @@ impl Rot4 {
 
     /// R v as [`Rotation::apply`]: `(c0 v.x + c1 v.y) + c2 v.z`.
     #[inline(always)]
-    fn apply(&self, v: &V3) -> V3 {
+    fn apply(&self, v: &V3<L>) -> V3<L> {
         self.cols[0].scale(v.x) + self.cols[1].scale(v.y) + self.cols[2].scale(v.z)
     }
 }
 
 /// The constants of four beams, one per lane.
 #[derive(Clone, Copy, Debug)]
-pub struct Constants4 {
-    l0: F4,
-    inv_l0: F4,
-    ka: F4,
-    k_own: F4,
-    k_cross: F4,
-    kt: F4,
-    coupling: F4,
+pub(crate) struct Constants4<L> {
+    l0: L,
+    inv_l0: L,
+    ka: L,
+    k_own: L,
+    k_cross: L,
+    kt: L,
+    coupling: L,
 }
 
-impl Constants4 {
+impl<L: Lane> Constants4<L> {
     /// The lanes `k[0]`..`k[3]`.
     #[inline(always)]
     pub fn gather(k: [&BeamConstants; 4]) -> Self {
-        let f = |g: fn(&BeamConstants) -> f64| F4([g(k[0]), g(k[1]), g(k[2]), g(k[3])]);
+        let f = |g: fn(&BeamConstants) -> f64| L::from_array([g(k[0]), g(k[1]), g(k[2]), g(k[3])]);
         Self {
             l0: f(|c| c.l0),
             inv_l0: f(|c| c.inv_l0),
@@ -134,34 +140,34 @@ impl Constants4 {
 
 /// The small-angle branch of the scalar `EndBending` (crate::beam), with
 /// the lanes that took it.
-struct End4 {
-    theta: V3,
-    angle: F4,
-    back: V3,
-    inv_one_plus_cos: F4,
-    ok: M4,
+struct End4<L: Lane> {
+    theta: V3<L>,
+    angle: L,
+    back: V3<L>,
+    inv_one_plus_cos: L,
+    ok: L::Mask,
 }
 
-impl End4 {
+impl<L: Lane> End4<L> {
     #[inline(always)]
-    fn new(n: &V3, m: &V3) -> Self {
-        let one = F4::splat(1.0);
+    fn new(n: &V3<L>, m: &V3<L>) -> Self {
+        let one = L::splat(1.0);
         let w = n.cross(m);
         let s = w.norm();
         let c = n.dot(m);
-        let ok = c.gt(F4::splat(0.0)).and(s.lt(F4::splat(0.03) * c));
+        let ok = L::and(c.gt(L::splat(0.0)), s.lt(L::splat(0.03) * c));
         let r = one / (c * (one + c));
         let inv_c = (one + c) * r;
         let t = s * inv_c;
         let t2 = t * t;
         let p = one
-            - t2 * (F4::splat(1.0 / 3.0)
-                - t2 * (F4::splat(1.0 / 5.0) - t2 * (F4::splat(1.0 / 7.0) - t2 * F4::splat(1.0 / 9.0))));
+            - t2 * (L::splat(1.0 / 3.0)
+                - t2 * (L::splat(1.0 / 5.0) - t2 * (L::splat(1.0 / 7.0) - t2 * L::splat(1.0 / 9.0))));
         Self { theta: w.scale(inv_c * p), angle: t * p, back: -w, inv_one_plus_cos: c * r, ok }
     }
 
     #[inline(always)]
-    fn unbend(&self, v: &V3) -> V3 {
+    fn unbend(&self, v: &V3<L>) -> V3<L> {
         let wv = self.back.cross(v);
         *v + wv + self.back.cross(&wv).scale(self.inv_one_plus_cos)
     }
@@ -170,37 +176,37 @@ impl End4 {
 /// The small-angle branch of [`crate::math::signed_angle`], with the lanes
 /// that took it.
 #[inline(always)]
-fn signed_angle4(s: F4, c: F4) -> (F4, M4) {
-    let one = F4::splat(1.0);
+fn signed_angle4<L: Lane>(s: L, c: L) -> (L, L::Mask) {
+    let one = L::splat(1.0);
     let a = s.abs();
-    let ok = c.gt(F4::splat(0.0)).and(a.lt(F4::splat(0.03) * c));
+    let ok = L::and(c.gt(L::splat(0.0)), a.lt(L::splat(0.03) * c));
     let t = a / c;
     let t2 = t * t;
     let angle = t
         * (one
-            - t2 * (F4::splat(1.0 / 3.0)
-                - t2 * (F4::splat(1.0 / 5.0) - t2 * (F4::splat(1.0 / 7.0) - t2 * F4::splat(1.0 / 9.0)))));
-    (angle.neg_where(s.lt(F4::splat(0.0))), ok)
+            - t2 * (L::splat(1.0 / 3.0)
+                - t2 * (L::splat(1.0 / 5.0) - t2 * (L::splat(1.0 / 7.0) - t2 * L::splat(1.0 / 9.0)))));
+    (angle.neg_where(s.lt(L::splat(0.0))), ok)
 }
 
 /// [`beam::respond_rotated`] for four beams, one per lane: the same
 /// operations in the same order in every lane that [`Lanes4::ok`] marks.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn respond4(
-    x_i: &V3,
-    x_j: &V3,
-    r_i: &Rot4,
-    r_j: &Rot4,
-    b_i: &V3,
-    b_j: &V3,
-    c_i: &V3,
-    c_j: &V3,
-    k: &Constants4,
-) -> Lanes4 {
+pub(crate) fn respond4<L: Lane>(
+    x_i: &V3<L>,
+    x_j: &V3<L>,
+    r_i: &Rot4<L>,
+    r_j: &Rot4<L>,
+    b_i: &V3<L>,
+    b_j: &V3<L>,
+    c_i: &V3<L>,
+    c_j: &V3<L>,
+    k: &Constants4<L>,
+) -> Lanes4<L> {
     let d = *x_j - *x_i;
     let len = d.norm();
-    let inv_len = F4::splat(1.0) / len;
+    let inv_len = L::splat(1.0) / len;
     let n = d.scale(inv_len);
 
     let end_i = End4::new(&n, &r_i.apply(b_i));
@@ -212,7 +218,7 @@ pub fn respond4(
     let (twist, ok_twist) = signed_angle4(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
 
     let (k_own, k_cross) = (k.k_own, k.k_cross);
-    let half = F4::splat(0.5);
+    let half = L::splat(0.5);
     let stretch = len - k.l0;
     let tb_i = -(theta_i.scale(k_own) + theta_j.scale(k_cross));
     let tb_j = -(theta_i.scale(k_cross) + theta_j.scale(k_own));
@@ -236,8 +242,32 @@ pub fn respond4(
         theta_i,
         theta_j,
         coupling: k.coupling,
-        ok: end_i.ok.and(end_j.ok).and(ok_twist),
+        ok: L::and(L::and(end_i.ok, end_j.ok), ok_twist),
     }
+}
+
+/// The lanes whose beams hold under the breaking rule `p` with
+/// thresholds `eps_th` \[-\] and `theta_th` \[rad\]: exactly the lanes for
+/// which [`breaking::check`] returns `None` on [`Lanes4::response`] (its
+/// strain, its ratios and its sum are the same operations; the maximum of
+/// two end angles is `f64::max`'s, NaN rule included, and a signed zero,
+/// which `f64::max` leaves open, changes no comparison). `None` for the
+/// angle rules other than [`AngleRule::EndBending`]: their callers ask
+/// the scalar rule.
+#[inline(always)]
+pub(crate) fn holds<L: Lane>(l: &Lanes4<L>, eps_th: L, theta_th: L, p: &BreakingParams) -> Option<L::Mask> {
+    if p.angle_rule != AngleRule::EndBending {
+        return None;
+    }
+    let zero = L::splat(0.0);
+    let eps = match p.strain_rule {
+        StrainRule::TensionOnly => l.strain.max(zero),
+        StrainRule::Squared => l.strain,
+    };
+    let s = eps / eps_th;
+    let a = s * s;
+    let b = l.angle_i.max(l.angle_j) / theta_th;
+    Some((a + b).lt(L::splat(1.0)))
 }
 
 /// Everything one beam's law reads.
@@ -258,9 +288,9 @@ pub struct BeamInput {
 }
 
 #[inline(always)]
-fn block(b: &[BeamInput; 4]) -> ([BeamResponse; 4], [bool; 4]) {
-    let v = |g: fn(&BeamInput) -> &Vec3| V3::gather([g(&b[0]), g(&b[1]), g(&b[2]), g(&b[3])]);
-    let l = respond4(
+fn block<L: Lane>(b: &[BeamInput; 4]) -> ([BeamResponse; 4], [bool; 4]) {
+    let v = |g: fn(&BeamInput) -> &Vec3| V3::<L>::gather([g(&b[0]), g(&b[1]), g(&b[2]), g(&b[3])]);
+    let l = respond4::<L>(
         &v(|b| &b.x_i),
         &v(|b| &b.x_j),
         &Rot4::gather([&b[0].r_i, &b[1].r_i, &b[2].r_i, &b[3].r_i]),
@@ -272,14 +302,14 @@ fn block(b: &[BeamInput; 4]) -> ([BeamResponse; 4], [bool; 4]) {
         &Constants4::gather([&b[0].constants, &b[1].constants, &b[2].constants, &b[3].constants]),
     );
     let scalar = |b: &BeamInput| beam::respond_rotated(&b.x_i, &b.x_j, &b.r_i, &b.r_j, &b.axes, &b.constants);
-    let r = core::array::from_fn(|k| if l.ok.0[k] { l.response(k) } else { scalar(&b[k]) });
-    (r, l.ok.0)
+    let (ok, lanes) = (L::bools(l.ok), l.responses());
+    (core::array::from_fn(|k| if ok[k] { lanes[k] } else { scalar(&b[k]) }), ok)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn block_avx2(b: &[BeamInput; 4]) -> ([BeamResponse; 4], [bool; 4]) {
-    block(b)
+    block::<crate::lanes::Y4>(b)
 }
 
 /// The four beams `b` on `path`: their responses, bit for bit those of
@@ -293,12 +323,12 @@ pub fn respond_block(path: BeamPath, b: &[BeamInput; 4]) -> ([BeamResponse; 4], 
             }),
             [false; 4],
         ),
-        BeamPath::Lanes => block(b),
+        BeamPath::Lanes => block::<F4>(b),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: an `Avx2` token exists only where the CPU has AVX2
         // (`Avx2::new_unchecked`'s contract).
         BeamPath::Avx2(_) => unsafe { block_avx2(b) },
         #[cfg(not(target_arch = "x86_64"))]
-        BeamPath::Avx2(_) => block(b),
+        BeamPath::Avx2(_) => block::<F4>(b),
     }
 }

@@ -38,7 +38,7 @@ pub mod field;
 pub mod gear;
 pub mod grid;
 pub mod hertz;
-pub mod lanes;
+mod lanes;
 pub mod math;
 pub mod params;
 pub mod plate;

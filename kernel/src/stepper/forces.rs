@@ -8,7 +8,7 @@ use crate::breaking;
 use crate::contacts::{self, Body};
 use crate::events::{BreakEvent, BreakMode};
 use crate::exec::{BeamPath, Executor};
-use crate::lanes::V3;
+use crate::lanes::{F4, Lane, V3};
 use crate::math::{Rotation, Vec3};
 use crate::params::{BreakingParams, Model, Tangential};
 use crate::state::State;
@@ -101,56 +101,94 @@ impl BeamTask<'_> {
         self.finish(o, &r, p);
     }
 
-    /// Beams `o..o + 4` of the task in lanes; the broken ones are zeroed,
-    /// and a lane outside the small-angle branches is redone by the
-    /// scalar law.
+    /// Beams `o..o + 4` of the task in lanes. A lane whose beam is intact,
+    /// took the small-angle branches and does not break is stored straight
+    /// from the lanes; a broken beam is zeroed, a breaking one goes through
+    /// [`BeamTask::finish`] (the scalar rule decides its mode), and a lane
+    /// outside the small-angle branches is redone by the scalar law.
     #[inline(always)]
-    fn block(&mut self, o: usize, p: &BeamInputs<'_>) {
+    fn block<L: Lane>(&mut self, o: usize, p: &BeamInputs<'_>) {
         let m = self.start + o;
-        let lanes = |a: &[u32]| {
-            let i = &a[m..m + 4];
-            [i[0] as usize, i[1] as usize, i[2] as usize, i[3] as usize]
+        let (Some(bi), Some(bj), Some(b_i), Some(b_j), Some(c_i), Some(c_j), Some(k4), Some(broken)) = (
+            chunk(p.bi, m),
+            chunk(p.bj, m),
+            chunk(p.b_i, m),
+            chunk(p.b_j, m),
+            chunk(p.c_i, m),
+            chunk(p.c_j, m),
+            chunk(p.constants, m),
+            chunk(p.broken, m),
+        ) else {
+            (o..o + 4).for_each(|o| self.scalar(o, p));
+            return;
         };
-        let (i, j) = (lanes(p.bi), lanes(p.bj));
-        let v = |a: &[Vec3]| V3::gather([&a[m], &a[m + 1], &a[m + 2], &a[m + 3]]);
-        let l = beam_lanes::respond4(
+        let (i, j) = (bi.map(|i| i as usize), bj.map(|j| j as usize));
+        let l = beam_lanes::respond4::<L>(
             &V3::gather([&p.x[i[0]], &p.x[i[1]], &p.x[i[2]], &p.x[i[3]]]),
             &V3::gather([&p.x[j[0]], &p.x[j[1]], &p.x[j[2]], &p.x[j[3]]]),
             &Rot4::gather([&p.rot[i[0]], &p.rot[i[1]], &p.rot[i[2]], &p.rot[i[3]]]),
             &Rot4::gather([&p.rot[j[0]], &p.rot[j[1]], &p.rot[j[2]], &p.rot[j[3]]]),
-            &v(p.b_i),
-            &v(p.b_j),
-            &v(p.c_i),
-            &v(p.c_j),
-            &Constants4::gather([&p.constants[m], &p.constants[m + 1], &p.constants[m + 2], &p.constants[m + 3]]),
+            &V3::load(b_i),
+            &V3::load(b_j),
+            &V3::load(c_i),
+            &V3::load(c_j),
+            &Constants4::gather([&k4[0], &k4[1], &k4[2], &k4[3]]),
         );
+        let intact = broken.map(|b| b == 0);
+        let ok = L::bools(l.ok);
+        let keep = match (p.can_break, chunk(p.eps_th, m), chunk(p.theta_th, m)) {
+            (false, ..) => [true; 4],
+            (true, Some(eps_th), Some(theta_th)) => {
+                beam_lanes::holds(&l, L::from_array(*eps_th), L::from_array(*theta_th), &p.breaking)
+                    .map_or([false; 4], L::bools)
+            }
+            _ => [false; 4],
+        };
+        if (0..4).all(|k| intact[k] & ok[k] & keep[k])
+            && let (Some(f), Some(t), Some(u), Some(state), Some(last_u)) = (
+                chunk_mut(self.f, o),
+                chunk_mut(self.t, o),
+                chunk_mut(self.u, o),
+                chunk_mut(self.state, o),
+                chunk_mut(self.last_u, o),
+            )
+        {
+            let (f_j, t_i, t_j, energy) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes(), l.energy.to_array());
+            *f = f_j;
+            *t = [[t_i[0], t_j[0]], [t_i[1], t_j[1]], [t_i[2], t_j[2]], [t_i[3], t_j[3]]];
+            *u = energy;
+            *state = [0; 4];
+            if p.record {
+                *last_u = energy;
+            }
+            return;
+        }
+        let r = l.responses();
         for k in 0..4 {
-            if p.broken[m + k] != 0 {
+            if !intact[k] {
                 self.zero(o + k);
-            } else if l.ok.0[k] {
-                self.finish(o + k, &l.response(k), p);
+            } else if ok[k] {
+                self.finish(o + k, &r[k], p);
             } else {
                 self.scalar(o + k, p);
             }
         }
     }
 
-    /// All beams of the task: in blocks of four lanes if `LANES`, the
-    /// remainder (and everything otherwise) by the scalar law.
+    /// All beams of the task in blocks of four lanes `L`, the remainder
+    /// by the scalar law.
     #[inline(always)]
-    fn run<const LANES: bool>(&mut self, p: &BeamInputs<'_>) {
+    fn run<L: Lane>(&mut self, p: &BeamInputs<'_>) {
         let n = self.u.len();
         let mut o = 0;
-        if LANES {
-            while o + 4 <= n {
-                let m = self.start + o;
-                if p.broken[m..m + 4].iter().all(|&b| b != 0) {
-                    (o..o + 4).for_each(|o| self.zero(o));
-                } else {
-                    self.block(o, p);
-                }
-                o += 4;
+        while o + 4 <= n {
+            let m = self.start + o;
+            if p.broken[m..m + 4].iter().all(|&b| b != 0) {
+                (o..o + 4).for_each(|o| self.zero(o));
+            } else {
+                self.block::<L>(o, p);
             }
+            o += 4;
         }
         for o in o..n {
             self.scalar(o, p);
@@ -158,21 +196,33 @@ impl BeamTask<'_> {
     }
 }
 
+/// The four entries of `a` from `m` on, if there are four.
+#[inline(always)]
+fn chunk<T>(a: &[T], m: usize) -> Option<&[T; 4]> {
+    a.get(m..)?.first_chunk()
+}
+
+/// The four entries of `a` from `m` on, if there are four.
+#[inline(always)]
+fn chunk_mut<T>(a: &mut [T], m: usize) -> Option<&mut [T; 4]> {
+    a.get_mut(m..)?.first_chunk_mut()
+}
+
 /// [`BeamTask::run`] by the scalar law.
 fn beam_task_scalar(t: &mut BeamTask<'_>, p: &BeamInputs<'_>) {
-    t.run::<false>(p);
+    (0..t.u.len()).for_each(|o| t.scalar(o, p));
 }
 
 /// [`BeamTask::run`] in lanes, compiled for the target's baseline.
 fn beam_task_lanes(t: &mut BeamTask<'_>, p: &BeamInputs<'_>) {
-    t.run::<true>(p);
+    t.run::<F4>(p);
 }
 
 /// [`BeamTask::run`] in lanes, compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn beam_task_avx2(t: &mut BeamTask<'_>, p: &BeamInputs<'_>) {
-    t.run::<true>(p);
+    t.run::<crate::lanes::Y4>(p);
 }
 
 impl<S: Storage> Stepper<S> {
