@@ -16,7 +16,7 @@
 //! as their scalar forms, and no multiply-add is fused. The lanes take
 //! only the small-angle branches of the scalar law (both end bendings and
 //! the twist: `c > 0 && s < 0.03 c`); a lane outside them is flagged in
-//! [`Lanes4::ok`] and its beam is evaluated by the scalar law instead, so
+//! the block's `ok` mask and its beam is evaluated by the scalar law instead, so
 //! `atan2` and the degenerate cases stay scalar.
 //!
 //! [`respond_block`] is the public entry for tests: four beams on a chosen
