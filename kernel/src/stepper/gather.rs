@@ -85,8 +85,6 @@ impl<S: Storage> Stepper<S> {
         let dt = model.dt;
         let c0 = model.gear_c0;
         let plate = model.plate.map(|p| (p.height, model.plate_modulus(&p)));
-        let mu = model.contact.friction;
-        let damping = model.contact.damping;
         let spring_ratio = match model.contact.tangential {
             Tangential::Spring { stiffness_ratio, plate: true, .. } => Some(stiffness_ratio),
             _ => None,
@@ -94,59 +92,16 @@ impl<S: Storage> Stepper<S> {
         let advance = if mode == Mode::Prime { 0.0 } else { dt };
         let field_on = model.field.damping > 0.0 || model.field.attraction != Attraction::None;
         let groups = &model.groups;
+        let routed = Routed { b_rows, b_inc, b_f, b_t, c_rows, c_inc, c_f, c_t };
+        let surroundings = Surroundings { model, plate, spring_ratio, advance, mode, field_on };
         exec.run(&mut tasks, &|t: &mut Task<'_>| {
             for o in 0..t.force.len() {
                 let i = t.start + o;
-                // Gather in a fixed order: beams, then contacts, then plate and field.
-                let mut f = Vec3::zeros();
-                let mut tq = Vec3::zeros();
-                for &e in &b_inc[b_rows[i] as usize..b_rows[i + 1] as usize] {
-                    let (k, end) = ((e >> 1) as usize, (e & 1) as usize);
-                    // The stored force acts on end j, its negative on end i: a
-                    // multiply by +-1, since the end bit is unpredictable.
-                    f += b_f[k] * (2.0 * end as f64 - 1.0);
-                    tq += b_t[k][end];
-                }
-                for &e in &c_inc[c_rows[i] as usize..c_rows[i + 1] as usize] {
-                    let (c, side) = ((e >> 1) as usize, (e & 1) as usize);
-                    f += c_f[c] * (2.0 * side as f64 - 1.0);
-                    tq += c_t[c][side];
-                }
+                let (mut f, mut tq) = routed.sum(i);
                 let x0 = t.x[0][o];
-                let mut term = ParticleTerms::default();
                 let body = Body { x: x0, v: vel[i], omega: omega[i], r: radius[i], m: mass[i] };
-                let touch = match (plate, spring_ratio) {
-                    (None, _) => None,
-                    (Some((z_w, e_star)), None) => plate::respond(&body, z_w, e_star, mu, &damping),
-                    (Some((z_w, e_star)), Some(ratio)) => {
-                        let old = t.plate_spring_energy[o];
-                        let sp = PlateSpring { spring: t.plate_spring[o], energy: old, ratio, advance, dt };
-                        let r = plate::respond_spring(&body, z_w, e_star, mu, &damping, &sp);
-                        if r.is_none() && advance > 0.0 {
-                            // Left the plate: its spring's energy ends with it.
-                            term.plate_power = old / dt;
-                        }
-                        if mode == Mode::Step {
-                            (t.plate_spring[o], t.plate_spring_energy[o]) =
-                                r.map_or((Vec3::zeros(), 0.0), |(_, s, u)| (s, u));
-                        }
-                        r.map(|(p, _, _)| p)
-                    }
-                };
-                if let Some(p) = touch {
-                    f += p.force;
-                    tq += p.torque;
-                    term.plate_energy = p.energy;
-                    term.plate_power = p.power;
-                    term.plate_force = p.force.z;
-                }
-                if field_on {
-                    let r = field::respond(&model.field, &x0, &vel[i], &omega[i], mass[i], inertia[i]);
-                    f += r.force;
-                    tq += r.torque;
-                    term.field_energy = r.potential;
-                    term.global_power = r.power;
-                }
+                let spring = (&mut t.plate_spring[o], &mut t.plate_spring_energy[o]);
+                let mut term = surroundings.add(&body, inertia[i], spring, &mut f, &mut tq);
                 let g = group[i] as usize;
                 let motion = if g == 0 { &GroupMotion::FREE } else { &groups[g] };
                 f += motion.force;
@@ -192,5 +147,106 @@ impl<S: Storage> Stepper<S> {
             }
         });
         tasks.iter().filter_map(|t| t.bad).min()
+    }
+}
+
+/// The beam and contact results of the step, routed to their particles.
+struct Routed<'a> {
+    b_rows: &'a [u32],
+    b_inc: &'a [u32],
+    b_f: &'a [Vec3],
+    b_t: &'a [[Vec3; 2]],
+    c_rows: &'a [u32],
+    c_inc: &'a [u32],
+    c_f: &'a [Vec3],
+    c_t: &'a [[Vec3; 2]],
+}
+
+impl Routed<'_> {
+    /// Particle `i`'s beam forces and torques, then its contacts', in
+    /// incidence order (the fixed order of the sum) \[N\], \[N m\].
+    #[inline(always)]
+    fn sum(&self, i: usize) -> (Vec3, Vec3) {
+        let mut f = Vec3::zeros();
+        let mut tq = Vec3::zeros();
+        for &e in &self.b_inc[self.b_rows[i] as usize..self.b_rows[i + 1] as usize] {
+            let (k, end) = ((e >> 1) as usize, (e & 1) as usize);
+            // The stored force acts on end j, its negative on end i: a
+            // multiply by +-1, since the end bit is unpredictable.
+            f += self.b_f[k] * (2.0 * end as f64 - 1.0);
+            tq += self.b_t[k][end];
+        }
+        for &e in &self.c_inc[self.c_rows[i] as usize..self.c_rows[i + 1] as usize] {
+            let (c, side) = ((e >> 1) as usize, (e & 1) as usize);
+            f += self.c_f[c] * (2.0 * side as f64 - 1.0);
+            tq += self.c_t[c][side];
+        }
+        (f, tq)
+    }
+}
+
+/// What acts on a particle besides its beams and contacts: the plate
+/// (viscous or with its Cundall-Strack spring) and the central field.
+struct Surroundings<'a> {
+    model: &'a Model,
+    /// The plate's height \[m\] and contact modulus \[Pa\], if there is one.
+    plate: Option<(f64, f64)>,
+    /// k_t/k_n of the plate's spring, under the spring law at the plate.
+    spring_ratio: Option<f64>,
+    /// How far the springs advance in this step \[s\] (0 when priming).
+    advance: f64,
+    mode: Mode,
+    field_on: bool,
+}
+
+impl Surroundings<'_> {
+    /// Adds the plate's and the field's force \[N\] and torque \[N m\] on
+    /// `body` to `f` and `tq`, in that order, advances its plate spring
+    /// (`spring`: the spring \[m\] and its energy \[J\]) in a step, and
+    /// returns the particle's energy terms so far.
+    #[inline(always)]
+    fn add(
+        &self,
+        body: &Body,
+        inertia: f64,
+        spring: (&mut Vec3, &mut f64),
+        f: &mut Vec3,
+        tq: &mut Vec3,
+    ) -> ParticleTerms {
+        let model = self.model;
+        let (mu, damping, dt) = (model.contact.friction, &model.contact.damping, model.dt);
+        let mut term = ParticleTerms::default();
+        let touch = match (self.plate, self.spring_ratio) {
+            (None, _) => None,
+            (Some((z_w, e_star)), None) => plate::respond(body, z_w, e_star, mu, damping),
+            (Some((z_w, e_star)), Some(ratio)) => {
+                let old = *spring.1;
+                let sp = PlateSpring { spring: *spring.0, energy: old, ratio, advance: self.advance, dt };
+                let r = plate::respond_spring(body, z_w, e_star, mu, damping, &sp);
+                if r.is_none() && self.advance > 0.0 {
+                    // Left the plate: its spring's energy ends with it.
+                    term.plate_power = old / dt;
+                }
+                if self.mode == Mode::Step {
+                    (*spring.0, *spring.1) = r.map_or((Vec3::zeros(), 0.0), |(_, s, u)| (s, u));
+                }
+                r.map(|(p, _, _)| p)
+            }
+        };
+        if let Some(p) = touch {
+            *f += p.force;
+            *tq += p.torque;
+            term.plate_energy = p.energy;
+            term.plate_power = p.power;
+            term.plate_force = p.force.z;
+        }
+        if self.field_on {
+            let r = field::respond(&model.field, &body.x, &body.v, &body.omega, body.m, inertia);
+            *f += r.force;
+            *tq += r.torque;
+            term.field_energy = r.potential;
+            term.global_power = r.power;
+        }
+        term
     }
 }
