@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use serde::Serialize;
-use shatter_kernel::Executor;
+use shatter_kernel::{BeamPath, Executor};
 
 use crate::impact::{ImpactError, ImpactRequest, ImpactRun};
 use crate::parallel::Rayon;
@@ -220,6 +220,9 @@ pub struct BenchResult {
     pub beam_steps_per_second: f64,
     /// Threads used.
     pub threads: usize,
+    /// The beam phase's code path (`scalar`, `lanes`, `avx2`; the same
+    /// bits on each).
+    pub beam_path: &'static str,
     /// Particles.
     pub particles: usize,
     /// Intact beams when the timing started.
@@ -260,12 +263,13 @@ impl BenchResult {
     /// A short human-readable table.
     pub fn table(&self) -> String {
         format!(
-            "particles          {}\nbeams              {}\nthreads            {}\nsteps              {} (after {} to first contact)\n\
+            "particles          {}\nbeams              {}\nthreads            {}\nbeam path          {}\nsteps              {} (after {} to first contact)\n\
              wall time          {:.3} s\nsteps/s            {:.2}\nparticle-steps/s   {:.4e}\nbeam-steps/s       {:.4e}\n\
              broken beams       {}\nneighbour lists    {}\nneighbour entries  {}\ncontacts           {}\nstate hash         {}\n",
             self.particles,
             self.beams,
             self.threads,
+            self.beam_path,
             self.steps,
             self.approach_steps,
             self.seconds,
@@ -362,6 +366,11 @@ pub fn run(args: &BenchPlan) -> Result<BenchResult, ImpactError> {
             particle_steps_per_second: sps * particles as f64,
             beam_steps_per_second: sps * beams as f64,
             threads: exec.threads(),
+            beam_path: match exec.beam_path() {
+                BeamPath::Scalar => "scalar",
+                BeamPath::Lanes => "lanes",
+                BeamPath::Avx2(_) => "avx2",
+            },
             particles,
             beams,
             steps: args.steps,
