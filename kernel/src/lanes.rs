@@ -4,15 +4,32 @@
 //! multiply, divide, square root, negate, compare), each rounded once, so a
 //! lane computes exactly what the scalar code computes for the same inputs
 //! in the same order; never a fused multiply-add (Rust does not contract
-//! `a * b + c`, and no fused intrinsic is used).
+//! `a * b + c`, and no fused intrinsic is used). The operations that are
+//! not arithmetic (`abs`, `neg_where`, `max`, the comparisons) are defined
+//! bit for bit by the plain-array type [`A4`], and every other type
+//! reproduces them exactly, NaNs and signed zeros included.
 //!
-//! The lane code is generic over [`Lane`], with two implementations:
-//! [`F4`], plain arrays with `#[inline(always)]` operations that the
-//! compiler vectorises for the target's baseline (SSE2 on x86_64, simd128
-//! on wasm32 where enabled), and, on x86_64, `Y4`, one AVX register per
-//! four lanes through `core::arch` intrinsics, used only inside functions
-//! compiled with `#[target_feature(enable = "avx2")]` (the autovectoriser
-//! alone does not reliably keep long lane code in 256-bit registers).
+//! The lane code is generic over [`Lane`]. The types, and why each exists:
+//!
+//! - [`F4`], the target's baseline lane type, the one of
+//!   [`crate::exec::BeamPath::Lanes`] (used by `Serial`, the C ABI and
+//!   the WASM module): an alias of one of the three below.
+//! - `S4` on x86_64: two SSE2 registers (`__m128d`) through `core::arch`
+//!   intrinsics. SSE2 is part of the x86_64 baseline, so no
+//!   `target_feature` attribute is needed. Left to the autovectoriser, the
+//!   plain arrays kept little of the long lane code in vector registers
+//!   (682 instructions per beam against the scalar law's 740; BENCHMARKS.md,
+//!   session 8).
+//! - `W4` on wasm32 built with `simd128` (`.cargo/config.toml`): two
+//!   `v128` (`f64x2`) values through `core::arch::wasm32` intrinsics, for
+//!   the same reason; the web page runs this code.
+//! - [`A4`], plain arrays with `#[inline(always)]` operations: the portable
+//!   fallback and the baseline elsewhere (thumbv7em, other architectures,
+//!   wasm32 without `simd128`); on the other targets only the unit tests
+//!   use it, as the reference of the others' bits.
+//! - `Y4` on x86_64: one AVX register per four lanes, used only inside
+//!   functions compiled with `#[target_feature(enable = "avx2")]`
+//!   ([`crate::exec::BeamPath::Avx2`]).
 
 use core::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -40,31 +57,52 @@ pub(crate) trait Lane:
     fn bools(m: Self::Mask) -> [bool; 4];
     /// Lane-wise absolute value (the sign bit cleared, as `f64::abs`).
     fn abs(self) -> Self;
-    /// `-self` in the lanes where `m` holds, `self` elsewhere.
+    /// `-self` (the sign bit flipped) in the lanes where `m` holds, `self`
+    /// elsewhere.
     fn neg_where(self, m: Self::Mask) -> Self;
     /// Lane-wise correctly rounded square root.
     fn sqrt(self) -> Self;
-    /// Lane-wise `f64::max`: the larger, or the one that is not NaN (of two
-    /// zeros either).
+    /// Lane-wise `f64::max`: the larger, or the one that is not NaN. Where
+    /// `f64::max` leaves the choice open, every type takes the same: of two
+    /// equal values (two zeros of either sign) `o`, of two NaNs `self`
+    /// (`m = if self > o { self } else { o }`, then `self` where `m` is NaN).
     fn max(self, o: Self) -> Self;
 }
 
-/// Four `f64` lanes.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct F4(pub [f64; 4]);
+/// The target's baseline lane type, that of
+/// [`crate::exec::BeamPath::Lanes`]: SSE2 registers on x86_64.
+#[cfg(target_arch = "x86_64")]
+pub(crate) type F4 = S4;
 
-/// Four lane conditions.
+/// The target's baseline lane type, that of
+/// [`crate::exec::BeamPath::Lanes`]: simd128 registers on wasm32.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+pub(crate) type F4 = W4;
+
+/// The target's baseline lane type, that of
+/// [`crate::exec::BeamPath::Lanes`]: plain arrays on this target.
+#[cfg(not(any(target_arch = "x86_64", all(target_arch = "wasm32", target_feature = "simd128"))))]
+pub(crate) type F4 = A4;
+
+/// Four `f64` lanes in plain arrays, for the compiler to vectorise as it
+/// can: the portable lane type and the reference of the others' bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(any(target_arch = "x86_64", all(target_arch = "wasm32", target_feature = "simd128")), allow(dead_code))]
+pub struct A4(pub [f64; 4]);
+
+/// Four lane conditions of [`A4`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(any(target_arch = "x86_64", all(target_arch = "wasm32", target_feature = "simd128")), allow(dead_code))]
 pub struct M4(pub [bool; 4]);
 
 macro_rules! lane_op {
     ($trait:ident, $f:ident, $op:tt) => {
-        impl $trait for F4 {
-            type Output = F4;
+        impl $trait for A4 {
+            type Output = A4;
             #[inline(always)]
-            fn $f(self, o: F4) -> F4 {
+            fn $f(self, o: A4) -> A4 {
                 let (a, b) = (self.0, o.0);
-                F4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+                A4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
             }
         }
     };
@@ -75,98 +113,23 @@ lane_op!(Sub, sub, -);
 lane_op!(Mul, mul, *);
 lane_op!(Div, div, /);
 
-impl Neg for F4 {
-    type Output = F4;
+impl Neg for A4 {
+    type Output = A4;
     #[inline(always)]
-    fn neg(self) -> F4 {
-        let a = self.0;
-        F4([-a[0], -a[1], -a[2], -a[3]])
+    fn neg(self) -> A4 {
+        A4(self.0.map(|a| -a))
     }
 }
 
-impl F4 {
-    /// The same value in every lane.
-    #[inline(always)]
-    pub fn splat(v: f64) -> Self {
-        Self([v; 4])
-    }
-
-    /// Lane-wise `self < o` (false where either is NaN).
-    #[inline(always)]
-    pub fn lt(self, o: F4) -> M4 {
-        let (a, b) = (self.0, o.0);
-        M4([a[0] < b[0], a[1] < b[1], a[2] < b[2], a[3] < b[3]])
-    }
-
-    /// Lane-wise `self > o` (false where either is NaN).
-    #[inline(always)]
-    pub fn gt(self, o: F4) -> M4 {
-        o.lt(self)
-    }
-
-    /// Lane-wise absolute value (the sign bit cleared, as `f64::abs`).
-    #[inline(always)]
-    pub fn abs(self) -> Self {
-        let a = self.0;
-        F4([a[0].abs(), a[1].abs(), a[2].abs(), a[3].abs()])
-    }
-
-    /// `-self` in the lanes where `m` holds, `self` elsewhere.
-    #[inline(always)]
-    pub fn neg_where(self, m: M4) -> Self {
-        let (a, m) = (self.0, m.0);
-        F4([
-            if m[0] { -a[0] } else { a[0] },
-            if m[1] { -a[1] } else { a[1] },
-            if m[2] { -a[2] } else { a[2] },
-            if m[3] { -a[3] } else { a[3] },
-        ])
-    }
-
-    /// Lane-wise correctly rounded square root (IEEE 754 `squareRoot`, as
-    /// `f64::sqrt` and `libm::sqrt`).
-    #[inline(always)]
-    pub fn sqrt(self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use core::arch::x86_64::{__m128d, _mm_sqrt_pd};
-            // SAFETY: [f64; 4] and [__m128d; 2] have the same size, and
-            // every bit pattern is valid for both; SSE2 is part of the
-            // x86_64 baseline, so the intrinsic is always available.
-            unsafe {
-                let [lo, hi] = core::mem::transmute::<[f64; 4], [__m128d; 2]>(self.0);
-                Self(core::mem::transmute::<[__m128d; 2], [f64; 4]>([_mm_sqrt_pd(lo), _mm_sqrt_pd(hi)]))
-            }
-        }
-        #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
-        {
-            use core::arch::wasm32::{f64x2, f64x2_extract_lane, f64x2_sqrt};
-            let a = self.0;
-            let (lo, hi) = (f64x2_sqrt(f64x2(a[0], a[1])), f64x2_sqrt(f64x2(a[2], a[3])));
-            Self([
-                f64x2_extract_lane::<0>(lo),
-                f64x2_extract_lane::<1>(lo),
-                f64x2_extract_lane::<0>(hi),
-                f64x2_extract_lane::<1>(hi),
-            ])
-        }
-        #[cfg(not(any(target_arch = "x86_64", all(target_arch = "wasm32", target_feature = "simd128"))))]
-        {
-            let a = self.0;
-            Self([libm::sqrt(a[0]), libm::sqrt(a[1]), libm::sqrt(a[2]), libm::sqrt(a[3])])
-        }
-    }
-}
-
-impl Lane for F4 {
+impl Lane for A4 {
     type Mask = M4;
     #[inline(always)]
     fn splat(v: f64) -> Self {
-        F4::splat(v)
+        A4([v; 4])
     }
     #[inline(always)]
     fn from_array(a: [f64; 4]) -> Self {
-        F4(a)
+        A4(a)
     }
     #[inline(always)]
     fn to_array(self) -> [f64; 4] {
@@ -174,15 +137,17 @@ impl Lane for F4 {
     }
     #[inline(always)]
     fn lt(self, o: Self) -> M4 {
-        F4::lt(self, o)
+        let (a, b) = (self.0, o.0);
+        M4([a[0] < b[0], a[1] < b[1], a[2] < b[2], a[3] < b[3]])
     }
     #[inline(always)]
     fn gt(self, o: Self) -> M4 {
-        F4::gt(self, o)
+        o.lt(self)
     }
     #[inline(always)]
     fn and(a: M4, b: M4) -> M4 {
-        a.and(b)
+        let (a, b) = (a.0, b.0);
+        M4([a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]])
     }
     #[inline(always)]
     fn bools(m: M4) -> [bool; 4] {
@@ -190,15 +155,17 @@ impl Lane for F4 {
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        F4::abs(self)
+        A4(self.0.map(f64::abs))
     }
     #[inline(always)]
     fn neg_where(self, m: M4) -> Self {
-        F4::neg_where(self, m)
+        let (a, m) = (self.0, m.0);
+        A4(core::array::from_fn(|k| if m[k] { -a[k] } else { a[k] }))
     }
+    /// IEEE 754 `squareRoot` (libm's, correctly rounded as `f64::sqrt`).
     #[inline(always)]
     fn sqrt(self) -> Self {
-        F4::sqrt(self)
+        A4(self.0.map(libm::sqrt))
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
@@ -207,16 +174,259 @@ impl Lane for F4 {
             if m.is_nan() { x } else { m }
         };
         let (a, b) = (self.0, o.0);
-        F4([m(a[0], b[0]), m(a[1], b[1]), m(a[2], b[2]), m(a[3], b[3])])
+        A4([m(a[0], b[0]), m(a[1], b[1]), m(a[2], b[2]), m(a[3], b[3])])
     }
 }
 
-impl M4 {
-    /// Lane-wise `self && o`.
+#[cfg(target_arch = "x86_64")]
+pub(crate) use sse::S4;
+
+/// Four lanes in two SSE2 registers.
+#[cfg(target_arch = "x86_64")]
+mod sse {
+    use core::arch::x86_64::*;
+    use core::ops::{Add, Div, Mul, Neg, Sub};
+
+    use super::Lane;
+
+    /// Four `f64` lanes in two 128-bit SSE2 registers (lanes 0, 1 and 2,
+    /// 3). SSE2 is part of the x86_64 baseline: its intrinsics run on
+    /// every x86_64 CPU.
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct S4([__m128d; 2]);
+
+    impl S4 {
+        /// `f` on both halves.
+        #[inline(always)]
+        fn map(self, o: S4, f: impl Fn(__m128d, __m128d) -> __m128d) -> S4 {
+            S4([f(self.0[0], o.0[0]), f(self.0[1], o.0[1])])
+        }
+    }
+
+    /// Both halves of a mask.
     #[inline(always)]
-    pub fn and(self, o: M4) -> Self {
-        let (a, b) = (self.0, o.0);
-        M4([a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]])
+    fn both(a: [__m128d; 2], b: [__m128d; 2], f: impl Fn(__m128d, __m128d) -> __m128d) -> [__m128d; 2] {
+        [f(a[0], b[0]), f(a[1], b[1])]
+    }
+
+    // SAFETY (every `unsafe` block below that only calls SSE2 intrinsics
+    // on registers): every x86_64 CPU has SSE2. The blocks that take
+    // pointers say why they are valid.
+
+    /// `a` where `m` is all ones, `b` where it is zero (bit by bit).
+    #[inline(always)]
+    fn select(m: __m128d, a: __m128d, b: __m128d) -> __m128d {
+        unsafe { _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b)) }
+    }
+
+    macro_rules! s4_op {
+        ($trait:ident, $f:ident, $intr:ident) => {
+            impl $trait for S4 {
+                type Output = S4;
+                #[inline(always)]
+                fn $f(self, o: S4) -> S4 {
+                    self.map(o, |a, b| unsafe { $intr(a, b) })
+                }
+            }
+        };
+    }
+
+    s4_op!(Add, add, _mm_add_pd);
+    s4_op!(Sub, sub, _mm_sub_pd);
+    s4_op!(Mul, mul, _mm_mul_pd);
+    s4_op!(Div, div, _mm_div_pd);
+
+    impl Neg for S4 {
+        type Output = S4;
+        #[inline(always)]
+        fn neg(self) -> S4 {
+            // The sign bit flipped, as scalar negation.
+            self.map(S4::splat(-0.0), |a, s| unsafe { _mm_xor_pd(a, s) })
+        }
+    }
+
+    impl Lane for S4 {
+        type Mask = [__m128d; 2];
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            let v = unsafe { _mm_set1_pd(v) };
+            S4([v, v])
+        }
+        #[inline(always)]
+        fn from_array(a: [f64; 4]) -> Self {
+            // SAFETY: both pointers address two `f64` inside `a`; the
+            // loads take unaligned addresses.
+            unsafe { S4([_mm_loadu_pd(a.as_ptr()), _mm_loadu_pd(a.as_ptr().add(2))]) }
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; 4] {
+            let mut a = [0.0; 4];
+            // SAFETY: both pointers address two `f64` inside `a`; the
+            // stores take unaligned addresses.
+            unsafe {
+                _mm_storeu_pd(a.as_mut_ptr(), self.0[0]);
+                _mm_storeu_pd(a.as_mut_ptr().add(2), self.0[1]);
+            }
+            a
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> [__m128d; 2] {
+            // cmpltpd: false where either is NaN, as `<`.
+            both(self.0, o.0, |a, b| unsafe { _mm_cmplt_pd(a, b) })
+        }
+        #[inline(always)]
+        fn gt(self, o: Self) -> [__m128d; 2] {
+            both(self.0, o.0, |a, b| unsafe { _mm_cmpgt_pd(a, b) })
+        }
+        #[inline(always)]
+        fn and(a: [__m128d; 2], b: [__m128d; 2]) -> [__m128d; 2] {
+            both(a, b, |a, b| unsafe { _mm_and_pd(a, b) })
+        }
+        #[inline(always)]
+        fn bools(m: [__m128d; 2]) -> [bool; 4] {
+            let (lo, hi) = unsafe { (_mm_movemask_pd(m[0]), _mm_movemask_pd(m[1])) };
+            [lo & 1 != 0, lo & 2 != 0, hi & 1 != 0, hi & 2 != 0]
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            self.map(S4::splat(-0.0), |a, s| unsafe { _mm_andnot_pd(s, a) })
+        }
+        #[inline(always)]
+        fn neg_where(self, m: [__m128d; 2]) -> Self {
+            unsafe {
+                let s = _mm_set1_pd(-0.0);
+                S4([_mm_xor_pd(self.0[0], _mm_and_pd(m[0], s)), _mm_xor_pd(self.0[1], _mm_and_pd(m[1], s))])
+            }
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            S4(unsafe { [_mm_sqrt_pd(self.0[0]), _mm_sqrt_pd(self.0[1])] })
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            self.map(o, |x, y| {
+                let m = select(unsafe { _mm_cmpgt_pd(x, y) }, x, y);
+                select(unsafe { _mm_cmpunord_pd(m, m) }, x, m)
+            })
+        }
+    }
+}
+
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+pub(crate) use wasm::W4;
+
+/// Four lanes in two simd128 values.
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+mod wasm {
+    use core::arch::wasm32::*;
+    use core::ops::{Add, Div, Mul, Neg, Sub};
+
+    use super::Lane;
+
+    /// Four `f64` lanes in two 128-bit WebAssembly values (`f64x2`: lanes
+    /// 0, 1 and 2, 3). The module is built with `simd128`, so its
+    /// instructions are valid wherever the module loads.
+    #[derive(Clone, Copy, Debug)]
+    pub(crate) struct W4([v128; 2]);
+
+    impl W4 {
+        /// `f` on both halves.
+        #[inline(always)]
+        fn map(self, o: W4, f: impl Fn(v128, v128) -> v128) -> W4 {
+            W4([f(self.0[0], o.0[0]), f(self.0[1], o.0[1])])
+        }
+    }
+
+    macro_rules! w4_op {
+        ($trait:ident, $f:ident, $intr:ident) => {
+            impl $trait for W4 {
+                type Output = W4;
+                #[inline(always)]
+                fn $f(self, o: W4) -> W4 {
+                    self.map(o, |a, b| $intr(a, b))
+                }
+            }
+        };
+    }
+
+    w4_op!(Add, add, f64x2_add);
+    w4_op!(Sub, sub, f64x2_sub);
+    w4_op!(Mul, mul, f64x2_mul);
+    w4_op!(Div, div, f64x2_div);
+
+    impl Neg for W4 {
+        type Output = W4;
+        #[inline(always)]
+        fn neg(self) -> W4 {
+            // f64x2.neg flips the sign bit, as scalar negation.
+            W4([f64x2_neg(self.0[0]), f64x2_neg(self.0[1])])
+        }
+    }
+
+    impl Lane for W4 {
+        type Mask = [v128; 2];
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            let v = f64x2_splat(v);
+            W4([v, v])
+        }
+        #[inline(always)]
+        fn from_array(a: [f64; 4]) -> Self {
+            W4([f64x2(a[0], a[1]), f64x2(a[2], a[3])])
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; 4] {
+            let [lo, hi] = self.0;
+            [
+                f64x2_extract_lane::<0>(lo),
+                f64x2_extract_lane::<1>(lo),
+                f64x2_extract_lane::<0>(hi),
+                f64x2_extract_lane::<1>(hi),
+            ]
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> [v128; 2] {
+            // f64x2.lt: false where either is NaN, as `<`.
+            [f64x2_lt(self.0[0], o.0[0]), f64x2_lt(self.0[1], o.0[1])]
+        }
+        #[inline(always)]
+        fn gt(self, o: Self) -> [v128; 2] {
+            [f64x2_gt(self.0[0], o.0[0]), f64x2_gt(self.0[1], o.0[1])]
+        }
+        #[inline(always)]
+        fn and(a: [v128; 2], b: [v128; 2]) -> [v128; 2] {
+            [v128_and(a[0], b[0]), v128_and(a[1], b[1])]
+        }
+        #[inline(always)]
+        fn bools(m: [v128; 2]) -> [bool; 4] {
+            let (lo, hi) = (i64x2_bitmask(m[0]), i64x2_bitmask(m[1]));
+            [lo & 1 != 0, lo & 2 != 0, hi & 1 != 0, hi & 2 != 0]
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            // f64x2.abs clears the sign bit, as `f64::abs`.
+            W4([f64x2_abs(self.0[0]), f64x2_abs(self.0[1])])
+        }
+        #[inline(always)]
+        fn neg_where(self, m: [v128; 2]) -> Self {
+            let s = f64x2_splat(-0.0);
+            W4([v128_xor(self.0[0], v128_and(m[0], s)), v128_xor(self.0[1], v128_and(m[1], s))])
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            W4([f64x2_sqrt(self.0[0]), f64x2_sqrt(self.0[1])])
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            // Not f64x2.max/pmax (NaN and signed-zero rules of their own):
+            // a select on the ordered compare, then `self` where that is
+            // NaN (v128_bitselect takes its first operand where the mask
+            // is set).
+            self.map(o, |x, y| {
+                let m = v128_bitselect(x, y, f64x2_gt(x, y));
+                v128_bitselect(x, m, f64x2_ne(m, m))
+            })
+        }
     }
 }
 
@@ -410,6 +620,118 @@ mod avx {
                 let m = _mm256_blendv_pd(o.0, self.0, _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0));
                 Y4(_mm256_blendv_pd(m, self.0, _mm256_cmp_pd::<_CMP_UNORD_Q>(m, m)))
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{A4, F4, Lane};
+
+    /// Signed zeros, NaNs (with payloads and signs), infinities,
+    /// subnormals and ordinary values.
+    const V: [f64; 15] = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        0.5,
+        3.0,
+        -1e300,
+        1e-300,
+        5e-324,
+        f64::MIN_POSITIVE,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        -f64::NAN,
+        f64::from_bits(0x7ff8_dead_beef_0001),
+    ];
+
+    fn bits(a: [f64; 4]) -> [u64; 4] {
+        a.map(f64::to_bits)
+    }
+
+    /// The bits of an arithmetic result, every NaN as one: Rust (and LLVM,
+    /// which may swap the operands of a commutative operation) leaves the
+    /// payload and sign of a NaN produced by arithmetic open.
+    fn value_bits(a: [f64; 4]) -> [u64; 4] {
+        a.map(|v| if v.is_nan() { f64::NAN.to_bits() } else { v.to_bits() })
+    }
+
+    /// Every operation of `L` against [`A4`]'s, bit for bit (arithmetic
+    /// NaNs as one NaN), on every ordered pair of [`V`] (four pairs per
+    /// block).
+    #[inline(always)]
+    fn same_bits_as_arrays<L: Lane>() {
+        let pairs: [(f64, f64); V.len() * V.len()] = core::array::from_fn(|k| (V[k / V.len()], V[k % V.len()]));
+        for block in pairs.chunks_exact(4).chain([&pairs[pairs.len() - 4..]]) {
+            let x: [f64; 4] = core::array::from_fn(|k| block[k].0);
+            let y: [f64; 4] = core::array::from_fn(|k| block[k].1);
+            let (a, b, l, m) = (A4(x), A4(y), L::from_array(x), L::from_array(y));
+            assert_eq!(bits(l.to_array()), bits(x));
+            assert_eq!(bits(L::splat(x[1]).to_array()), bits(A4::splat(x[1]).0));
+            assert_eq!(value_bits((l + m).to_array()), value_bits((a + b).0), "{x:?} + {y:?}");
+            assert_eq!(value_bits((l - m).to_array()), value_bits((a - b).0), "{x:?} - {y:?}");
+            assert_eq!(value_bits((l * m).to_array()), value_bits((a * b).0), "{x:?} * {y:?}");
+            assert_eq!(value_bits((l / m).to_array()), value_bits((a / b).0), "{x:?} / {y:?}");
+            assert_eq!(bits((-l).to_array()), bits((-a).0), "-{x:?}");
+            assert_eq!(bits(l.abs().to_array()), bits(a.abs().0), "abs {x:?}");
+            assert_eq!(value_bits(l.sqrt().to_array()), value_bits(a.sqrt().0), "sqrt {x:?}");
+            assert_eq!(bits(l.max(m).to_array()), bits(a.max(b).0), "max {x:?} {y:?}");
+            assert_eq!(L::bools(l.lt(m)), A4::bools(a.lt(b)), "{x:?} < {y:?}");
+            assert_eq!(L::bools(l.gt(m)), A4::bools(a.gt(b)), "{x:?} > {y:?}");
+            let (lm, am) = (L::and(l.lt(L::splat(1.0)), l.gt(m)), A4::and(a.lt(A4::splat(1.0)), a.gt(b)));
+            assert_eq!(L::bools(lm), A4::bools(am));
+            assert_eq!(bits(l.neg_where(l.lt(m)).to_array()), bits(a.neg_where(a.lt(b)).0));
+            assert_eq!(bits(m.neg_where(lm).to_array()), bits(b.neg_where(am).0));
+        }
+    }
+
+    #[test]
+    fn arrays_follow_the_scalar_operations() {
+        for &x in &V {
+            for &y in &V {
+                let (a, b) = (A4::splat(x), A4::splat(y));
+                let v = |f: f64| value_bits([f; 4])[0];
+                assert_eq!(v((a + b).0[2]), v(x + y));
+                assert_eq!(v((a / b).0[2]), v(x / y));
+                assert_eq!(v(a.sqrt().0[1]), v(x.sqrt()));
+                assert_eq!(a.abs().0[3].to_bits(), x.abs().to_bits());
+                assert_eq!(A4::bools(a.lt(b))[0], x < y);
+                assert_eq!(A4::bools(a.gt(b))[0], x > y);
+                let m = a.max(b).0[0];
+                // f64::max where it is determinate: not two zeros, not two NaNs.
+                if !(x == 0.0 && y == 0.0) && !(x.is_nan() && y.is_nan()) {
+                    assert_eq!(m.to_bits(), x.max(y).to_bits(), "max {x} {y}");
+                }
+                // Where it is not, the documented choice.
+                if x == 0.0 && y == 0.0 {
+                    assert_eq!(m.to_bits(), y.to_bits());
+                }
+                if x.is_nan() && y.is_nan() {
+                    assert_eq!(m.to_bits(), x.to_bits());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_baseline_lanes_give_the_arrays_bits() {
+        same_bits_as_arrays::<F4>();
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_lanes_give_the_arrays_bits() {
+        extern crate std;
+        #[target_feature(enable = "avx2")]
+        fn avx2() {
+            same_bits_as_arrays::<super::Y4>();
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (just detected).
+            unsafe { avx2() }
         }
     }
 }
