@@ -701,17 +701,17 @@ mod tests {
                 assert_eq!(A4::bools(a.lt(b))[0], x < y);
                 assert_eq!(A4::bools(a.gt(b))[0], x > y);
                 let m = a.max(b).0[0];
-                // f64::max where it is determinate: not two zeros, not two NaNs.
-                if !(x == 0.0 && y == 0.0) && !(x.is_nan() && y.is_nan()) {
-                    assert_eq!(m.to_bits(), x.max(y).to_bits(), "max {x} {y}");
-                }
-                // Where it is not, the documented choice.
-                if x == 0.0 && y == 0.0 {
-                    assert_eq!(m.to_bits(), y.to_bits());
-                }
-                if x.is_nan() && y.is_nan() {
-                    assert_eq!(m.to_bits(), x.to_bits());
-                }
+                // f64::max where it is determinate; where it is not (two
+                // zeros, two NaNs), the documented choice.
+                let (zeros, nans) = (x == 0.0 && y == 0.0, x.is_nan() && y.is_nan());
+                let expected = if zeros {
+                    y
+                } else if nans {
+                    x
+                } else {
+                    x.max(y)
+                };
+                assert_eq!(m.to_bits(), expected.to_bits(), "max {x} {y}");
             }
         }
     }
