@@ -1,9 +1,9 @@
 //! The `shatter` command line, the top floor of the house: one file per
-//! command ([`impact`], [`sweep`], [`bench`], [`specimen`], [`calibrate`],
-//! [`analyze`]), each turning its flags into the plain request or plan of
-//! a driver and printing what the driver returns; the run flags that
-//! `impact` and `sweep` share are [`impact::RunArgs`]. No other wing
-//! imports this one.
+//! command ([`impact`], [`sweep`], [`bench`](mod@bench), [`specimen`],
+//! [`calibrate`], [`analyze`]), each turning its flags into the plain
+//! request or plan of a driver and printing what the driver returns; the
+//! run flags that `impact` and `sweep` share are [`impact::RunArgs`]. No
+//! other wing imports this one.
 //!
 //! `shatter impact` runs a specimen against the plate (the main job; a
 //! built-in small default without arguments), `shatter sweep` runs impacts
