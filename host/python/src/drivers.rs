@@ -5,9 +5,11 @@
 //!
 //! Nothing here is a second implementation: a specimen is made by the
 //! host's generator and cache, an impact is the host's [`ImpactRun`] of an
-//! [`ImpactRequest`] (the CLI's own), its files are the
-//! host's writers, a sweep is `shatter sweep`'s [`sweep::run`] and an
-//! analysis `shatter analyze`'s [`analysis::cli::run`]. Errors come back as
+//! [`ImpactRequest`] (the CLI's own), its files are the host's writers, a
+//! sweep is `shatter sweep`'s [`sweep::run`] of a [`SweepRequest`]'s plan,
+//! a fit `shatter calibrate`'s [`calibration::run`] of a
+//! [`CalibrationPlan`] and an analysis `shatter analyze`'s
+//! [`analysis::folder::run`]. Errors come back as
 //! [`Failure`]s carrying the host's one-line message and the kind of Python
 //! exception it becomes.
 
@@ -278,7 +280,8 @@ pub struct FitRequest {
     pub progress: bool,
 }
 
-/// `shatter calibrate --fit --only density` with the request's flags: the
+/// `shatter calibrate --fit --only density` with the request's settings (a
+/// [`CalibrationPlan`] from its default, as the CLI's flags make it): the
 /// fit, then the (cheap) density with the fitted material. Returns the
 /// fitted material and `fit.json`'s content.
 pub fn fit_material(r: &FitRequest) -> Result<(MaterialFile, String)> {
