@@ -10,7 +10,8 @@
 
 use shatter_host::parallel::Rayon;
 use shatter_host::simulation::Simulation;
-use shatter_kernel::math::Vec3;
+use shatter_kernel::math::{Quat, Vec3};
+use shatter_kernel::params::GroupMotion;
 use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{BeamPath, BreakEvent, Executor, Model, Serial};
 use shatter_suite::{L0, fcc_block};
@@ -82,7 +83,20 @@ fn run<E: Executor>(exec: &E) -> Outcome {
 }
 
 fn run_under<E: Executor>(exec: &E, model: Model) -> Outcome {
+    run_grouped(exec, model, |_| 0)
+}
+
+/// [`run_under`] with particle i in motion group `group(i)`.
+fn run_grouped<E: Executor>(exec: &E, model: Model, group: fn(usize) -> u8) -> Outcome {
     let mut sim = impact_under(model);
+    for i in 0..sim.state.particles.len() {
+        sim.state.particles.set_group(i, group(i)).expect("a valid group");
+        if group(i) != 0 && i % 2 == 0 {
+            // Signed zeros in a held orientation (the corrector must keep
+            // its bits: a fixed rotation is not corrected at all).
+            sim.state.particles.set_orientation(i, Quat::new(1.0, -0.0, 0.0, -0.0));
+        }
+    }
     let mut out = Outcome {
         hashes: Vec::new(),
         events: Vec::new(),
@@ -229,5 +243,41 @@ fn every_beam_path_gives_identical_bits_for_every_executor() {
     for &path in &paths[1..] {
         let pool = Rayon::new(2).expect("rayon pool").with_beam_path(path);
         assert_same(&format!("friction, rayon 2 threads on {path:?}"), &friction, &run_under(&pool, friction_model()));
+    }
+}
+
+/// Every group motion the corrector knows (clamped, a prescribed axis
+/// with a load on the others, a fixed rotation alone, a load and a torque),
+/// so the block corrector's prescribed paths meet the scalar reference.
+fn grouped_model() -> Model {
+    let mut m = Model::default();
+    m.groups[1] = GroupMotion::FIXED;
+    m.groups[2] = GroupMotion {
+        velocity: Vec3::new(0.0, 0.0, -150.0),
+        axes: [false, false, true],
+        force: Vec3::new(1e-4, -2e-4, 3e-4),
+        ..GroupMotion::FREE
+    };
+    m.groups[3] = GroupMotion { fix_rotation: true, ..GroupMotion::FREE };
+    m.groups[4] = GroupMotion::loaded(Vec3::new(0.0, 1e-4, 0.0), Vec3::new(1e-9, 0.0, -1e-9));
+    m
+}
+
+#[test]
+fn prescribed_motions_give_identical_bits_on_every_path() {
+    let group = |i: usize| [0, 1, 0, 2, 0, 3, 4][i % 7];
+    let reference = run_grouped(&OnPath(&Serial, BeamPath::Scalar), grouped_model(), group);
+    assert_ne!(reference.hashes.last(), run(&Serial).hashes.last(), "the groups should change the run");
+    let mut paths = vec![BeamPath::Lanes];
+    paths.extend(shatter_host::parallel::avx2().map(BeamPath::Avx2));
+    for &path in &paths {
+        let what = format!("groups, serial on {path:?}");
+        assert_same(&what, &reference, &run_grouped(&OnPath(&Serial, path), grouped_model(), group));
+        let pool = Rayon::new(2).expect("rayon pool").with_beam_path(path);
+        assert_same(
+            &format!("groups, rayon 2 threads on {path:?}"),
+            &reference,
+            &run_grouped(&pool, grouped_model(), group),
+        );
     }
 }

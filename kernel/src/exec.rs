@@ -21,8 +21,8 @@ pub trait Executor {
         f()
     }
 
-    /// The code the beam phase runs on ([`BeamPath`]; every path gives the
-    /// same bits). The default is [`BeamPath::Lanes`], the target's
+    /// The code the beam phase and the integrator run on ([`BeamPath`];
+    /// every path gives the same bits). The default is [`BeamPath::Lanes`], the target's
     /// baseline vector code; a host that detects AVX2 at run time may say
     /// [`BeamPath::Avx2`].
     fn beam_path(&self) -> BeamPath {
@@ -30,21 +30,23 @@ pub trait Executor {
     }
 }
 
-/// Which code evaluates the beam phase. The kernel is `no_std` and cannot
-/// detect CPU features, so the host chooses (through
-/// [`Executor::beam_path`]). Every path gives bit for bit the same results
-/// (see [`crate::beam_lanes`]).
+/// Which code evaluates the beam phase and the integrator's element-wise
+/// loops (the Gear predictor and corrector over blocks of particles). The
+/// kernel is `no_std` and cannot detect CPU features, so the host chooses
+/// (through [`Executor::beam_path`]). Every path gives bit for bit the same
+/// results (see [`crate::beam_lanes`] and [`crate::gear::correct_many`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BeamPath {
-    /// One beam at a time, the scalar law.
+    /// One beam at a time, the scalar law, and the corrector one particle
+    /// at a time: the reference the other paths are tested against.
     Scalar,
     /// Blocks of four beams in lanes, compiled for the target's baseline
     /// (SSE2 on x86_64; simd128 on wasm32 where the build enables it).
     Lanes,
     /// Blocks of four beams in lanes compiled for AVX2 (one 256-bit
-    /// register per four `f64`) on x86_64; elsewhere the same as
-    /// [`BeamPath::Lanes`]. Only code that knows the CPU has AVX2 can make
-    /// the token.
+    /// register per four `f64`), and the integrator's loops compiled for
+    /// AVX2, on x86_64; elsewhere the same as [`BeamPath::Lanes`]. Only
+    /// code that knows the CPU has AVX2 can make the token.
     Avx2(Avx2),
 }
 

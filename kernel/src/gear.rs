@@ -32,3 +32,36 @@ pub fn correct<T: Nordsieck>(r: &mut [T; 6], delta: T, c0: f64) {
         r[k] = r[k] + delta * CORRECTOR[k];
     }
 }
+
+/// [`predict`] over many values at once: `r[k]` holds the k-th scaled
+/// derivative of every value, component by component (a particle range's
+/// positions or quaternions seen as `f64`s: [`crate::math::flat_mut`]).
+/// Each element goes through exactly [`predict`]'s operations, so the
+/// result is the same bits; the loop over elements is what the compiler
+/// turns into vector instructions.
+#[inline(always)]
+pub fn predict_many(r: [&mut [f64]; 6]) {
+    let [r0, r1, r2, r3, r4, r5] = r;
+    let n = r0.len();
+    let (r1, r2, r3, r4, r5) = (&mut r1[..n], &mut r2[..n], &mut r3[..n], &mut r4[..n], &mut r5[..n]);
+    for j in 0..n {
+        let mut a = [r0[j], r1[j], r2[j], r3[j], r4[j], r5[j]];
+        predict(&mut a);
+        (r0[j], r1[j], r2[j], r3[j], r4[j]) = (a[0], a[1], a[2], a[3], a[4]);
+    }
+}
+
+/// [`correct`] over many values at once, with `delta[j]` the corrector
+/// difference of element j (layout and bits as in [`predict_many`]).
+#[inline(always)]
+pub fn correct_many(r: [&mut [f64]; 6], delta: &[f64], c0: f64) {
+    let [r0, r1, r2, r3, r4, r5] = r;
+    let n = r0.len();
+    let (r1, r2, r3, r4, r5, delta) =
+        (&mut r1[..n], &mut r2[..n], &mut r3[..n], &mut r4[..n], &mut r5[..n], &delta[..n]);
+    for j in 0..n {
+        let mut a = [r0[j], r1[j], r2[j], r3[j], r4[j], r5[j]];
+        correct(&mut a, delta[j], c0);
+        (r0[j], r1[j], r2[j], r3[j], r4[j], r5[j]) = (a[0], a[1], a[2], a[3], a[4], a[5]);
+    }
+}

@@ -125,6 +125,48 @@ pub fn perpendicular(n: &Vec3) -> Vec3 {
     t / t.norm()
 }
 
+/// A value made of `f64` components only, laid out as `[f64; N]`.
+///
+/// # Safety
+///
+/// The type must have the size and alignment of `[f64; COMPONENTS]` and be
+/// `COMPONENTS` `f64`s in a row (nalgebra's `Vector3` and `Quaternion` are
+/// `repr(C)` over `repr(transparent)` arrays).
+pub unsafe trait Components: Copy {
+    /// Number of `f64` components.
+    const COMPONENTS: usize;
+}
+
+// SAFETY: `Vector3<f64>` is `repr(C)` over `ArrayStorage<f64, 3, 1>`, a
+// `repr(transparent)` `[[f64; 3]; 1]`; the assertion checks the size.
+unsafe impl Components for Vec3 {
+    const COMPONENTS: usize = 3;
+}
+// SAFETY: `Quaternion<f64>` is `repr(C)` over its `Vector4<f64>` coords.
+unsafe impl Components for Quat {
+    const COMPONENTS: usize = 4;
+}
+
+/// The components of `v` as one slice of `f64`s (element by element, each
+/// element's components in order): the element-wise loops of
+/// [`crate::gear::predict_many`] and [`crate::gear::correct_many`] run over it.
+#[inline(always)]
+pub fn flat_mut<T: Components>(v: &mut [T]) -> &mut [f64] {
+    const { assert!(size_of::<T>() == T::COMPONENTS * size_of::<f64>() && align_of::<T>() == align_of::<f64>()) };
+    // SAFETY: `T` is `COMPONENTS` contiguous `f64`s with `f64`'s alignment
+    // (the `Components` contract, checked above for size and alignment),
+    // so the slice covers exactly `v`'s memory, borrowed mutably once.
+    unsafe { core::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f64>(), v.len() * T::COMPONENTS) }
+}
+
+/// [`flat_mut`] for reading.
+#[inline(always)]
+pub fn flat<T: Components>(v: &[T]) -> &[f64] {
+    const { assert!(size_of::<T>() == T::COMPONENTS * size_of::<f64>() && align_of::<T>() == align_of::<f64>()) };
+    // SAFETY: as in `flat_mut`, shared.
+    unsafe { core::slice::from_raw_parts(v.as_ptr().cast::<f64>(), v.len() * T::COMPONENTS) }
+}
+
 /// `q` divided by its norm (identity for a zero quaternion).
 #[inline(always)]
 pub fn normalized(q: &Quat) -> Quat {

@@ -3,15 +3,16 @@
 //! of [`super::integrate`] advances it.
 
 use crate::contacts::Body;
-use crate::exec::Executor;
+use crate::exec::{BeamPath, Executor};
 use crate::field;
-use crate::math::{Quat, Vec3, normalized};
+use crate::gear;
+use crate::math::{Quat, Vec3, flat, flat_mut, normalized};
 use crate::params::{Attraction, GroupMotion, Model, Tangential};
 use crate::plate::{self, PlateSpring};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
-use super::integrate::{correct_rotation, correct_translation};
+use super::integrate::{BLOCK, QZERO, correct_rotation, correct_translation, prescribe_axes, renormalize, rotation_r2};
 use super::tasks::split;
 use super::{Mode, ParticleTerms, Saved, Scratch, Stepper};
 
@@ -24,18 +25,6 @@ impl<S: Storage> Stepper<S> {
         exec: &E,
         mode: Mode,
     ) -> Option<usize> {
-        struct Task<'a> {
-            start: usize,
-            x: [&'a mut [Vec3]; 6],
-            q: [&'a mut [Quat]; 6],
-            force: &'a mut [Vec3],
-            torque: &'a mut [Vec3],
-            terms: &'a mut [ParticleTerms],
-            save: &'a mut [Saved],
-            plate_spring: &'a mut [Vec3],
-            plate_spring_energy: &'a mut [f64],
-            bad: Option<usize>,
-        }
         let n = state.particles.len();
         let Scratch {
             orientation,
@@ -56,7 +45,6 @@ impl<S: Storage> Stepper<S> {
             ..
         } = &mut self.s;
         let a = &mut state.particles.arena;
-        let (radius, mass, inertia, group) = (a.radius.as_ref(), a.mass.as_ref(), a.inertia.as_ref(), a.group.as_ref());
         let mut xs = a.x.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
         let mut qs = a.q.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
         let mut fs = Splitter::new(&mut force.as_mut()[..n]);
@@ -77,76 +65,220 @@ impl<S: Storage> Stepper<S> {
             plate_spring_energy: pe.take(r.len()),
             bad: None,
         });
-        let (qn, omega, vel) = (orientation.as_ref(), omega.as_ref(), velocity.as_ref());
-        let (b_rows, b_inc, b_f, b_t) =
-            (beam_rows.as_ref(), beam_incidence.as_ref(), beam_force.as_ref(), beam_torque.as_ref());
-        let (c_rows, c_inc, c_f, c_t) =
-            (contact_rows.as_ref(), contact_incidence.as_ref(), contact_force.as_ref(), contact_torque.as_ref());
-        let dt = model.dt;
-        let c0 = model.gear_c0;
         let plate = model.plate.map(|p| (p.height, model.plate_modulus(&p)));
         let spring_ratio = match model.contact.tangential {
             Tangential::Spring { stiffness_ratio, plate: true, .. } => Some(stiffness_ratio),
             _ => None,
         };
-        let advance = if mode == Mode::Prime { 0.0 } else { dt };
+        let advance = if mode == Mode::Prime { 0.0 } else { model.dt };
         let field_on = model.field.damping > 0.0 || model.field.attraction != Attraction::None;
-        let groups = &model.groups;
-        let routed = Routed { b_rows, b_inc, b_f, b_t, c_rows, c_inc, c_f, c_t };
-        let surroundings = Surroundings { model, plate, spring_ratio, advance, mode, field_on };
-        exec.run(&mut tasks, &|t: &mut Task<'_>| {
-            for o in 0..t.force.len() {
-                let i = t.start + o;
-                let (mut f, mut tq) = routed.sum(i);
-                let x0 = t.x[0][o];
-                let body = Body { x: x0, v: vel[i], omega: omega[i], r: radius[i], m: mass[i] };
-                let spring = (&mut t.plate_spring[o], &mut t.plate_spring_energy[o]);
-                let mut term = surroundings.add(&body, inertia[i], spring, &mut f, &mut tq);
-                let g = group[i] as usize;
-                let motion = if g == 0 { &GroupMotion::FREE } else { &groups[g] };
-                f += motion.force;
-                tq += motion.torque;
-                t.force[o] = f;
-                t.torque[o] = tq;
+        let c = Inputs {
+            routed: Routed {
+                b_rows: beam_rows.as_ref(),
+                b_inc: beam_incidence.as_ref(),
+                b_f: beam_force.as_ref(),
+                b_t: beam_torque.as_ref(),
+                c_rows: contact_rows.as_ref(),
+                c_inc: contact_incidence.as_ref(),
+                c_f: contact_force.as_ref(),
+                c_t: contact_torque.as_ref(),
+            },
+            surroundings: Surroundings { model, plate, spring_ratio, advance, mode, field_on },
+            radius: a.radius.as_ref(),
+            mass: a.mass.as_ref(),
+            inertia: a.inertia.as_ref(),
+            group: a.group.as_ref(),
+            qn: orientation.as_ref(),
+            omega: omega.as_ref(),
+            vel: velocity.as_ref(),
+            groups: &model.groups,
+            dt: model.dt,
+            c0: model.gear_c0,
+            mode,
+        };
+        match (mode, exec.beam_path()) {
+            // The scalar path, priming and the probe: one particle at a time.
+            (Mode::Prime | Mode::Probe, _) | (Mode::Step, BeamPath::Scalar) => {
+                exec.run(&mut tasks, &|t: &mut Task<'_>| particle_task(t, &c))
+            }
+            #[cfg(target_arch = "x86_64")]
+            (Mode::Step, BeamPath::Avx2(_)) => {
+                // SAFETY: an `Avx2` token exists only where the CPU has AVX2.
+                exec.run(&mut tasks, &|t: &mut Task<'_>| unsafe { step_task_avx2(t, &c) })
+            }
+            (Mode::Step, _) => exec.run(&mut tasks, &|t: &mut Task<'_>| step_task(t, &c)),
+        }
+        tasks.iter().filter_map(|t| t.bad).min()
+    }
+}
 
-                let m = mass[i];
-                let ip = inertia[i];
+/// One task of the phase: a particle range from `start`.
+struct Task<'a> {
+    start: usize,
+    x: [&'a mut [Vec3]; 6],
+    q: [&'a mut [Quat]; 6],
+    force: &'a mut [Vec3],
+    torque: &'a mut [Vec3],
+    terms: &'a mut [ParticleTerms],
+    save: &'a mut [Saved],
+    plate_spring: &'a mut [Vec3],
+    plate_spring_energy: &'a mut [f64],
+    bad: Option<usize>,
+}
+
+/// What every task reads: the routed forces, the surroundings, the
+/// particles' constants and their predicted motion.
+struct Inputs<'a> {
+    routed: Routed<'a>,
+    surroundings: Surroundings<'a>,
+    radius: &'a [f64],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    group: &'a [u8],
+    qn: &'a [Quat],
+    omega: &'a [Vec3],
+    vel: &'a [Vec3],
+    groups: &'a [GroupMotion],
+    /// The time step \[s\].
+    dt: f64,
+    c0: f64,
+    mode: Mode,
+}
+
+impl Inputs<'_> {
+    /// The task's particle `o`: its force \[N\] and torque \[N m\] (beams,
+    /// contacts, surroundings, its group's load: stored in the task), its
+    /// energy terms so far, and its group's motion.
+    #[inline(always)]
+    fn load(&self, t: &mut Task<'_>, o: usize) -> (Vec3, Vec3, ParticleTerms, &GroupMotion) {
+        let i = t.start + o;
+        let (mut f, mut tq) = self.routed.sum(i);
+        let body = Body { x: t.x[0][o], v: self.vel[i], omega: self.omega[i], r: self.radius[i], m: self.mass[i] };
+        let spring = (&mut t.plate_spring[o], &mut t.plate_spring_energy[o]);
+        let term = self.surroundings.add(&body, self.inertia[i], spring, &mut f, &mut tq);
+        let g = self.group[i] as usize;
+        let motion = if g == 0 { &GroupMotion::FREE } else { &self.groups[g] };
+        f += motion.force;
+        tq += motion.torque;
+        t.force[o] = f;
+        t.torque[o] = tq;
+        (f, tq, term, motion)
+    }
+
+    /// The kinetic energies of the corrected particle `o` into `term` (then
+    /// stored in the task), and its index in `t.bad` if the first
+    /// non-finite one.
+    #[inline(always)]
+    fn finish(&self, t: &mut Task<'_>, o: usize, [x0, x1]: [Vec3; 2], [q0, q1]: [Quat; 2], mut term: ParticleTerms) {
+        let i = t.start + o;
+        let dt = self.dt;
+        let v = x1 * (1.0 / dt);
+        let w = 2.0 * ((q1 * (1.0 / dt)) * q0.conjugate()).imag();
+        term.kinetic_translational = 0.5 * self.mass[i] * v.norm_squared();
+        term.kinetic_rotational = 0.5 * self.inertia[i] * w.norm_squared();
+        if t.bad.is_none()
+            && !(x0.iter().all(|c| c.is_finite()) && v.iter().all(|c| c.is_finite()) && w.iter().all(|c| c.is_finite()))
+        {
+            t.bad = Some(i);
+        }
+        t.terms[o] = term;
+    }
+}
+
+/// The phase over a task's particles one at a time, in any mode: the
+/// scalar path, priming and its probe.
+#[inline(always)]
+fn particle_task(t: &mut Task<'_>, c: &Inputs<'_>) {
+    let (dt, mode) = (c.dt, c.mode);
+    for o in 0..t.force.len() {
+        let i = t.start + o;
+        let (f, tq, mut term, motion) = c.load(t, o);
+        let m = c.mass[i];
+        let x0 = t.x[0][o];
+        let mut x: [Vec3; 6] = core::array::from_fn(|d| t.x[d][o]);
+        term.boundary_power = correct_translation(&mut x, &x0, f / m, &f, motion, mode, dt, c.c0, &mut t.save[o]);
+        let mut q: [Quat; 6] = core::array::from_fn(|d| t.q[d][o]);
+        if mode == Mode::Probe {
+            // Only priming's probe reads it (a fixed rotation leaves
+            // it 0); a step does not touch the saved state.
+            t.save[o].dq = Quat::new(0.0, 0.0, 0.0, 0.0);
+        }
+        if !motion.fix_rotation {
+            correct_rotation(&mut q, &c.qn[i], &c.omega[i], &tq, c.inertia[i], mode, dt, c.c0, &mut t.save[o]);
+        }
+        // A corrected step left q_0 a unit quaternion (or, for a fixed
+        // rotation, q_1 = 0): no second normalisation.
+        let q0 = if mode == Mode::Step { q[0] } else { normalized(&q[0]) };
+        c.finish(t, o, [x[0], x[1]], [q0, q[1]], term);
+        if mode == Mode::Probe {
+            continue;
+        }
+        for d in 0..6 {
+            t.x[d][o] = x[d];
+            t.q[d][o] = q[d];
+        }
+    }
+}
+
+/// [`step_task`] compiled for AVX2 (the element-wise corrector in 256-bit
+/// registers; the same operations, so the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn step_task_avx2(t: &mut Task<'_>, c: &Inputs<'_>) {
+    step_task(t, c)
+}
+
+/// A step over a task's particles, block by block, with the operations of
+/// [`particle_task`] in another grouping: each particle's load and
+/// corrector differences; the Gear corrector element by element over the
+/// block's components; then each particle's prescribed axes, unit
+/// quaternion and energies.
+#[inline(always)]
+fn step_task(t: &mut Task<'_>, c: &Inputs<'_>) {
+    let (dt, n) = (c.dt, t.force.len());
+    let mut dx = [Vec3::zeros(); BLOCK];
+    let mut dq = [QZERO; BLOCK];
+    // The predicted positions the prescribed axes restore.
+    let mut held_x = [Vec3::zeros(); BLOCK];
+    let mut b = 0;
+    while b < n {
+        let e = (b + BLOCK).min(n);
+        for o in b..e {
+            let i = t.start + o;
+            let (f, tq, term, motion) = c.load(t, o);
+            t.terms[o] = term;
+            held_x[o - b] = t.x[0][o];
+            dx[o - b] = (f / c.mass[i]) * (0.5 * dt * dt) - t.x[2][o];
+            dq[o - b] = if motion.fix_rotation {
+                // Not corrected: the predictor left q_1.. at +0 and q_0
+                // without a negative zero (q_0 + (+0)), so adding 0 c_k
+                // keeps every bit.
+                QZERO
+            } else {
+                rotation_r2(&t.q[1][o], &c.qn[i], &tq, c.inertia[i], dt) - t.q[2][o]
+            };
+        }
+        let len = e - b;
+        gear::correct_many(t.x.each_mut().map(|r| flat_mut(&mut r[b..e])), flat(&dx[..len]), c.c0);
+        gear::correct_many(t.q.each_mut().map(|r| flat_mut(&mut r[b..e])), flat(&dq[..len]), c.c0);
+        for o in b..e {
+            let g = c.group[t.start + o] as usize;
+            let motion = if g == 0 { &GroupMotion::FREE } else { &c.groups[g] };
+            if g != 0 {
                 let mut x: [Vec3; 6] = core::array::from_fn(|d| t.x[d][o]);
-                term.boundary_power = correct_translation(&mut x, &x0, f / m, &f, motion, mode, dt, c0, &mut t.save[o]);
-                let mut q: [Quat; 6] = core::array::from_fn(|d| t.q[d][o]);
-                if mode == Mode::Probe {
-                    // Only priming's probe reads it (a fixed rotation leaves
-                    // it 0); a step does not touch the saved state.
-                    t.save[o].dq = Quat::new(0.0, 0.0, 0.0, 0.0);
-                }
-                if !motion.fix_rotation {
-                    correct_rotation(&mut q, &qn[i], &omega[i], &tq, ip, mode, dt, c0, &mut t.save[o]);
-                }
-                let v = x[1] * (1.0 / dt);
-                // A corrected step left q_0 a unit quaternion (or, for a fixed
-                // rotation, q_1 = 0): no second normalisation.
-                let q0 = if mode == Mode::Step { q[0] } else { normalized(&q[0]) };
-                let w = 2.0 * ((q[1] * (1.0 / dt)) * q0.conjugate()).imag();
-                term.kinetic_translational = 0.5 * m * v.norm_squared();
-                term.kinetic_rotational = 0.5 * ip * w.norm_squared();
-                if t.bad.is_none()
-                    && !(x[0].iter().all(|c| c.is_finite())
-                        && v.iter().all(|c| c.is_finite())
-                        && w.iter().all(|c| c.is_finite()))
-                {
-                    t.bad = Some(i);
-                }
-                t.terms[o] = term;
-                if mode == Mode::Probe {
-                    continue;
-                }
-                for d in 0..6 {
-                    t.x[d][o] = x[d];
-                    t.q[d][o] = q[d];
+                t.terms[o].boundary_power = prescribe_axes(&mut x, &held_x[o - b], &t.force[o], motion, Mode::Step, dt);
+                for (r, x) in t.x.iter_mut().zip(x) {
+                    r[o] = x;
                 }
             }
-        });
-        tasks.iter().filter_map(|t| t.bad).min()
+            if !motion.fix_rotation {
+                let [q0, q1, ..] = &mut t.q;
+                renormalize(&mut q0[o], &mut q1[o]);
+            }
+            let (x, q, term) = ([t.x[0][o], t.x[1][o]], [t.q[0][o], t.q[1][o]], t.terms[o]);
+            c.finish(t, o, x, q, term);
+        }
+        b = e;
     }
 }
 

@@ -3,9 +3,10 @@
 //! start of the Gear vectors, with its probe one step ahead).
 
 use crate::KernelError;
+use crate::exec::BeamPath;
 use crate::exec::Executor;
 use crate::gear;
-use crate::math::{Quat, Rotation, Vec3, normalized, rotate_inv};
+use crate::math::{Quat, Rotation, Vec3, flat_mut, normalized, rotate_inv};
 use crate::params::{GroupMotion, Model};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
@@ -14,7 +15,7 @@ use super::clock::NoClock;
 use super::tasks::split;
 use super::{Mode, Saved, StepReport, Stepper};
 
-const QZERO: Quat = Quat::new(0.0, 0.0, 0.0, 0.0);
+pub(super) const QZERO: Quat = Quat::new(0.0, 0.0, 0.0, 0.0);
 
 /// The corrector of one particle's position vector `x` for acceleration
 /// `acc` \[m/s^2\]; `x_pred` is the predicted position. Returns the power of
@@ -53,12 +54,27 @@ pub(super) fn correct_translation(
             x[5] = Vec3::zeros();
         }
     }
+    prescribe_axes(x, x_pred, force, motion, mode, dt)
+}
+
+/// The prescribed axes of `motion` after the corrector: position back to
+/// the predicted `x_pred` (the predictor moved it by exactly v dt), velocity
+/// v dt, higher derivatives 0. Returns the power of the prescribed motion
+/// under `force` \[W\].
+#[inline(always)]
+pub(super) fn prescribe_axes(
+    x: &mut [Vec3; 6],
+    x_pred: &Vec3,
+    force: &Vec3,
+    motion: &GroupMotion,
+    mode: Mode,
+    dt: f64,
+) -> f64 {
     let mut p_bnd = 0.0;
     for (axis, &fixed) in motion.axes.iter().enumerate() {
         if fixed {
             let v = motion.velocity[axis];
             if mode != Mode::Prime {
-                // The predictor moved it by exactly v dt; undo the correction.
                 x[0][axis] = x_pred[axis];
             }
             x[1][axis] = v * dt;
@@ -71,10 +87,31 @@ pub(super) fn correct_translation(
     p_bnd
 }
 
+/// The quaternion's second derivative scaled as r_2, dt^2/2 q'', for lab
+/// torque `torque` \[N m\], moment of inertia `inertia` \[kg m^2\],
+/// predicted unit orientation `qu` and r_1 `q1`:
+/// q'' = 1/2 q (x) (-2 |q'|^2, R^T T / I).
+#[inline(always)]
+pub(super) fn rotation_r2(q1: &Quat, qu: &Quat, torque: &Vec3, inertia: f64, dt: f64) -> Quat {
+    let qd = q1 * (1.0 / dt);
+    let wdot_b = rotate_inv(qu, torque) / inertia;
+    let qdd = qu * Quat::from_parts(-2.0 * qd.coords.norm_squared(), wdot_b) * 0.5;
+    qdd * (0.5 * dt * dt)
+}
+
+/// A corrected unit q_0 and q_1 with its component along q_0 removed (the
+/// constraint |q| = 1 and its derivative).
+#[inline(always)]
+pub(super) fn renormalize(q0: &mut Quat, q1: &mut Quat) {
+    *q0 = normalized(q0);
+    let along = q0.coords.dot(&q1.coords);
+    *q1 -= *q0 * along;
+}
+
 /// The corrector of one particle's quaternion vector `q` for lab torque
 /// `torque` \[N m\], moment of inertia `inertia` \[kg m^2\], predicted unit
-/// orientation `qu` and lab angular velocity `omega` \[rad/s\]:
-/// q'' = 1/2 q (x) (-2 |q'|^2, R^T T / I).
+/// orientation `qu` and lab angular velocity `omega` \[rad/s\]
+/// ([`rotation_r2`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn correct_rotation(
@@ -88,18 +125,14 @@ pub(super) fn correct_rotation(
     c0: f64,
     save: &mut Saved,
 ) {
-    let qd = q[1] * (1.0 / dt);
-    let wdot_b = rotate_inv(qu, torque) / inertia;
-    let qdd = qu * Quat::from_parts(-2.0 * qd.coords.norm_squared(), wdot_b) * 0.5;
+    let r2 = rotation_r2(&q[1], qu, torque, inertia, dt);
     match mode {
         Mode::Step => {
-            let delta = qdd * (0.5 * dt * dt) - q[2];
-            gear::correct(q, delta, c0);
-            q[0] = normalized(&q[0]);
-            let along = q[0].coords.dot(&q[1].coords);
-            q[1] -= q[0] * along;
+            gear::correct(q, r2 - q[2], c0);
+            let [q0, q1, ..] = q;
+            renormalize(q0, q1);
         }
-        Mode::Probe => save.dq = qdd * (0.5 * dt * dt) - q[2],
+        Mode::Probe => save.dq = r2 - q[2],
         Mode::Prime => {
             // Exact Taylor derivatives of a free rotation,
             // r_k = dt^k/k! (omega/2)^k q, with r_2 from the torque.
@@ -112,7 +145,7 @@ pub(super) fn correct_rotation(
                 p = half_w * p;
                 *r = p * (1.0 / fact);
             }
-            q[2] = qdd * (0.5 * dt * dt);
+            q[2] = r2;
         }
     }
 }
@@ -181,19 +214,6 @@ impl<S: Storage> Stepper<S> {
     /// order, so the bound, and with it every rebuild, is the same for any
     /// thread count.
     pub(super) fn predict<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E, mode: Mode) -> f64 {
-        struct Task<'a> {
-            x: [&'a mut [Vec3]; 6],
-            q: [&'a mut [Quat]; 6],
-            group: &'a [u8],
-            x_ref: &'a [Vec3],
-            qn: &'a mut [Quat],
-            rot: &'a mut [Rotation],
-            omega: &'a mut [Vec3],
-            vel: &'a mut [Vec3],
-            moved: f64,
-            low: Vec3,
-            high: Vec3,
-        }
         let n = state.particles.len();
         let a = &mut state.particles.arena;
         let drift = if n > 0 { a.x[0].as_ref()[0] - self.s.x_ref.as_ref()[0] } else { Vec3::zeros() };
@@ -205,7 +225,7 @@ impl<S: Storage> Stepper<S> {
         let mut om = Splitter::new(&mut self.s.omega.as_mut()[..n]);
         let mut ve = Splitter::new(&mut self.s.velocity.as_mut()[..n]);
         let x_ref = &self.s.x_ref.as_ref()[..n];
-        let mut tasks = split(n, exec.threads(), |r| Task {
+        let mut tasks = split(n, exec.threads(), |r| PredictTask {
             x: xs.each_mut().map(|s| s.take(r.len())),
             q: qs.each_mut().map(|s| s.take(r.len())),
             group: &group[r.clone()],
@@ -218,51 +238,104 @@ impl<S: Storage> Stepper<S> {
             low: Vec3::repeat(f64::INFINITY),
             high: Vec3::repeat(f64::NEG_INFINITY),
         });
-        let dt = model.dt;
-        let groups = &model.groups;
-        exec.run(&mut tasks, &|t: &mut Task<'_>| {
-            for k in 0..t.qn.len() {
-                let g = t.group[k] as usize;
-                let motion = if g == 0 { &GroupMotion::FREE } else { &groups[g] };
-                let mut x: [Vec3; 6] = core::array::from_fn(|d| t.x[d][k]);
-                let mut q: [Quat; 6] = core::array::from_fn(|d| t.q[d][k]);
-                for (axis, &fixed) in motion.axes.iter().enumerate() {
-                    if fixed {
-                        x[1][axis] = motion.velocity[axis] * dt;
-                        for r in &mut x[2..] {
-                            r[axis] = 0.0;
-                        }
-                    }
-                }
-                if motion.fix_rotation {
-                    for r in &mut q[1..] {
-                        *r = QZERO;
-                    }
-                }
-                if mode == Mode::Step {
-                    gear::predict(&mut x);
-                    gear::predict(&mut q);
-                }
-                let qu = normalized(&q[0]);
-                let qd = q[1] * (1.0 / dt);
-                t.qn[k] = qu;
-                t.rot[k] = Rotation::from_unit(&qu);
-                t.omega[k] = 2.0 * (qd * qu.conjugate()).imag();
-                t.vel[k] = x[1] * (1.0 / dt);
-                let d = x[0] - t.x_ref[k];
-                t.moved = t.moved.max((d - drift).norm_squared());
-                t.low = t.low.inf(&d);
-                t.high = t.high.sup(&d);
-                for d in 0..6 {
-                    t.x[d][k] = x[d];
-                    t.q[d][k] = q[d];
-                }
-            }
-        });
+        let c = PredictInputs { dt: model.dt, groups: &model.groups, drift, mode };
+        match exec.beam_path() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: an `Avx2` token exists only where the CPU has AVX2.
+            BeamPath::Avx2(_) => exec.run(&mut tasks, &|t: &mut PredictTask<'_>| unsafe { predict_task_avx2(t, &c) }),
+            _ => exec.run(&mut tasks, &|t: &mut PredictTask<'_>| predict_task(t, &c)),
+        }
         let moved = tasks.iter().fold(0.0f64, |m, t| m.max(t.moved));
         let low = tasks.iter().fold(Vec3::repeat(f64::INFINITY), |m, t| m.inf(&t.low));
         let high = tasks.iter().fold(Vec3::repeat(f64::NEG_INFINITY), |m, t| m.sup(&t.high));
         let half_spread = (high - low) * 0.5;
         if n == 0 { 0.0 } else { moved.min(half_spread.norm_squared()) }
+    }
+}
+
+/// Particles a phase's loop takes in one block: the block's Gear vectors
+/// (6 x 56 B per particle) stay in the L1 cache between the block's passes.
+pub(super) const BLOCK: usize = 32;
+
+/// One task of the predict phase: a particle range.
+struct PredictTask<'a> {
+    x: [&'a mut [Vec3]; 6],
+    q: [&'a mut [Quat]; 6],
+    group: &'a [u8],
+    x_ref: &'a [Vec3],
+    qn: &'a mut [Quat],
+    rot: &'a mut [Rotation],
+    omega: &'a mut [Vec3],
+    vel: &'a mut [Vec3],
+    moved: f64,
+    low: Vec3,
+    high: Vec3,
+}
+
+/// What every predict task reads.
+struct PredictInputs<'a> {
+    /// The time step \[s\].
+    dt: f64,
+    groups: &'a [GroupMotion],
+    /// Particle 0's displacement since the list was built \[m\].
+    drift: Vec3,
+    mode: Mode,
+}
+
+/// [`predict_task`] compiled for AVX2 (the element-wise predictor in
+/// 256-bit registers; the same operations, so the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn predict_task_avx2(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
+    predict_task(t, c)
+}
+
+/// The predictor over a task's particles, block by block: the prescribed
+/// motions, the Gear predictor element by element over the block's
+/// components, then each particle's orientation, rotation, velocities and
+/// displacement.
+#[inline(always)]
+fn predict_task(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
+    let (dt, n) = (c.dt, t.qn.len());
+    let mut b = 0;
+    while b < n {
+        let e = (b + BLOCK).min(n);
+        for k in b..e {
+            let g = t.group[k] as usize;
+            if g == 0 {
+                continue;
+            }
+            let motion = &c.groups[g];
+            for (axis, &fixed) in motion.axes.iter().enumerate() {
+                if fixed {
+                    t.x[1][k][axis] = motion.velocity[axis] * dt;
+                    for r in &mut t.x[2..] {
+                        r[k][axis] = 0.0;
+                    }
+                }
+            }
+            if motion.fix_rotation {
+                for r in &mut t.q[1..] {
+                    r[k] = QZERO;
+                }
+            }
+        }
+        if c.mode == Mode::Step {
+            gear::predict_many(t.x.each_mut().map(|r| flat_mut(&mut r[b..e])));
+            gear::predict_many(t.q.each_mut().map(|r| flat_mut(&mut r[b..e])));
+        }
+        for k in b..e {
+            let qu = normalized(&t.q[0][k]);
+            let qd = t.q[1][k] * (1.0 / dt);
+            t.qn[k] = qu;
+            t.rot[k] = Rotation::from_unit(&qu);
+            t.omega[k] = 2.0 * (qd * qu.conjugate()).imag();
+            t.vel[k] = t.x[1][k] * (1.0 / dt);
+            let d = t.x[0][k] - t.x_ref[k];
+            t.moved = t.moved.max((d - c.drift).norm_squared());
+            t.low = t.low.inf(&d);
+            t.high = t.high.sup(&d);
+        }
+        b = e;
     }
 }
