@@ -88,11 +88,8 @@ impl Candidates<'_> {
         for i in rows {
             let (x, r) = (&positions[i], radii[i]);
             let first = n;
-            grid.for_each_near(grid.cells[i], |j| {
+            grid.for_each_near_above(grid.cells[i], i as u32, |j| {
                 let j_us = j as usize;
-                if j_us <= i {
-                    return;
-                }
                 let reach = r + radii[j_us] + self.skin;
                 if (positions[j_us] - x).norm_squared() < reach * reach {
                     if n < out.len() {

@@ -75,15 +75,21 @@ impl Grid<'_> {
         &self.sorted[begin..self.start[b] as usize]
     }
 
-    /// Calls `f(j)` for every particle j in the 27 cells around cell `c`,
-    /// each once.
+    /// Calls `f(j)` for every particle j > `above` in the 27 cells around
+    /// cell `c`, each once. A bucket's members are ascending, so each is
+    /// read from its end down to the first j <= `above`: a list build,
+    /// which wants every pair once (j > i), skips the other half without
+    /// reading their cells.
     #[inline(always)]
-    pub fn for_each_near(&self, c: [i64; 3], mut f: impl FnMut(u32)) {
+    pub fn for_each_near_above(&self, c: [i64; 3], above: u32, mut f: impl FnMut(u32)) {
         for dx in -1..=1i64 {
             for dy in -1..=1i64 {
                 for dz in -1..=1i64 {
                     let cell = [c[0].wrapping_add(dx), c[1].wrapping_add(dy), c[2].wrapping_add(dz)];
-                    for &j in self.bucket_members(bucket(cell, self.mask)) {
+                    for &j in self.bucket_members(bucket(cell, self.mask)).iter().rev() {
+                        if j <= above {
+                            break;
+                        }
                         if self.cells[j as usize] == cell {
                             f(j);
                         }

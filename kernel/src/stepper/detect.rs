@@ -128,7 +128,8 @@ const MAX_SKIN: f64 = 2.0;
 /// The cost of building the neighbour list, per particle, in units of the
 /// per-step cost of filtering one list entry (callgrind, issue 19, the
 /// default impact's first 200 steps on the plate: 62 instructions per entry
-/// and step, 4,200 per particle and build).
+/// and step, 4,200 per particle and build; 3,700 over the first 2,000
+/// steps since the build reads only the j > i half of each bucket).
 const BUILD_PER_ENTRY: f64 = 60.0;
 
 /// The skin for the next neighbour list \[m\], from the skin `old` of the
