@@ -151,13 +151,13 @@ pub fn phase_bytes(particles: usize, beams: usize, contacts: usize, entries: usi
         + c * (2 * u32s + 2 * u32s) as f64 // incidence: read i, j, write the entries
         + n * (2 * u32s) as f64; // incidence rows, counted and prefixed
     let beam_in = 2 * u32s + 4 * v + size_of::<BeamConstants>() + 2 * f + 1 + f; // ends, axes, constants, thresholds, broken, last energy
-    let beam_out = v + 2 * v + f + 1 + f; // force, torques, energy, break flag, last energy
+    let beam_out = 4 * v + f + 1 + f; // forces and torques on both ends, energy, break flag, last energy
     let beams_b = b * (beam_in + beam_out) as f64 + n * (v + r) as f64;
-    let contacts_b = c * (2 * u32s + f + v + 2 * v + 2 * f) as f64 + touched * (3 * v + 2 * f) as f64;
+    let contacts_b = c * (2 * u32s + f + 4 * v + 2 * f) as f64 + touched * (3 * v + 2 * f) as f64;
     let correct = n * (2 * u32s + gear + 3 * f + 1 + q + 2 * v) as f64 // rows, Gear vectors, radius, mass, inertia, group, orientation, omega, velocity
         + n * (gear + 2 * v + size_of::<ParticleTerms>()) as f64 // Gear vectors, force, torque, terms out
-        + b * (2 * u32s + 3 * v) as f64 // beam incidence, force, torques
-        + c * (2 * u32s + 3 * v) as f64; // contact incidence, force, torques
+        + b * (2 * u32s + 4 * v) as f64 // beam incidence, the loads on both ends
+        + c * (2 * u32s + 4 * v) as f64; // contact incidence, the loads on both sides
     let account = n * size_of::<ParticleTerms>() as f64 + b * (f + 1) as f64 + c * (2 * f) as f64;
     vec![
         ("predict", predict),

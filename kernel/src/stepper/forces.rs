@@ -14,14 +14,17 @@ use crate::params::{BreakingParams, Model, Tangential};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
+use super::scratch::{EndLoads, end_loads};
 use super::tasks::split;
 use super::{Mode, Stepper};
+
+/// The loads of a beam that carries none.
+const NO_LOAD: EndLoads = [[Vec3::new(0.0, 0.0, 0.0); 2]; 2];
 
 /// One task of the beam phase: a range of beams and its outputs.
 struct BeamTask<'a> {
     start: usize,
-    f: &'a mut [Vec3],
-    t: &'a mut [[Vec3; 2]],
+    load: &'a mut [EndLoads],
     u: &'a mut [f64],
     state: &'a mut [u8],
     last_u: &'a mut [f64],
@@ -51,8 +54,7 @@ impl BeamTask<'_> {
     /// The outputs of a beam that is (already) broken.
     #[inline(always)]
     fn zero(&mut self, o: usize) {
-        self.f[o] = Vec3::zeros();
-        self.t[o] = [Vec3::zeros(); 2];
+        self.load[o] = NO_LOAD;
         self.u[o] = 0.0;
         self.state[o] = 0;
     }
@@ -67,16 +69,14 @@ impl BeamTask<'_> {
             if p.can_break { breaking::check(&r.deformation, p.eps_th[m], p.theta_th[m], &p.breaking) } else { None };
         match mode {
             None => {
-                self.f[o] = r.f_j;
-                self.t[o] = [r.t_i, r.t_j];
+                self.load[o] = end_loads(r.f_j, r.t_i, r.t_j);
                 self.state[o] = 0;
                 if p.record {
                     self.last_u[o] = r.energy;
                 }
             }
             Some(bm) => {
-                self.f[o] = Vec3::zeros();
-                self.t[o] = [Vec3::zeros(); 2];
+                self.load[o] = NO_LOAD;
                 self.state[o] = bm as u8;
                 // The force acted at the last evaluation, not at this
                 // one: release the trapezoidal mean of the two energies.
@@ -145,17 +145,13 @@ impl BeamTask<'_> {
             _ => [false; 4],
         };
         if (0..4).all(|k| intact[k] & ok[k] & keep[k])
-            && let (Some(f), Some(t), Some(u), Some(state), Some(last_u)) = (
-                chunk_mut(self.f, o),
-                chunk_mut(self.t, o),
-                chunk_mut(self.u, o),
-                chunk_mut(self.state, o),
-                chunk_mut(self.last_u, o),
-            )
+            && let (Some(load), Some(u), Some(state), Some(last_u)) =
+                (chunk_mut(self.load, o), chunk_mut(self.u, o), chunk_mut(self.state, o), chunk_mut(self.last_u, o))
         {
+            // The force on i as `end_loads` forms it: f_j * -1.
+            let f_i = l.f_j.scale(L::splat(-1.0)).lanes();
             let (f_j, t_i, t_j, energy) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes(), l.energy.to_array());
-            *f = f_j;
-            *t = [[t_i[0], t_j[0]], [t_i[1], t_j[1]], [t_i[2], t_j[2]], [t_i[3], t_j[3]]];
+            *load = core::array::from_fn(|k| [[f_i[k], t_i[k]], [f_j[k], t_j[k]]]);
             *u = energy;
             *state = [0; 4];
             if p.record {
@@ -237,16 +233,14 @@ impl<S: Storage> Stepper<S> {
     ) -> usize {
         let live = state.beams.live();
         let s = &mut self.s;
-        let mut fs = Splitter::new(&mut s.beam_force.as_mut()[..live]);
-        let mut ts = Splitter::new(&mut s.beam_torque.as_mut()[..live]);
+        let mut loads = Splitter::new(&mut s.beam_load.as_mut()[..live]);
         let mut us = Splitter::new(&mut s.beam_energy.as_mut()[..live]);
         let mut ss = Splitter::new(&mut s.beam_break.as_mut()[..live]);
         let b = &mut state.beams.arena;
         let mut ls = Splitter::new(&mut b.energy.as_mut()[..live]);
         let mut tasks = split(live, exec.threads(), |r| BeamTask {
             start: r.start,
-            f: fs.take(r.len()),
-            t: ts.take(r.len()),
+            load: loads.take(r.len()),
             u: us.take(r.len()),
             state: ss.take(r.len()),
             last_u: ls.take(r.len()),
@@ -295,8 +289,7 @@ impl<S: Storage> Stepper<S> {
     ) -> Result<(), KernelError> {
         struct Task<'a> {
             start: usize,
-            f: &'a mut [Vec3],
-            t: &'a mut [[Vec3; 2]],
+            load: &'a mut [EndLoads],
             u: &'a mut [f64],
             p: &'a mut [f64],
             s: &'a mut [Vec3],
@@ -314,16 +307,14 @@ impl<S: Storage> Stepper<S> {
             }
         };
         let s = &mut self.s;
-        let mut fs = Splitter::new(&mut s.contact_force.as_mut()[..nc]);
-        let mut ts = Splitter::new(&mut s.contact_torque.as_mut()[..nc]);
+        let mut loads = Splitter::new(&mut s.contact_load.as_mut()[..nc]);
         let mut us = Splitter::new(&mut s.contact_energy.as_mut()[..nc]);
         let mut ps = Splitter::new(&mut s.contact_power.as_mut()[..nc]);
         let mut ss = Splitter::new(&mut s.contact_spring.as_mut()[..nc]);
         let mut es = Splitter::new(&mut s.contact_spring_energy.as_mut()[..nc]);
         let mut tasks = split(nc, exec.threads(), |r| Task {
             start: r.start,
-            f: fs.take(r.len()),
-            t: ts.take(r.len()),
+            load: loads.take(r.len()),
             u: us.take(r.len()),
             p: ps.take(r.len()),
             s: ss.take(r.len()),
@@ -339,12 +330,11 @@ impl<S: Storage> Stepper<S> {
         let body = |i: usize| Body { x: x[i], v: vel[i], omega: omega[i], r: r[i], m: m[i] };
         let Some((history, ratio, bonded_pairs)) = spring else {
             exec.run(&mut tasks, &|t: &mut Task<'_>| {
-                for o in 0..t.f.len() {
+                for o in 0..t.load.len() {
                     let c = t.start + o;
                     let resp =
                         contacts::respond(&body(ci[c] as usize), &body(cj[c] as usize), cxi0[c], e_star, mu, &damping);
-                    t.f[o] = resp.f_j;
-                    t.t[o] = [resp.t_i, resp.t_j];
+                    t.load[o] = end_loads(resp.f_j, resp.t_i, resp.t_j);
                     t.u[o] = resp.energy;
                     t.p[o] = resp.power;
                 }
@@ -370,11 +360,11 @@ impl<S: Storage> Stepper<S> {
             })
         };
         exec.run(&mut tasks, &|t: &mut Task<'_>| {
-            let mut h = match t.f.len() {
+            let mut h = match t.load.len() {
                 0 => 0,
                 _ => crate::sets::lower_bound(hi, hj, ci[t.start], cj[t.start]),
             };
-            for o in 0..t.f.len() {
+            for o in 0..t.load.len() {
                 let c = t.start + o;
                 let (i, j) = (ci[c], cj[c]);
                 while h < hi.len() && (hi[h], hj[h]) < (i, j) {
@@ -388,8 +378,7 @@ impl<S: Storage> Stepper<S> {
                     let (old, energy) = if found { (hs[h], he[h]) } else { (Vec3::zeros(), 0.0) };
                     contacts::respond_spring(&a, &b, cxi0[c], e_star, mu, ratio, &damping, &old, energy, advance, dt)
                 };
-                t.f[o] = resp.f_j;
-                t.t[o] = [resp.t_i, resp.t_j];
+                t.load[o] = end_loads(resp.f_j, resp.t_i, resp.t_j);
                 t.u[o] = resp.energy;
                 t.p[o] = resp.power;
                 t.s[o] = new;

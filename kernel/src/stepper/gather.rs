@@ -35,12 +35,10 @@ impl<S: Storage> Stepper<S> {
             terms,
             beam_rows,
             beam_incidence,
-            beam_force,
-            beam_torque,
+            beam_load,
             contact_rows,
             contact_incidence,
-            contact_force,
-            contact_torque,
+            contact_load,
             save,
             ..
         } = &mut self.s;
@@ -76,12 +74,10 @@ impl<S: Storage> Stepper<S> {
             routed: Routed {
                 b_rows: beam_rows.as_ref(),
                 b_inc: beam_incidence.as_ref(),
-                b_f: beam_force.as_ref(),
-                b_t: beam_torque.as_ref(),
+                b_load: beam_load.as_ref().as_flattened(),
                 c_rows: contact_rows.as_ref(),
                 c_inc: contact_incidence.as_ref(),
-                c_f: contact_force.as_ref(),
-                c_t: contact_torque.as_ref(),
+                c_load: contact_load.as_ref().as_flattened(),
             },
             surroundings: Surroundings { model, plate, spring_ratio, advance, mode, field_on },
             radius: a.radius.as_ref(),
@@ -286,12 +282,13 @@ fn step_task(t: &mut Task<'_>, c: &Inputs<'_>) {
 struct Routed<'a> {
     b_rows: &'a [u32],
     b_inc: &'a [u32],
-    b_f: &'a [Vec3],
-    b_t: &'a [[Vec3; 2]],
+    /// The beams' [`super::EndLoads`] flattened: entry e of `b_inc` is
+    /// `b_load[e]`, \[N\], \[N m\].
+    b_load: &'a [[Vec3; 2]],
     c_rows: &'a [u32],
     c_inc: &'a [u32],
-    c_f: &'a [Vec3],
-    c_t: &'a [[Vec3; 2]],
+    /// The contacts' loads, as `b_load`.
+    c_load: &'a [[Vec3; 2]],
 }
 
 impl Routed<'_> {
@@ -302,16 +299,14 @@ impl Routed<'_> {
         let mut f = Vec3::zeros();
         let mut tq = Vec3::zeros();
         for &e in &self.b_inc[self.b_rows[i] as usize..self.b_rows[i + 1] as usize] {
-            let (k, end) = ((e >> 1) as usize, (e & 1) as usize);
-            // The stored force acts on end j, its negative on end i: a
-            // multiply by +-1, since the end bit is unpredictable.
-            f += self.b_f[k] * (2.0 * end as f64 - 1.0);
-            tq += self.b_t[k][end];
+            let [fe, te] = self.b_load[e as usize];
+            f += fe;
+            tq += te;
         }
         for &e in &self.c_inc[self.c_rows[i] as usize..self.c_rows[i + 1] as usize] {
-            let (c, side) = ((e >> 1) as usize, (e & 1) as usize);
-            f += self.c_f[c] * (2.0 * side as f64 - 1.0);
-            tq += self.c_t[c][side];
+            let [fe, te] = self.c_load[e as usize];
+            f += fe;
+            tq += te;
         }
         (f, tq)
     }

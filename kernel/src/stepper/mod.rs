@@ -37,7 +37,7 @@ mod scratch;
 mod tasks;
 
 pub use clock::{NoClock, Phase, PhaseClock};
-pub use scratch::{ParticleTerms, Saved, Scratch};
+pub use scratch::{EndLoads, ParticleTerms, Saved, Scratch};
 
 use crate::KernelError;
 use crate::energy::EnergyLedger;

@@ -44,6 +44,22 @@ impl ParticleTerms {
     };
 }
 
+/// The loads a beam puts on its two ends, or a contact on its two
+/// particles: `[[force on i, torque on i], [force on j, torque on j]]`
+/// \[N\], \[N m\]. Entry `e` of an incidence table (item * 2 + end) is
+/// `[force, torque]` number `e` of the flattened array, so a particle's sum
+/// reads two vectors per entry and no sign.
+pub type EndLoads = [[Vec3; 2]; 2];
+
+/// The [`EndLoads`] of a force `f_j` \[N\] on j (its negative on i) and
+/// torques `t_i`, `t_j` \[N m\]. The force on i is formed as `f_j * -1`, the
+/// multiply the particle's sum applied before the loads were stored per
+/// end: the same bits.
+#[inline(always)]
+pub(crate) fn end_loads(f_j: Vec3, t_i: Vec3, t_j: Vec3) -> EndLoads {
+    [[f_j * -1.0, t_i], [f_j, t_j]]
+}
+
 /// What priming saves of a particle while it probes the forces one step
 /// ahead (to start the Gear vector with the third derivative, not zero).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -105,10 +121,8 @@ pub struct Scratch<S: Storage> {
     pub overlap_partner: S::Buf<u32>,
     /// Bonded-overlap xi0 \[m\].
     pub overlap_xi0: S::Buf<f64>,
-    /// Force on j of each live beam \[N\].
-    pub beam_force: S::Buf<Vec3>,
-    /// Torques on i and on j of each live beam \[N m\].
-    pub beam_torque: S::Buf<[Vec3; 2]>,
+    /// The loads on the two ends of each live beam ([`EndLoads`]).
+    pub beam_load: S::Buf<EndLoads>,
     /// Elastic energy of each live beam \[J\].
     pub beam_energy: S::Buf<f64>,
     /// 0, or the [`crate::BreakMode`] of a beam that broke in this step.
@@ -119,10 +133,8 @@ pub struct Scratch<S: Storage> {
     pub contact_j: S::Buf<u32>,
     /// Initial overlap of each contact \[m\].
     pub contact_xi0: S::Buf<f64>,
-    /// Force on j of each contact \[N\].
-    pub contact_force: S::Buf<Vec3>,
-    /// Torques on i and on j of each contact \[N m\].
-    pub contact_torque: S::Buf<[Vec3; 2]>,
+    /// The loads on the two sides of each contact ([`EndLoads`]).
+    pub contact_load: S::Buf<EndLoads>,
     /// Elastic energy of each contact \[J\].
     pub contact_energy: S::Buf<f64>,
     /// Power dissipated in each contact \[W\].
@@ -172,15 +184,13 @@ impl<S: Allocate> Scratch<S> {
             overlap_rows: S::filled(n + 1, 0),
             overlap_partner: S::filled(b, 0),
             overlap_xi0: S::filled(b, 0.0),
-            beam_force: S::filled(b, z),
-            beam_torque: S::filled(b, [z; 2]),
+            beam_load: S::filled(b, [[z; 2]; 2]),
             beam_energy: S::filled(b, 0.0),
             beam_break: S::filled(b, 0),
             contact_i: S::filled(c, 0),
             contact_j: S::filled(c, 0),
             contact_xi0: S::filled(c, 0.0),
-            contact_force: S::filled(c, z),
-            contact_torque: S::filled(c, [z; 2]),
+            contact_load: S::filled(c, [[z; 2]; 2]),
             contact_energy: S::filled(c, 0.0),
             contact_power: S::filled(c, 0.0),
             contact_spring: S::filled(c, z),
@@ -223,13 +233,11 @@ impl<S: Storage> Scratch<S> {
             ("scratch.overlap_rows", n + 1, self.overlap_rows.as_ref().len()),
             ("scratch.overlap_partner", b, self.overlap_partner.as_ref().len()),
             ("scratch.overlap_xi0", b, self.overlap_xi0.as_ref().len()),
-            ("scratch.beam_force", b, self.beam_force.as_ref().len()),
-            ("scratch.beam_torque", b, self.beam_torque.as_ref().len()),
+            ("scratch.beam_load", b, self.beam_load.as_ref().len()),
             ("scratch.beam_break", b, self.beam_break.as_ref().len()),
             ("scratch.contact_j", c, self.contact_j.as_ref().len()),
             ("scratch.contact_xi0", c, self.contact_xi0.as_ref().len()),
-            ("scratch.contact_force", c, self.contact_force.as_ref().len()),
-            ("scratch.contact_torque", c, self.contact_torque.as_ref().len()),
+            ("scratch.contact_load", c, self.contact_load.as_ref().len()),
             ("scratch.contact_energy", c, self.contact_energy.as_ref().len()),
             ("scratch.contact_power", c, self.contact_power.as_ref().len()),
             ("scratch.contact_spring", c, self.contact_spring.as_ref().len()),
