@@ -3,7 +3,6 @@
 //! start of the Gear vectors, with its probe one step ahead).
 
 use crate::KernelError;
-use crate::exec::BeamPath;
 use crate::exec::Executor;
 use crate::gear;
 use crate::math::{Quat, Rotation, Vec3, flat_mut, normalized, rotate_inv};
@@ -242,7 +241,9 @@ impl<S: Storage> Stepper<S> {
         match exec.beam_path() {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: an `Avx2` token exists only where the CPU has AVX2.
-            BeamPath::Avx2(_) => exec.run(&mut tasks, &|t: &mut PredictTask<'_>| unsafe { predict_task_avx2(t, &c) }),
+            crate::exec::BeamPath::Avx2(_) => {
+                exec.run(&mut tasks, &|t: &mut PredictTask<'_>| unsafe { predict_task_avx2(t, &c) })
+            }
             _ => exec.run(&mut tasks, &|t: &mut PredictTask<'_>| predict_task(t, &c)),
         }
         let moved = tasks.iter().fold(0.0f64, |m, t| m.max(t.moved));
