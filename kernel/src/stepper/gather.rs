@@ -1,6 +1,8 @@
 //! Phase 6: each particle gathers its beam and contact forces in a fixed
 //! order, adds the plate, the field and its group's load, and the corrector
-//! of [`super::integrate`] advances it.
+//! of [`super::integrate`] advances it: one particle at a time on the scalar
+//! path and while priming, block by block in a step (the Gear corrector
+//! element by element over a block's components, [`crate::gear::correct_many`]).
 
 use crate::contacts::Body;
 use crate::exec::{BeamPath, Executor};
