@@ -92,8 +92,9 @@ fn run_grouped<E: Executor>(exec: &E, model: Model, group: fn(usize) -> u8) -> O
     for i in 0..sim.state.particles.len() {
         sim.state.particles.set_group(i, group(i)).expect("a valid group");
         if group(i) != 0 && i % 2 == 0 {
-            // Signed zeros in a held orientation (the corrector must keep
-            // its bits: a fixed rotation is not corrected at all).
+            // Signed zeros in a held orientation: the first predictor
+            // turns them into +0 (q_0 + (+0)) on every path alike, which the
+            // block corrector's "adding 0 c_k keeps every bit" relies on.
             sim.state.particles.set_orientation(i, Quat::new(1.0, -0.0, 0.0, -0.0));
         }
     }
