@@ -23,12 +23,14 @@
 
 use core::fmt;
 
+use crate::energy::EnergyLedger;
+use crate::error::KernelError;
+use crate::events::{BreakEvent, BreakMode};
 use crate::math::{Quat, Vec3};
 use crate::params::{
     AngleRule, Attraction, BeamLaw, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GroupMotion,
     HertzPrefactor, Model, PlateParams, StrainRule, Tangential,
 };
-use crate::{BreakEvent, BreakMode, EnergyLedger, KernelError};
 
 /// Where encoded bytes go.
 pub trait Sink {

@@ -1,3 +1,6 @@
+//! The kernel's one error type: every failure of a set, a parameter check or
+//! a step is a [`KernelError`] value, never a panic.
+
 use core::fmt;
 
 /// Everything that can go wrong in the kernel, as a value.

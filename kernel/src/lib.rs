@@ -31,7 +31,7 @@ pub mod breaking;
 pub mod codec;
 pub mod contacts;
 pub mod energy;
-mod error;
+pub mod error;
 pub mod events;
 pub mod exec;
 pub mod field;

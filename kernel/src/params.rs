@@ -3,7 +3,7 @@
 //! why each default was chosen; the strain term and the Weibull shape were
 //! settled by the calibration against Table 1, `docs/calibration.md`).
 
-use crate::KernelError;
+use crate::error::KernelError;
 use crate::math::Vec3;
 
 /// Beam (bond) material and cross-section (docs/model.md, "Beam").

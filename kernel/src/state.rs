@@ -71,7 +71,7 @@ impl<S: Storage> State<S> {
             h.bytes(&[broken[k]]);
         }
         for (i, s) in p.plate_spring.as_ref()[..n].iter().enumerate() {
-            if *s != crate::Vec3::zeros() {
+            if *s != crate::math::Vec3::zeros() {
                 h.bytes(&(i as u64).to_le_bytes());
                 h.f64s(s.as_slice());
             }

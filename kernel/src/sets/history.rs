@@ -5,7 +5,7 @@
 //! a merge and writes the new ones back in one pass. A contact that ends
 //! drops its entry: the next touch starts from an unloaded spring.
 
-use crate::KernelError;
+use crate::error::KernelError;
 use crate::math::Vec3;
 use crate::storage::{Allocate, Storage};
 

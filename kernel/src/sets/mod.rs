@@ -3,8 +3,8 @@
 //! springs of the contacts, [`ContactHistory`]. A checkpoint is
 //! these sets plus the [`crate::State`]'s clock and energy ledger.
 
-use crate::KernelError;
 use crate::codec::{Codec, DecodeError, Sink, Source};
+use crate::error::KernelError;
 
 /// Writes the entries of one column.
 pub(crate) fn encode_column<T: Codec, W: Sink + ?Sized>(src: &[T], w: &mut W) {

@@ -1,4 +1,4 @@
-use crate::KernelError;
+use crate::error::KernelError;
 use crate::math::{Quat, Vec3, normalized};
 use crate::storage::{Allocate, Storage};
 

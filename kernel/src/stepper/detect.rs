@@ -1,9 +1,9 @@
 //! Phase 2 (contact detection) and the beam tables that the stepper
 //! rebuilds whenever the beams change.
 
-use crate::KernelError;
 use crate::beam::{BeamConstants, BeamStiffness};
 use crate::contacts::{self, Candidates, ContactList, Neighbour, OverlapTable};
+use crate::error::KernelError;
 use crate::exec::{Executor, MAX_TASKS};
 use crate::grid::{self, Grid};
 use crate::math::Vec3;

@@ -1,11 +1,11 @@
 //! Phases 3 to 5: beam forces with the breaking rule, contact forces, and
 //! the marking of the beams that broke.
 
-use crate::KernelError;
 use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse};
 use crate::beam_lanes::{self, Constants4, Rot4};
 use crate::breaking;
 use crate::contacts::{self, Body};
+use crate::error::KernelError;
 use crate::events::{BreakEvent, BreakMode};
 use crate::exec::{BeamPath, Executor};
 use crate::lanes::{F4, Lane, V3};

@@ -2,7 +2,7 @@
 //! translation and rotation (called by the gather phase), and priming (the
 //! start of the Gear vectors, with its probe one step ahead).
 
-use crate::KernelError;
+use crate::error::KernelError;
 use crate::exec::Executor;
 use crate::gear;
 use crate::math::{Quat, Rotation, Vec3, flat_mut, normalized, rotate_inv};

@@ -39,8 +39,8 @@ mod tasks;
 pub use clock::{NoClock, Phase, PhaseClock};
 pub use scratch::{EndLoads, ParticleTerms, Saved, Scratch};
 
-use crate::KernelError;
 use crate::energy::EnergyLedger;
+use crate::error::KernelError;
 use crate::events::EventBuffer;
 use crate::exec::Executor;
 use crate::params::Model;
@@ -185,12 +185,12 @@ impl<S: Storage> Stepper<S> {
     }
 
     /// Total force on each particle at the last force evaluation \[N\].
-    pub fn forces(&self) -> &[crate::Vec3] {
+    pub fn forces(&self) -> &[crate::math::Vec3] {
         self.s.force.as_ref()
     }
 
     /// Total torque on each particle at the last force evaluation \[N m\].
-    pub fn torques(&self) -> &[crate::Vec3] {
+    pub fn torques(&self) -> &[crate::math::Vec3] {
         self.s.torque.as_ref()
     }
 

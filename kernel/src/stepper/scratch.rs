@@ -1,9 +1,9 @@
 //! The stepper's scratch: per-particle, per-beam and per-contact results of
 //! the current step and the incidence tables that route them to particles.
 
-use crate::KernelError;
 use crate::beam::BeamConstants;
 use crate::contacts::Neighbour;
+use crate::error::KernelError;
 use crate::math::{Quat, Rotation, Vec3};
 use crate::storage::{Allocate, Storage};
 
