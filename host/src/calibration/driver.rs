@@ -14,8 +14,10 @@ use serde::Serialize;
 use shatter_kernel::beam::BeamStiffness;
 
 use super::contact_time::{self, DropConfig, DropResult};
+use super::csv::{curve_csv, wave_csv};
 use super::eigen::{self, EigenResult};
 use super::fit;
+use super::paper;
 use super::uniaxial::{self, Loading, UniaxialConfig, UniaxialResult};
 use super::wave::{self, WaveConfig, WaveResult};
 use super::{CalibrationError, Readings, bounding_box, density};
@@ -23,25 +25,6 @@ use crate::material::{Material, MaterialFile};
 use crate::parallel::Rayon;
 use crate::specimen::preset::generate_cached;
 use crate::specimen::{ImpactSpecimen, Shape, Specimen, SpecimenParams, shape_name, trim};
-
-/// \[W08\] Table 1 and the checks of docs/model.md, "Parameters" and "Checks".
-pub mod paper {
-    /// Young's modulus \[Pa\] (+- 0.5e9).
-    pub const YOUNGS_MODULUS_PA: f64 = 7.4e9;
-    /// Poisson's ratio \[-\].
-    pub const POISSON_RATIO: f64 = 0.2;
-    /// Density \[kg/m^3\].
-    pub const DENSITY_KG_M3: f64 = 1920.0;
-    /// "System strength" sigma_c \[Pa\] (read as compressive: docs/model.md, "Readings").
-    pub const STRENGTH_PA: f64 = 1.1e8;
-    /// p-wave speed \[m/s\] (+- 100).
-    pub const P_WAVE_SPEED_M_S: f64 = 2210.0;
-    /// Contact time at 115 m/s \[s\].
-    pub const CONTACT_TIME_S: f64 = 31.4e-6;
-    /// Strain at the abrupt failure of the tensile test of \[C08\], Fig. 2
-    /// (+- 0.002 read off the figure) \[-\].
-    pub const TENSILE_FAILURE_STRAIN: f64 = 0.019;
-}
 
 /// A measurement `--only` can select.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
@@ -719,43 +702,6 @@ fn write_file(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), C
         .map_err(|e| CalibrationError::Io(format!("cannot write {}: {e}", path.display())))?;
     files.push(path.to_path_buf());
     Ok(())
-}
-
-fn curve_csv(r: &UniaxialResult) -> String {
-    let mut s = String::from(
-        "time_s,strain,stress_pa,interior_axial_strain,interior_lateral_strain,broken_beams,energy_error_j,boundary_work_j\n",
-    );
-    for p in &r.curve {
-        s.push_str(&format!(
-            "{:e},{:e},{:e},{:e},{:e},{},{:e},{:e}\n",
-            p.time_s,
-            p.strain,
-            p.stress_pa,
-            p.interior_axial_strain,
-            p.interior_lateral_strain,
-            p.broken_beams,
-            p.energy_error_j,
-            p.boundary_work_j
-        ));
-    }
-    s
-}
-
-fn wave_csv(w: &WaveResult) -> String {
-    let mut s = String::from("time_s");
-    for st in &w.stations {
-        s.push_str(&format!(",v_x_at_{:.3}mm_m_s", st.distance_m * 1e3));
-    }
-    s.push('\n');
-    let n = w.stations.iter().map(|st| st.velocity_m_s.len()).min().unwrap_or(0);
-    for k in 0..n {
-        s.push_str(&format!("{:e}", (k + 1) as f64 * w.dt_s));
-        for st in &w.stations {
-            s.push_str(&format!(",{:e}", st.velocity_m_s[k]));
-        }
-        s.push('\n');
-    }
-    s
 }
 
 fn write_outputs(cal: &Calibration, dir: &Path) -> Result<Vec<PathBuf>, CalibrationError> {

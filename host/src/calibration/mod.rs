@@ -12,6 +12,7 @@
 //! * [`eigen`]: the highest natural frequency of the beam network (Lanczos)
 //!   and omega_max dt (docs/model.md, "Time step");
 //! * [`plots`]: stress-strain curves and the wave arrival plot (PNG, SVG);
+//! * [`paper`]: \[W08\] Table 1's targets and the checks, each named once;
 //! * [`driver`]: the plain driver [`run`], a [`CalibrationPlan`] in, a [`Calibration`] out
 //!   (the fit if asked, the measurements, the files); `shatter calibrate`
 //!   is [`crate::cli::calibrate`].
@@ -21,9 +22,11 @@
 //! [`Readings::model`], which asks [`crate::material::model`].
 
 pub mod contact_time;
+mod csv;
 pub mod driver;
 pub mod eigen;
 pub mod fit;
+pub mod paper;
 pub mod plots;
 pub mod uniaxial;
 pub mod wave;
@@ -38,7 +41,7 @@ use crate::material::{self, Material, Purpose};
 pub use crate::material::{AngleReading, BreakingReading, DampingReading, PrefactorReading, Readings};
 use crate::specimen::ImpactSpecimen;
 pub use driver::{
-    Calibration, CalibrationPlan, FitPlan, Measurement, WallTimes, bar_params, contact_sphere_params, paper, run,
+    Calibration, CalibrationPlan, FitPlan, Measurement, WallTimes, bar_params, contact_sphere_params, run,
 };
 
 /// Why a calibration could not be run. Every message is one line.

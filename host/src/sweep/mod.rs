@@ -40,6 +40,7 @@
 //! is independent of its thread count (the kernel's determinism), so the
 //! scheduling never changes a number.
 
+pub mod attempt;
 pub mod driver;
 pub mod plan;
 pub mod slurm;
