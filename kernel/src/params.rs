@@ -37,14 +37,21 @@ pub enum BeamLaw {
     EulerBernoulli,
 }
 
+/// The default beam Young's modulus E_b \[Pa\]: 6 GPa, \[W08\] Table 1's,
+/// which with [`DEFAULT_BEAM_POISSON`] and the Timoshenko law is also the fit
+/// to Table 1's E and nu (E = 7.42 GPa, nu = 0.183 on the 16 x 8 x 8 mm bar,
+/// docs/calibration.md).
+pub const DEFAULT_BEAM_MODULUS_PA: f64 = 6.0e9;
+/// The default beam Poisson ratio nu_b \[-\] (with [`DEFAULT_BEAM_MODULUS_PA`]).
+pub const DEFAULT_BEAM_POISSON: f64 = 0.2;
+
 impl Default for BeamParams {
-    /// E_b = 6 GPa (Table 1) with nu_b = 0.2 and the Timoshenko law: the fit
-    /// to Table 1's E and nu (E = 7.42 GPa, nu = 0.183 on the 16 x 8 x 8 mm
-    /// bar, docs/calibration.md).
+    /// E_b = [`DEFAULT_BEAM_MODULUS_PA`] with nu_b = [`DEFAULT_BEAM_POISSON`]
+    /// and the Timoshenko law.
     fn default() -> Self {
         Self {
-            youngs_modulus: 6.0e9,
-            poisson_ratio: 0.2,
+            youngs_modulus: DEFAULT_BEAM_MODULUS_PA,
+            poisson_ratio: DEFAULT_BEAM_POISSON,
             diameter: 5.0e-4,
             law: BeamLaw::Timoshenko,
             stiffness_scale: 1.0,

@@ -730,8 +730,8 @@ impl ImpactDriver {
 /// The arguments of `shatter sweep` (SI units).
 #[derive(Clone, Debug)]
 pub struct SweepOptions {
-    /// `--velocities` (`100:140:10` or `100,120`; bare numbers m/s).
-    pub velocities: String,
+    /// `--velocities`: the CLI's text or the numbers.
+    pub velocities: Velocities,
     /// `--realizations`.
     pub realizations: u32,
     /// `--seed` of realization 0.
@@ -749,6 +749,15 @@ pub struct SweepOptions {
     /// The run settings (the stop, gap, energy, threads, pictures and
     /// progress fields are read).
     pub run: ImpactOptions,
+}
+
+/// The velocities of a sweep, as Python gives them.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Velocities {
+    /// The CLI's text (`100:140:10` or `100,120`; bare numbers m/s).
+    Text(String),
+    /// The velocities \[m/s\].
+    Numbers(Vec<f64>),
 }
 
 /// What a sweep did (the CLI's report, summed over its batches).
@@ -776,7 +785,11 @@ pub struct SweepOutcome {
 /// sweep resumes by design). `stop` is looked at between batches: the runs
 /// in flight finish, the folder stays a resumable sweep.
 pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
-    let velocities = sweep::parse_velocities(&o.velocities).map_err(value)?;
+    let velocities = match &o.velocities {
+        Velocities::Text(text) => sweep::parse_velocities(text),
+        Velocities::Numbers(numbers) => sweep::velocity_list(numbers.clone()),
+    }
+    .map_err(value)?;
     if o.realizations == 0 {
         return Err(value("--realizations must be at least 1"));
     }

@@ -23,6 +23,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use shatter_host::calibration::paper;
 
 use drivers::{Column, Failure, Kind};
 
@@ -379,7 +380,7 @@ impl PyMaterial {
     /// `material.json`, `fit.json` and the calibration files into `out`
     /// (default: a temporary folder, removed). Returns `(material, fit)`,
     /// `fit` being fit.json's content. Takes minutes.
-    #[pyo3(signature = (*, youngs_modulus=7.4e9, poisson_ratio=0.2, compressive_strength=None, tensile_strength=None, tensile_strain=None, poisson_tolerance=None, seed=1, particle_diameter=None, specimen=None, threads=0, out=None, progress=true))]
+    #[pyo3(signature = (*, youngs_modulus=paper::YOUNGS_MODULUS_PA, poisson_ratio=paper::POISSON_RATIO, compressive_strength=None, tensile_strength=None, tensile_strain=None, poisson_tolerance=None, seed=1, particle_diameter=None, specimen=None, threads=0, out=None, progress=true))]
     #[allow(clippy::too_many_arguments)]
     fn fit<'py>(
         &self,
@@ -740,13 +741,23 @@ impl PyImpact {
 
 // ---------------------------------------------------------------- sweep, analyze
 
+/// The velocities `shatter.sweep` passes: the CLI's text, or the numbers
+/// \[m/s\] as numbers (not turned into text and parsed back).
+#[derive(FromPyObject)]
+enum SweepVelocities {
+    /// `"100:140:10"`, `"100,120"`.
+    Text(String),
+    /// The velocities \[m/s\].
+    Numbers(Vec<f64>),
+}
+
 /// `shatter sweep`: the native part of `shatter.sweep` (see there).
 #[pyfunction]
 #[pyo3(signature = (velocities, realizations, seed, out, specimen, preset, diameter, material, threads, stop_rule, max_time, quiet_time, settle_tolerance, resolution, gap, energy_every, damping, hertz_prefactor, friction, pictures, progress))]
 #[allow(clippy::too_many_arguments)]
 fn _sweep<'py>(
     py: Python<'py>,
-    velocities: String,
+    velocities: SweepVelocities,
     realizations: u32,
     seed: u64,
     out: PathBuf,
@@ -769,7 +780,10 @@ fn _sweep<'py>(
     progress: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = drivers::SweepOptions {
-        velocities,
+        velocities: match velocities {
+            SweepVelocities::Text(text) => drivers::Velocities::Text(text),
+            SweepVelocities::Numbers(numbers) => drivers::Velocities::Numbers(numbers),
+        },
         realizations,
         seed,
         out,

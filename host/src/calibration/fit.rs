@@ -40,6 +40,7 @@
 use serde::{Deserialize, Serialize};
 use shatter_kernel::Executor;
 
+use super::paper;
 use super::uniaxial::{self, Loading, UniaxialConfig};
 use super::{CalibrationError, Readings, Tick};
 use crate::material::MaterialFile;
@@ -62,16 +63,16 @@ pub struct Targets {
 
 impl Default for Targets {
     /// Table 1's E and nu; the strength stage aims at the tensile test of
-    /// \[C08\] (failure at eps = 0.019), with one scale on both thresholds
+    /// \[C08\] (failure at [`paper::TENSILE_FAILURE_STRAIN`]), with one scale on both thresholds
     /// (docs/calibration.md, "Chosen defaults and why (session 5)"): the
     /// fit that gave the built-in thresholds.
     fn default() -> Self {
         Self {
-            youngs_modulus_pa: 7.4e9,
-            poisson_ratio: 0.2,
+            youngs_modulus_pa: paper::YOUNGS_MODULUS_PA,
+            poisson_ratio: paper::POISSON_RATIO,
             compressive_strength_pa: None,
             tensile_strength_pa: None,
-            tensile_strain_at_peak: Some(0.019),
+            tensile_strain_at_peak: Some(paper::TENSILE_FAILURE_STRAIN),
         }
     }
 }

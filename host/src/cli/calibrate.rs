@@ -336,6 +336,17 @@ mod tests {
         assert_eq!(args.dt.to_bits(), shatter_kernel::params::DEFAULT_DT_S.to_bits());
     }
 
+    #[test]
+    fn the_default_fit_targets_are_table_1s() {
+        // `--target-youngs-modulus`'s default is text for `--help`; it must
+        // parse to Table 1's target, to the bit, as the fit's default does.
+        let args = Cmd::try_parse_from(["calibrate"]).expect("the defaults parse").args;
+        let targets = crate::calibration::fit::Targets::default();
+        assert_eq!(args.target_youngs_modulus.to_bits(), crate::calibration::paper::YOUNGS_MODULUS_PA.to_bits());
+        assert_eq!(targets.youngs_modulus_pa.to_bits(), crate::calibration::paper::YOUNGS_MODULUS_PA.to_bits());
+        assert_eq!(args.target_poisson_ratio.to_bits(), crate::calibration::paper::POISSON_RATIO.to_bits());
+    }
+
     /// The flags' defaults are [`CalibrationPlan::default`] (the binding
     /// builds its plans from it), to the bit.
     #[test]

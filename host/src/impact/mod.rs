@@ -186,36 +186,20 @@ pub struct ImpactConfig {
     /// The built-in specimen, if one is used (for the record).
     pub preset: Option<Preset>,
     /// The strain term of the breaking rule (default tension-only).
-    #[serde(default = "default_strain_rule")]
+    #[serde(default)]
     pub strain_rule: BreakingReading,
     /// The angle of the breaking rule (default the end bending angle).
-    #[serde(default = "default_angle_rule")]
+    #[serde(default)]
     pub angle_rule: AngleReading,
     /// The reading of the contacts' damping constants (default rates).
-    #[serde(default = "default_damping")]
+    #[serde(default)]
     pub damping: DampingReading,
     /// The Hertz prefactor between particles (default standard).
-    #[serde(default = "default_prefactor")]
+    #[serde(default)]
     pub prefactor: PrefactorReading,
     /// The tangential law of the contacts (default viscous).
     #[serde(default)]
     pub friction: FrictionReading,
-}
-
-fn default_damping() -> DampingReading {
-    Readings::default().damping
-}
-
-fn default_prefactor() -> PrefactorReading {
-    Readings::default().prefactor
-}
-
-fn default_strain_rule() -> BreakingReading {
-    Readings::default().breaking
-}
-
-fn default_angle_rule() -> AngleReading {
-    Readings::default().angle
 }
 
 impl Default for ImpactConfig {
@@ -232,11 +216,11 @@ impl Default for ImpactConfig {
             progress: true,
             out_dir: PathBuf::from("impact"),
             preset: None,
-            strain_rule: default_strain_rule(),
-            angle_rule: default_angle_rule(),
-            damping: default_damping(),
-            prefactor: default_prefactor(),
-            friction: Readings::default().friction,
+            strain_rule: BreakingReading::default(),
+            angle_rule: AngleReading::default(),
+            damping: DampingReading::default(),
+            prefactor: PrefactorReading::default(),
+            friction: FrictionReading::default(),
         }
     }
 }

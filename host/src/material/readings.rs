@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::params::{
-    AngleRule, BeamParams, BreakingParams, ContactParams, Damping, HertzPrefactor, StrainRule,
+    AngleRule, BeamParams, BreakingParams, ContactParams, Damping, HertzPrefactor, StrainRule, Tangential,
 };
 use shatter_kernel::weibull::WeibullParams;
 
@@ -41,25 +41,21 @@ impl Default for Readings {
     fn default() -> Self {
         Self {
             beam_law: BeamParams::default().law.into(),
-            angle: BreakingParams::default().angle_rule.into(),
+            angle: AngleReading::default(),
             weibull_shape: WeibullParams::default().shape,
-            breaking: match BreakingParams::default().strain_rule {
-                StrainRule::TensionOnly => BreakingReading::TensionOnly,
-                StrainRule::Squared => BreakingReading::Squared,
-            },
-            damping: DampingReading::Rate,
-            prefactor: PrefactorReading::Standard,
-            friction: FrictionReading::Viscous,
+            breaking: BreakingReading::default(),
+            damping: DampingReading::default(),
+            prefactor: PrefactorReading::default(),
+            friction: FrictionReading::default(),
         }
     }
 }
 
 /// The angle of the breaking rule (mirrors [`AngleRule`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum AngleReading {
     /// The larger end bending angle, measured from the chord.
-    #[default]
     EndBending,
     /// Bending plus half the twist.
     BendingAndTwist,
@@ -92,11 +88,10 @@ impl From<AngleRule> for AngleReading {
 }
 
 /// The strain term of the breaking rule (mirrors [`StrainRule`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum BreakingReading {
     /// Only tension breaks: eps_+ = max(eps, 0).
-    #[default]
     TensionOnly,
     /// The literal squared rule: compression breaks as well.
     Squared,
@@ -115,7 +110,10 @@ impl From<BreakingReading> for StrainRule {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum DampingReading {
-    /// Rates per unit reduced mass, gamma_n = 0.25 1/s, gamma_t = 0.05 1/s.
+    /// Rates per unit reduced mass, gamma_n = 0.25 1/s, gamma_t = 0.05 1/s
+    /// (the kernel's default: the kernel's third reading, viscoelastic, has
+    /// no name here, so this default is spelled here, checked against the
+    /// kernel's by a test).
     #[default]
     Rate,
     /// Damping ratios zeta_n = 0.25, zeta_t = 0.05.
@@ -123,11 +121,10 @@ pub enum DampingReading {
 }
 
 /// The Hertz prefactor (mirrors [`HertzPrefactor`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum PrefactorReading {
     /// Standard Hertz combination of the two moduli.
-    #[default]
     Standard,
     /// Eq. 1 as printed (twice the standard value between equal spheres).
     Literal,
@@ -135,12 +132,11 @@ pub enum PrefactorReading {
 
 /// The tangential law of the contacts (mirrors
 /// [`shatter_kernel::params::Tangential`]; Table 1's mu = 1 either way).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum FrictionReading {
     /// Haff and Werner's history-free viscous force capped at mu F_n (under
     /// the rate reading of gamma_t practically frictionless).
-    #[default]
     Viscous,
     /// Cundall and Strack's tangential spring (k_t/k_n Mindlin's 2(1 -
     /// nu_p)/(2 - nu_p)) sliding at mu F_n, between particles not joined by
@@ -163,6 +159,43 @@ impl FrictionReading {
                 }
                 viscous => viscous,
             },
+        }
+    }
+}
+
+// Each reading's default is the kernel's (docs/model.md, "Readings"), named
+// once there: the files, the CLI and the drivers take it from here.
+
+impl Default for AngleReading {
+    fn default() -> Self {
+        BreakingParams::default().angle_rule.into()
+    }
+}
+
+impl Default for BreakingReading {
+    fn default() -> Self {
+        match BreakingParams::default().strain_rule {
+            StrainRule::TensionOnly => BreakingReading::TensionOnly,
+            StrainRule::Squared => BreakingReading::Squared,
+        }
+    }
+}
+
+impl Default for PrefactorReading {
+    fn default() -> Self {
+        match ContactParams::default().prefactor {
+            HertzPrefactor::Standard => PrefactorReading::Standard,
+            HertzPrefactor::Literal => PrefactorReading::Literal,
+        }
+    }
+}
+
+impl Default for FrictionReading {
+    fn default() -> Self {
+        match ContactParams::default().tangential {
+            Tangential::Viscous => FrictionReading::Viscous,
+            Tangential::Spring { plate: true, .. } => FrictionReading::Spring,
+            Tangential::Spring { plate: false, .. } => FrictionReading::SpringParticles,
         }
     }
 }
@@ -216,5 +249,21 @@ impl Readings {
             FrictionReading::SpringParticles => "-spring-particles",
         };
         format!("{law}-k{}-{breaking}{angle}-{damping}-{prefactor}{friction}", self.weibull_shape)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_readings_default_is_the_kernels() {
+        let c = ContactParams::default();
+        assert_eq!(Damping::from(DampingReading::default()), c.damping);
+        assert_eq!(HertzPrefactor::from(PrefactorReading::default()), c.prefactor);
+        assert_eq!(FrictionReading::default().law(&c), c.tangential);
+        let b = BreakingParams::default();
+        assert_eq!(AngleRule::from(AngleReading::default()), b.angle_rule);
+        assert_eq!(StrainRule::from(BreakingReading::default()), b.strain_rule);
     }
 }

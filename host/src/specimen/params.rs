@@ -2,7 +2,7 @@
 //! units, with the defaults that make the paper's specimen.
 
 use serde::{Deserialize, Serialize};
-use shatter_kernel::params::Attraction;
+use shatter_kernel::params::{Attraction, DEFAULT_BEAM_MODULUS_PA, DEFAULT_BEAM_POISSON};
 use shatter_kernel::weibull::WeibullParams;
 
 use super::Error;
@@ -105,6 +105,17 @@ pub struct Compaction {
     /// Steps per Hertz contact duration when `dt` is derived \[-\].
     pub contact_resolution: f64,
 }
+
+/// Young's modulus of the preparation beam \[Pa\]: the beam that stiffens
+/// the cluster (docs/model.md, "Specimen", step 4). The kernel's default beam
+/// today, but named apart because it is part of the recipe, not of the
+/// material: the reset (step 5) makes the specimen stress-free under any
+/// beam, so a run's material is applied on top, and a specimen (and its
+/// cache key) does not change when a run's beam material does.
+pub const PREPARATION_BEAM_MODULUS_PA: f64 = DEFAULT_BEAM_MODULUS_PA;
+/// Poisson ratio of the preparation beam \[-\] (see
+/// [`PREPARATION_BEAM_MODULUS_PA`]).
+pub const PREPARATION_BEAM_POISSON: f64 = DEFAULT_BEAM_POISSON;
 
 /// Stiffening: beams ramped in while the field is ramped out (docs/model.md, "Specimen", step 4).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -214,8 +225,8 @@ impl SpecimenParams {
                 dt: shatter_kernel::params::DEFAULT_DT_S,
                 kinetic_energy_ratio: 1e-6,
                 max_settle_steps: 2000,
-                beam_modulus: 6.0e9,
-                beam_poisson: 0.2,
+                beam_modulus: PREPARATION_BEAM_MODULUS_PA,
+                beam_poisson: PREPARATION_BEAM_POISSON,
             },
             beam_cutoff: Some(DEFAULT_BEAM_CUTOFF),
             shape: Shape::PAPER,

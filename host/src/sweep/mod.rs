@@ -47,7 +47,7 @@ pub mod slurm;
 pub mod task;
 
 pub use driver::{SweepPlan, SweepReport, SweepRequest, prepare_slurm, run, run_slurm, run_task, status};
-pub use plan::{Manifest, Plan, RunKey, parse_velocities};
+pub use plan::{Manifest, Plan, RunKey, parse_velocities, velocity_list};
 pub use task::{is_finished, run_dir};
 
 /// The manifest file in a sweep folder.

@@ -33,7 +33,7 @@ pub fn parse_velocities(text: &str) -> Result<Vec<f64>, String> {
         }
         if v > 0.0 { Ok(v) } else { Err(format!("--velocities: a velocity must be positive, got {v} m/s")) }
     };
-    let mut vs = if text.contains(':') {
+    let vs = if text.contains(':') {
         let parts: Vec<&str> = text.split(':').collect();
         let [start, stop, step] = parts[..] else {
             return Err(format!("--velocities `{text}`: a range is START:STOP:STEP, e.g. 100:150:5"));
@@ -51,6 +51,16 @@ pub fn parse_velocities(text: &str) -> Result<Vec<f64>, String> {
     } else {
         text.split(',').map(speed).collect::<Result<Vec<_>, _>>()?
     };
+    velocity_list(vs)
+}
+
+/// The velocities of a sweep from numbers \[m/s\] (the Python package's
+/// list): each finite and positive, sorted, repeats (closer than
+/// [`VELOCITY_RESOLUTION`]) dropped, at least one.
+pub fn velocity_list(mut vs: Vec<f64>) -> Result<Vec<f64>, String> {
+    if let Some(v) = vs.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+        return Err(format!("--velocities: a velocity must be finite and positive, got {v} m/s"));
+    }
     vs.sort_by(f64::total_cmp);
     vs.dedup_by(|a, b| (*a - *b).abs() < VELOCITY_RESOLUTION);
     if vs.is_empty() {
@@ -122,22 +132,14 @@ pub struct Manifest {
     pub material: Option<MaterialFile>,
     /// The reading of the contacts' damping constants (older manifests:
     /// the default).
-    #[serde(default = "default_damping")]
+    #[serde(default)]
     pub damping: DampingReading,
     /// The Hertz prefactor between particles (older manifests: the default).
-    #[serde(default = "default_prefactor")]
+    #[serde(default)]
     pub prefactor: PrefactorReading,
     /// The tangential law of the contacts (older manifests: the default).
     #[serde(default)]
     pub friction: FrictionReading,
-}
-
-fn default_damping() -> DampingReading {
-    crate::material::Readings::default().damping
-}
-
-fn default_prefactor() -> PrefactorReading {
-    crate::material::Readings::default().prefactor
 }
 
 /// The manifest format written by this version.

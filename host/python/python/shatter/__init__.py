@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Dict, Iterable, Optional, Union
+from typing import Any, Dict, Iterable, List, Optional, Union
 
 from ._result import ImpactResult
 from ._shatter import Impact, Material, Specimen, __version__
@@ -33,12 +33,14 @@ __all__ = ["Specimen", "Material", "Impact", "ImpactResult", "sweep", "analyze",
 PathLike = Union[str, "os.PathLike[str]"]
 
 
-def _velocities(velocities: Union[str, float, Iterable[float]]) -> str:
+def _velocities(velocities: Union[str, float, Iterable[float]]) -> Union[str, List[float]]:
+    # The CLI's text goes as text; numbers go as numbers (no round trip
+    # through text).
     if isinstance(velocities, str):
         return velocities
     if isinstance(velocities, (int, float)):
-        return repr(float(velocities))
-    return ",".join(repr(float(v)) for v in velocities)
+        return [float(velocities)]
+    return [float(v) for v in velocities]
 
 
 def sweep(
