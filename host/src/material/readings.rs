@@ -112,8 +112,9 @@ impl From<BreakingReading> for StrainRule {
 pub enum DampingReading {
     /// Rates per unit reduced mass, gamma_n = 0.25 1/s, gamma_t = 0.05 1/s
     /// (the kernel's default: the kernel's third reading, viscoelastic, has
-    /// no name here, so this default is spelled here, checked against the
-    /// kernel's by a test).
+    /// no name here, so this default is spelled here;
+    /// `material::tests::the_default_readings_are_the_kernels_defaults`
+    /// holds it to the kernel's).
     #[default]
     Rate,
     /// Damping ratios zeta_n = 0.25, zeta_t = 0.05.
@@ -249,21 +250,5 @@ impl Readings {
             FrictionReading::SpringParticles => "-spring-particles",
         };
         format!("{law}-k{}-{breaking}{angle}-{damping}-{prefactor}{friction}", self.weibull_shape)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_readings_default_is_the_kernels() {
-        let c = ContactParams::default();
-        assert_eq!(Damping::from(DampingReading::default()), c.damping);
-        assert_eq!(HertzPrefactor::from(PrefactorReading::default()), c.prefactor);
-        assert_eq!(FrictionReading::default().law(&c), c.tangential);
-        let b = BreakingParams::default();
-        assert_eq!(AngleRule::from(AngleReading::default()), b.angle_rule);
-        assert_eq!(StrainRule::from(BreakingReading::default()), b.strain_rule);
     }
 }
