@@ -6,7 +6,7 @@ use shatter_kernel::Serial;
 use shatter_kernel::breaking::{self, Deformation};
 use shatter_kernel::events::BreakMode;
 use shatter_kernel::math::Vec3;
-use shatter_kernel::params::{AngleRule, BreakingParams, StrainRule};
+use shatter_kernel::params::{AngleRule, BondedContact, BreakingParams, CompressionRule, StrainRule};
 use shatter_suite::{L0, RADIUS, beam, elastic_model, sphere};
 
 fn check(strain: f64, angle_i: f64, angle_j: f64, twist: f64, p: &BreakingParams) -> Option<BreakMode> {
@@ -32,6 +32,34 @@ fn rule_combines_strain_squared_and_angle_linearly() {
     assert_eq!(BreakingParams::default().strain_rule, StrainRule::TensionOnly);
     let squared = BreakingParams { strain_rule: StrainRule::Squared, ..p };
     assert_eq!(check(-0.02, 0.0, 0.0, 0.0, &squared), Some(BreakMode::Stretch));
+}
+
+/// Compression and the angle term (docs/model.md, "Breaking"): under
+/// `Holds` a compressed beam never breaks, at any angle; under `Friction`
+/// the angle threshold rises by mu_b |eps|/eps_th, and tension is as before.
+#[test]
+fn compression_rules_strengthen_only_compressed_beams() {
+    let p = BreakingParams::default();
+    assert_eq!(p.compression, CompressionRule::Unaffected);
+    // eps_th = 0.01, theta_th = 0.05 (see `check`).
+    assert_eq!(check(-0.005, 0.06, 0.0, 0.0, &p), Some(BreakMode::Bend));
+    let holds = BreakingParams { compression: CompressionRule::Holds, ..p };
+    assert_eq!(check(-0.005, 3.0, 3.0, 0.0, &holds), None);
+    assert_eq!(check(-1e-12, 0.06, 0.0, 0.0, &holds), None);
+    assert_eq!(check(0.0, 0.0501, 0.0, 0.0, &holds), Some(BreakMode::Bend));
+    assert_eq!(check(0.0101, 0.0, 0.0, 0.0, &holds), Some(BreakMode::Stretch));
+    let mc = BreakingParams { compression: CompressionRule::Friction { mu: 1.0 }, ..p };
+    // eps = -0.005: theta_th' = 0.05 (1 + 0.5) = 0.075.
+    assert_eq!(breaking::angle_threshold(-0.005, 0.01, 0.05, mc.compression), 0.05 * 1.5);
+    assert_eq!(check(-0.005, 0.074, 0.0, 0.0, &mc), None);
+    assert_eq!(check(-0.005, 0.0751, 0.0, 0.0, &mc), Some(BreakMode::Bend));
+    // Tension: the printed rule.
+    assert_eq!(breaking::angle_threshold(0.004, 0.01, 0.05, mc.compression), 0.05);
+    assert_eq!(check(0.005, 0.0376, 0.0, 0.0, &mc), Some(BreakMode::Both));
+    assert_eq!(check(0.005, 0.0374, 0.0, 0.0, &mc), None);
+    // mu_b = 0 is the printed rule.
+    let none = BreakingParams { compression: CompressionRule::Friction { mu: 0.0 }, ..p };
+    assert_eq!(check(-0.005, 0.0501, 0.0, 0.0, &none), Some(BreakMode::Bend));
 }
 
 /// A pair pulled apart at 2 m/s per particle (strain amplitude 1.6e-3)
@@ -109,4 +137,38 @@ fn bonded_pair_keeps_its_initial_overlap_after_breaking() {
     sim.state.particles.set_position(1, Vec3::new(0.85 * 2.0 * RADIUS, 0.0, 0.0));
     sim.run(0, &Serial).unwrap();
     assert!(sim.stepper.forces()[1].x > 0.0, "contact beyond the initial overlap repels");
+}
+
+/// Under `BondedContact::Excluded` a bonded pair pressed beyond its initial
+/// overlap feels only its beam (the beam's axial force, F = E_b A/l0 |dL|);
+/// under the default `Hertz` the contact adds its repulsion on top; once the
+/// beam broke, the excluded pair's contact acts as the default's.
+#[test]
+fn excluded_bonded_contact_acts_only_once_the_beam_broke() {
+    let ps = [sphere(Vec3::zeros(), RADIUS), sphere(Vec3::new(2.0 * RADIUS, 0.0, 0.0), RADIUS)];
+    let b = beam(&ps, 0, 1, (1e9, 1e9));
+    let pressed = |law: BondedContact, broken: bool| {
+        let mut model = elastic_model(1e-8);
+        model.contact.bonded = law;
+        let mut sim = Simulation::new(model, &ps, &[b]).unwrap();
+        if broken {
+            sim.state.beams.break_beam(0);
+        }
+        sim.state.particles.set_position(1, Vec3::new(0.97 * 2.0 * RADIUS, 0.0, 0.0));
+        sim.run(0, &Serial).unwrap();
+        sim.stepper.forces()[1].x
+    };
+    let (hertz, excluded) = (pressed(BondedContact::Hertz, false), pressed(BondedContact::Excluded, false));
+    let undamped = pressed(BondedContact::Undamped, false);
+    let beam_only = {
+        let k = shatter_kernel::beam::BeamStiffness::from_params(&elastic_model(1e-8).beam);
+        k.ea / L0 * 0.03 * 2.0 * RADIUS
+    };
+    assert!((excluded - beam_only).abs() < 1e-6 * beam_only, "excluded: {excluded} N, the beam alone: {beam_only} N");
+    assert!(hertz > 1.01 * excluded, "the Hertz reading adds the contact: {hertz} N against {excluded} N");
+    // At rest the contact's damping does nothing: undamped equals Hertz.
+    assert_eq!(undamped, hertz);
+    let (hertz_broken, excluded_broken) = (pressed(BondedContact::Hertz, true), pressed(BondedContact::Excluded, true));
+    assert!(excluded_broken > 0.0);
+    assert_eq!(excluded_broken, hertz_broken);
 }

@@ -11,7 +11,7 @@
 use shatter_host::parallel::Rayon;
 use shatter_host::simulation::Simulation;
 use shatter_kernel::math::{Quat, Vec3};
-use shatter_kernel::params::GroupMotion;
+use shatter_kernel::params::{BondedContact, CompressionRule, Damping, GroupMotion};
 use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{BeamPath, BreakEvent, Executor, Model, Serial};
 use shatter_suite::{L0, fcc_block};
@@ -244,6 +244,48 @@ fn every_beam_path_gives_identical_bits_for_every_executor() {
     for &path in &paths[1..] {
         let pool = Rayon::new(2).expect("rayon pool").with_beam_path(path);
         assert_same(&format!("friction, rayon 2 threads on {path:?}"), &friction, &run_under(&pool, friction_model()));
+    }
+}
+
+/// The bond readings: a compressed beam that holds, a Mohr-Coulomb angle
+/// threshold, and bonded pairs without a contact (viscous law) or without
+/// contact damping (under the spring law), so that the lanes' compression
+/// terms and the contact phase's bonded test run on every path.
+fn bond_models() -> [Model; 3] {
+    let mut holds = Model::default();
+    holds.breaking.compression = CompressionRule::Holds;
+    holds.contact.bonded = BondedContact::Excluded;
+    let mut friction = Model::default();
+    friction.breaking.compression = CompressionRule::Friction { mu: 1.0 };
+    let mut undamped = friction_model();
+    undamped.breaking.compression = CompressionRule::Friction { mu: 0.5 };
+    undamped.contact.bonded = BondedContact::Undamped;
+    undamped.contact.damping = Damping::Ratio { zeta_n: 0.25, zeta_t: 0.05 };
+    [holds, friction, undamped]
+}
+
+#[test]
+fn bond_readings_give_identical_bits_on_every_path() {
+    let mut paths = vec![BeamPath::Lanes];
+    paths.extend(shatter_host::parallel::avx2().map(BeamPath::Avx2));
+    let default = run(&OnPath(&Serial, BeamPath::Scalar));
+    for (k, model) in bond_models().into_iter().enumerate() {
+        let reference = run_under(&OnPath(&Serial, BeamPath::Scalar), model);
+        // Compression no longer breaks the block's beams under these
+        // readings: fewer break than by default, but some still do.
+        assert!(reference.max_plate_contacts > 0 && reference.broken > 0, "bond model {k}: {} broke", reference.broken);
+        // Each reading changes the run (so the comparison compares something
+        // the reading drives).
+        assert_ne!(reference.hashes, default.hashes, "bond model {k} changes the run");
+        for &path in &paths {
+            assert_same(
+                &format!("bond model {k}, serial on {path:?}"),
+                &reference,
+                &run_under(&OnPath(&Serial, path), model),
+            );
+            let pool = Rayon::new(2).expect("rayon pool").with_beam_path(path);
+            assert_same(&format!("bond model {k}, rayon 2 threads on {path:?}"), &reference, &run_under(&pool, model));
+        }
     }
 }
 

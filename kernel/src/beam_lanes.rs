@@ -28,7 +28,7 @@ use crate::breaking::Deformation;
 use crate::exec::BeamPath;
 use crate::lanes::{F4, Lane, V3};
 use crate::math::{Rotation, Vec3};
-use crate::params::{AngleRule, BreakingParams, StrainRule};
+use crate::params::{AngleRule, BreakingParams, CompressionRule, StrainRule};
 
 /// The results of four beams, one per lane.
 #[derive(Clone, Copy, Debug)]
@@ -255,7 +255,7 @@ pub(crate) fn respond4<L: Lane>(
 /// angle rules other than [`AngleRule::EndBending`]: their callers ask
 /// the scalar rule.
 #[inline(always)]
-pub(crate) fn holds<L: Lane>(l: &Lanes4<L>, eps_th: L, theta_th: L, p: &BreakingParams) -> Option<L::Mask> {
+pub(crate) fn holds<L: Lane>(l: &Lanes4<L>, eps_th: L, theta_th: L, p: &BreakingParams) -> Option<[bool; 4]> {
     if p.angle_rule != AngleRule::EndBending {
         return None;
     }
@@ -266,8 +266,22 @@ pub(crate) fn holds<L: Lane>(l: &Lanes4<L>, eps_th: L, theta_th: L, p: &Breaking
     };
     let s = eps / eps_th;
     let a = s * s;
-    let b = l.angle_i.max(l.angle_j) / theta_th;
-    Some((a + b).lt(L::splat(1.0)))
+    let theta = match p.compression {
+        CompressionRule::Unaffected | CompressionRule::Holds => theta_th,
+        // breaking::angle_threshold's operations, in the same order.
+        CompressionRule::Friction { mu } => {
+            theta_th * (L::splat(1.0) + L::splat(mu) * ((zero - l.strain).max(zero) / eps_th))
+        }
+    };
+    let b = l.angle_i.max(l.angle_j) / theta;
+    let below = L::bools((a + b).lt(L::splat(1.0)));
+    Some(match p.compression {
+        CompressionRule::Holds => {
+            let compressed = L::bools(l.strain.lt(zero));
+            core::array::from_fn(|k| below[k] | compressed[k])
+        }
+        _ => below,
+    })
 }
 
 /// Everything one beam's law reads.

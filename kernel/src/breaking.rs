@@ -6,7 +6,7 @@
 
 use crate::events::BreakMode;
 use crate::math::Vec3;
-use crate::params::{AngleRule, BreakingParams, StrainRule};
+use crate::params::{AngleRule, BreakingParams, CompressionRule, StrainRule};
 
 /// The deformation measures of one beam that the rule can read.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,17 +63,32 @@ impl Deformation {
     }
 }
 
+/// The angle threshold of a beam of threshold `theta_th` \[rad\] at axial
+/// strain `strain` \[-\] under `rule` \[rad\]: `theta_th` itself unless the
+/// rule lets compression strengthen the bond (Mohr-Coulomb). The lanes
+/// ([`crate::beam_lanes`]) perform the same operations.
+#[inline(always)]
+pub fn angle_threshold(strain: f64, eps_th: f64, theta_th: f64, rule: CompressionRule) -> f64 {
+    match rule {
+        CompressionRule::Unaffected | CompressionRule::Holds => theta_th,
+        CompressionRule::Friction { mu } => theta_th * (1.0 + mu * ((0.0 - strain).max(0.0) / eps_th)),
+    }
+}
+
 /// Whether a beam deformed by `d` breaks under thresholds `eps_th` \[-\] and
 /// `theta_th` \[rad\], and by which term.
 #[inline(always)]
 pub fn check(d: &Deformation, eps_th: f64, theta_th: f64, p: &BreakingParams) -> Option<BreakMode> {
+    if p.compression == CompressionRule::Holds && d.strain < 0.0 {
+        return None;
+    }
     let eps = match p.strain_rule {
         StrainRule::TensionOnly => d.strain.max(0.0),
         StrainRule::Squared => d.strain,
     };
     let s = eps / eps_th;
     let a = s * s;
-    let b = d.angle(p.angle_rule) / theta_th;
+    let b = d.angle(p.angle_rule) / angle_threshold(d.strain, eps_th, theta_th, p.compression);
     if a + b < 1.0 {
         return None;
     }

@@ -25,8 +25,8 @@ use core::fmt;
 
 use crate::math::{Quat, Vec3};
 use crate::params::{
-    AngleRule, Attraction, BeamLaw, BeamParams, BreakingParams, ContactParams, Damping, FieldParams, GroupMotion,
-    HertzPrefactor, Model, PlateParams, StrainRule, Tangential,
+    AngleRule, Attraction, BeamLaw, BeamParams, BondedContact, BreakingParams, CompressionRule, ContactParams, Damping,
+    FieldParams, GroupMotion, HertzPrefactor, Model, PlateParams, StrainRule, Tangential,
 };
 use crate::{BreakEvent, BreakMode, EnergyLedger, KernelError};
 
@@ -309,11 +309,12 @@ codec_tags!(BeamLaw "beam law" { EulerBernoulli = 0, Timoshenko = 1 });
 codec_tags!(StrainRule "strain rule" { TensionOnly = 0, Squared = 1 });
 codec_tags!(AngleRule "angle rule" { EndBending = 0, BendingAndTwist = 1, Curvature = 2, Moment = 3 });
 codec_tags!(HertzPrefactor "Hertz prefactor" { Standard = 0, Literal = 1 });
+codec_tags!(BondedContact "bonded contact" { Hertz = 0, Undamped = 1, Excluded = 2 });
 codec_tags!(BreakMode "break mode" { Stretch = 1, Bend = 2, Both = 3 });
 codec_struct!(BreakEvent { beam, step, time, midpoint, mode, energy });
 codec_struct!(BeamParams { youngs_modulus, poisson_ratio, diameter, law, stiffness_scale });
-codec_struct!(BreakingParams { enabled, strain_rule, angle_rule });
-codec_struct!(ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor, tangential });
+codec_struct!(BreakingParams { enabled, strain_rule, angle_rule, compression });
+codec_struct!(ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor, tangential, bonded });
 codec_struct!(PlateParams { height, youngs_modulus, poisson_ratio });
 codec_struct!(FieldParams { center, attraction, damping });
 codec_struct!(GroupMotion { velocity, axes, fix_rotation, force, torque });
@@ -339,6 +340,26 @@ impl Codec for Tangential {
                 plate: Codec::decode(r)?,
             }),
             tag => Err(DecodeError::BadTag { what: "tangential law", tag }),
+        }
+    }
+}
+
+/// A tag and the bond friction (0 where the rule has none).
+impl Codec for CompressionRule {
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        let (tag, mu): (u8, f64) = match *self {
+            CompressionRule::Unaffected => (0, 0.0),
+            CompressionRule::Holds => (1, 0.0),
+            CompressionRule::Friction { mu } => (2, mu),
+        };
+        (tag, mu).encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        match <(u8, f64)>::decode(r)? {
+            (0, _) => Ok(CompressionRule::Unaffected),
+            (1, _) => Ok(CompressionRule::Holds),
+            (2, mu) => Ok(CompressionRule::Friction { mu }),
+            (tag, _) => Err(DecodeError::BadTag { what: "compression rule", tag }),
         }
     }
 }

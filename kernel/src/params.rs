@@ -116,6 +116,28 @@ pub enum AngleRule {
     Moment,
 }
 
+/// How a beam's compression acts on the angle term of Eq. 5 (docs/model.md,
+/// "Breaking"). \[W08\] is silent; a cemented bond under compression is
+/// stronger in shear, as the Mohr-Coulomb bonds of rock-mechanics
+/// bonded-particle models have it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CompressionRule {
+    /// The angle term acts the same in compression as in tension (Eq. 5 as
+    /// printed).
+    Unaffected,
+    /// A compressed beam (eps < 0) never breaks: a diagnostic bound, the
+    /// limit of infinite bond friction.
+    Holds,
+    /// A Mohr-Coulomb bond: the angle threshold rises with the compression,
+    /// theta_th' = theta_th (1 + mu_b max(-eps, 0)/eps_th), i.e. the bond's
+    /// shear strength is its cohesion (the unconfined threshold) plus mu_b
+    /// times the normal compression in units of the tensile threshold.
+    Friction {
+        /// Bond friction coefficient mu_b \[-\] (>= 0).
+        mu: f64,
+    },
+}
+
 /// Breaking of beams, Eq. 5 and 6.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BreakingParams {
@@ -125,11 +147,18 @@ pub struct BreakingParams {
     pub strain_rule: StrainRule,
     /// Angle term of Eq. 5.
     pub angle_rule: AngleRule,
+    /// How compression acts on the angle term.
+    pub compression: CompressionRule,
 }
 
 impl Default for BreakingParams {
     fn default() -> Self {
-        Self { enabled: true, strain_rule: StrainRule::TensionOnly, angle_rule: AngleRule::EndBending }
+        Self {
+            enabled: true,
+            strain_rule: StrainRule::TensionOnly,
+            angle_rule: AngleRule::EndBending,
+            compression: CompressionRule::Unaffected,
+        }
     }
 }
 
@@ -203,6 +232,23 @@ pub enum Tangential {
     },
 }
 
+/// What acts between two overlapping particles still joined by an intact
+/// beam (docs/model.md, "Contacts").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BondedContact {
+    /// The full contact law, beside the beam (\[W08\] read literally: contacts
+    /// act between all overlapping pairs).
+    Hertz,
+    /// Hertz's elastic force without the contact's damping: the damping
+    /// constants are the restitution of colliding (broken or never bonded)
+    /// material, not a damping of the bonded solid.
+    Undamped,
+    /// No contact force while the beam is intact: the beam is the pair's
+    /// whole interaction, as in LAMMPS' bonded-particle models (special
+    /// bonds); the contact starts when the beam breaks.
+    Excluded,
+}
+
 /// Particle-particle contacts (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactParams {
@@ -218,6 +264,8 @@ pub struct ContactParams {
     pub prefactor: HertzPrefactor,
     /// Tangential law.
     pub tangential: Tangential,
+    /// What acts between overlapping particles joined by an intact beam.
+    pub bonded: BondedContact,
 }
 
 impl Default for ContactParams {
@@ -229,6 +277,7 @@ impl Default for ContactParams {
             damping: Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 },
             prefactor: HertzPrefactor::Standard,
             tangential: Tangential::Viscous,
+            bonded: BondedContact::Hertz,
         }
     }
 }
@@ -432,6 +481,9 @@ impl Model {
                 non_negative("contact.damping.a", a)?;
                 non_negative("contact.damping.gamma_t", gamma_t)?;
             }
+        }
+        if let CompressionRule::Friction { mu } = self.breaking.compression {
+            non_negative("breaking.compression.mu", mu)?;
         }
         if let Tangential::Spring { stiffness_ratio, .. } = self.contact.tangential {
             positive("contact.tangential.stiffness_ratio", stiffness_ratio)?;

@@ -465,6 +465,8 @@ fn drop_settings(o: &ImpactOptions) -> Result<DropSettings> {
             damping: parse_opt::<DampingReading>("damping", &o.damping)?,
             prefactor: parse_opt::<PrefactorReading>("hertz_prefactor", &o.hertz_prefactor)?,
             friction: parse_opt::<FrictionReading>("friction", &o.friction)?,
+            // The bond readings reach Python through a material file.
+            bond: Default::default(),
         },
     })
 }

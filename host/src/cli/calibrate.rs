@@ -88,6 +88,9 @@ pub struct CalibrateArgs {
     /// `--material` file's, else viscous).
     #[arg(long, value_enum)]
     pub friction: Option<FrictionReading>,
+    /// The compression rule and the bonded contact.
+    #[command(flatten)]
+    pub bond: crate::material::BondChoice,
     /// Nominal strain rate of the strength tests, in 1/s.
     #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = CalibrationPlan::default().strength_rate)]
     pub strength_rate: f64,
@@ -212,6 +215,7 @@ impl CalibrateArgs {
             damping: self.damping.unwrap_or(r.damping),
             prefactor: self.hertz_prefactor.unwrap_or(r.prefactor),
             friction: self.friction.unwrap_or(r.friction),
+            bond: self.bond.over(r.bond),
             ..r
         }
     }

@@ -118,6 +118,9 @@ pub struct RunArgs {
     /// (docs/model.md, "Contacts"; default: the material file's, else viscous).
     #[arg(long, value_enum)]
     pub friction: Option<crate::material::FrictionReading>,
+    /// The compression rule and the bonded contact.
+    #[command(flatten)]
+    pub bond: crate::material::BondChoice,
 }
 
 impl RunArgs {
@@ -136,6 +139,7 @@ impl RunArgs {
                 damping: self.damping,
                 prefactor: self.hertz_prefactor,
                 friction: self.friction,
+                bond: self.bond,
                 ..ReadingChoice::default()
             },
         }

@@ -39,7 +39,7 @@ pub const DIR: &str = "checkpoint";
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"SHATCKPT";
 /// Format version; a file of another version is refused.
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 
 /// The checkpoint file of the run whose output folder is `out_dir`.
 pub fn path_in(out_dir: &Path) -> PathBuf {

@@ -52,7 +52,9 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::KernelError;
 use shatter_kernel::params::DEFAULT_DT_S;
 
-use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings};
+use crate::material::{
+    AngleReading, BondReadings, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings,
+};
 pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
@@ -200,6 +202,10 @@ pub struct ImpactConfig {
     /// The tangential law of the contacts (default viscous).
     #[serde(default)]
     pub friction: FrictionReading,
+    /// The compression rule and the bonded contact (older files: the
+    /// defaults).
+    #[serde(default)]
+    pub bond: BondReadings,
 }
 
 fn default_damping() -> DampingReading {
@@ -237,6 +243,7 @@ impl Default for ImpactConfig {
             damping: default_damping(),
             prefactor: default_prefactor(),
             friction: Readings::default().friction,
+            bond: BondReadings::default(),
         }
     }
 }
@@ -251,6 +258,7 @@ impl ImpactConfig {
             damping: self.damping,
             prefactor: self.prefactor,
             friction: self.friction,
+            bond: self.bond,
             ..Readings::default()
         }
     }
@@ -265,6 +273,7 @@ impl ImpactConfig {
             damping: r.damping,
             prefactor: r.prefactor,
             friction: r.friction,
+            bond: r.bond,
             ..self
         }
     }

@@ -12,7 +12,9 @@ use shatter_kernel::Executor;
 use super::record::ImpactRun;
 use super::{DEFAULT_ENERGY_EVERY, DEFAULT_GAP_M, ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule};
 use super::{checkpoint, output};
-use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionReading, MaterialFile, PrefactorReading};
+use crate::material::{
+    AngleReading, BondChoice, BreakingReading, DampingReading, FrictionReading, MaterialFile, PrefactorReading,
+};
 use crate::specimen::Specimen;
 use crate::specimen::preset::{Preset, SpecimenChoice, default_velocity, generate_cached};
 
@@ -30,6 +32,8 @@ pub struct ReadingChoice {
     pub prefactor: Option<PrefactorReading>,
     /// The tangential law of the contacts.
     pub friction: Option<FrictionReading>,
+    /// The compression rule and the bonded contact.
+    pub bond: BondChoice,
 }
 
 /// How a drop is set up, stopped and recorded: what one impact and every
@@ -97,6 +101,7 @@ impl DropSettings {
             damping: r.damping.unwrap_or(base.damping),
             prefactor: r.prefactor.unwrap_or(base.prefactor),
             friction: r.friction.unwrap_or(base.friction),
+            bond: r.bond.over(base.bond),
             ..base
         }
     }

@@ -23,8 +23,8 @@ use shatter_kernel::params::BeamParams;
 use shatter_kernel::weibull::WeibullParams;
 
 use super::{
-    AngleReading, BeamLawName, BreakingReading, DampingReading, FrictionReading, Material, PrefactorReading, Readings,
-    Thresholds,
+    AngleReading, BeamLawName, BondChoice, BondReadings, BondedContactReading, BreakingReading, CompressionReading,
+    DampingReading, FrictionReading, Material, PrefactorReading, Readings, Thresholds,
 };
 
 /// The material file's format version.
@@ -65,6 +65,18 @@ pub struct MaterialFile {
     /// The tangential law of the contacts (absent: the built-in default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<FrictionReading>,
+    /// How compression acts on the angle term (absent: the built-in
+    /// default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compression_rule: Option<CompressionReading>,
+    /// The bond friction mu_b of the Mohr-Coulomb compression rule \[-\]
+    /// (absent: the built-in default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bond_friction: Option<f64>,
+    /// The contact between particles joined by an intact beam (absent: the
+    /// built-in default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bonded_contact: Option<BondedContactReading>,
 }
 
 impl Default for MaterialFile {
@@ -84,6 +96,9 @@ impl Default for MaterialFile {
             damping: None,
             hertz_prefactor: None,
             friction: None,
+            compression_rule: None,
+            bond_friction: None,
+            bonded_contact: None,
         }
     }
 }
@@ -103,6 +118,9 @@ impl MaterialFile {
         positive("weibull_shape", self.weibull_shape)?;
         if !(self.beam_poisson > -1.0 && self.beam_poisson < 0.5) {
             return Err(format!("beam_poisson must be in (-1, 0.5), got {}", self.beam_poisson));
+        }
+        if let Some(mu) = self.bond_friction {
+            BondReadings { bond_friction: mu, ..BondReadings::default() }.validate()?;
         }
         Ok(())
     }
@@ -133,7 +151,17 @@ impl MaterialFile {
             damping: self.damping.unwrap_or(base.damping),
             prefactor: self.hertz_prefactor.unwrap_or(base.prefactor),
             friction: self.friction.unwrap_or(base.friction),
+            bond: self.bond_choice().over(base.bond),
             ..base
+        }
+    }
+
+    /// The bond readings this file names.
+    pub fn bond_choice(&self) -> BondChoice {
+        BondChoice {
+            compression_rule: self.compression_rule,
+            bond_friction: self.bond_friction,
+            bonded_contact: self.bonded_contact,
         }
     }
 
@@ -145,6 +173,9 @@ impl MaterialFile {
             damping: Some(r.damping),
             hertz_prefactor: Some(r.prefactor),
             friction: Some(r.friction),
+            compression_rule: Some(r.bond.compression_rule),
+            bond_friction: Some(r.bond.bond_friction),
+            bonded_contact: Some(r.bond.bonded_contact),
             ..self
         }
     }

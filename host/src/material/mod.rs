@@ -13,7 +13,10 @@ pub mod file;
 pub mod readings;
 
 pub use file::MaterialFile;
-pub use readings::{AngleReading, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings};
+pub use readings::{
+    AngleReading, BondChoice, BondReadings, BondedContactReading, BreakingReading, CompressionReading,
+    DEFAULT_BOND_FRICTION, DampingReading, FrictionReading, PrefactorReading, Readings,
+};
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::Model;
@@ -154,8 +157,13 @@ pub fn model(material: &Material, purpose: Purpose, dt: f64) -> Model {
             (readings, true)
         }
     };
-    m.breaking =
-        BreakingParams { enabled: breaking, strain_rule: readings.breaking.into(), angle_rule: readings.angle.into() };
+    m.breaking = BreakingParams {
+        enabled: breaking,
+        strain_rule: readings.breaking.into(),
+        angle_rule: readings.angle.into(),
+        compression: readings.bond.compression(),
+    };
+    m.contact.bonded = readings.bond.bonded_contact.into();
     m.contact.damping = readings.damping.into();
     m.contact.prefactor = readings.prefactor.into();
     m.contact.tangential = readings.friction.law(&m.contact);

@@ -5,7 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::params::{
-    AngleRule, BeamParams, BreakingParams, ContactParams, Damping, HertzPrefactor, StrainRule,
+    AngleRule, BeamParams, BondedContact, BreakingParams, CompressionRule, ContactParams, Damping, HertzPrefactor,
+    StrainRule,
 };
 use shatter_kernel::weibull::WeibullParams;
 
@@ -34,6 +35,158 @@ pub struct Readings {
     /// The tangential (friction) law of the contacts.
     #[serde(default)]
     pub friction: FrictionReading,
+    /// How compression and an intact bond act (the compression rule of the
+    /// breaking rule, the contact between bonded particles).
+    #[serde(default)]
+    pub bond: BondReadings,
+}
+
+/// The bond friction mu_b of the Mohr-Coulomb compression rule \[-\]: Table
+/// 1's friction coefficient mu = 1, the one friction the paper gives for
+/// the material (docs/model.md, "Breaking").
+pub const DEFAULT_BOND_FRICTION: f64 = 1.0;
+
+/// How a beam's compression enters the breaking rule, and what acts between
+/// overlapping particles still joined by an intact beam (docs/model.md,
+/// "Breaking" and "Contacts").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BondReadings {
+    /// How compression acts on the angle term.
+    pub compression_rule: CompressionReading,
+    /// The bond friction mu_b of [`CompressionReading::Friction`] \[-\].
+    pub bond_friction: f64,
+    /// The contact between particles joined by an intact beam.
+    pub bonded_contact: BondedContactReading,
+}
+
+impl Default for BondReadings {
+    /// The kernel's defaults (the compression rule and the bonded contact)
+    /// with [`DEFAULT_BOND_FRICTION`].
+    fn default() -> Self {
+        Self {
+            compression_rule: BreakingParams::default().compression.into(),
+            bond_friction: match BreakingParams::default().compression {
+                CompressionRule::Friction { mu } => mu,
+                _ => DEFAULT_BOND_FRICTION,
+            },
+            bonded_contact: ContactParams::default().bonded.into(),
+        }
+    }
+}
+
+impl BondReadings {
+    /// The kernel's compression rule.
+    pub fn compression(&self) -> CompressionRule {
+        match self.compression_rule {
+            CompressionReading::Unaffected => CompressionRule::Unaffected,
+            CompressionReading::Holds => CompressionRule::Holds,
+            CompressionReading::Friction => CompressionRule::Friction { mu: self.bond_friction },
+        }
+    }
+
+    /// Checks the bond friction; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.bond_friction.is_finite() && self.bond_friction >= 0.0 {
+            Ok(())
+        } else {
+            Err(format!("bond_friction must be a finite number >= 0, got {}", self.bond_friction))
+        }
+    }
+}
+
+/// The bond readings a command names (`--compression-rule`,
+/// `--bond-friction`, `--bonded-contact`): each one named here, else the
+/// material file's, else the default.
+#[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
+pub struct BondChoice {
+    /// How a beam's compression acts on the angle term of the breaking rule:
+    /// `unaffected` (Eq. 5 as printed), `holds` (a compressed beam never
+    /// breaks: a diagnostic) or `friction` (Mohr-Coulomb: the angle
+    /// threshold rises by mu_b times the compression over the strain
+    /// threshold) (docs/model.md, "Breaking"; default: the material file's,
+    /// else unaffected).
+    #[arg(long, value_enum)]
+    pub compression_rule: Option<CompressionReading>,
+    /// The bond friction mu_b of `--compression-rule friction` (default: the
+    /// material file's, else 1, Table 1's mu).
+    #[arg(long, value_name = "MU")]
+    pub bond_friction: Option<f64>,
+    /// What acts between overlapping particles joined by an intact beam:
+    /// `hertz` (the full contact law), `undamped` (Hertz without the contact
+    /// damping) or `excluded` (nothing until the beam breaks)
+    /// (docs/model.md, "Contacts"; default: the material file's, else hertz).
+    #[arg(long, value_enum)]
+    pub bonded_contact: Option<BondedContactReading>,
+}
+
+impl BondChoice {
+    /// `base` with the readings named here.
+    pub fn over(&self, base: BondReadings) -> BondReadings {
+        BondReadings {
+            compression_rule: self.compression_rule.unwrap_or(base.compression_rule),
+            bond_friction: self.bond_friction.unwrap_or(base.bond_friction),
+            bonded_contact: self.bonded_contact.unwrap_or(base.bonded_contact),
+        }
+    }
+}
+
+/// How compression acts on the angle term (mirrors [`CompressionRule`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum CompressionReading {
+    /// The angle term acts alike in compression and tension (Eq. 5 as printed).
+    #[default]
+    Unaffected,
+    /// A compressed beam never breaks (a diagnostic bound).
+    Holds,
+    /// Mohr-Coulomb: the angle threshold rises by mu_b times the compression
+    /// in units of the strain threshold.
+    Friction,
+}
+
+impl From<CompressionRule> for CompressionReading {
+    fn from(c: CompressionRule) -> Self {
+        match c {
+            CompressionRule::Unaffected => CompressionReading::Unaffected,
+            CompressionRule::Holds => CompressionReading::Holds,
+            CompressionRule::Friction { .. } => CompressionReading::Friction,
+        }
+    }
+}
+
+/// The contact between particles joined by an intact beam (mirrors
+/// [`BondedContact`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum BondedContactReading {
+    /// The full contact law beside the beam.
+    #[default]
+    Hertz,
+    /// Hertz without the contact damping.
+    Undamped,
+    /// No contact while the beam is intact (LAMMPS' bonded-particle models).
+    Excluded,
+}
+
+impl From<BondedContactReading> for BondedContact {
+    fn from(b: BondedContactReading) -> Self {
+        match b {
+            BondedContactReading::Hertz => BondedContact::Hertz,
+            BondedContactReading::Undamped => BondedContact::Undamped,
+            BondedContactReading::Excluded => BondedContact::Excluded,
+        }
+    }
+}
+
+impl From<BondedContact> for BondedContactReading {
+    fn from(b: BondedContact) -> Self {
+        match b {
+            BondedContact::Hertz => BondedContactReading::Hertz,
+            BondedContact::Undamped => BondedContactReading::Undamped,
+            BondedContact::Excluded => BondedContactReading::Excluded,
+        }
+    }
 }
 
 impl Default for Readings {
@@ -50,6 +203,7 @@ impl Default for Readings {
             damping: DampingReading::Rate,
             prefactor: PrefactorReading::Standard,
             friction: FrictionReading::Viscous,
+            bond: BondReadings::default(),
         }
     }
 }
@@ -215,6 +369,16 @@ impl Readings {
             FrictionReading::Spring => "-spring",
             FrictionReading::SpringParticles => "-spring-particles",
         };
-        format!("{law}-k{}-{breaking}{angle}-{damping}-{prefactor}{friction}", self.weibull_shape)
+        let compression = match self.bond.compression_rule {
+            CompressionReading::Unaffected => String::new(),
+            CompressionReading::Holds => "-holds".into(),
+            CompressionReading::Friction => format!("-mc{}", self.bond.bond_friction),
+        };
+        let bonded = match self.bond.bonded_contact {
+            BondedContactReading::Hertz => "",
+            BondedContactReading::Undamped => "-bonded-undamped",
+            BondedContactReading::Excluded => "-bonded-excluded",
+        };
+        format!("{law}-k{}-{breaking}{angle}{compression}-{damping}-{prefactor}{friction}{bonded}", self.weibull_shape)
     }
 }

@@ -89,6 +89,7 @@ impl SweepRequest {
             damping: c.damping,
             prefactor: c.prefactor,
             friction: c.friction,
+            bond: c.bond,
         };
         // The same checks as a single impact, before any time is spent.
         task::impact_config(&m, &self.settings(), self.choice.default_velocity(), PathBuf::new(), 1)

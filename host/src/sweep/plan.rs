@@ -130,6 +130,10 @@ pub struct Manifest {
     /// The tangential law of the contacts (older manifests: the default).
     #[serde(default)]
     pub friction: FrictionReading,
+    /// The compression rule and the bonded contact (older manifests: the
+    /// defaults).
+    #[serde(default)]
+    pub bond: crate::material::BondReadings,
 }
 
 fn default_damping() -> DampingReading {
@@ -271,7 +275,7 @@ fn difference(a: &Manifest, b: &Manifest) -> &'static str {
         "stopping rule"
     } else if a.material != b.material {
         "material"
-    } else if (a.damping, a.prefactor, a.friction) != (b.damping, b.prefactor, b.friction) {
+    } else if (a.damping, a.prefactor, a.friction, a.bond) != (b.damping, b.prefactor, b.friction, b.bond) {
         "contact readings"
     } else if a.dt_s != b.dt_s {
         "time step"

@@ -449,6 +449,7 @@ pub(crate) fn impact_config(
         damping: m.damping,
         prefactor: m.prefactor,
         friction: m.friction,
+        bond: m.bond,
         // The material's breaking rule, if its file names one.
         ..m.material.map_or_else(ImpactConfig::default, |f| ImpactConfig::default().with_readings(&f))
     }

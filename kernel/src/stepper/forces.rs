@@ -10,7 +10,7 @@ use crate::events::{BreakEvent, BreakMode};
 use crate::exec::{BeamPath, Executor};
 use crate::lanes::{F4, Lane, V3};
 use crate::math::{Rotation, Vec3};
-use crate::params::{BreakingParams, Model, Tangential};
+use crate::params::{BondedContact, BreakingParams, Damping, Model, Tangential};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
@@ -140,7 +140,7 @@ impl BeamTask<'_> {
             (false, ..) => [true; 4],
             (true, Some(eps_th), Some(theta_th)) => {
                 beam_lanes::holds(&l, L::from_array(*eps_th), L::from_array(*theta_th), &p.breaking)
-                    .map_or([false; 4], L::bools)
+                    .unwrap_or([false; 4])
             }
             _ => [false; 4],
         };
@@ -327,25 +327,9 @@ impl<S: Storage> Stepper<S> {
         let e_star = model.contact.pair_modulus();
         let mu = model.contact.friction;
         let damping = model.contact.damping;
+        let undamped = Damping::Rate { gamma_n: 0.0, gamma_t: 0.0 };
+        let bonded_law = model.contact.bonded;
         let body = |i: usize| Body { x: x[i], v: vel[i], omega: omega[i], r: r[i], m: m[i] };
-        let Some((history, ratio, bonded_pairs)) = spring else {
-            exec.run(&mut tasks, &|t: &mut Task<'_>| {
-                for o in 0..t.load.len() {
-                    let c = t.start + o;
-                    let resp =
-                        contacts::respond(&body(ci[c] as usize), &body(cj[c] as usize), cxi0[c], e_star, mu, &damping);
-                    t.load[o] = end_loads(resp.f_j, resp.t_i, resp.t_j);
-                    t.u[o] = resp.energy;
-                    t.p[o] = resp.power;
-                }
-            });
-            return Ok(());
-        };
-        let (advance, dt) = (if mode == Mode::Prime { 0.0 } else { model.dt }, model.dt);
-        let ha = history.arena();
-        let n_h = history.len();
-        let (hi, hj, hs, he) =
-            (&ha.i.as_ref()[..n_h], &ha.j.as_ref()[..n_h], &ha.spring.as_ref()[..n_h], &ha.energy.as_ref()[..n_h]);
         let (b_rows, b_inc) = (s.beam_rows.as_ref(), s.beam_incidence.as_ref());
         let beams = &state.beams.arena;
         let (bi, bj, broken, breaking) =
@@ -359,6 +343,34 @@ impl<S: Storage> Stepper<S> {
                 other == j && broken[k] == 0 && breaking[k] == 0
             })
         };
+        let Some((history, ratio, bonded_pairs)) = spring else {
+            exec.run(&mut tasks, &|t: &mut Task<'_>| {
+                for o in 0..t.load.len() {
+                    let c = t.start + o;
+                    let (i, j) = (ci[c] as usize, cj[c]);
+                    let law = match bonded_law {
+                        BondedContact::Hertz => Some(&damping),
+                        BondedContact::Undamped => Some(if bonded(i, j) { &undamped } else { &damping }),
+                        BondedContact::Excluded => (!bonded(i, j)).then_some(&damping),
+                    };
+                    let Some(law) = law else {
+                        t.load[o] = NO_LOAD;
+                        (t.u[o], t.p[o]) = (0.0, 0.0);
+                        continue;
+                    };
+                    let resp = contacts::respond(&body(i), &body(j as usize), cxi0[c], e_star, mu, law);
+                    t.load[o] = end_loads(resp.f_j, resp.t_i, resp.t_j);
+                    t.u[o] = resp.energy;
+                    t.p[o] = resp.power;
+                }
+            });
+            return Ok(());
+        };
+        let (advance, dt) = (if mode == Mode::Prime { 0.0 } else { model.dt }, model.dt);
+        let ha = history.arena();
+        let n_h = history.len();
+        let (hi, hj, hs, he) =
+            (&ha.i.as_ref()[..n_h], &ha.j.as_ref()[..n_h], &ha.spring.as_ref()[..n_h], &ha.energy.as_ref()[..n_h]);
         exec.run(&mut tasks, &|t: &mut Task<'_>| {
             let mut h = match t.load.len() {
                 0 => 0,
@@ -371,8 +383,21 @@ impl<S: Storage> Stepper<S> {
                     h += 1;
                 }
                 let (a, b) = (body(i as usize), body(j as usize));
-                let (resp, new, u) = if !bonded_pairs && bonded(i as usize, j) {
-                    (contacts::respond(&a, &b, cxi0[c], e_star, mu, &damping), Vec3::zeros(), 0.0)
+                let joined = (!bonded_pairs || bonded_law != BondedContact::Hertz) && bonded(i as usize, j);
+                let (resp, new, u) = if joined {
+                    match bonded_law {
+                        BondedContact::Excluded => {
+                            t.load[o] = NO_LOAD;
+                            (t.u[o], t.p[o], t.s[o], t.e[o]) = (0.0, 0.0, Vec3::zeros(), 0.0);
+                            continue;
+                        }
+                        BondedContact::Undamped => {
+                            (contacts::respond(&a, &b, cxi0[c], e_star, mu, &undamped), Vec3::zeros(), 0.0)
+                        }
+                        BondedContact::Hertz => {
+                            (contacts::respond(&a, &b, cxi0[c], e_star, mu, &damping), Vec3::zeros(), 0.0)
+                        }
+                    }
                 } else {
                     let found = h < hi.len() && (hi[h], hj[h]) == (i, j);
                     let (old, energy) = if found { (hs[h], he[h]) } else { (Vec3::zeros(), 0.0) };
