@@ -63,7 +63,7 @@ pub struct Targets {
 impl Default for Targets {
     /// Table 1's E and nu; the strength stage aims at the tensile test of
     /// \[C08\] (failure at eps = 0.019), with one scale on both thresholds
-    /// (docs/calibration.md, "Chosen defaults and why (session 5)"): the
+    /// (docs/calibration.md, "Chosen defaults and why"): the
     /// fit that gave the built-in thresholds.
     fn default() -> Self {
         Self {

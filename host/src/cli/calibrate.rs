@@ -127,7 +127,7 @@ pub struct CalibrateArgs {
     /// Target compressive strength of the fit. Without any of
     /// `--target-strength`, `--target-tensile-strength`,
     /// `--target-tensile-strain` the fit aims at the built-in targets
-    /// (docs/calibration.md, "Chosen defaults and why (session 5)").
+    /// (docs/calibration.md, "Chosen defaults and why").
     #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure)]
     pub target_strength: Option<f64>,
     /// Target tensile strength of the fit (peak of the tension test).
