@@ -12,6 +12,7 @@ pub mod cli;
 pub mod delaunay;
 pub mod files;
 pub mod impact;
+pub mod limits;
 pub mod material;
 pub mod parallel;
 pub mod progress;

@@ -39,6 +39,19 @@ impl Rayon {
     }
 }
 
+/// `threads` (0: one per core) capped at the cores of this machine, with a
+/// warning naming `flag` when it asked for more: a pool of more threads
+/// than cores only slows the run (the results do not depend on it).
+pub fn capped_threads(threads: usize, flag: &str) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if threads > cores {
+        eprintln!("warning: {flag} {threads} is more than the {cores} cores of this machine; using {cores}");
+        cores
+    } else {
+        threads
+    }
+}
+
 /// The AVX2 token where this CPU supports AVX2.
 pub fn avx2() -> Option<Avx2> {
     #[cfg(target_arch = "x86_64")]

@@ -1,7 +1,8 @@
 //! The corpus of bad command lines and files in `tests/bad_input/` (its
 //! README describes a case) against the `shatter` binary: each case exits
-//! non-zero within the time limit, does not panic, and says what is wrong
-//! in one line on stderr containing the expected text.
+//! non-zero within the time limit, does not panic, says what is wrong in
+//! one line on stderr containing the expected text, and leaves the
+//! finished run folder beside it (`{tmp}/done`) byte-identical.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -62,11 +63,68 @@ fn cases() -> Vec<Case> {
         .collect()
 }
 
+/// The tiny specimen every case may name as `{specimen}` (a 3 mm sphere,
+/// about 100 particles) and a finished run of it, both made once per test
+/// binary under `root`.
+struct Fixtures {
+    specimen: PathBuf,
+    finished: PathBuf,
+}
+
+fn fixtures(root: &Path) -> Fixtures {
+    let specimen = root.join("tiny.shs");
+    let finished = root.join("finished");
+    let none = Fixtures { specimen: PathBuf::new(), finished: PathBuf::new() };
+    std::fs::create_dir_all(root).expect("scratch folder");
+    if !specimen.is_file() {
+        let made = format!("specimen --diameter 3mm --out {}", specimen.display());
+        let (code, err) = shatter(&made, root, &none);
+        assert_eq!(code, Some(0), "the tiny specimen: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&finished);
+    let run = format!("impact --specimen {} --max-time 2us --no-pictures --out {}", specimen.display(), finished.display());
+    let (code, err) = shatter(&run, root, &none);
+    assert_eq!(code, Some(0), "the finished run: {err}");
+    assert!(finished.join("summary.json").is_file(), "the finished run has its summary");
+    Fixtures { specimen, finished }
+}
+
+/// Every file under `dir` with its bytes, by path relative to `dir`.
+fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).expect("readable folder") {
+            let path = e.expect("entry").path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let bytes = std::fs::read(&path).expect("readable file");
+                out.push((path.strip_prefix(dir).expect("inside").to_path_buf(), bytes));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn copy_folder(from: &Path, to: &Path) {
+    for (rel, bytes) in contents(from) {
+        let p = to.join(rel);
+        std::fs::create_dir_all(p.parent().expect("a folder")).expect("folder");
+        std::fs::write(p, bytes).expect("copy");
+    }
+}
+
 /// Runs `shatter ARGS` in `tmp` with the time limit: (exit code, stderr);
 /// `None` as the code when it was killed.
-fn shatter(args: &str, tmp: &Path) -> (Option<i32>, String) {
-    let args: Vec<String> =
-        args.replace("{tmp}", &tmp.display().to_string()).split_whitespace().map(String::from).collect();
+fn shatter(args: &str, tmp: &Path, fx: &Fixtures) -> (Option<i32>, String) {
+    let args: Vec<String> = args
+        .replace("{tmp}", &tmp.display().to_string())
+        .replace("{specimen}", &fx.specimen.display().to_string())
+        .split_whitespace()
+        .map(String::from)
+        .collect();
     let mut child = Command::new(env!("CARGO_BIN_EXE_shatter"))
         .args(&args)
         .current_dir(tmp)
@@ -116,23 +174,30 @@ fn every_bad_input_is_refused_in_one_line() {
     let cases = cases();
     assert!(cases.len() >= 90, "the corpus has {} cases", cases.len());
     let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-input");
+    let fx = fixtures(&root.join(".fixtures"));
+    let finished = contents(&fx.finished);
     let mut failures = Vec::new();
     for case in &cases {
         let tmp = root.join(&case.name);
         let _ = std::fs::remove_dir_all(&tmp);
         std::fs::create_dir_all(&tmp).expect("scratch folder");
+        // A finished run beside every case, which no case may touch.
+        copy_folder(&fx.finished, &tmp.join("done"));
         for (path, content) in &case.files {
             let p = tmp.join(path);
             std::fs::create_dir_all(p.parent().expect("a folder")).expect("folder");
             std::fs::write(&p, content).expect("case file");
         }
         for setup in &case.setup {
-            let (code, err) = shatter(setup, &tmp);
+            let (code, err) = shatter(setup, &tmp, &fx);
             assert_eq!(code, Some(0), "{}: setup `{setup}` failed: {err}", case.name);
         }
-        let (code, err) = shatter(&case.args, &tmp);
+        let (code, err) = shatter(&case.args, &tmp, &fx);
         if let Some(why) = judge(case, code, &err, &tmp) {
             failures.push(format!("{}: shatter {}: {why}", case.name, case.args));
+        }
+        if contents(&tmp.join("done")) != finished {
+            failures.push(format!("{}: shatter {}: the finished run beside it changed", case.name, case.args));
         }
     }
     assert!(failures.is_empty(), "{} of {} cases failed:\n{}", failures.len(), cases.len(), failures.join("\n"));

@@ -122,14 +122,19 @@ fn a_killed_impact_resumed_gives_the_uninterrupted_outputs() {
     };
     // The first run generates and caches the specimen; the timed one does not.
     complete(&as_str(&args(&whole)), &cache);
-    let wall = complete(&as_str(&args(&whole)), &cache);
+    let mut again = args(&whole);
+    again.push("--overwrite".into());
+    let wall = complete(&as_str(&again), &cache);
     let resume = ["impact".to_string(), "--resume".to_string(), cut.display().to_string()];
     let mut resumed = false;
     for f in MOMENTS {
         let _ = kill_after(&as_str(&args(&cut)), &cache, wall.mul_f64(f));
         // Resume what the kill left, when it left a checkpoint; kill that
         // too, half way, so a resumed run is interrupted as well.
-        if cut.join("checkpoint").join("checkpoint.bin").is_file() && !cut.join("summary.json").is_file() {
+        // (A killed run's checkpoint is in the staging folder beside its
+        // --out; rerunning the original command over it is refused.)
+        let checkpoint = root.join(".cut.partial").join("checkpoint").join("checkpoint.bin");
+        if checkpoint.is_file() && !cut.join("summary.json").is_file() {
             let _ = kill_after(&as_str(&resume), &cache, wall.mul_f64(0.5 * (1.0 - f)));
             resumed = true;
         }

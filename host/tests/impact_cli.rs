@@ -121,8 +121,23 @@ fn outputs_exist_and_parse() {
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
 
-    // Resuming from the last checkpoint reaches the same end.
-    let resumed = cli::run(&parse(&["--resume", o, "--threads", "1"]).unwrap()).unwrap();
+    assert!(!out.with_file_name(".outputs.partial").exists(), "the staging folder is gone");
+
+    // A finished run is not resumed (it would be written over).
+    let m = run_err(&["--resume", o]);
+    assert!(m.contains("nothing to resume"), "{m}");
+    // Its last checkpoint, as a killed run leaves it (in the staging
+    // folder of its --out), resumes to the same end.
+    let killed = out.with_file_name("outputs-killed");
+    let _ = std::fs::remove_dir_all(&killed);
+    let staging = out.with_file_name(".outputs-killed.partial").join("checkpoint");
+    std::fs::create_dir_all(&staging).unwrap();
+    std::fs::copy(out.join("checkpoint").join("checkpoint.bin"), staging.join("checkpoint.bin")).unwrap();
+    let k = killed.to_str().unwrap();
+    let m = run_err(&["--specimen", f, "--out", k, "--max-time", "20us", "--checkpoint-every", "500"]);
+    assert!(m.contains("--resume"), "rerunning the original command refuses: {m}");
+    let resumed = cli::run(&parse(&["--resume", k, "--threads", "1"]).unwrap()).unwrap();
+    assert!(killed.join("summary.json").is_file());
     assert_eq!(resumed.steps, summary.steps);
     assert_eq!(resumed.broken_beams, summary.broken_beams);
     assert_eq!(resumed.fragments, summary.fragments);
@@ -192,13 +207,17 @@ fn conflicting_arguments_are_refused() {
 
 #[test]
 fn a_checkpoint_that_cannot_be_written_ends_the_run_in_one_line() {
+    use shatter_host::impact::{finish_into, observe::NoObserver};
     let out = tmp("checkpoint-blocked");
-    // A file where the checkpoint folder goes (refused for root too).
-    std::fs::write(out.join("checkpoint"), b"in the way").unwrap();
     let f = specimen_file().to_str().unwrap();
     let o = out.to_str().unwrap();
-    let m = run_err(&["--specimen", f, "--out", o, "--max-time", "20us", "--checkpoint-every", "100", "--no-pictures"]);
-    assert!(m.contains("checkpoint"), "{m}");
-    assert!(out.join("failure.json").is_file(), "the failure is recorded");
-    assert!(!out.join("summary.json").exists(), "a run that stopped is not finished");
+    let args = parse(&["--specimen", f, "--out", o, "--max-time", "20us", "--checkpoint-every", "100", "--no-pictures"])
+        .unwrap();
+    let mut run = args.request().unwrap().start(&args.choice, &shatter_kernel::Serial).unwrap();
+    // A file where the checkpoint folder goes (refused for root too).
+    std::fs::write(run.config.out_dir.join("checkpoint"), b"in the way").unwrap();
+    let m = finish_into(&mut run, &shatter_kernel::Serial, &mut NoObserver, &out).unwrap_err().to_string();
+    assert!(m.contains("checkpoint") && !m.contains('\n'), "{m}");
+    let names: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names, ["failure.json"], "the failure is recorded, and nothing else");
 }

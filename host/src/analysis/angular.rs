@@ -54,7 +54,7 @@ pub enum MidpointAt {
 
 /// Settings of `g(theta)`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct AngularConfig {
     /// Azimuth bins over the full circle (even, at least 4); `g` has
     /// `bins / 2 + 1` points from 0 to 180 deg.

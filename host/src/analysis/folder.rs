@@ -4,6 +4,7 @@
 //! [`plots::write_plots`] next to them ([`run`]; `shatter analyze` is
 //! `crate::cli::analyze`).
 
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -12,6 +13,10 @@ use super::{Analysis, AnalysisConfig, Realization, analyze};
 
 /// The file each run leaves for the analysis.
 pub const REALIZATION_FILE: &str = "realization.json";
+
+/// Runs closer in velocity than this, of one seed, are one run \[m/s\]
+/// (the sweep's resolution, `crate::sweep::plan::VELOCITY_RESOLUTION`).
+const SAME_VELOCITY_M_S: f64 = 1e-6;
 
 /// What [`run`] analyses and where it writes.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -43,15 +48,49 @@ pub fn find_runs(dir: &Path) -> Result<Vec<PathBuf>, String> {
     Ok(runs)
 }
 
-/// Analyses the runs of `plan.dir`: returns the analysis and the files
-/// written.
-pub fn run(plan: &FolderPlan) -> Result<(Analysis, Vec<PathBuf>), String> {
-    let cfg = &plan.config;
+/// The realizations of the runs under `dir` ([`find_runs`]), each run
+/// once: a run folder holding a `failure.json` (a failed rerun of an older
+/// version beside an old run's files) is skipped, and a run seen twice by
+/// its velocity (to 1e-6 m/s, the sweep's resolution) and seed (a run
+/// folder copied inside a sweep) is counted once. Each skip is a warning,
+/// returned beside the realizations.
+pub fn read_runs(dir: &Path) -> Result<(Vec<Realization>, Vec<String>), String> {
     let mut realizations = Vec::new();
-    for path in find_runs(&plan.dir)? {
+    let mut seen: HashMap<(u64, i64), PathBuf> = HashMap::new();
+    let mut warnings = Vec::new();
+    for path in find_runs(dir)? {
+        let folder = path.parent().unwrap_or(dir);
+        if folder.join(crate::impact::output::FAILURE_FILE).is_file() {
+            warnings.push(format!("{}: skipped, it holds a failure.json (a failed run)", folder.display()));
+            continue;
+        }
         let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let r: Realization = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        if let Some(seed) = r.seed {
+            let key = (seed, (r.velocity_m_s / SAME_VELOCITY_M_S).round() as i64);
+            if let Some(first) = seen.get(&key) {
+                warnings.push(format!(
+                    "{}: skipped, the same run (velocity {} m/s, seed {seed}) as {}",
+                    path.display(),
+                    r.velocity_m_s,
+                    first.display()
+                ));
+                continue;
+            }
+            seen.insert(key, path);
+        }
         realizations.push(r);
+    }
+    Ok((realizations, warnings))
+}
+
+/// Analyses the runs of `plan.dir` ([`read_runs`], its warnings on
+/// stderr): returns the analysis and the files written.
+pub fn run(plan: &FolderPlan) -> Result<(Analysis, Vec<PathBuf>), String> {
+    let cfg = &plan.config;
+    let (realizations, warnings) = read_runs(&plan.dir)?;
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
     let analysis = analyze(&realizations, cfg).map_err(|e| format!("analysis failed: {e}"))?;
     let out = plan.out.clone().unwrap_or_else(|| plan.dir.clone());

@@ -174,7 +174,7 @@ impl Realization {
 
 /// Settings of [`analyze`]; the defaults follow docs/model.md, "Analysis".
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct AnalysisConfig {
     /// Logarithmic bins per decade of `F(m)` (5-10).
     pub bins_per_decade: usize,

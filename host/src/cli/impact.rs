@@ -52,11 +52,21 @@ pub struct ImpactArgs {
     /// Write a checkpoint to DIR/checkpoint every N steps (off by default).
     #[arg(long, allow_hyphen_values = true, value_name = "N")]
     pub checkpoint_every: Option<u64>,
-    /// Continue the killed run in DIR from its last checkpoint (its settings
-    /// are those of the checkpoint; only `--threads`, `--checkpoint-every`
-    /// and `--no-pictures` may change).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["specimen", "preset", "diameter", "velocity", "seed", "material"])]
+    /// Continue the killed run of output folder DIR from its last checkpoint
+    /// (its settings are those of the checkpoint; only `--threads`,
+    /// `--checkpoint-every` and `--no-pictures` may change, any other flag is
+    /// refused).
+    #[arg(long, value_name = "DIR", conflicts_with_all = RESUME_CONFLICTS)]
     pub resume: Option<PathBuf>,
+    /// Replace a finished run in `--out` (refused without it), or start
+    /// over a killed run there that left a checkpoint.
+    #[arg(long)]
+    pub overwrite: bool,
+    /// Time step, e.g. `5ns`, or `auto`: the default 10 ns where it is
+    /// stable for the specimen and material, else the largest stable step
+    /// (docs/refusals.md); default 10 ns, refused where unstable.
+    #[arg(long, value_name = "TIME|auto", value_parser = time_step, allow_hyphen_values = true)]
+    pub dt: Option<TimeStep>,
     /// Worker threads (0: one per core).
     #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     pub threads: usize,
@@ -67,6 +77,45 @@ pub struct ImpactArgs {
     #[cfg(feature = "viz")]
     #[command(flatten)]
     pub viz: crate::impact::viz::VizArgs,
+}
+
+/// The flags a resumed run cannot honour: its settings are the
+/// checkpoint's.
+const RESUME_CONFLICTS: [&str; 21] = [
+    "specimen",
+    "preset",
+    "diameter",
+    "velocity",
+    "seed",
+    "material",
+    "breaking_rule",
+    "angle_rule",
+    "out",
+    "overwrite",
+    "dt",
+    "max_time",
+    "stop_rule",
+    "quiet_time",
+    "settle_tolerance",
+    "resolution",
+    "gap",
+    "energy_every",
+    "damping",
+    "hertz_prefactor",
+    "friction",
+];
+
+/// `--dt`: a time or `auto`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeStep {
+    /// This step \[s\].
+    Seconds(f64),
+    /// The default where stable, else the largest stable step.
+    Auto,
+}
+
+fn time_step(s: &str) -> Result<TimeStep, String> {
+    if s.trim() == "auto" { Ok(TimeStep::Auto) } else { units::time(s).map(TimeStep::Seconds) }
 }
 
 /// The settings of a drop that `shatter impact` and `shatter sweep` share:
@@ -155,9 +204,15 @@ impl ImpactArgs {
             seed: self.seed,
             material,
             checkpoint_every: self.checkpoint_every,
-            threads: self.threads,
+            threads: crate::parallel::capped_threads(self.threads, "--threads"),
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
+            dt_s: match self.dt {
+                Some(TimeStep::Seconds(dt)) => Some(dt),
+                _ => None,
+            },
+            dt_auto: self.dt == Some(TimeStep::Auto),
+            overwrite: self.overwrite,
             ..ImpactRequest::default()
         })
     }
@@ -173,7 +228,9 @@ impl ImpactArgs {
 /// error (a failing picture) is returned, so a finished result is never
 /// lost.
 pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
-    let exec = Rayon::new(args.threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
+    let threads = crate::parallel::capped_threads(args.threads, "--threads");
+    let exec = Rayon::new(threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
+    let out = args.resume.as_ref().unwrap_or(&args.out);
     // A viewer that cannot be reached fails before the run, not after.
     #[cfg(feature = "viz")]
     let stream = args.viz.open()?;
@@ -185,11 +242,11 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
     #[cfg(feature = "viz")]
     if let Some(stream) = stream {
         let mut observer = impact::viz::RerunObserver::new(stream, &args.viz, &run)?;
-        let summary = impact::finish_observed(&mut run, &exec, &mut observer)?;
+        let summary = impact::finish_into(&mut run, &exec, &mut observer, out)?;
         eprintln!("{}", impact::phase_table(&run));
         return observer.into_result().map(|()| summary);
     }
-    let summary = impact::finish(&mut run, &exec)?;
+    let summary = impact::finish_into(&mut run, &exec, &mut impact::observe::NoObserver, out)?;
     eprintln!("{}", impact::phase_table(&run));
     Ok(summary)
 }

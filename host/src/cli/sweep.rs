@@ -148,7 +148,7 @@ impl SweepArgs {
             choice: self.choice.clone(),
             material,
             drop: self.run.settings(),
-            threads: self.threads,
+            threads: crate::parallel::capped_threads(self.threads, "--threads"),
             pictures: self.pictures,
             analyze: !self.no_analyze,
             progress: !self.quiet,
@@ -170,7 +170,7 @@ impl SweepArgs {
 /// Runs a subcommand of `shatter sweep`; returns what to print.
 pub fn act(action: &SweepAction) -> Result<String, String> {
     match action {
-        SweepAction::RunTask(a) => driver::run_task(&a.dir, a.index, a.threads),
+        SweepAction::RunTask(a) => driver::run_task(&a.dir, a.index, crate::parallel::capped_threads(a.threads, "--threads")),
         SweepAction::Status(a) => driver::status(&a.dir, a.json),
         SweepAction::Slurm(a) => driver::prepare_slurm(&a.dir, &a.slurm, !a.no_analyze).map(|s| s.table()),
     }

@@ -65,22 +65,52 @@ impl ImpactRun {
 }
 
 /// Runs one impact of `specimen` under `config` to its end, on
-/// `config.threads` threads, and writes its outputs into `config.out_dir`
-/// (on a kernel failure, what it recorded and `failure.json`): the plain
-/// driver that `shatter impact` wraps and a binding calls. The result does
-/// not depend on the thread count.
-pub fn run(config: ImpactConfig, specimen: &ImpactSpecimen) -> Result<ImpactSummary, ImpactError> {
+/// `config.threads` threads, and moves its outputs into `config.out_dir`
+/// when complete (on a failure, `failure.json` alone): the plain driver
+/// that `shatter impact` wraps and a binding calls. A finished run in
+/// `config.out_dir` is refused ([`output::claim`]). The result does not
+/// depend on the thread count.
+pub fn run(mut config: ImpactConfig, specimen: &ImpactSpecimen) -> Result<ImpactSummary, ImpactError> {
     config.validate()?;
-    output::prepare_dir(&config.out_dir)?;
+    let out = std::mem::replace(&mut config.out_dir, std::path::PathBuf::new());
+    config.out_dir = output::claim(&out, false)?;
     let exec = Rayon::new(config.threads).map_err(|e| ImpactError::Threads(e.to_string()))?;
-    let mut run = ImpactRun::new(config, specimen, &exec)?;
+    let staging = config.out_dir.clone();
+    let mut run = ImpactRun::new(config, specimen, &exec).inspect_err(|_| {
+        let _ = std::fs::remove_dir_all(&staging);
+    })?;
     run.config.threads = exec.threads();
-    finish(&mut run, &exec)
+    finish_into(&mut run, &exec, &mut NoObserver, &out)
+}
+
+/// [`finish_observed`] of a run whose folder is the staging folder of
+/// `out` ([`output::claim`]), then the folder moved into place at `out`
+/// ([`output::commit`]) once its summary is written (also when a picture
+/// failed after it: the data are kept); when the run failed, `out` is left
+/// with only `failure.json`, or as it was if it holds a finished run
+/// ([`output::abandon`]), and the error says which.
+pub fn finish_into<E: Executor + Sync, O: Observer + Send + ?Sized>(
+    run: &mut ImpactRun,
+    exec: &E,
+    observer: &mut O,
+    out: &std::path::Path,
+) -> Result<ImpactSummary, ImpactError> {
+    let staging = run.config.out_dir.clone();
+    let result = finish_observed(run, exec, observer);
+    if staging.join(output::SUMMARY_FILE).is_file() {
+        output::commit(&staging, out)?;
+        return result;
+    }
+    let note = output::abandon(&staging, out);
+    match result {
+        Err(e) if note.is_empty() => Err(e),
+        Err(e) => Err(ImpactError::Abandoned(Box::new(e), note)),
+        Ok(_) => Err(ImpactError::Config(format!("{}: the run wrote no summary{note}", out.display()))),
+    }
 }
 
 /// Runs `run` to its end and writes its outputs into its folder (or, when
-/// the kernel refuses a step, what it recorded up to then and
-/// `failure.json`, see [`output::write_failure`]).
+/// the run fails, `failure.json` alone, see [`output::write_failure`]).
 pub fn finish<E: Executor + Sync>(run: &mut ImpactRun, exec: &E) -> Result<ImpactSummary, ImpactError> {
     finish_observed(run, exec, &mut NoObserver)
 }
@@ -95,8 +125,8 @@ pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
     let reason = match run.run_to_end_observed(exec, observer) {
         Ok(reason) => reason,
         Err(e) => {
-            // Keep what was recorded up to the failure for a look; the
-            // error is what the caller reports.
+            // Where and why it failed; the error is what the caller
+            // reports.
             let _ = output::write_failure(run, &e, &dir);
             return Err(e);
         }

@@ -27,6 +27,9 @@
 //!   [`DropSettings`]) and the one place their precedence is settled (a
 //!   named reading, else the material file's, else the default); the
 //!   command's flags (`crate::cli::impact`) and the Python binding build it;
+//! * [`stability`]: the guard every run passes: the time step against the
+//!   specimen's highest frequency before the first step, the energy drift
+//!   at every energy sample, the impact speed against the p-wave speed;
 //! * [`fcc`]: a stand-in fcc sphere for fast tests (not the paper's
 //!   specimen);
 //! * [`observe`]: the hook the checkpoints and a live view follow a run by;
@@ -41,6 +44,7 @@ pub mod output;
 pub mod pictures;
 pub mod record;
 pub mod request;
+pub mod stability;
 pub mod termination;
 #[cfg(feature = "viz")]
 pub mod viz;
@@ -56,7 +60,7 @@ use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionRea
 pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
-pub use driver::{finish, finish_observed, phase_table, run};
+pub use driver::{finish, finish_into, finish_observed, phase_table, run};
 pub use fcc::fcc_sphere;
 pub use output::{ImpactOutcome, ImpactSummary};
 pub use record::{ImpactRun, StopReason};
@@ -91,6 +95,11 @@ pub enum ImpactError {
     /// The Rerun recording could not be started or failed (the run's own
     /// outputs are written all the same).
     Recording(String),
+    /// The integration went unstable during the run (the energy ledger
+    /// drifted past its bound, [`stability::check_drift`]).
+    Unstable(String),
+    /// A run failed; the note says what was kept of its output folder.
+    Abandoned(Box<ImpactError>, String),
 }
 
 impl fmt::Display for ImpactError {
@@ -105,6 +114,8 @@ impl fmt::Display for ImpactError {
             Self::Picture(m) => write!(f, "picture: {m}"),
             Self::Threads(m) => write!(f, "cannot start the thread pool: {m}"),
             Self::Recording(m) => write!(f, "recording: {m}"),
+            Self::Unstable(m) => f.write_str(m),
+            Self::Abandoned(e, note) => write!(f, "{e}{note}"),
         }
     }
 }

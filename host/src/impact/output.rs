@@ -1,7 +1,11 @@
 //! The files of a finished impact: `summary.json`, `fragments.csv`,
 //! `broken_beams.csv`, `energy.csv` (and `realization.json`, the run as
 //! `shatter analyze` reads it). Each is written to a temporary file beside
-//! its place and renamed, so a crash never leaves half a file.
+//! its place and renamed, so a crash never leaves half a file; and the
+//! folder itself is written as `.NAME.partial` beside its place and renamed
+//! into place when the run is complete ([`claim`], [`commit`],
+//! [`abandon`]), so a finished folder is never overwritten without
+//! `--overwrite` nor mixed with the files of a failed rerun.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -240,6 +244,160 @@ pub fn prepare_dir(dir: &Path) -> Result<(), ImpactError> {
     Ok(())
 }
 
+/// The file whose presence makes a folder a finished run (written last).
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// The folder a run into `out` writes while it runs, `.NAME.partial`
+/// beside `out` (same file system, so the rename into place is atomic):
+/// `out` itself appears only when the run is complete ([`commit`]).
+pub fn staging_dir(out: &Path) -> Result<PathBuf, ImpactError> {
+    let abs = std::path::absolute(out).map_err(|e| ImpactError::io(out, e))?;
+    let name = abs.file_name().map(|n| n.to_string_lossy().into_owned());
+    match (name, abs.parent()) {
+        (Some(name), Some(parent)) if name != ".." => Ok(parent.join(format!(".{name}.partial"))),
+        _ => Err(ImpactError::Config(format!("--out {}: name a folder to create, not `.`, `..` or `/`", out.display()))),
+    }
+}
+
+/// What an output folder holds.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FolderState {
+    /// Nothing there.
+    Absent,
+    /// An empty folder.
+    Empty,
+    /// A finished run: its [`SUMMARY_FILE`] is there.
+    Finished,
+    /// What a failed run leaves (its [`FAILURE_FILE`], perhaps beside the
+    /// files of an older version's half-written run), no summary.
+    Failed,
+    /// A folder that is not a run's (it holds the file named).
+    Other(String),
+}
+
+/// The names a run writes into its folder; a folder holding only these
+/// (and no summary) is a failed or half-written run and may be replaced.
+fn is_run_file(name: &str) -> bool {
+    const DATA: [&str; 6] =
+        ["fragments.csv", "broken_beams.csv", "energy.csv", "realization.json", FAILURE_FILE, super::checkpoint::DIR];
+    DATA.contains(&name) || name.ends_with(".png") || name.ends_with(".svg") || name.starts_with('.')
+}
+
+/// What `out` holds ([`FolderState`]).
+pub fn folder_state(out: &Path) -> Result<FolderState, ImpactError> {
+    let entries = match std::fs::read_dir(out) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(FolderState::Absent),
+        Err(e) => return Err(ImpactError::io(out, e)),
+    };
+    let mut names = Vec::new();
+    for e in entries {
+        names.push(e.map_err(|e| ImpactError::io(out, e))?.file_name().to_string_lossy().into_owned());
+    }
+    names.sort();
+    if names.iter().any(|n| n == SUMMARY_FILE) {
+        return Ok(FolderState::Finished);
+    }
+    if let Some(other) = names.iter().find(|n| !is_run_file(n)) {
+        return Ok(FolderState::Other(other.clone()));
+    }
+    Ok(if names.is_empty() { FolderState::Empty } else { FolderState::Failed })
+}
+
+/// Gets a new run into `out` ready, before it spends any time: refuses a
+/// finished `out` unless `overwrite`, a folder that is not a run's, and an
+/// unfinished run with a checkpoint (which `--resume` continues, unless
+/// `overwrite` starts over); clears what a killed run without a checkpoint
+/// left; returns the staging folder ([`staging_dir`]), created and
+/// writable. Nothing in `out` is touched.
+pub fn claim(out: &Path, overwrite: bool) -> Result<PathBuf, ImpactError> {
+    let refuse = |m: String| Err(ImpactError::Config(m));
+    let d = out.display();
+    match folder_state(out)? {
+        FolderState::Finished if !overwrite => {
+            return refuse(format!(
+                "--out {d} holds a finished run ({SUMMARY_FILE}); pass --overwrite to replace it, or choose another --out"
+            ));
+        }
+        FolderState::Other(name) => {
+            return refuse(format!(
+                "--out {d} is a folder that is not a run's (it holds `{name}`); choose another --out"
+            ));
+        }
+        _ => {}
+    }
+    let staging = staging_dir(out)?;
+    let checkpoint = super::checkpoint::path_in(&staging);
+    if checkpoint.is_file() && !overwrite {
+        return refuse(format!(
+            "--out {d} has an unfinished run with a checkpoint ({}): continue it with --resume {d}, or pass --overwrite \
+             to start over",
+            checkpoint.display()
+        ));
+    }
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging).map_err(|e| ImpactError::io(&staging, e))?;
+    }
+    prepare_dir(&staging)?;
+    Ok(staging)
+}
+
+/// Moves the complete run in `staging` into place at `out`: by one rename
+/// when `out` is absent or empty; a finished or failed run there is first
+/// renamed aside and removed once the new one is in place, so that `out`
+/// holds the old run or the new one, never a mix.
+pub fn commit(staging: &Path, out: &Path) -> Result<(), ImpactError> {
+    let io = |e| ImpactError::io(out, e);
+    match folder_state(out)? {
+        FolderState::Absent => {}
+        FolderState::Empty => std::fs::remove_dir(out).map_err(io)?,
+        FolderState::Other(name) => {
+            return Err(ImpactError::Config(format!(
+                "--out {}: a file `{name}` appeared there during the run; the run is kept in {}",
+                out.display(),
+                staging.display()
+            )));
+        }
+        FolderState::Finished | FolderState::Failed => {
+            let aside = staging.with_extension(format!("old{}", std::process::id()));
+            std::fs::rename(out, &aside).map_err(io)?;
+            std::fs::rename(staging, out).map_err(io)?;
+            let _ = std::fs::remove_dir_all(&aside);
+            return Ok(());
+        }
+    }
+    std::fs::rename(staging, out).map_err(io)
+}
+
+/// After a run into `staging` failed: a finished run in `out` is left as it
+/// was (the message says so); otherwise `out` is left holding only the
+/// failed run's [`FAILURE_FILE`]. The staging folder is removed. Returns
+/// the note to add to the error.
+pub fn abandon(staging: &Path, out: &Path) -> String {
+    let note = match folder_state(out) {
+        Ok(FolderState::Finished) => format!(" (the finished run in {} was kept)", out.display()),
+        Ok(FolderState::Absent | FolderState::Empty | FolderState::Failed) => {
+            let failure = staging.join(FAILURE_FILE);
+            let kept = failure.is_file()
+                && (|| -> std::io::Result<()> {
+                    if out.exists() {
+                        for e in std::fs::read_dir(out)? {
+                            let path = e?.path();
+                            if path.is_dir() { std::fs::remove_dir_all(&path)? } else { std::fs::remove_file(&path)? }
+                        }
+                    }
+                    std::fs::create_dir_all(out)?;
+                    std::fs::rename(&failure, out.join(FAILURE_FILE))
+                })()
+                .is_ok();
+            if kept { format!(" (see {})", out.join(FAILURE_FILE).display()) } else { String::new() }
+        }
+        _ => String::new(),
+    };
+    let _ = std::fs::remove_dir_all(staging);
+    note
+}
+
 /// `fragments.csv`: one row per fragment, by decreasing mass.
 pub fn fragments_csv(f: &Fragmentation) -> String {
     let mut s =
@@ -309,7 +467,7 @@ pub fn write_all(run: &ImpactRun, outcome: &ImpactOutcome, dir: &Path) -> Result
         ("energy.csv", energy_csv(run).into_bytes()),
         ("realization.json", to_json(&outcome.realization(run))),
         // Last: a summary means the other files are complete.
-        ("summary.json", to_json(&outcome.summary)),
+        (SUMMARY_FILE, to_json(&outcome.summary)),
     ];
     write_files(dir, files)
 }
@@ -336,10 +494,9 @@ pub struct Failure {
     pub wall_seconds: f64,
 }
 
-/// Keeps what a failed run had recorded: the energy series and the broken
-/// beams up to the failure, and `failure.json` with the error. No
-/// `summary.json` or `realization.json` is written, so neither a sweep nor
-/// `shatter analyze` takes the run for a finished one.
+/// Writes `failure.json` with the error, where the run stood and how far
+/// it got; nothing else (no outcome file of a run that did not finish), so
+/// neither a sweep nor `shatter analyze` takes the run for a finished one.
 pub fn write_failure(run: &ImpactRun, error: &ImpactError, dir: &Path) -> Result<Vec<PathBuf>, ImpactError> {
     let failure = Failure {
         error: error.to_string(),
@@ -350,12 +507,7 @@ pub fn write_failure(run: &ImpactRun, error: &ImpactError, dir: &Path) -> Result
         seed: run.specimen.seed,
         wall_seconds: run.wall_seconds(),
     };
-    let files: [(&str, Vec<u8>); 3] = [
-        ("broken_beams.csv", broken_beams_csv(run).into_bytes()),
-        ("energy.csv", energy_csv(run).into_bytes()),
-        (FAILURE_FILE, to_json(&failure)),
-    ];
-    write_files(dir, files)
+    write_files(dir, [(FAILURE_FILE, to_json(&failure))])
 }
 
 /// Writes each (name, bytes) into `dir`, in order, each atomically;

@@ -11,7 +11,7 @@ use shatter_kernel::{BreakEvent, EnergyLedger, Executor, StepReport};
 
 pub use super::termination::StopReason;
 use super::termination::{Outcome, Termination};
-use super::{ImpactConfig, ImpactError, ImpactSpecimen};
+use super::{ImpactConfig, ImpactError, ImpactSpecimen, stability};
 use crate::analysis::{self, FragmentInput, Fragmentation};
 use crate::material::{self, Purpose};
 use crate::simulation::Simulation;
@@ -121,6 +121,9 @@ impl ImpactRun {
         let (particles, centre) = specimen.placed(config.gap_m, config.velocity_m_s);
         let initial_positions = particles.iter().map(|p| p.position).collect();
         let model = material::model(&specimen.material, Purpose::Impact { readings: config.readings() }, config.dt_s);
+        // The guard every run passes before its first step.
+        stability::check_speed(specimen, config.velocity_m_s)?;
+        stability::check_step(specimen, &model, config.velocity_m_s)?;
         let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
         let primed = sim.run(0, exec)?;
         let info =
@@ -168,8 +171,17 @@ impl ImpactRun {
         }
         if r.step.is_multiple_of(self.config.energy_every) {
             self.energy_series.push(EnergySample::of(&r, self.termination.broken));
+            self.check_energy(&r)?;
         }
         Ok(r)
+    }
+
+    /// The energy ledger's drift since the first sample, refused past
+    /// [`stability::DRIFT_BOUND`] of the impact energy.
+    fn check_energy(&self, r: &StepReport) -> Result<(), ImpactError> {
+        let start = self.energy_series.first().map_or(r.energy.total(), |s| s.energy.total());
+        let v = self.config.velocity_m_s;
+        stability::check_drift(r.energy.total(), start, 0.5 * self.specimen.mass_kg * v * v, r.time)
     }
 
     /// Whether the run is over, and why.

@@ -11,7 +11,7 @@ use shatter_kernel::Executor;
 
 use super::record::ImpactRun;
 use super::{DEFAULT_ENERGY_EVERY, DEFAULT_GAP_M, ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule};
-use super::{checkpoint, output};
+use super::{checkpoint, output, stability};
 use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionReading, MaterialFile, PrefactorReading};
 use crate::specimen::Specimen;
 use crate::specimen::preset::{Preset, SpecimenChoice, default_velocity, generate_cached};
@@ -128,6 +128,13 @@ pub struct ImpactRequest {
     pub out_dir: PathBuf,
     /// Time step \[s\] (`None`: the kernel's default).
     pub dt_s: Option<f64>,
+    /// Take the kernel's default step if it is stable for the specimen,
+    /// else the largest stable one ([`stability::StepCheck`]), in place of
+    /// `dt_s` (`--dt auto`).
+    pub dt_auto: bool,
+    /// Replace a finished run in `out_dir` (`--overwrite`; else it is
+    /// refused), or start over a killed one that left a checkpoint.
+    pub overwrite: bool,
 }
 
 impl Default for ImpactRequest {
@@ -145,6 +152,8 @@ impl Default for ImpactRequest {
             progress: c.progress,
             out_dir: c.out_dir,
             dt_s: None,
+            dt_auto: false,
+            overwrite: false,
         }
     }
 }
@@ -196,31 +205,88 @@ impl ImpactRequest {
         if let Some(m) = &self.material {
             m.apply_params(&mut params);
         }
+        check_recipe(choice, &params)?;
         Ok(ImpactSpecimen::from_specimen(&generate_cached(&params)?))
     }
 
     /// A new run of the specimen `choice` names, its settings checked and
-    /// its output folder ready.
+    /// its staging folder ready ([`output::claim`]): the run's
+    /// `config.out_dir` is that folder, which [`super::finish_into`] moves
+    /// into place at [`Self::out_dir`].
     pub fn start<E: Executor>(&self, choice: &SpecimenChoice, exec: &E) -> Result<ImpactRun, ImpactError> {
-        let config = self.config(choice.preset());
+        let mut config = self.config(choice.preset());
         config.validate()?;
-        output::prepare_dir(&config.out_dir)?;
-        let specimen = self.specimen(choice)?;
-        ImpactRun::new(config, &specimen, exec)
+        let staging = output::claim(&config.out_dir, self.overwrite)?;
+        let started = (|| {
+            let specimen = self.specimen(choice)?;
+            if self.dt_auto {
+                config.dt_s = self.stable_dt(&specimen, &config)?;
+            }
+            config.out_dir = staging.clone();
+            ImpactRun::new(config, &specimen, exec)
+        })();
+        if started.is_err() {
+            let _ = std::fs::remove_dir_all(&staging);
+        }
+        started
+    }
+
+    /// The step of `--dt auto` for `specimen` under `config`: the kernel's
+    /// default where it is stable, else the largest stable step rounded
+    /// down to two digits \[s\].
+    fn stable_dt(&self, specimen: &ImpactSpecimen, config: &ImpactConfig) -> Result<f64, ImpactError> {
+        let dt = shatter_kernel::params::DEFAULT_DT_S;
+        let model = crate::material::model(
+            &specimen.material,
+            crate::material::Purpose::Impact { readings: config.readings() },
+            dt,
+        );
+        let check = stability::frequencies(specimen, &model, config.velocity_m_s)?;
+        Ok(if check.is_stable() { dt } else { stability::round_down(check.largest_stable_dt_s()) })
     }
 }
 
-/// The killed run in `dir`, from its last checkpoint; what does not change
-/// the physics may change: the checkpoint interval (`None`: keep it) and
-/// the pictures (`false` turns them off).
+/// The limits of a generated specimen, before it is generated: its memory
+/// against the machine's ([`crate::limits::check_memory`]) and, when it is
+/// not cached yet, the cache folder's writability.
+pub fn check_recipe(choice: &SpecimenChoice, params: &crate::specimen::SpecimenParams) -> Result<(), ImpactError> {
+    let flag = match (choice.diameter, choice.preset) {
+        (Some(d), _) => format!("--diameter {}mm", d * 1e3),
+        (None, Some(Preset::Paper)) => "--preset paper".to_string(),
+        (None, None) => "the default specimen".to_string(),
+    };
+    crate::limits::check_memory(params.sites() as u64, &flag).map_err(ImpactError::Config)?;
+    if let Some(dir) = crate::specimen::cache::default_dir()
+        && !crate::specimen::cache::path_for(params, &dir).is_file()
+    {
+        crate::limits::check_writable(&dir, "the specimen cache (SHATTER_CACHE_DIR)").map_err(ImpactError::Config)?;
+    }
+    Ok(())
+}
+
+/// The killed run of output folder `dir`, from the last checkpoint in its
+/// staging folder ([`output::staging_dir`]); what does not change the
+/// physics may change: the checkpoint interval (`None`: keep it) and the
+/// pictures (`false` turns them off). The run's `config.out_dir` is the
+/// staging folder, as [`ImpactRequest::start`]'s; a finished `dir` is
+/// refused.
 pub fn resume(dir: &Path, checkpoint_every: Option<u64>, pictures: bool) -> Result<ImpactRun, ImpactError> {
-    let mut run = checkpoint::load(dir)?;
+    let staging = output::staging_dir(dir)?;
+    if !checkpoint::path_in(&staging).is_file() && output::folder_state(dir)? == output::FolderState::Finished {
+        return Err(ImpactError::Config(format!(
+            "--resume {}: the run there is finished ({}), there is nothing to resume; start a new run with --out \
+             (and --overwrite to replace it)",
+            dir.display(),
+            output::SUMMARY_FILE
+        )));
+    }
+    let mut run = checkpoint::load(&staging)?;
     if checkpoint_every.is_some() {
         run.config.checkpoint_every = checkpoint_every;
         run.config.validate()?;
     }
     run.config.pictures &= pictures;
-    output::prepare_dir(dir)?;
+    output::prepare_dir(&staging)?;
     Ok(run)
 }
 

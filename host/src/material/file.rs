@@ -101,6 +101,21 @@ impl MaterialFile {
         positive("eps_0", self.eps_0)?;
         positive("theta_0_rad", self.theta_0_rad)?;
         positive("weibull_shape", self.weibull_shape)?;
+        // A draw is scale (-ln u)^(1/k) with -ln u in [2^-53, 37] for u of
+        // the generator's [2^-53, 1): both ends must stay finite and
+        // positive, or the kernel later refuses an infinite threshold
+        // under a name the file does not use.
+        for (name, scale) in [("eps_0", self.eps_0), ("theta_0_rad", self.theta_0_rad)] {
+            let inv = 1.0 / self.weibull_shape;
+            let (lo, hi) = (scale * f64::EPSILON.powf(inv), scale * 37f64.powf(inv));
+            if !(lo > 0.0 && hi.is_finite()) {
+                return Err(format!(
+                    "weibull_shape = {} is too small for {name} = {scale}: the thresholds drawn would reach {hi:e} \
+                     and {lo:e} (a shape below ~0.1 spreads them past the range of f64)",
+                    self.weibull_shape
+                ));
+            }
+        }
         if !(self.beam_poisson > -1.0 && self.beam_poisson < 0.5) {
             return Err(format!("beam_poisson must be in (-1, 0.5), got {}", self.beam_poisson));
         }

@@ -2,6 +2,7 @@
 //! the folder name of each run, and the manifest (`sweep.json`) that ties
 //! a sweep folder to one set of settings.
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -38,7 +39,10 @@ pub fn parse_velocities(text: &str) -> Result<Vec<f64>, String> {
         let [start, stop, step] = parts[..] else {
             return Err(format!("--velocities `{text}`: a range is START:STOP:STEP, e.g. 100:150:5"));
         };
-        let (start, stop, step) = (speed(start)?, speed(stop)?, speed(step)?);
+        let (start, stop) = (speed(start)?, speed(stop)?);
+        let step = speed(step).map_err(|_| {
+            format!("--velocities `{text}`: the STEP (`{}`) must be a positive, finite speed", step.trim())
+        })?;
         if stop < start {
             return Err(format!("--velocities `{text}`: STOP ({stop} m/s) is below START ({start} m/s)"));
         }
@@ -101,6 +105,7 @@ pub enum SpecimenSource {
 /// resumed or extended (more velocities or realizations) only with the same
 /// manifest: everything here decides the result of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Manifest {
     /// Manifest format version.
     pub format: u32,
@@ -190,6 +195,7 @@ fn write_json<T: Serialize>(dir: &Path, file: &str, value: &T) -> Result<(), Str
 /// so an index names the same run for the life of the folder (a Slurm
 /// array written earlier stays valid).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Plan {
     /// Plan format version.
     pub format: u32,
@@ -230,13 +236,24 @@ impl Plan {
         if let Some(old) = read_json::<Plan>(dir, super::PLAN_FILE, "sweep plan")? {
             self.tasks = old.tasks;
         }
+        self.append_new(keys);
+        write_json(dir, super::PLAN_FILE, &self)?;
+        Ok(self)
+    }
+
+    /// Appends the runs of `keys` that the plan does not hold yet (by
+    /// folder name), in order; returns how many it appended. Linear in the
+    /// runs: the names held are looked up in a hash set (a scan of the
+    /// tasks for each key took 6 s for 4,001 velocities).
+    pub fn append_new(&mut self, keys: impl IntoIterator<Item = RunKey>) -> usize {
+        let mut held: HashSet<String> = self.tasks.iter().map(RunKey::name).collect();
+        let before = self.tasks.len();
         for k in keys {
-            if !self.tasks.iter().any(|t| t.name() == k.name()) {
+            if held.insert(k.name()) {
                 self.tasks.push(k);
             }
         }
-        write_json(dir, super::PLAN_FILE, &self)?;
-        Ok(self)
+        self.tasks.len() - before
     }
 
     /// Task `index`, or a one-line error.
@@ -301,6 +318,44 @@ mod tests {
             let e = parse_velocities(bad).unwrap_err();
             assert!(e.starts_with("--velocities") && !e.contains('\n'), "{bad}: {e}");
         }
+    }
+
+    /// `100:150:0` named the velocity, not the step, as wrong.
+    #[test]
+    fn a_zero_step_is_named_as_the_step() {
+        for bad in ["100:150:0", "100:150:-5", "100:150:nan"] {
+            let e = parse_velocities(bad).unwrap_err();
+            assert!(e.contains("STEP"), "{bad}: {e}");
+        }
+    }
+
+    /// 10,000 velocities, 3 realizations, merged into a plan that already
+    /// holds half of them: every new run appended once, none twice, and
+    /// the names built a number of times linear in the runs (a quadratic
+    /// scan built ~n^2/2 of them).
+    #[test]
+    fn the_plan_merges_ten_thousand_velocities_in_linear_time() {
+        let velocities = parse_velocities("100:10099:1").unwrap();
+        assert_eq!(velocities.len(), 10_000);
+        let keys = |vs: &[f64]| -> Vec<RunKey> {
+            vs.iter()
+                .flat_map(|&v| (0..3).map(move |r| RunKey { velocity_m_s: v, realization: r }))
+                .collect()
+        };
+        let mut plan =
+            Plan { format: PLAN_FORMAT, tasks: keys(&velocities[..5_000]), specimen_file: None, preset: None, pictures: false };
+        let started = std::time::Instant::now();
+        let appended = plan.append_new(keys(&velocities));
+        let elapsed = started.elapsed();
+        assert_eq!(appended, 15_000);
+        assert_eq!(plan.tasks.len(), 30_000);
+        let names: HashSet<String> = plan.tasks.iter().map(RunKey::name).collect();
+        assert_eq!(names.len(), 30_000, "a run appended twice");
+        assert_eq!(plan.tasks[15_000], RunKey { velocity_m_s: velocities[5_000], realization: 0 });
+        // Generous (the quadratic scan took minutes here): a bound that
+        // does not flake under load.
+        assert!(elapsed.as_secs_f64() < 10.0, "{elapsed:?}");
+        eprintln!("merged 30,000 keys into 15,000 in {elapsed:?}");
     }
 
     #[test]

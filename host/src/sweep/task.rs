@@ -372,6 +372,12 @@ impl Runner {
         let outcome = match result {
             Ok(()) => {
                 let target = run_dir(&self.dir, key);
+                // A run folder without its summary (left by an older version,
+                // or by hand) is no finished run: it is cleared and replaced,
+                // when it holds only a run's files.
+                if output::folder_state(&target).is_ok_and(|s| s == output::FolderState::Failed) {
+                    let _ = std::fs::remove_dir_all(&target);
+                }
                 match std::fs::rename(&work, &target) {
                     Ok(()) => Ok(Outcome::Finished),
                     Err(_) if is_finished(&self.dir, key) => {
