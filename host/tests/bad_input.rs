@@ -82,7 +82,8 @@ fn fixtures(root: &Path) -> Fixtures {
         assert_eq!(code, Some(0), "the tiny specimen: {err}");
     }
     let _ = std::fs::remove_dir_all(&finished);
-    let run = format!("impact --specimen {} --max-time 2us --no-pictures --out {}", specimen.display(), finished.display());
+    let run =
+        format!("impact --specimen {} --max-time 2us --no-pictures --out {}", specimen.display(), finished.display());
     let (code, err) = shatter(&run, root, &none);
     assert_eq!(code, Some(0), "the finished run: {err}");
     assert!(finished.join("summary.json").is_file(), "the finished run has its summary");

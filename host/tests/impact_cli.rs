@@ -211,8 +211,9 @@ fn a_checkpoint_that_cannot_be_written_ends_the_run_in_one_line() {
     let out = tmp("checkpoint-blocked");
     let f = specimen_file().to_str().unwrap();
     let o = out.to_str().unwrap();
-    let args = parse(&["--specimen", f, "--out", o, "--max-time", "20us", "--checkpoint-every", "100", "--no-pictures"])
-        .unwrap();
+    let args =
+        parse(&["--specimen", f, "--out", o, "--max-time", "20us", "--checkpoint-every", "100", "--no-pictures"])
+            .unwrap();
     let mut run = args.request().unwrap().start(&args.choice, &shatter_kernel::Serial).unwrap();
     // A file where the checkpoint folder goes (refused for root too).
     std::fs::write(run.config.out_dir.join("checkpoint"), b"in the way").unwrap();

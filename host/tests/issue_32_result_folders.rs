@@ -93,8 +93,15 @@ fn a_failed_rerun_never_touches_a_finished_folder() {
     let root = tmp("failed-rerun");
     let out = root.join("r");
     let stop = ImpactStop { max_time_s: 3e-6, ..ImpactStop::default() };
-    let config =
-        |dir: PathBuf| ImpactConfig { velocity_m_s: 150.0, stop, pictures: false, progress: false, out_dir: dir, energy_every: 20, ..ImpactConfig::default() };
+    let config = |dir: PathBuf| ImpactConfig {
+        velocity_m_s: 150.0,
+        stop,
+        pictures: false,
+        progress: false,
+        out_dir: dir,
+        energy_every: 20,
+        ..ImpactConfig::default()
+    };
     shatter_host::impact::run(config(out.clone()), &fcc_sphere(3e-3, 7)).expect("the first run");
     let first = contents(&out);
     let again = shatter_host::impact::run(config(out.clone()), &fcc_sphere(3e-3, 7)).unwrap_err().to_string();

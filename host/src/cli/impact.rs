@@ -114,7 +114,7 @@ pub enum TimeStep {
     Auto,
 }
 
-fn time_step(s: &str) -> Result<TimeStep, String> {
+fn time_step(s: &str) -> Result<TimeStep, units::UnitError> {
     if s.trim() == "auto" { Ok(TimeStep::Auto) } else { units::time(s).map(TimeStep::Seconds) }
 }
 

@@ -170,7 +170,9 @@ impl SweepArgs {
 /// Runs a subcommand of `shatter sweep`; returns what to print.
 pub fn act(action: &SweepAction) -> Result<String, String> {
     match action {
-        SweepAction::RunTask(a) => driver::run_task(&a.dir, a.index, crate::parallel::capped_threads(a.threads, "--threads")),
+        SweepAction::RunTask(a) => {
+            driver::run_task(&a.dir, a.index, crate::parallel::capped_threads(a.threads, "--threads"))
+        }
         SweepAction::Status(a) => driver::status(&a.dir, a.json),
         SweepAction::Slurm(a) => driver::prepare_slurm(&a.dir, &a.slurm, !a.no_analyze).map(|s| s.table()),
     }

@@ -255,7 +255,9 @@ pub fn staging_dir(out: &Path) -> Result<PathBuf, ImpactError> {
     let name = abs.file_name().map(|n| n.to_string_lossy().into_owned());
     match (name, abs.parent()) {
         (Some(name), Some(parent)) if name != ".." => Ok(parent.join(format!(".{name}.partial"))),
-        _ => Err(ImpactError::Config(format!("--out {}: name a folder to create, not `.`, `..` or `/`", out.display()))),
+        _ => {
+            Err(ImpactError::Config(format!("--out {}: name a folder to create, not `.`, `..` or `/`", out.display())))
+        }
     }
 }
 

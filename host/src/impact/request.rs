@@ -253,7 +253,7 @@ pub fn check_recipe(choice: &SpecimenChoice, params: &crate::specimen::SpecimenP
     let flag = match (choice.diameter, choice.preset) {
         (Some(d), _) => format!("--diameter {}mm", d * 1e3),
         (None, Some(Preset::Paper)) => "--preset paper".to_string(),
-        (None, None) => "the default specimen".to_string(),
+        _ => "the default specimen".to_string(),
     };
     crate::limits::check_memory(params.sites() as u64, &flag).map_err(ImpactError::Config)?;
     if let Some(dir) = crate::specimen::cache::default_dir()

@@ -73,6 +73,8 @@ impl SweepRequest {
                 if let Some(m) = &self.material {
                     m.apply_params(&mut params);
                 }
+                let flag = self.choice.diameter.map_or("--preset".to_string(), |d| format!("--diameter {}mm", d * 1e3));
+                crate::limits::check_memory(params.sites() as u64, &flag)?;
                 SpecimenSource::Generated { params }
             }
         };

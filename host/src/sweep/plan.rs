@@ -338,12 +338,15 @@ mod tests {
         let velocities = parse_velocities("100:10099:1").unwrap();
         assert_eq!(velocities.len(), 10_000);
         let keys = |vs: &[f64]| -> Vec<RunKey> {
-            vs.iter()
-                .flat_map(|&v| (0..3).map(move |r| RunKey { velocity_m_s: v, realization: r }))
-                .collect()
+            vs.iter().flat_map(|&v| (0..3).map(move |r| RunKey { velocity_m_s: v, realization: r })).collect()
         };
-        let mut plan =
-            Plan { format: PLAN_FORMAT, tasks: keys(&velocities[..5_000]), specimen_file: None, preset: None, pictures: false };
+        let mut plan = Plan {
+            format: PLAN_FORMAT,
+            tasks: keys(&velocities[..5_000]),
+            specimen_file: None,
+            preset: None,
+            pictures: false,
+        };
         let started = std::time::Instant::now();
         let appended = plan.append_new(keys(&velocities));
         let elapsed = started.elapsed();
