@@ -290,7 +290,10 @@ pub fn folder_state(out: &Path) -> Result<FolderState, ImpactError> {
     let entries = match std::fs::read_dir(out) {
         Ok(e) => e,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(FolderState::Absent),
-        Err(e) => return Err(ImpactError::io(out, e)),
+        Err(e) => {
+            let why = format!("cannot create the output folder: {e}");
+            return Err(ImpactError::io(out, std::io::Error::new(e.kind(), why)));
+        }
     };
     let mut names = Vec::new();
     for e in entries {

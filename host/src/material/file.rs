@@ -110,8 +110,8 @@ impl MaterialFile {
             let (lo, hi) = (scale * f64::EPSILON.powf(inv), scale * 37f64.powf(inv));
             if !(lo > 0.0 && hi.is_finite()) {
                 return Err(format!(
-                    "weibull_shape = {} is too small for {name} = {scale}: the thresholds drawn would reach {hi:e} \
-                     and {lo:e} (a shape below ~0.1 spreads them past the range of f64)",
+                    "weibull_shape = {:?} is too small for {name} = {scale:?}: the thresholds drawn would reach \
+                     {hi:e} and {lo:e} (shapes below about 0.05 spread them past the range of f64)",
                     self.weibull_shape
                 ));
             }
