@@ -5,12 +5,16 @@
 
 use std::path::Path;
 
-/// Memory a generated specimen needs per lattice site at its peak \[bytes\]:
-/// the packing's and the run's arenas (positions, orientations and their
-/// Gear-6 derivatives, beams, contacts, neighbour list), the Delaunay
-/// tetrahedralisation of the beams and the specimen file's buffer,
-/// measured as the peak resident size of `shatter specimen` for the 8 mm and
-/// 16 mm spheres (3,375 and 27,000 sites) and rounded up (docs/refusals.md).
+/// Memory a generated specimen's run needs per lattice site at its peak
+/// \[bytes\]: the packing's and the run's arenas (positions, orientations
+/// and their Gear-6 derivatives, beams, contacts, neighbour list), the
+/// Delaunay tetrahedralisation of the beams and the Lanczos basis of the
+/// stability check (120 vectors of 6 values per particle). Measured peak
+/// resident sizes (`/usr/bin/time -v`, release build): 25.9 MB generating
+/// the 8 mm sphere (3,375 sites, 7.7 kB per site), 27.6 MB for its impact
+/// (8.2 kB), 153 MB for an impact of the paper's 16 mm sphere (27,000
+/// sites, 5.7 kB, 121 MB of it the Lanczos basis); 1.5 times the largest
+/// per-site figure.
 pub const BYTES_PER_SITE: u64 = 12_000;
 
 /// The machine's memory from `/proc/meminfo` \[bytes\]: `MemTotal`, and

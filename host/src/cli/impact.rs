@@ -204,7 +204,7 @@ impl ImpactArgs {
             seed: self.seed,
             material,
             checkpoint_every: self.checkpoint_every,
-            threads: crate::parallel::capped_threads(self.threads, "--threads"),
+            threads: self.threads,
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
             dt_s: match self.dt {

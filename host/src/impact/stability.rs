@@ -80,7 +80,7 @@ impl StepCheck {
         format!(
             "time step {:e} s is unstable for this specimen and material: omega_max dt = {:.3} (beams {:.3e} rad/s, \
              contacts {:.3e} rad/s) exceeds {OMEGA_DT_MAX} (docs/model.md, \"Time step\"); the largest stable step is \
-             {:.3e} s: pass --dt {:.3e}s or --dt auto",
+             {:.3e} s: pass --dt {:.1e}s or --dt auto",
             self.dt_s,
             self.omega_dt(),
             self.beam_rad_s,

@@ -358,7 +358,7 @@ mod tests {
         // Generous (the quadratic scan took minutes here): a bound that
         // does not flake under load.
         assert!(elapsed.as_secs_f64() < 10.0, "{elapsed:?}");
-        eprintln!("merged 30,000 keys into 15,000 in {elapsed:?}");
+        eprintln!("15,000 new runs of 30,000 merged into a plan of 15,000 in {elapsed:?}");
     }
 
     #[test]
