@@ -81,7 +81,7 @@ pub struct ImpactArgs {
 
 /// The flags a resumed run cannot honour: its settings are the
 /// checkpoint's.
-const RESUME_CONFLICTS: [&str; 21] = [
+const RESUME_CONFLICTS: [&str; 24] = [
     "specimen",
     "preset",
     "diameter",
@@ -103,6 +103,9 @@ const RESUME_CONFLICTS: [&str; 21] = [
     "damping",
     "hertz_prefactor",
     "friction",
+    "compression_rule",
+    "bond_friction",
+    "bonded_contact",
 ];
 
 /// `--dt`: a time or `auto`.
@@ -167,6 +170,9 @@ pub struct RunArgs {
     /// (docs/model.md, "Contacts"; default: the material file's, else viscous).
     #[arg(long, value_enum)]
     pub friction: Option<crate::material::FrictionReading>,
+    /// The compression rule and the bonded contact.
+    #[command(flatten)]
+    pub bond: crate::material::BondChoice,
 }
 
 impl RunArgs {
@@ -185,6 +191,7 @@ impl RunArgs {
                 damping: self.damping,
                 prefactor: self.hertz_prefactor,
                 friction: self.friction,
+                bond: self.bond,
                 ..ReadingChoice::default()
             },
         }

@@ -56,7 +56,9 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::KernelError;
 use shatter_kernel::params::DEFAULT_DT_S;
 
-use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings};
+use crate::material::{
+    AngleReading, BondReadings, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings,
+};
 pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
@@ -211,6 +213,10 @@ pub struct ImpactConfig {
     /// The tangential law of the contacts (default viscous).
     #[serde(default)]
     pub friction: FrictionReading,
+    /// The compression rule and the bonded contact (older files: the
+    /// defaults).
+    #[serde(default)]
+    pub bond: BondReadings,
 }
 
 fn default_damping() -> DampingReading {
@@ -248,6 +254,7 @@ impl Default for ImpactConfig {
             damping: default_damping(),
             prefactor: default_prefactor(),
             friction: Readings::default().friction,
+            bond: BondReadings::default(),
         }
     }
 }
@@ -262,6 +269,7 @@ impl ImpactConfig {
             damping: self.damping,
             prefactor: self.prefactor,
             friction: self.friction,
+            bond: self.bond,
             ..Readings::default()
         }
     }
@@ -276,6 +284,7 @@ impl ImpactConfig {
             damping: r.damping,
             prefactor: r.prefactor,
             friction: r.friction,
+            bond: r.bond,
             ..self
         }
     }
