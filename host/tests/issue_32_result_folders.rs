@@ -125,11 +125,12 @@ fn a_half_written_sweep_run_is_redone_and_a_copied_run_counted_once() {
     let sweep = ["sweep", "--out", d, "--diameter", "3mm", "--max-time", "3us", "--velocities", "100", "--no-analyze"];
     ok(&shatter(&sweep));
     let run = dir.join("v0100.000-r0000");
-    let summary = std::fs::read(run.join("summary.json")).unwrap();
+    let realization = std::fs::read(run.join("realization.json")).unwrap();
     std::fs::remove_file(run.join("summary.json")).unwrap();
     let text = ok(&shatter(&sweep));
     assert!(text.contains("1 finished now"), "{text}");
-    assert_eq!(std::fs::read(run.join("summary.json")).unwrap().len(), summary.len(), "redone");
+    assert!(run.join("summary.json").is_file(), "redone");
+    assert_eq!(std::fs::read(run.join("realization.json")).unwrap(), realization, "to the same run");
 
     let copy = dir.join("v0100.000-r0000 copy");
     std::fs::create_dir_all(&copy).unwrap();
