@@ -88,10 +88,12 @@ fn unwritable_output_folders_are_one_line_errors_and_finished_runs_stay_whole() 
         &cache,
         "cannot create the output folder",
     );
-    // Into the finished folder, failing on a missing specimen.
+    // Into the finished folder: refused without --overwrite; with it,
+    // failing on a missing specimen.
+    fails(&[&["impact", "--specimen", f, "--out", d][..], &run].concat(), &cache, "--overwrite");
     let missing = root.join("missing.shs");
     let m = missing.to_str().unwrap();
-    fails(&[&["impact", "--specimen", m, "--out", d][..], &run].concat(), &cache, "missing.shs");
+    fails(&[&["impact", "--specimen", m, "--overwrite", "--out", d][..], &run].concat(), &cache, "missing.shs");
     fails(&["sweep", "--velocities", "80m/s", "--specimen", m, "--no-analyze", "--out", d], &cache, "missing.shs");
 
     // A read-only folder; root writes into it all the same, so the case

@@ -14,6 +14,9 @@ use super::{Analysis, AnalysisConfig, Realization, analyze};
 /// The file each run leaves for the analysis.
 pub const REALIZATION_FILE: &str = "realization.json";
 
+/// The file a failed run leaves (`crate::impact::output::FAILURE_FILE`).
+const FAILURE_FILE: &str = "failure.json";
+
 /// Runs closer in velocity than this, of one seed, are one run \[m/s\]
 /// (the sweep's resolution, `crate::sweep::plan::VELOCITY_RESOLUTION`).
 const SAME_VELOCITY_M_S: f64 = 1e-6;
@@ -50,17 +53,18 @@ pub fn find_runs(dir: &Path) -> Result<Vec<PathBuf>, String> {
 
 /// The realizations of the runs under `dir` ([`find_runs`]), each run
 /// once: a run folder holding a `failure.json` (a failed rerun of an older
-/// version beside an old run's files) is skipped, and a run seen twice by
-/// its velocity (to 1e-6 m/s, the sweep's resolution) and seed (a run
-/// folder copied inside a sweep) is counted once. Each skip is a warning,
-/// returned beside the realizations.
+/// version beside an old run's files) is skipped, and a run seen twice (the
+/// same velocity, to 1e-6 m/s, the same seed and the same fragments: a run
+/// folder copied inside a sweep) is counted once. Runs of one velocity and
+/// seed with other results (other specimens or materials) are all kept.
+/// Each skip is a warning, returned beside the realizations.
 pub fn read_runs(dir: &Path) -> Result<(Vec<Realization>, Vec<String>), String> {
-    let mut realizations = Vec::new();
-    let mut seen: HashMap<(u64, i64), PathBuf> = HashMap::new();
+    let mut realizations: Vec<Realization> = Vec::new();
+    let mut seen: HashMap<(u64, i64), Vec<(usize, PathBuf)>> = HashMap::new();
     let mut warnings = Vec::new();
     for path in find_runs(dir)? {
         let folder = path.parent().unwrap_or(dir);
-        if folder.join(crate::impact::output::FAILURE_FILE).is_file() {
+        if folder.join(FAILURE_FILE).is_file() {
             warnings.push(format!("{}: skipped, it holds a failure.json (a failed run)", folder.display()));
             continue;
         }
@@ -68,16 +72,17 @@ pub fn read_runs(dir: &Path) -> Result<(Vec<Realization>, Vec<String>), String> 
         let r: Realization = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         if let Some(seed) = r.seed {
             let key = (seed, (r.velocity_m_s / SAME_VELOCITY_M_S).round() as i64);
-            if let Some(first) = seen.get(&key) {
+            let twins = seen.entry(key).or_default();
+            if let Some((_, first)) = twins.iter().find(|(k, _)| realizations[*k] == r) {
                 warnings.push(format!(
-                    "{}: skipped, the same run (velocity {} m/s, seed {seed}) as {}",
+                    "{}: skipped, the same run (velocity {} m/s, seed {seed}, the same fragments) as {}",
                     path.display(),
                     r.velocity_m_s,
                     first.display()
                 ));
                 continue;
             }
-            seen.insert(key, path);
+            twins.push((realizations.len(), path));
         }
         realizations.push(r);
     }
