@@ -465,6 +465,8 @@ fn drop_settings(o: &ImpactOptions) -> Result<DropSettings> {
             damping: parse_opt::<DampingReading>("damping", &o.damping)?,
             prefactor: parse_opt::<PrefactorReading>("hertz_prefactor", &o.hertz_prefactor)?,
             friction: parse_opt::<FrictionReading>("friction", &o.friction)?,
+            // The bond readings reach Python through a material file.
+            bond: Default::default(),
         },
     })
 }
@@ -487,6 +489,7 @@ impl ImpactDriver {
             progress: o.progress,
             out_dir: o.out.clone().unwrap_or(base.out_dir),
             dt_s: o.dt_s,
+            ..base
         };
         // A loaded specimen is not a preset's (the CLI's `--specimen`); a
         // sphere of a diameter neither.
