@@ -34,6 +34,7 @@ pub mod fragments;
 pub mod moments;
 pub mod plots;
 pub mod powerlaw;
+pub mod stress;
 pub mod transition;
 
 use serde::{Deserialize, Serialize};

@@ -63,6 +63,13 @@ pub struct ImpactArgs {
     /// Skip the pictures.
     #[arg(long)]
     pub no_pictures: bool,
+    /// Map the stress field at these times, e.g. `5us,10us,20us` (into
+    /// DIR/stress: CSV and pictures), sample the cap's stress path up to
+    /// the last, and record the break forensics (extra columns of
+    /// `broken_beams.csv`, `forensics.csv`, `summary.json`'s `forensics`);
+    /// docs/stress-field.md.
+    #[arg(long, value_name = "TIMES", value_delimiter = ',', value_parser = units::time)]
+    pub stress_at: Vec<f64>,
     /// The live Rerun view (`--spawn`, `--connect`, `--save FILE.rrd`).
     #[cfg(feature = "viz")]
     #[command(flatten)]
@@ -158,6 +165,7 @@ impl ImpactArgs {
             threads: self.threads,
             pictures: !self.no_pictures,
             out_dir: self.out.clone(),
+            stress_at_s: self.stress_at.clone(),
             ..ImpactRequest::default()
         })
     }

@@ -106,6 +106,9 @@ pub fn finish_observed<E: Executor + Sync, O: Observer + Send + ?Sized>(
     output::write_all(run, &outcome, &dir)?;
     if run.config.pictures {
         pictures::write_pictures(run, &outcome, &dir)?;
+        if let Some(ins) = &run.instruments {
+            super::stress_maps::write_maps(ins, &dir)?;
+        }
     }
     Ok(outcome.summary)
 }

@@ -29,6 +29,9 @@
 //!   command's flags (`crate::cli::impact`) and the Python binding build it;
 //! * [`fcc`]: a stand-in fcc sphere for fast tests (not the paper's
 //!   specimen);
+//! * [`forensics`] and [`stress_maps`]: the stress field at chosen times,
+//!   the cap's stress path and the break forensics of `--stress-at`, and
+//!   their pictures;
 //! * [`observe`]: the hook the checkpoints and a live view follow a run by;
 //! * `viz` (feature `viz`): the live Rerun view, `shatter impact --spawn`,
 //!   `--connect`, `--save FILE.rrd`.
@@ -36,11 +39,13 @@
 pub mod checkpoint;
 pub mod driver;
 pub mod fcc;
+pub mod forensics;
 pub mod observe;
 pub mod output;
 pub mod pictures;
 pub mod record;
 pub mod request;
+pub mod stress_maps;
 pub mod termination;
 #[cfg(feature = "viz")]
 pub mod viz;
@@ -200,6 +205,10 @@ pub struct ImpactConfig {
     /// The tangential law of the contacts (default viscous).
     #[serde(default)]
     pub friction: FrictionReading,
+    /// Times at which the stress field is mapped \[s\] (`--stress-at`);
+    /// any turns on the break forensics ([`forensics`]). Default none.
+    #[serde(default)]
+    pub stress_at_s: Vec<f64>,
 }
 
 fn default_damping() -> DampingReading {
@@ -237,6 +246,7 @@ impl Default for ImpactConfig {
             damping: default_damping(),
             prefactor: default_prefactor(),
             friction: Readings::default().friction,
+            stress_at_s: Vec::new(),
         }
     }
 }
@@ -293,6 +303,9 @@ impl ImpactConfig {
         }
         if self.checkpoint_every == Some(0) {
             return bad("checkpoint interval must be at least 1 step".into());
+        }
+        if let Some(t) = self.stress_at_s.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+            return bad(format!("--stress-at: every time must be positive, got {t} s"));
         }
         Ok(())
     }

@@ -143,6 +143,10 @@ pub struct ImpactSummary {
     pub wall_seconds: f64,
     /// The built-in specimen used, if any.
     pub preset: Option<Preset>,
+    /// The break forensics per fifth of the height (`--stress-at` runs
+    /// only; [`super::forensics`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forensics: Option<super::forensics::Forensics>,
 }
 
 impl ImpactSummary {
@@ -185,6 +189,7 @@ impl ImpactSummary {
             threads: run.config.threads as u64,
             wall_seconds: run.wall_seconds(),
             preset: run.config.preset,
+            forensics: run.instruments.as_ref().map(|i| i.summary()),
         }
     }
 
@@ -255,16 +260,23 @@ pub fn fragments_csv(f: &Fragmentation) -> String {
     s
 }
 
-/// `broken_beams.csv`: one row per broken beam, in order of breaking.
+/// `broken_beams.csv`: one row per broken beam, in order of breaking; a
+/// `--stress-at` run adds the forensics' columns after these
+/// ([`super::forensics::Instruments::BREAK_COLUMNS`]).
 pub fn broken_beams_csv(run: &ImpactRun) -> String {
     let mut s = String::from(
-        "beam,step,time_s,mid_x_m,mid_y_m,mid_z_m,initial_mid_x_m,initial_mid_y_m,initial_mid_z_m,mode,energy_j\n",
+        "beam,step,time_s,mid_x_m,mid_y_m,mid_z_m,initial_mid_x_m,initial_mid_y_m,initial_mid_z_m,mode,energy_j",
     );
+    if run.instruments.is_some() {
+        s.push(',');
+        s.push_str(super::forensics::Instruments::BREAK_COLUMNS);
+    }
+    s.push('\n');
     let ends = run.beam_ends_by_id();
-    for e in &run.events {
+    for (k, e) in run.events.iter().enumerate() {
         let m0 = run.initial_midpoint(ends[e.beam as usize]);
         let m = e.midpoint;
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e}",
             e.beam,
@@ -279,6 +291,11 @@ pub fn broken_beams_csv(run: &ImpactRun) -> String {
             e.mode.name(),
             e.energy
         );
+        if let Some(ins) = &run.instruments {
+            s.push(',');
+            s.push_str(&ins.break_columns(k, run.events.len()));
+        }
+        s.push('\n');
     }
     s
 }
@@ -303,15 +320,24 @@ pub fn energy_csv(run: &ImpactRun) -> String {
 
 /// Writes the data files of `outcome` into `dir`; returns their paths.
 pub fn write_all(run: &ImpactRun, outcome: &ImpactOutcome, dir: &Path) -> Result<Vec<PathBuf>, ImpactError> {
-    let files: [(&str, Vec<u8>); 5] = [
+    let files: [(&str, Vec<u8>); 4] = [
         ("fragments.csv", fragments_csv(&outcome.fragmentation).into_bytes()),
         ("broken_beams.csv", broken_beams_csv(run).into_bytes()),
         ("energy.csv", energy_csv(run).into_bytes()),
         ("realization.json", to_json(&outcome.realization(run))),
-        // Last: a summary means the other files are complete.
-        ("summary.json", to_json(&outcome.summary)),
     ];
-    write_files(dir, files)
+    let mut written = write_files(dir, files)?;
+    if let Some(ins) = &run.instruments {
+        std::fs::create_dir_all(dir.join("stress")).map_err(|e| ImpactError::io(dir.join("stress"), e))?;
+        for (name, bytes) in ins.files() {
+            let path = dir.join(name);
+            super::write_atomic(&path, &bytes)?;
+            written.push(path);
+        }
+    }
+    // Last: a summary means the other files are complete.
+    written.extend(write_files(dir, [("summary.json", to_json(&outcome.summary))])?);
+    Ok(written)
 }
 
 /// The file that says a run failed, and where.

@@ -96,6 +96,10 @@ pub struct ImpactRun {
     /// Wall time of each phase of the kernel's steps and of the driver in
     /// this process (not checkpointed).
     pub phases: PhaseTimer,
+    /// The stress field and break forensics of `--stress-at`
+    /// ([`super::forensics`]; `None` unless [`ImpactConfig::stress_at_s`]
+    /// names times). A resumed run has them from the restart on.
+    pub instruments: Option<super::forensics::Instruments>,
     pub(crate) started: Instant,
 }
 
@@ -137,7 +141,13 @@ impl ImpactRun {
         initial_positions: Vec<Vec3>,
         specimen: SpecimenInfo,
     ) -> Self {
+        let instruments = (!config.stress_at_s.is_empty()).then(|| {
+            let mut ins = super::forensics::Instruments::new(&sim, &initial_positions, &specimen, &config.stress_at_s);
+            ins.skip_until(sim.state.clock.time);
+            ins
+        });
         Self {
+            instruments,
             config,
             sim,
             initial_positions,
@@ -158,10 +168,14 @@ impl ImpactRun {
         self.phases.driver_lap();
         let r = self.sim.step_timed(exec, &mut self.phases)?;
         let buf = self.sim.stepper.events_mut();
+        let before = self.events.len();
         self.events.extend_from_slice(buf.as_slice());
         buf.clear();
         self.events_lost += r.events_lost as u64;
         self.termination.observe(r.time, r.plate_contacts, r.plate_force, r.broken);
+        if let Some(ins) = &mut self.instruments {
+            ins.after_step(&self.sim, &self.events[before..], self.termination.contact_start_s);
+        }
         if self.termination.wants_outcome(r.time, self.dt_s(), &self.config.stop) {
             let outcome = self.outcome()?;
             self.termination.observe_outcome(r.time, outcome, &self.config.stop);

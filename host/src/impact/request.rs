@@ -128,6 +128,8 @@ pub struct ImpactRequest {
     pub out_dir: PathBuf,
     /// Time step \[s\] (`None`: the kernel's default).
     pub dt_s: Option<f64>,
+    /// Times to map the stress field at \[s\] ([`ImpactConfig::stress_at_s`]).
+    pub stress_at_s: Vec<f64>,
 }
 
 impl Default for ImpactRequest {
@@ -145,6 +147,7 @@ impl Default for ImpactRequest {
             progress: c.progress,
             out_dir: c.out_dir,
             dt_s: None,
+            stress_at_s: c.stress_at_s,
         }
     }
 }
@@ -164,6 +167,7 @@ impl ImpactRequest {
             out_dir: self.out_dir.clone(),
             preset,
             dt_s: self.dt_s.unwrap_or(c.dt_s),
+            stress_at_s: self.stress_at_s.clone(),
             ..c
         }
     }
