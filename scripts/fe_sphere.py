@@ -3,7 +3,8 @@ virial maps (docs/stress-field.md). Run through scripts/fe-sphere, which
 installs the packages.
 
 For each snapshot of a run folder written by `shatter impact --stress-at`
-(stress/snapshots.csv: time, plate force F, contact radius a), it solves the
+(stress/snapshots.csv: time, plate force F, contact radius a from the second
+moment of the plate forces), it solves the
 axisymmetric, linear elastic, static problem of the undeformed sphere of the
 run's diameter: the Hertz pressure p(r) = p0 sqrt(1 - r^2/a^2), p0 = 3F/(2 pi
 a^2), acts upwards on the surface below r < a, and the sphere's deceleration
@@ -189,6 +190,7 @@ def pictures(stress_dir, label, time_us, dem, fe, cell, extent_mm):
         cmap, vmin = ("RdBu_r", -lim) if signed else ("viridis", 0.0)
         for row, (g, who) in enumerate([(d, "DEM virial"), (f, "FE elastic")]):
             ax = axes[row, k]
+            ax.set_facecolor("0.85")
             im = ax.imshow(g, origin="lower", cmap=cmap, vmin=vmin, vmax=lim, aspect="equal",
                            extent=(0, g.shape[1] * cell * 1e3, 0, g.shape[0] * cell * 1e3))
             ax.set_title(f"{who}: {title}")
@@ -236,7 +238,10 @@ def main():
         sys.exit(f"{snaps_path}: missing (run `shatter impact --stress-at ...` first)")
     summary = []
     for snap in read_csv(snaps_path):
-        label, force, a = snap["label"], snap["plate_force_n"], snap["contact_radius_m"]
+        label, force = snap["label"], snap["plate_force_n"]
+        # The radius of the Hertz pressure with the DEM's spread of the plate
+        # forces (their second moment), else the outermost touching particle.
+        a = snap.get("contact_radius_moment_m", snap["contact_radius_m"])
         diameter, cell = snap["specimen_diameter_m"], snap["cell_m"]
         if force <= 0 or a <= 0:
             print(f"t = {snap['time_s'] * 1e6:.1f} us: no plate contact, skipped")
@@ -259,7 +264,8 @@ def main():
             axis_pairs = [(d, f) for d, f in axis_pairs if f is not None]
             rms = math.sqrt(sum((d - f) ** 2 for d, f in axis_pairs) / len(axis_pairs)) if axis_pairs else float("nan")
             summary.append({"label": label, "time_s": snap["time_s"], "plate_force_n": force,
-                            "contact_radius_m": a, "hertz_contact_radius_m": a_hertz, "fe_force_n": carried,
+                            "contact_radius_m": a, "outer_contact_radius_m": snap["contact_radius_m"],
+                            "hertz_contact_radius_m": a_hertz, "fe_force_n": carried,
                             "component": key, "dem_min_pa": float(dv.min()), "dem_max_pa": float(dv.max()),
                             "fe_cells_min_pa": float(fv.min()), "fe_cells_max_pa": float(fv.max()),
                             "fe_points_min_pa": float(raw[key].min()), "fe_points_max_pa": float(raw[key].max()),

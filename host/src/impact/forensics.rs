@@ -116,6 +116,11 @@ pub struct Snapshot {
     /// axis of a particle touching the plate, plus its contact's own
     /// radius sqrt(R_i xi_i).
     pub contact_radius_m: f64,
+    /// The contact radius that the second moment of the particles' Hertz
+    /// forces on the plate gives \[m\]: a Hertz pressure over radius a has
+    /// <r^2>_F = (2/5) a^2, so a = sqrt(5/2 sum F_i r_i^2/sum F_i), with F_i
+    /// proportional to sqrt(R_i) xi_i^(3/2) (the elastic part).
+    pub contact_radius_moment_m: f64,
 }
 
 /// The geometry the instruments measure in.
@@ -287,6 +292,16 @@ impl Instruments {
                 (xi > 0.0).then(|| (p.x - axis[0]).hypot(p.y - axis[1]) + (r * xi).sqrt())
             })
             .fold(0.0, f64::max);
+        let (mut w, mut wr2) = (0.0, 0.0);
+        for (p, &r) in x.iter().zip(radii) {
+            let xi = r - (p.z - z_w);
+            if xi > 0.0 {
+                let f = r.sqrt() * xi * xi.sqrt();
+                w += f;
+                wr2 += f * ((p.x - axis[0]).powi(2) + (p.y - axis[1]).powi(2));
+            }
+        }
+        let contact_radius_moment_m = if w > 0.0 { (2.5 * wr2 / w).sqrt() } else { 0.0 };
         Snapshot {
             requested_s,
             time_s: sim.state.clock.time,
@@ -294,6 +309,7 @@ impl Instruments {
             holding: self.holding(sim),
             plate_force_n,
             contact_radius_m,
+            contact_radius_moment_m,
         }
     }
 
@@ -435,16 +451,19 @@ impl Instruments {
         }
         out.push(("stress/cap_path.csv".into(), path.into_bytes()));
         let mut snaps =
-            String::from("requested_s,time_s,label,plate_force_n,contact_radius_m,specimen_diameter_m,cell_m\n");
+            String::from(
+            "requested_s,time_s,label,plate_force_n,contact_radius_m,contact_radius_moment_m,specimen_diameter_m,cell_m\n",
+        );
         for s in &self.snapshots {
             let _ = writeln!(
                 snaps,
-                "{:e},{:e},{},{:e},{:e},{:e},{:e}",
+                "{:e},{:e},{},{:e},{:e},{:e},{:e},{:e}",
                 s.requested_s,
                 s.time_s,
                 time_label(s.requested_s),
                 s.plate_force_n,
                 s.contact_radius_m,
+                s.contact_radius_moment_m,
                 self.geometry.diameter_m,
                 self.geometry.grid.size_m
             );

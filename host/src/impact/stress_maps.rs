@@ -73,7 +73,7 @@ fn draw_map<DB: DrawingBackend>(s: &Snapshot, grid: &MapGrid, root: &DrawingArea
     let (r_max, z_max) = (grid.nr as f64 * grid.size_m * 1e3, grid.nz as f64 * grid.size_m * 1e3);
     for (panel, comp) in panels.iter().zip(&COMPONENTS) {
         let (w, _) = panel.dim_in_pixel();
-        let (map, bar) = panel.split_horizontally(w - 95);
+        let (map, bar) = panel.split_horizontally(w - 105);
         let values: Vec<f64> = s.cells.iter().map(|c| (comp.value)(c) * 1e-6).collect();
         let lim = limit(&values);
         let paint = |v: f64| if comp.signed { diverging(v / lim) } else { time_colour(v / lim) };
@@ -85,6 +85,9 @@ fn draw_map<DB: DrawingBackend>(s: &Snapshot, grid: &MapGrid, root: &DrawingArea
             .build_cartesian_2d(0.0..r_max, 0.0..z_max)
             .map_err(err)?;
         c.configure_mesh().x_desc("r [mm]").y_desc("z [mm]").light_line_style(WHITE).draw().map_err(err)?;
+        // Grey where no particle is, so that an empty cell is not read as
+        // zero stress (white).
+        c.plotting_area().fill(&RGBColor(215, 215, 215)).map_err(err)?;
         let h = grid.size_m * 1e3 * 0.5;
         c.draw_series(s.cells.iter().zip(&values).map(|(cell, &v)| {
             let (r, z) = (cell.r_m * 1e3, cell.z_m * 1e3);
@@ -97,13 +100,14 @@ fn draw_map<DB: DrawingBackend>(s: &Snapshot, grid: &MapGrid, root: &DrawingArea
             .margin(8)
             .margin_top(50)
             .margin_bottom(50)
-            .y_label_area_size(55)
+            .right_y_label_area_size(62)
             .build_cartesian_2d(0.0..1.0, lo..lim)
             .map_err(err)?;
         b.configure_mesh()
             .disable_x_mesh()
             .disable_x_axis()
             .light_line_style(WHITE)
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .y_label_style(("sans-serif", 14))
             .draw()
             .map_err(err)?;
@@ -129,7 +133,7 @@ fn draw_path<DB: DrawingBackend>(ins: &Instruments, root: &DrawingArea<DB, Shift
     let q_of = |p: &super::forensics::CapSample| p.invariants.max_shear * 1e-6;
     let (p_lo, p_hi) = ins.path.iter().map(p_of).fold((0.0f64, 1.0f64), |(a, b), v| (a.min(v), b.max(v)));
     let q_hi = ins.path.iter().map(q_of).fold(1.0f64, f64::max);
-    let series = |band: usize| ins.path.iter().filter(move |p| p.band == band);
+    let series = |band: usize| ins.path.iter().filter(move |p| p.band == band && p.count > 0);
     type Reader = fn(&super::forensics::CapSample) -> f64;
     let time_panels: [(&str, Reader, (f64, f64)); 2] = [
         ("pressure p [MPa]", |p| p.invariants.pressure * 1e-6, (p_lo, p_hi)),
