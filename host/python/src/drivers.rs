@@ -487,6 +487,7 @@ impl ImpactDriver {
             progress: o.progress,
             out_dir: o.out.clone().unwrap_or(base.out_dir),
             dt_s: o.dt_s,
+            stress_at_s: Vec::new(),
         };
         // A loaded specimen is not a preset's (the CLI's `--specimen`); a
         // sphere of a diameter neither.
