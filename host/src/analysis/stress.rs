@@ -568,7 +568,9 @@ mod tests {
     }
 
     /// Compressed spheres in contact (no beams) give a compressive virial
-    /// equal to the Hertz force over the cell's face, -F/a^2.
+    /// equal to the Hertz force over the cell's face, -F/a^2, and a face
+    /// particle half of it (its one contact's point halfway through the
+    /// overlap).
     #[test]
     fn compressed_contacts_give_the_hertz_force_over_the_face() {
         let (a, eps) = (1e-3, -2e-3);
@@ -583,6 +585,10 @@ mod tests {
         assert!((s[(0, 0)] - expected).abs() < 1e-9 * expected.abs(), "{} vs {expected}", s[(0, 0)]);
         assert!(s[(1, 1)].abs() < 1e-9 * expected.abs() && s[(2, 2)].abs() < 1e-9 * expected.abs());
         assert!((invariants(&s).pressure - (-expected / 3.0)).abs() < 1e-9 * expected.abs());
+        // A face particle (0, 1, 1) has one contact along x: half of it,
+        // its lever arm reaching the middle of the overlap.
+        let face = field[4][(0, 0)]; // (0, 1, 1): (0 * 3 + 1) * 3 + 1
+        assert!((face - 0.5 * expected).abs() < 1e-9 * expected.abs(), "{face} vs {}", 0.5 * expected);
     }
 
     /// The maps' azimuthal average of a synthetic axisymmetric field

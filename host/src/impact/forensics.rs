@@ -450,8 +450,7 @@ impl Instruments {
             );
         }
         out.push(("stress/cap_path.csv".into(), path.into_bytes()));
-        let mut snaps =
-            String::from(
+        let mut snaps = String::from(
             "requested_s,time_s,label,plate_force_n,contact_radius_m,contact_radius_moment_m,specimen_diameter_m,cell_m\n",
         );
         for s in &self.snapshots {
