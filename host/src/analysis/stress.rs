@@ -193,10 +193,27 @@ impl VirialProbe {
 
     /// sym(sum_c (x_c - x_i) (x) f_c) of particle i \[N m\].
     fn force_moment(&self, sim: &Simulation, i: usize) -> Stress {
+        let mut s = Stress::zeros();
+        self.for_each_load(sim, i, |arm, f| add_dyad(&mut s, arm, f));
+        s
+    }
+
+    /// The total force on particle i from its beams, contacts and the
+    /// plate \[N\]: what the virial is made of (a test compares it with the
+    /// kernel's).
+    pub fn force(&self, sim: &Simulation, i: usize) -> Vec3 {
+        let mut total = Vec3::zeros();
+        self.for_each_load(sim, i, |_, f| total += f);
+        total
+    }
+
+    /// Calls `load` with the lever arm x_c - x_i \[m\] and the force on i
+    /// \[N\] of each of particle i's intact beams, contacts and its plate
+    /// contact.
+    fn for_each_load(&self, sim: &Simulation, i: usize, mut load: impl FnMut(&Vec3, &Vec3)) {
         let model = &sim.model;
         let ps = &sim.state.particles;
         let x = ps.positions();
-        let mut s = Stress::zeros();
         // Beams.
         let beams = &sim.state.beams;
         for &id in &self.beams_of[i] {
@@ -207,7 +224,7 @@ impl VirialProbe {
             let (bi, bj) = beams.ends(k);
             let (bi, bj) = (bi as usize, bj as usize);
             let f = beam_response(sim, k).f_j;
-            add_dyad(&mut s, &((x[bi] + x[bj]) * 0.5 - x[i]), &if i == bj { f } else { -f });
+            load(&((x[bi] + x[bj]) * 0.5 - x[i]), &if i == bj { f } else { -f });
         }
         // Contacts.
         if let Some(grid) = &self.grid {
@@ -217,7 +234,7 @@ impl VirialProbe {
                 }
                 let (lo, hi) = (i.min(j), i.max(j));
                 if let Some((point, f_hi)) = self.pair(sim, lo, hi) {
-                    add_dyad(&mut s, &(point - x[i]), &if i == hi { f_hi } else { -f_hi });
+                    load(&(point - x[i]), &if i == hi { f_hi } else { -f_hi });
                 }
             });
         }
@@ -240,10 +257,9 @@ impl VirialProbe {
                 _ => plate::respond(&b, p.height, e_w, mu, &damping),
             };
             if let Some(r) = touch {
-                add_dyad(&mut s, &Vec3::new(0.0, 0.0, p.height - x[i].z), &r.force);
+                load(&Vec3::new(0.0, 0.0, p.height - x[i].z), &r.force);
             }
         }
-        s
     }
 
     /// The contact between particles `lo` < `hi`, if they touch: the
