@@ -24,7 +24,8 @@
 //!
 //! The forces are evaluated with the kernel's own laws ([`beam::respond`],
 //! [`contacts::respond`], [`plate::respond`]) from the state the step ended
-//! on. Under the Cundall-Strack tangential law the plate's springs are the
+//! on, with the run's reading of the contact between bonded particles.
+//! Under the Cundall-Strack tangential law the plate's springs are the
 //! state's, but a particle pair's tangential force is the history-free
 //! one: the springs of pairs live in the contact history, in the
 //! stepper's order.
@@ -35,7 +36,7 @@ use nalgebra::{Matrix3, SymmetricEigen};
 use shatter_kernel::Vec3;
 use shatter_kernel::beam::{self, BeamFrame, BeamResponse, BeamStiffness};
 use shatter_kernel::contacts::{self, Body};
-use shatter_kernel::params::Tangential;
+use shatter_kernel::params::{BondedContact, Damping, Tangential};
 use shatter_kernel::plate::{self, PlateSpring};
 
 use crate::simulation::Simulation;
@@ -275,12 +276,31 @@ impl VirialProbe {
         }
         let xi0 = self.xi0.get(&(lo as u32, hi as u32)).copied().unwrap_or(0.0);
         let c = &sim.model.contact;
-        let r = contacts::respond(&body(ps, lo), &body(ps, hi), xi0, c.pair_modulus(), c.friction, &c.damping);
+        // What acts between a pair joined by an intact beam, as the kernel's
+        // contact phase reads it.
+        let undamped = Damping::Rate { gamma_n: 0.0, gamma_t: 0.0 };
+        let law = match c.bonded {
+            BondedContact::Hertz => &c.damping,
+            BondedContact::Undamped if self.joined(sim, lo, hi) => &undamped,
+            BondedContact::Excluded if self.joined(sim, lo, hi) => return None,
+            _ => &c.damping,
+        };
+        let r = contacts::respond(&body(ps, lo), &body(ps, hi), xi0, c.pair_modulus(), c.friction, law);
         if r.f_j == Vec3::zeros() {
             return None;
         }
         let dist = d.norm();
         Some((x[lo] + d * ((ps.radius(lo) - 0.5 * (reach - dist)) / dist), r.f_j))
+    }
+
+    /// Whether `i` and `j` are joined by an intact beam.
+    fn joined(&self, sim: &Simulation, i: usize, j: usize) -> bool {
+        let beams = &sim.state.beams;
+        self.beams_of[i].iter().any(|&id| {
+            let k = self.position_of[id as usize];
+            let (a, b) = beams.ends(k);
+            (a as usize == j || b as usize == j) && !beams.is_broken(k)
+        })
     }
 
     /// Every touching pair (i < j) and its normal force on j \[N\] (the

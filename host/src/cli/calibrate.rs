@@ -88,6 +88,9 @@ pub struct CalibrateArgs {
     /// `--material` file's, else viscous).
     #[arg(long, value_enum)]
     pub friction: Option<FrictionReading>,
+    /// The compression rule and the bonded contact.
+    #[command(flatten)]
+    pub bond: crate::material::BondChoice,
     /// Nominal strain rate of the strength tests, in 1/s.
     #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = CalibrationPlan::default().strength_rate)]
     pub strength_rate: f64,
@@ -127,7 +130,7 @@ pub struct CalibrateArgs {
     /// Target compressive strength of the fit. Without any of
     /// `--target-strength`, `--target-tensile-strength`,
     /// `--target-tensile-strain` the fit aims at the built-in targets
-    /// (docs/calibration.md, "Chosen defaults and why (session 5)").
+    /// (docs/calibration.md, "Chosen defaults and why").
     #[arg(long, allow_hyphen_values = true, value_name = "PRESSURE", value_parser = units::positive_pressure)]
     pub target_strength: Option<f64>,
     /// Target tensile strength of the fit (peak of the tension test).
@@ -212,6 +215,7 @@ impl CalibrateArgs {
             damping: self.damping.unwrap_or(r.damping),
             prefactor: self.hertz_prefactor.unwrap_or(r.prefactor),
             friction: self.friction.unwrap_or(r.friction),
+            bond: self.bond.over(r.bond),
             ..r
         }
     }

@@ -17,6 +17,7 @@ use std::collections::HashSet;
 use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
+use shatter_kernel::breaking;
 use shatter_kernel::params::StrainRule;
 use shatter_kernel::{BreakEvent, BreakMode, Vec3};
 
@@ -55,8 +56,9 @@ pub struct BreakRecord {
     pub angles: [f64; 2],
     /// The beam's thresholds eps_th \[-\] and theta_th \[rad\].
     pub thresholds: [f64; 2],
-    /// The rule's left-hand side (eps/eps_th)^2 + theta/theta_th at the
-    /// end of the step (the rule read the predicted state: this is >= 1
+    /// The rule's left-hand side (eps/eps_th)^2 + theta/theta_th' at the
+    /// end of the step, theta_th' the angle threshold under the run's
+    /// compression rule (`breaking::angle_threshold`) (the rule read the predicted state: this is >= 1
     /// up to the corrector's change).
     pub criterion: f64,
     /// Pressure and largest shear of the two ends' volume-weighted mean
@@ -245,7 +247,8 @@ impl Instruments {
             StrainRule::TensionOnly => d.strain.max(0.0),
             StrainRule::Squared => d.strain,
         };
-        let criterion = (eps / eps_th).powi(2) + d.angle(b.angle_rule) / theta_th;
+        let theta = breaking::angle_threshold(d.strain, eps_th, theta_th, b.compression);
+        let criterion = (eps / eps_th).powi(2) + d.angle(b.angle_rule) / theta;
         let (vi, vj) = (self.probe.volume(i), self.probe.volume(j));
         let mean = (self.probe.stress(sim, i) * vi + self.probe.stress(sim, j) * vj) / (vi + vj);
         let mid = (self.geometry.initial[i] + self.geometry.initial[j]) * 0.5;
