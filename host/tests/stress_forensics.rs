@@ -35,9 +35,9 @@ fn the_virials_forces_are_the_kernels() {
         .filter(|&i| sim.state.particles.position(i).z - sim.state.particles.radius(i) < plate)
         .count();
     assert!(on_plate > 0, "the test wants plate contacts");
-    for i in 0..sim.state.particles.len() {
-        let d = (probe.force(sim, i) - kernel[i]).norm();
-        assert!(d < 1e-9 * scale, "particle {i}: virial's force {:?}, kernel's {:?}", probe.force(sim, i), kernel[i]);
+    for (i, k) in kernel.iter().enumerate().take(sim.state.particles.len()) {
+        let f = probe.force(sim, i);
+        assert!((f - k).norm() < 1e-9 * scale, "particle {i}: virial's force {f:?}, kernel's {k:?}");
     }
 }
 
