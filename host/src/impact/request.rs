@@ -140,6 +140,8 @@ pub struct ImpactRequest {
     /// Replace a finished run in `out_dir` (`--overwrite`; else it is
     /// refused), or start over a killed one that left a checkpoint.
     pub overwrite: bool,
+    /// Times to map the stress field at \[s\] ([`ImpactConfig::stress_at_s`]).
+    pub stress_at_s: Vec<f64>,
 }
 
 impl Default for ImpactRequest {
@@ -159,6 +161,7 @@ impl Default for ImpactRequest {
             dt_s: None,
             dt_auto: false,
             overwrite: false,
+            stress_at_s: c.stress_at_s,
         }
     }
 }
@@ -178,6 +181,7 @@ impl ImpactRequest {
             out_dir: self.out_dir.clone(),
             preset,
             dt_s: self.dt_s.unwrap_or(c.dt_s),
+            stress_at_s: self.stress_at_s.clone(),
             ..c
         }
     }
