@@ -91,6 +91,15 @@ fn non_negative(text: &str, value: f64, name: &str) -> Result<f64, UnitError> {
     if value >= 0.0 { Ok(value) } else { Err(UnitError(format!("{name} must not be negative, got `{text}`"))) }
 }
 
+/// A pressure that is not negative, such as `50MPa`, in pascals \[Pa\]; a
+/// bare `0` is zero in any unit.
+pub fn non_negative_pressure(text: &str) -> Result<f64, UnitError> {
+    if text.trim().parse::<f64>() == Ok(0.0) {
+        return Ok(0.0);
+    }
+    non_negative(text, parse(text, &PRESSURE)?, "pressure")
+}
+
 /// A length such as `16mm` or `0.5 mm`, in metres \[m\]; any sign.
 pub fn length(text: &str) -> Result<f64, UnitError> {
     parse(text, &LENGTH)

@@ -13,9 +13,12 @@ use indicatif::{ProgressBar, ProgressDrawTarget};
 use serde::Serialize;
 use shatter_kernel::beam::BeamStiffness;
 
+use super::brazilian::{self, BrazilianConfig, BrazilianResult};
 use super::contact_time::{self, DropConfig, DropResult};
 use super::eigen::{self, EigenResult};
+use super::envelope::Envelope;
 use super::fit;
+use super::triaxial::{self, TriaxialConfig, TriaxialResult};
 use super::uniaxial::{self, Loading, UniaxialConfig, UniaxialResult};
 use super::wave::{self, WaveConfig, WaveResult};
 use super::{CalibrationError, Readings, bounding_box, density};
@@ -63,6 +66,11 @@ pub enum Measurement {
     Eigen,
     /// Density.
     Density,
+    /// Confined (triaxial) compression of the bar at every `--confinement`
+    /// (run only when named).
+    Triaxial,
+    /// The Brazilian test of a disc cut from the bar (run only when named).
+    Brazilian,
 }
 
 /// The fit of `--fit`: E_b, nu_b and one threshold scale fitted on the bar
@@ -118,6 +126,12 @@ pub struct CalibrationPlan {
     pub targets: fit::Targets,
     /// The fit, if one is asked for.
     pub fit: Option<FitPlan>,
+    /// Confining pressures of the triaxial tests \[Pa\].
+    pub confinements_pa: Vec<f64>,
+    /// Largest axial strain of the triaxial tests \[-\].
+    pub triaxial_max_strain: f64,
+    /// Nominal axial strain rate of the triaxial tests \[1/s\].
+    pub triaxial_rate: f64,
 }
 
 impl Default for CalibrationPlan {
@@ -125,7 +139,8 @@ impl Default for CalibrationPlan {
     /// test checks the two agree): every measurement of the generated
     /// bar and sphere at D_max 0.5 mm, seed 1, dt 10 ns, strength tests at
     /// 62.5 /s to 4 % strain, the elastic test at 10 /s, the contact test
-    /// at 115 m/s, no fit.
+    /// at 115 m/s, no fit; triaxial tests (when named) at 0, 50, 100, 200,
+    /// 400 and 800 MPa at 250 /s to 15 % axial strain.
     fn default() -> Self {
         Self {
             bar: None,
@@ -146,14 +161,20 @@ impl Default for CalibrationPlan {
             material: None,
             targets: fit::Targets::default(),
             fit: None,
+            confinements_pa: [0.0, 50e6, 100e6, 200e6, 400e6, 800e6].to_vec(),
+            triaxial_max_strain: TriaxialConfig::strength(0.0).max_strain,
+            triaxial_rate: TriaxialConfig::strength(0.0).strain_rate,
         }
     }
 }
 
 impl CalibrationPlan {
-    /// Whether `m` is to be measured.
+    /// Whether `m` is to be measured: every measurement when none is
+    /// named, but the envelope's (triaxial, Brazilian: minutes each) only
+    /// when named.
     pub fn wants(&self, m: Measurement) -> bool {
-        self.measurements.is_empty() || self.measurements.contains(&m)
+        let named_only = matches!(m, Measurement::Triaxial | Measurement::Brazilian);
+        (self.measurements.is_empty() && !named_only) || self.measurements.contains(&m)
     }
 
     /// Checks every setting; the message names the flag of `shatter
@@ -167,10 +188,20 @@ impl CalibrationPlan {
             ("--strength-rate", self.strength_rate),
             ("--elastic-rate", self.elastic_rate),
             ("--max-strain", self.max_strain),
+            ("--triaxial-rate", self.triaxial_rate),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return bad(format!("{name} must be positive, got {v}"));
             }
+        }
+        if let Some(p) = self.confinements_pa.iter().find(|p| !(p.is_finite() && **p >= 0.0)) {
+            return bad(format!("--confinement must not be negative, got {p} Pa"));
+        }
+        if self.wants(Measurement::Triaxial) && self.confinements_pa.is_empty() {
+            return bad("--confinement: the triaxial test needs at least one confining pressure".into());
+        }
+        if !(self.triaxial_max_strain.is_finite() && self.triaxial_max_strain > 0.0 && self.triaxial_max_strain < 1.0) {
+            return bad(format!("--triaxial-max-strain must be in (0, 1), got {}", self.triaxial_max_strain));
         }
         if self.impact_speed_m_s <= 0.0 {
             return bad(format!("--impact-speed must be positive, got {} m/s", self.impact_speed_m_s));
@@ -283,6 +314,10 @@ pub struct WallTimes {
     pub contact_s: Option<f64>,
     /// Lanczos \[s\].
     pub eigen_s: Option<f64>,
+    /// Every triaxial test \[s\].
+    pub triaxial_s: Option<f64>,
+    /// The Brazilian test \[s\].
+    pub brazilian_s: Option<f64>,
 }
 
 /// Everything `shatter calibrate` measured (`calibration.json`; `--json`
@@ -357,6 +392,12 @@ pub struct Calibration {
     pub drops: Vec<DropResult>,
     /// The eigenvalue search.
     pub eigen: Option<EigenResult>,
+    /// The triaxial tests, by confinement.
+    pub triaxial: Vec<TriaxialResult>,
+    /// The Brazilian test.
+    pub brazilian: Option<BrazilianResult>,
+    /// The failure envelope of the triaxial and Brazilian tests.
+    pub envelope: Option<Envelope>,
 }
 
 /// One calibration in progress: its plan, readings, executor and warnings.
@@ -396,6 +437,8 @@ pub fn run(plan: &CalibrationPlan) -> Result<(Calibration, Vec<PathBuf>), Calibr
         Measurement::Wave,
         Measurement::Eigen,
         Measurement::Density,
+        Measurement::Triaxial,
+        Measurement::Brazilian,
     ]
     .iter()
     .any(|&m| plan.wants(m));
@@ -574,6 +617,9 @@ impl Session<'_> {
             wave: None,
             drops: Vec::new(),
             eigen: None,
+            triaxial: Vec::new(),
+            brazilian: None,
+            envelope: None,
         }
     }
 
@@ -637,6 +683,7 @@ impl Session<'_> {
             cal.wave = Some(r);
             wall.wave_s = Some(s);
         }
+        self.measure_envelope(b, cal, wall)?;
         if plan.wants(Measurement::Eigen) {
             let model = readings.model(b, plan.dt_s, false);
             let (r, s) = self.timed("eigen", |_| {
@@ -659,6 +706,43 @@ impl Session<'_> {
             cal.omega_max_dt = Some(r.omega_max_dt);
             cal.eigen = Some(r);
             wall.eigen_s = Some(s);
+        }
+        Ok(())
+    }
+
+    /// The failure envelope's tests on the bar: triaxial at every
+    /// confinement, the Brazilian disc, and the envelope of both.
+    fn measure_envelope(
+        &mut self,
+        b: &ImpactSpecimen,
+        cal: &mut Calibration,
+        wall: &mut WallTimes,
+    ) -> Result<(), CalibrationError> {
+        let (plan, readings, exec) = (self.plan, self.readings, &self.exec);
+        if plan.wants(Measurement::Triaxial) {
+            let t0 = Instant::now();
+            for &p in &plan.confinements_pa {
+                let cfg = TriaxialConfig {
+                    strain_rate: plan.triaxial_rate,
+                    max_strain: plan.triaxial_max_strain,
+                    dt_s: plan.dt_s,
+                    ..TriaxialConfig::strength(p)
+                };
+                let name = format!("triaxial {:.0} MPa", p * 1e-6);
+                let (r, _) = self.timed(&name, |t| triaxial::run(b, &readings, &cfg, exec, t))?;
+                cal.triaxial.push(r);
+            }
+            wall.triaxial_s = Some(t0.elapsed().as_secs_f64());
+        }
+        if plan.wants(Measurement::Brazilian) {
+            let cfg =
+                BrazilianConfig { strain_rate: plan.strength_rate, dt_s: plan.dt_s, ..BrazilianConfig::default() };
+            let (r, s) = self.timed("brazilian", |t| brazilian::run(b, &readings, &cfg, exec, t))?;
+            cal.brazilian = Some(r);
+            wall.brazilian_s = Some(s);
+        }
+        if !cal.triaxial.is_empty() || cal.brazilian.is_some() {
+            cal.envelope = Some(Envelope::of(&cal.triaxial, cal.brazilian.as_ref()));
         }
         Ok(())
     }
@@ -774,5 +858,20 @@ fn write_outputs(cal: &Calibration, dir: &Path) -> Result<Vec<PathBuf>, Calibrat
     let plots =
         super::plots::write_plots(&tests, cal.wave.as_ref(), dir).map_err(|e| CalibrationError::Io(e.to_string()))?;
     files.extend(plots);
+    if let Some(env) = &cal.envelope {
+        write_file(&dir.join("envelope.csv"), &env.csv(), &mut files)?;
+        let json = serde_json::to_string_pretty(env).map_err(|e| CalibrationError::Io(e.to_string()))?;
+        write_file(&dir.join("envelope.json"), &(json + "\n"), &mut files)?;
+        for r in &cal.triaxial {
+            let name = format!("triaxial_{:.0}mpa.csv", r.confinement_pa * 1e-6);
+            write_file(&dir.join(name), &super::triaxial::curve_csv(r), &mut files)?;
+        }
+        if let Some(b) = &cal.brazilian {
+            write_file(&dir.join("brazilian.csv"), &super::brazilian::curve_csv(b), &mut files)?;
+        }
+        let plots = super::plots::write_envelope_plots(&cal.triaxial, cal.brazilian.as_ref(), env, dir)
+            .map_err(|e| CalibrationError::Io(e.to_string()))?;
+        files.extend(plots);
+    }
     Ok(files)
 }

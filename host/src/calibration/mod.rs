@@ -11,7 +11,14 @@
 //!   beside Hertz's;
 //! * [`eigen`]: the highest natural frequency of the beam network (Lanczos)
 //!   and omega_max dt (docs/model.md, "Time step");
-//! * [`plots`]: stress-strain curves and the wave arrival plot (PNG, SVG);
+//! * [`triaxial`]: confined compression of the bar under a lateral
+//!   pressure (the failure envelope, docs/envelope.md);
+//! * [`brazilian`]: a disc cut from the bar split across a diameter (the
+//!   indirect tensile strength);
+//! * [`envelope`]: the triaxial peaks against confinement, their
+//!   Mohr-Coulomb fit and the Brazilian strength, as one table;
+//! * [`plots`]: stress-strain curves, the wave arrival plot and the
+//!   envelope (PNG, SVG);
 //! * [`driver`]: the plain driver [`run`], a [`CalibrationPlan`] in, a [`Calibration`] out
 //!   (the fit if asked, the measurements, the files); `shatter calibrate`
 //!   is [`crate::cli::calibrate`].
@@ -20,11 +27,14 @@
 //! [`Readings`] (the material wing's); every measurement takes its model from
 //! [`Readings::model`], which asks [`crate::material::model`].
 
+pub mod brazilian;
 pub mod contact_time;
 pub mod driver;
 pub mod eigen;
+pub mod envelope;
 pub mod fit;
 pub mod plots;
+pub mod triaxial;
 pub mod uniaxial;
 pub mod wave;
 
@@ -119,6 +129,20 @@ pub fn largest_diameter(specimen: &ImpactSpecimen) -> f64 {
 /// Density: total particle mass over the shape's volume \[kg/m^3\].
 pub fn density(specimen: &ImpactSpecimen) -> f64 {
     specimen.mass_kg() / specimen.volume_m3
+}
+
+/// Steps of a strain-controlled loading to `max_strain` \[-\] at `strain_rate`
+/// \[1/s\] reached by a linear ramp over `ramp_time_s` \[s\] (the strain grows
+/// at half the rate on average during the ramp), at time step `dt_s` \[s\],
+/// the last step included.
+pub fn strain_controlled_steps(max_strain: f64, strain_rate: f64, ramp_time_s: f64, dt_s: f64) -> u64 {
+    let ramp_strain = 0.5 * strain_rate * ramp_time_s;
+    let t_end = if max_strain <= ramp_strain {
+        (2.0 * max_strain * ramp_time_s / strain_rate).sqrt()
+    } else {
+        ramp_time_s + (max_strain - ramp_strain) / strain_rate
+    };
+    (t_end / dt_s).ceil() as u64 + 1
 }
 
 /// Least-squares slope and intercept of `y` against `x`; `None` with fewer

@@ -32,7 +32,7 @@ use shatter_kernel::Executor;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::GroupMotion;
 
-use super::{CalibrationError, Readings, Tick, bounding_box, largest_diameter, linear_fit};
+use super::{CalibrationError, Readings, Tick, bounding_box, largest_diameter, linear_fit, strain_controlled_steps};
 use crate::simulation::Simulation;
 use crate::specimen::ImpactSpecimen;
 
@@ -261,13 +261,7 @@ pub fn run<E: Executor>(
     let e0 = primed.energy.total();
 
     // Steps to the strain limit: ramp (half the strain rate on average), then constant.
-    let ramp_strain = 0.5 * cfg.strain_rate * cfg.ramp_time_s;
-    let t_end = if cfg.max_strain <= ramp_strain {
-        (2.0 * cfg.max_strain * cfg.ramp_time_s / cfg.strain_rate).sqrt()
-    } else {
-        cfg.ramp_time_s + (cfg.max_strain - ramp_strain) / cfg.strain_rate
-    };
-    let total = (t_end / cfg.dt_s).ceil() as u64 + 1;
+    let total = strain_controlled_steps(cfg.max_strain, cfg.strain_rate, cfg.ramp_time_s, cfg.dt_s);
     let fit = AffineFit::new(&x0, &interior);
     let mut curve = Vec::new();
     let mut broken = 0u64;

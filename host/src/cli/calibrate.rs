@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use crate::calibration::envelope::Envelope;
 use crate::calibration::uniaxial::UniaxialResult;
 use crate::calibration::{
     AngleReading, BreakingReading, Calibration, CalibrationError, CalibrationPlan, DampingReading, FitPlan,
@@ -44,7 +45,8 @@ pub struct CalibrateArgs {
     /// and the beam diameter scale with it (same physics per bond).
     #[arg(long, allow_hyphen_values = true, value_name = "LENGTH", value_parser = units::positive_length, default_value = "0.5mm")]
     pub particle_diameter: f64,
-    /// Run only these measurements (comma-separated).
+    /// Run only these measurements (comma-separated); `triaxial` and
+    /// `brazilian` (the failure envelope, docs/envelope.md) run only when named.
     #[arg(long, value_enum, value_delimiter = ',')]
     pub only: Vec<Measurement>,
     /// Output folder: `calibration.json`, CSV curves, PNG and SVG plots.
@@ -97,6 +99,18 @@ pub struct CalibrateArgs {
     /// Largest strain of the strength tests.
     #[arg(long, allow_hyphen_values = true, value_name = "STRAIN", default_value_t = CalibrationPlan::default().max_strain)]
     pub max_strain: f64,
+    /// Confining pressures of the triaxial tests (comma-separated), e.g.
+    /// `0,50MPa,100MPa,200MPa,400MPa,800MPa`.
+    #[arg(long, value_delimiter = ',', value_name = "PRESSURE", value_parser = units::non_negative_pressure,
+          default_value = "0,50MPa,100MPa,200MPa,400MPa,800MPa")]
+    pub confinement: Vec<f64>,
+    /// Largest axial strain of the triaxial tests, from the start of the
+    /// axial loading.
+    #[arg(long, allow_hyphen_values = true, value_name = "STRAIN", default_value_t = CalibrationPlan::default().triaxial_max_strain)]
+    pub triaxial_max_strain: f64,
+    /// Nominal axial strain rate of the triaxial tests, in 1/s.
+    #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = CalibrationPlan::default().triaxial_rate)]
+    pub triaxial_rate: f64,
     /// Impact speed of the contact-time test, e.g. `115m/s`.
     #[arg(long, allow_hyphen_values = true, value_name = "SPEED", value_parser = units::speed, default_value = "115m/s")]
     pub impact_speed: f64,
@@ -183,6 +197,9 @@ impl CalibrateArgs {
                     ..fit::Tolerances::default()
                 },
             }),
+            confinements_pa: self.confinement.clone(),
+            triaxial_max_strain: self.triaxial_max_strain,
+            triaxial_rate: self.triaxial_rate,
         };
         plan.validate()?;
         plan.material = material;
@@ -221,7 +238,7 @@ impl CalibrateArgs {
 pub fn json_summary(cal: &Calibration) -> serde_json::Value {
     let mut v = serde_json::to_value(cal).unwrap_or_default();
     if let Some(o) = v.as_object_mut() {
-        for key in ["elastic", "tension", "compression", "wave", "drops"] {
+        for key in ["elastic", "tension", "compression", "wave", "drops", "triaxial", "brazilian"] {
             o.remove(key);
         }
         let drops: Vec<serde_json::Value> = cal
@@ -310,8 +327,51 @@ pub fn table(cal: &Calibration) -> String {
     for (name, value, paper) in rows {
         s.push_str(&format!("  {name:<34} {value:>12}   {paper:<18}\n"));
     }
+    if let Some(env) = &cal.envelope {
+        s.push_str(&envelope_table(env));
+    }
     for w in &cal.warnings {
         s.push_str(&format!("  warning: {w}\n"));
+    }
+    s
+}
+
+/// The failure envelope's rows: sigma_1 at the peak beside sigma_3, the
+/// term the beams broke through, the fit.
+fn envelope_table(env: &Envelope) -> String {
+    let mut s = String::from(
+        "  failure envelope (docs/envelope.md), compression positive\n  \
+         sigma_3 req. [MPa]  sigma_3 meas. [MPa]  peak sigma_1 [MPa]  strain at peak [%]  final sigma_1 [MPa]  \
+         broken to peak: stretch/bend/both [%]  term\n",
+    );
+    for r in &env.rows {
+        s.push_str(&format!(
+            "  {:>18.1}  {:>19.1}  {:>18.1}  {:>18.2}  {:>19.1}  {:>12.3}/{:.3}/{:.3}{}  {}\n",
+            r.confinement_pa * 1e-6,
+            r.lateral_stress_at_peak_pa * 1e-6,
+            r.peak_stress_pa * 1e-6,
+            r.strain_at_peak * 1e2,
+            r.final_stress_pa * 1e-6,
+            r.broken_to_peak[0] * 1e2,
+            r.broken_to_peak[1] * 1e2,
+            r.broken_to_peak[2] * 1e2,
+            if r.softened { "" } else { " (no fall after the peak)" },
+            r.dominant_term
+        ));
+    }
+    if let Some(m) = &env.mohr_coulomb {
+        s.push_str(&format!(
+            "  Mohr-Coulomb fit: sigma_1 = {:.1} MPa + {:.2} sigma_3 (concrete ~4.1, rock 3-5.8): phi {:.1} deg, \
+             c {:.1} MPa, largest residual {:.1} MPa\n",
+            m.unconfined_strength_pa * 1e-6,
+            m.slope,
+            m.friction_angle_deg,
+            m.cohesion_pa * 1e-6,
+            m.max_residual_pa * 1e-6
+        ));
+    }
+    if let (Some(st), Some(p)) = (env.brazilian_tensile_strength_pa, env.brazilian_peak_load_n) {
+        s.push_str(&format!("  Brazilian disc: peak load {:.0} N, sigma_t = 2P/(pi D t) = {:.1} MPa\n", p, st * 1e-6));
     }
     s
 }
