@@ -1,13 +1,15 @@
 //! The failure envelope's tests (docs/envelope.md) on small specimens: the
 //! triaxial test's confinement is the requested pressure when measured
-//! back, confinement raises the peak, and the Brazilian disc splits with
-//! a tensile strength of the bar's order.
+//! back and adds to the elastic response, the weak bar peaks with its
+//! breaks counted by term, and the Brazilian disc is the cylinder inside
+//! the bar and splits.
 
 use shatter_host::calibration::brazilian::{self, BrazilianConfig};
 use shatter_host::calibration::triaxial::{self, TriaxialConfig};
 use shatter_host::calibration::{Readings, no_tick};
 use shatter_host::impact::ImpactSpecimen;
-use shatter_host::specimen::Material;
+use shatter_host::impact::fcc::fcc_block;
+use shatter_host::specimen::{Material, Shape};
 use shatter_kernel::Serial;
 use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
@@ -78,20 +80,53 @@ fn the_confining_pressure_measured_back_is_the_requested_one() {
     assert!(r.curve.iter().all(|pt| pt.lateral_stress_pa.abs() < 1e3), "{:?}", r.curve.first());
 }
 
+/// The fcc stand-in bar `size` \[m\] with its weak thresholds
+/// (`STAND_IN_THRESHOLDS`), so that it fails within a few per cent.
+fn fcc_bar(size: [f64; 3]) -> ImpactSpecimen {
+    fcc_block(&Shape::Bar { size }, 3)
+}
+
 #[test]
-fn confinement_raises_the_peak() {
-    // A breakable simple-cubic bar: unconfined, its column chains buckle
-    // and bend their beams to failure; the lateral pressure holds them,
-    // so the peak axial stress rises with it.
-    let bar = cubic_bar([10, 5, 5], 0.01, 0.02);
-    let test = |p: f64| TriaxialConfig { strain_rate: 500.0, max_strain: 0.05, ..TriaxialConfig::strength(p) };
-    let peak = |p: f64| {
-        let r = triaxial::run(&bar, &Readings::default(), &test(p), &Serial, &no_tick).expect("the test runs");
-        assert!(r.broken_at_end.total() > 0, "nothing broke at {p:e} Pa");
-        r.peak_stress_pa
+fn confinement_adds_to_the_elastic_response_and_the_weak_bar_peaks() {
+    // Without breaking the lattice is linear but for its Hertz contacts:
+    // the deviatoric curve sigma_1 - sigma_3 against the axial strain is
+    // the unconfined one, and the lateral stress stays the requested one
+    // while the bar is compressed. A confinement lost on the way (a face
+    // unloaded at the switch to strain control, a servo that overshoots)
+    // breaks both.
+    let bar = fcc_bar([4e-3, 2e-3, 2e-3]);
+    let elastic = |p: f64| TriaxialConfig {
+        strain_rate: 500.0,
+        max_strain: 0.01,
+        breaking: false,
+        ..TriaxialConfig::strength(p)
     };
-    let (free, held) = (peak(0.0), peak(50e6));
-    assert!(held > free + 20e6, "peak {held:e} Pa at 50 MPa, {free:e} Pa unconfined");
+    let run = |cfg: &TriaxialConfig| {
+        triaxial::run(&bar, &Readings::default(), cfg, &Serial, &no_tick).expect("the test runs")
+    };
+    let (free, held) = (run(&elastic(0.0)), run(&elastic(25e6)));
+    let at_end = |r: &triaxial::TriaxialResult| *r.curve.last().expect("points");
+    let (f, h) = (at_end(&free), at_end(&held));
+    assert!((f.axial_strain - h.axial_strain).abs() < 1e-4, "{f:?} {h:?}");
+    let (dev_free, dev_held) = (f.axial_stress_pa, h.axial_stress_pa - 25e6);
+    assert!(
+        dev_free > 3e7 && (dev_held / dev_free - 1.0).abs() < 0.03,
+        "deviator {dev_held:e} Pa confined, {dev_free:e} Pa free"
+    );
+    assert!(
+        held.curve.iter().filter(|p| p.axial_strain > 0.0).all(|p| (p.lateral_stress_pa / 25e6 - 1.0).abs() < 0.05)
+    );
+    // With breaking, the weak bar peaks before the strain limit and every
+    // broken beam is counted under one term.
+    let r = run(&TriaxialConfig { strain_rate: 500.0, max_strain: 0.04, ..TriaxialConfig::strength(25e6) });
+    assert!(
+        r.strain_at_peak > 0.0 && r.strain_at_peak < r.final_strain && r.final_stress_pa < 0.95 * r.peak_stress_pa,
+        "{r:?}"
+    );
+    assert!(r.softened && r.broken_to_peak.total() > 0);
+    let total = r.curve.last().expect("points").broken.total();
+    assert_eq!(r.broken_at_end.total(), total);
+    assert!(r.broken_in_confinement.total() + r.broken_to_peak.total() <= total);
 }
 
 #[test]
@@ -103,8 +138,9 @@ fn the_brazilian_disc_is_the_cylinder_inside_the_bar_and_splits() {
     assert!(disc.particles.iter().all(|p| (p.position - centre).xy().norm() <= 0.5 * d - p.radius + 1e-15));
     assert!(disc.particles.len() < bar.particles.len() && !disc.beams.is_empty());
     assert!(disc.beams.iter().all(|b| b.i < b.j && (b.j as usize) < disc.particles.len()));
-    let cfg =
-        BrazilianConfig { strain_rate: 500.0, arc_half_angle_rad: 20f64.to_radians(), ..BrazilianConfig::default() };
+    // The fcc disc splits: the load falls after its peak.
+    let bar = fcc_bar([5e-3, 5e-3, 1.5e-3]);
+    let cfg = BrazilianConfig { strain_rate: 500.0, ..BrazilianConfig::default() };
     let r = brazilian::run(&bar, &Readings::default(), &cfg, &Serial, &no_tick).expect("the test runs");
     assert!(r.peak_load_n > 0.0 && r.broken_at_end.total() > 0, "{r:?}");
     let last = r.curve.last().expect("points");
@@ -114,5 +150,7 @@ fn the_brazilian_disc_is_the_cylinder_inside_the_bar_and_splits() {
         last.load_n,
         r.peak_load_n
     );
-    assert!((r.tensile_strength_pa - brazilian::tensile_strength(r.peak_load_n, d, t)).abs() < 1e-6);
+    assert!(
+        (r.tensile_strength_pa - brazilian::tensile_strength(r.peak_load_n, r.diameter_m, r.thickness_m)).abs() < 1e-6
+    );
 }

@@ -15,9 +15,15 @@
 //!   distribution over the face is even per particle.
 //! * Stage 1, confinement: the pressure ramps linearly from zero to p over
 //!   [`TriaxialConfig::confine_ramp_s`] and is held for
-//!   [`TriaxialConfig::hold_s`]; the end layers are free and carry the same
-//!   pressure over the end area (p A_end / N_end per particle along x), so
-//!   the bar is loaded hydrostatically, as in a triaxial cell.
+//!   [`TriaxialConfig::hold_s`]. The end layers are rigid platens (their
+//!   x-velocity prescribed) under servo control, as in a servo-controlled
+//!   rock press: every step each platen moves inward at
+//!   v = (p(t) - sigma_1)/(2 rho c), rho c the impedance of a bar of the
+//!   beams' modulus and the particles' density, so that sigma_1 follows the
+//!   lateral pressure and the bar is loaded hydrostatically, as in a
+//!   triaxial cell. (Loading the end layers' particles with equal forces
+//!   instead lets them punch into the bar one by one, and stopping them at
+//!   the start of stage 2 sends a tensile wave through it.)
 //! * Stage 2, axial loading: the end layers' x-velocity is prescribed, ramped
 //!   from zero to the strain rate's over [`TriaxialConfig::ramp_time_s`] (the
 //!   uniaxial test's strain control), while the lateral pressure is held.
@@ -295,21 +301,20 @@ pub fn run<E: Executor>(
     });
 
     let mut model = readings.model(specimen, cfg.dt_s, cfg.breaking);
-    // The pressure p on every loaded group: faces inward, end layers inward along x.
-    let load = |model: &mut shatter_kernel::Model, p: f64, ends: bool| {
+    // The pressure p on every lateral face, inward.
+    let load = |model: &mut shatter_kernel::Model, p: f64| {
         for (f, (axis, side)) in FACES.iter().enumerate() {
             let mut force = Vec3::zeros();
             force[*axis] = -side * p * face_area(f) / faces[f].len() as f64;
             model.groups[FIRST_FACE_GROUP as usize + f] = GroupMotion::loaded(force, Vec3::zeros());
         }
-        if ends {
-            for (k, side) in [(0, 1.0), (1, -1.0)] {
-                let fx = side * p * area / layers[k].len() as f64;
-                model.groups[1 + k] = GroupMotion::loaded(Vec3::new(fx, 0.0, 0.0), Vec3::zeros());
-            }
-        }
     };
-    load(&mut model, 0.0, true);
+    load(&mut model, 0.0);
+    let platen = GroupMotion { axes: [true, false, false], ..GroupMotion::FREE };
+    model.groups[1] = platen;
+    model.groups[2] = platen;
+    // The servo's impedance: rho c of a bar of the beams' modulus [Pa s/m].
+    let impedance = (model.beam.youngs_modulus * specimen.material.density).sqrt();
     let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
     sim.run(0, exec)?;
 
@@ -342,10 +347,16 @@ pub fn run<E: Executor>(
     let mut curve = Vec::new();
     let mut tally = BreakTally::default();
     let ramp = cfg.confine_ramp_s.max(cfg.dt_s);
+    let mut sigma_1 = 0.0;
     for step in 1..=confine_steps {
         let t = sim.state.clock.time + cfg.dt_s;
-        load(&mut sim.model, cfg.confinement_pa * (t / ramp).min(1.0), true);
+        let p = cfg.confinement_pa * (t / ramp).min(1.0);
+        load(&mut sim.model, p);
+        let v = 0.5 * (p - sigma_1) / impedance;
+        sim.model.groups[1].velocity.x = v;
+        sim.model.groups[2].velocity.x = -v;
         let r = sim.step(exec)?;
+        sigma_1 = stresses(&sim).0;
         tally.add(sim.stepper.events().as_slice());
         sim.stepper.events_mut().clear();
         if step % cfg.sample_every == 0 || step == confine_steps {
@@ -365,14 +376,11 @@ pub fn run<E: Executor>(
     let broken_in_confinement = tally;
 
     // Stage 2: the end layers under strain control, the faces still loaded.
-    load(&mut sim.model, cfg.confinement_pa, false);
+    load(&mut sim.model, cfg.confinement_pa);
     let gauge = centroid_x(sim.state.particles.positions(), &layers[1])
         - centroid_x(sim.state.particles.positions(), &layers[0]);
     let v_end = 0.5 * cfg.strain_rate * gauge;
     let t_start = sim.state.clock.time;
-    let prescribed = GroupMotion { axes: [true, false, false], ..GroupMotion::FREE };
-    sim.model.groups[1] = prescribed;
-    sim.model.groups[2] = prescribed;
     let mut peak = (0.0f64, 0.0f64, 0.0f64, BreakTally::default());
     for step in 1..=axial_steps {
         let t = sim.state.clock.time + cfg.dt_s - t_start;
