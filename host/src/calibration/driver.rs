@@ -18,7 +18,7 @@ use super::contact_time::{self, DropConfig, DropResult};
 use super::eigen::{self, EigenResult};
 use super::envelope::Envelope;
 use super::fit;
-use super::triaxial::{self, TriaxialConfig, TriaxialResult};
+use super::triaxial::{self, Lateral, TriaxialConfig, TriaxialResult};
 use super::uniaxial::{self, Loading, UniaxialConfig, UniaxialResult};
 use super::wave::{self, WaveConfig, WaveResult};
 use super::{CalibrationError, Readings, bounding_box, density};
@@ -132,6 +132,8 @@ pub struct CalibrationPlan {
     pub triaxial_max_strain: f64,
     /// Nominal axial strain rate of the triaxial tests \[1/s\].
     pub triaxial_rate: f64,
+    /// How the triaxial tests apply the confinement.
+    pub lateral: Lateral,
 }
 
 impl Default for CalibrationPlan {
@@ -164,6 +166,7 @@ impl Default for CalibrationPlan {
             confinements_pa: [0.0, 50e6, 100e6, 200e6, 400e6, 800e6].to_vec(),
             triaxial_max_strain: TriaxialConfig::strength(0.0).max_strain,
             triaxial_rate: TriaxialConfig::strength(0.0).strain_rate,
+            lateral: Lateral::default(),
         }
     }
 }
@@ -724,6 +727,7 @@ impl Session<'_> {
             for &p in &plan.confinements_pa {
                 let cfg = TriaxialConfig {
                     strain_rate: plan.triaxial_rate,
+                    lateral: plan.lateral,
                     max_strain: plan.triaxial_max_strain,
                     dt_s: plan.dt_s,
                     ..TriaxialConfig::strength(p)

@@ -6,13 +6,17 @@
 //!   the particles within one D_max of each end face (along x).
 //! * The lateral surface: every other particle whose outer edge lies within
 //!   half a D_max of a lateral face (y or z) of the bounding box, each
-//!   assigned to the nearest such face. Each face is one motion group
-//!   loaded by [`GroupMotion::loaded`]: every particle of the face carries
-//!   the force p A_f / N_f along the inward normal, A_f the face's area
-//!   between the end layers (the face's length less 2 D_max, times its
-//!   width, radii included as in the uniaxial test's area) and N_f its
-//!   particles. The face's resultant is then exactly p A_f; its
-//!   distribution over the face is even per particle.
+//!   assigned to the nearest such face: one motion group per face, A_f its
+//!   area between the end layers (the face's length less 2 D_max, times its
+//!   width, radii included as in the uniaxial test's area), N_f its
+//!   particles. Two ways to apply p ([`Lateral`]): a membrane's dead loads
+//!   ([`GroupMotion::loaded`]: every face particle carries p A_f / N_f
+//!   along the inward normal, the face's resultant exactly p A_f), or (the
+//!   default) each face a rigid frictionless platen whose normal velocity
+//!   is servo-controlled every step on the face's measured stress, as the
+//!   end platens of stage 1. Under the dead loads the bar's faces start a
+//!   lateral oscillation that grows as soon as the axial loading begins,
+//!   even with unbreakable beams (docs/envelope.md); the servo damps it.
 //! * Stage 1, confinement: the pressure ramps linearly from zero to p over
 //!   [`TriaxialConfig::confine_ramp_s`] and is held for
 //!   [`TriaxialConfig::hold_s`]. The end layers are rigid platens (their
@@ -52,11 +56,27 @@ use super::{CalibrationError, Readings, Tick, bounding_box, largest_diameter, st
 use crate::simulation::Simulation;
 use crate::specimen::ImpactSpecimen;
 
+/// How the confining pressure reaches the lateral faces.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Lateral {
+    /// Each face a rigid platen moving along its normal (free along the
+    /// face), servo-controlled every step so that the face's measured
+    /// stress follows the pressure: v = (p - sigma_f)/(2 rho c).
+    #[default]
+    Platens,
+    /// A membrane's dead loads: every face particle carries p A_f / N_f
+    /// along the inward normal ([`GroupMotion::loaded`]).
+    Membrane,
+}
+
 /// Settings of one triaxial test.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TriaxialConfig {
     /// Confining pressure sigma_3 \[Pa\] (>= 0).
     pub confinement_pa: f64,
+    /// How the pressure is applied to the lateral faces.
+    pub lateral: Lateral,
     /// Duration of the linear ramp of the confining pressure \[s\].
     pub confine_ramp_s: f64,
     /// Hold at the full confining pressure before the axial loading \[s\].
@@ -87,6 +107,7 @@ impl TriaxialConfig {
     pub fn strength(p: f64) -> Self {
         Self {
             confinement_pa: p,
+            lateral: Lateral::default(),
             confine_ramp_s: 40e-6,
             hold_s: 20e-6,
             strain_rate: 250.0,
@@ -301,20 +322,33 @@ pub fn run<E: Executor>(
     });
 
     let mut model = readings.model(specimen, cfg.dt_s, cfg.breaking);
-    // The pressure p on every lateral face, inward.
-    let load = |model: &mut shatter_kernel::Model, p: f64| {
+    // The servo's impedance: rho c of a bar of the beams' modulus [Pa s/m].
+    let impedance = (model.beam.youngs_modulus * specimen.material.density).sqrt();
+    // The pressure p on every lateral face, inward: a membrane's dead
+    // loads, or each face a rigid platen servo-controlled on the measured
+    // face stresses `sigma_f` [Pa].
+    let load = |model: &mut shatter_kernel::Model, p: f64, sigma_f: &[f64; 4]| {
         for (f, (axis, side)) in FACES.iter().enumerate() {
-            let mut force = Vec3::zeros();
-            force[*axis] = -side * p * face_area(f) / faces[f].len() as f64;
-            model.groups[FIRST_FACE_GROUP as usize + f] = GroupMotion::loaded(force, Vec3::zeros());
+            let g = &mut model.groups[FIRST_FACE_GROUP as usize + f];
+            *g = match cfg.lateral {
+                Lateral::Membrane => {
+                    let mut force = Vec3::zeros();
+                    force[*axis] = -side * p * face_area(f) / faces[f].len() as f64;
+                    GroupMotion::loaded(force, Vec3::zeros())
+                }
+                Lateral::Platens => {
+                    let mut m = GroupMotion::FREE;
+                    m.axes[*axis] = true;
+                    m.velocity[*axis] = -side * 0.5 * (p - sigma_f[f]) / impedance;
+                    m
+                }
+            };
         }
     };
-    load(&mut model, 0.0);
+    load(&mut model, 0.0, &[0.0; 4]);
     let platen = GroupMotion { axes: [true, false, false], ..GroupMotion::FREE };
     model.groups[1] = platen;
     model.groups[2] = platen;
-    // The servo's impedance: rho c of a bar of the beams' modulus [Pa s/m].
-    let impedance = (model.beam.youngs_modulus * specimen.material.density).sqrt();
     let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
     sim.run(0, exec)?;
 
@@ -334,6 +368,10 @@ pub fn run<E: Executor>(
         };
         let fx = |l: &[usize]| l.iter().map(|&i| internal(i).x).sum::<f64>();
         let axial = 0.5 * (fx(&layers[1]) - fx(&layers[0])) / area;
+        let on_faces: [f64; 4] = core::array::from_fn(|h| {
+            let (axis, side) = FACES[h];
+            side * faces[h].iter().map(|&i| internal(i)[axis]).sum::<f64>() / face_area(h)
+        });
         let lateral = (0..4)
             .map(|h| {
                 let (axis, side) = FACES[h];
@@ -341,26 +379,26 @@ pub fn run<E: Executor>(
             })
             .sum::<f64>()
             / 4.0;
-        (axial, lateral)
+        (axial, lateral, on_faces)
     };
 
     let mut curve = Vec::new();
     let mut tally = BreakTally::default();
     let ramp = cfg.confine_ramp_s.max(cfg.dt_s);
-    let mut sigma_1 = 0.0;
+    let (mut sigma_1, mut sigma_f) = (0.0, [0.0; 4]);
     for step in 1..=confine_steps {
         let t = sim.state.clock.time + cfg.dt_s;
         let p = cfg.confinement_pa * (t / ramp).min(1.0);
-        load(&mut sim.model, p);
+        load(&mut sim.model, p, &sigma_f);
         let v = 0.5 * (p - sigma_1) / impedance;
         sim.model.groups[1].velocity.x = v;
         sim.model.groups[2].velocity.x = -v;
         let r = sim.step(exec)?;
-        sigma_1 = stresses(&sim).0;
+        (sigma_1, _, sigma_f) = stresses(&sim);
         tally.add(sim.stepper.events().as_slice());
         sim.stepper.events_mut().clear();
         if step % cfg.sample_every == 0 || step == confine_steps {
-            let (axial, lateral) = stresses(&sim);
+            let (axial, lateral, _) = stresses(&sim);
             curve.push(TriaxialPoint {
                 time_s: r.time,
                 axial_strain: 0.0,
@@ -376,26 +414,27 @@ pub fn run<E: Executor>(
     let broken_in_confinement = tally;
 
     // Stage 2: the end layers under strain control, the faces still loaded.
-    load(&mut sim.model, cfg.confinement_pa);
     let gauge = centroid_x(sim.state.particles.positions(), &layers[1])
         - centroid_x(sim.state.particles.positions(), &layers[0]);
     let v_end = 0.5 * cfg.strain_rate * gauge;
     let t_start = sim.state.clock.time;
-    let mut peak = (0.0f64, 0.0f64, 0.0f64, BreakTally::default());
+    let mut peak = (0.0f64, 0.0f64, 0.0f64, broken_in_confinement);
     for step in 1..=axial_steps {
         let t = sim.state.clock.time + cfg.dt_s - t_start;
         let v = v_end * (t / cfg.ramp_time_s).min(1.0);
         sim.model.groups[1].velocity.x = v;
         sim.model.groups[2].velocity.x = -v;
+        load(&mut sim.model, cfg.confinement_pa, &sigma_f);
         let r = sim.step(exec)?;
         tally.add(sim.stepper.events().as_slice());
         sim.stepper.events_mut().clear();
+        let (axial, lateral, on_faces) = stresses(&sim);
+        sigma_f = on_faces;
         if step % cfg.sample_every != 0 && step != axial_steps {
             continue;
         }
         let xs = sim.state.particles.positions();
         let strain = 1.0 - (centroid_x(xs, &layers[1]) - centroid_x(xs, &layers[0])) / gauge;
-        let (axial, lateral) = stresses(&sim);
         if !(axial.is_finite() && lateral.is_finite()) {
             return Err(CalibrationError::Config("triaxial test: the stress is not finite".into()));
         }

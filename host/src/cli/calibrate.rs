@@ -111,6 +111,11 @@ pub struct CalibrateArgs {
     /// Nominal axial strain rate of the triaxial tests, in 1/s.
     #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = CalibrationPlan::default().triaxial_rate)]
     pub triaxial_rate: f64,
+    /// How the triaxial tests confine the bar: `platens` (rigid lateral
+    /// platens servo-controlled on their stress) or `membrane` (dead loads
+    /// on the face particles).
+    #[arg(long, value_enum, default_value_t = CalibrationPlan::default().lateral)]
+    pub confining: crate::calibration::triaxial::Lateral,
     /// Impact speed of the contact-time test, e.g. `115m/s`.
     #[arg(long, allow_hyphen_values = true, value_name = "SPEED", value_parser = units::speed, default_value = "115m/s")]
     pub impact_speed: f64,
@@ -200,6 +205,7 @@ impl CalibrateArgs {
             confinements_pa: self.confinement.clone(),
             triaxial_max_strain: self.triaxial_max_strain,
             triaxial_rate: self.triaxial_rate,
+            lateral: self.confining,
         };
         plan.validate()?;
         plan.material = material;
