@@ -38,7 +38,7 @@ impl MohrCoulomb {
     /// no friction (q <= 0).
     pub fn fit(peaks: &[(f64, f64)]) -> Option<Self> {
         let (q, sc) = linear_fit(peaks.iter().copied())?;
-        if !(q > 0.0) {
+        if q.is_nan() || q <= 0.0 {
             return None;
         }
         let sin_phi = (q - 1.0) / (q + 1.0);

@@ -135,7 +135,7 @@ impl TriaxialConfig {
                 return bad(format!("{name} must be positive, got {v}"));
             }
         }
-        if !(self.confine_ramp_s >= 0.0 && self.hold_s >= 0.0) {
+        if self.confine_ramp_s.is_nan() || self.hold_s.is_nan() || self.confine_ramp_s < 0.0 || self.hold_s < 0.0 {
             return bad("the confinement ramp and hold must not be negative".into());
         }
         if self.sample_every == 0 {
