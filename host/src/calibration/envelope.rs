@@ -91,6 +91,10 @@ pub struct EnvelopeRow {
     pub broken_to_peak: [f64; 3],
     /// The term that broke most beams up to the peak.
     pub dominant_term: &'static str,
+    /// Whether the bar failed already under the confinement: its largest
+    /// sigma_1 came at the start of the axial loading (left out of the
+    /// Mohr-Coulomb fit).
+    pub failed_in_confinement: bool,
 }
 
 impl EnvelopeRow {
@@ -109,6 +113,7 @@ impl EnvelopeRow {
             broken_in_confinement: r.broken_in_confinement.total() as f64 / n,
             broken_to_peak: [b.stretch as f64 / n, b.bend as f64 / n, b.both as f64 / n],
             dominant_term: b.dominant(),
+            failed_in_confinement: r.confinement_pa > 0.0 && r.strain_at_peak <= 0.0,
         }
     }
 }
@@ -118,7 +123,8 @@ impl EnvelopeRow {
 pub struct Envelope {
     /// The triaxial tests' rows, by confinement.
     pub rows: Vec<EnvelopeRow>,
-    /// The Mohr-Coulomb line through the peaks (requested sigma_3).
+    /// The Mohr-Coulomb line through the peaks (requested sigma_3) of the
+    /// tests that did not fail in their confinement.
     pub mohr_coulomb: Option<MohrCoulomb>,
     /// The Brazilian disc's indirect tensile strength \[Pa\].
     pub brazilian_tensile_strength_pa: Option<f64>,
@@ -132,7 +138,8 @@ impl Envelope {
     /// The envelope of `triaxial` and `brazilian`.
     pub fn of(triaxial: &[TriaxialResult], brazilian: Option<&BrazilianResult>) -> Self {
         let rows: Vec<EnvelopeRow> = triaxial.iter().map(EnvelopeRow::of).collect();
-        let peaks: Vec<(f64, f64)> = rows.iter().map(|r| (r.confinement_pa, r.peak_stress_pa)).collect();
+        let peaks: Vec<(f64, f64)> =
+            rows.iter().filter(|r| !r.failed_in_confinement).map(|r| (r.confinement_pa, r.peak_stress_pa)).collect();
         Self {
             mohr_coulomb: MohrCoulomb::fit(&peaks),
             rows,
@@ -147,13 +154,13 @@ impl Envelope {
         let mut s = String::from(
             "confinement_mpa,lateral_confined_mpa,lateral_at_peak_mpa,peak_sigma1_mpa,strain_at_peak,final_sigma1_mpa,\
              final_strain,softened,broken_in_confinement,broken_stretch_to_peak,broken_bend_to_peak,\
-             broken_both_to_peak,dominant_term,mohr_coulomb_sigma1_mpa\n",
+             broken_both_to_peak,dominant_term,failed_in_confinement,mohr_coulomb_sigma1_mpa\n",
         );
         for r in &self.rows {
             let line =
                 self.mohr_coulomb.map_or(String::new(), |m| format!("{:.4}", m.sigma_1(r.confinement_pa) * 1e-6));
             s.push_str(&format!(
-                "{:.4},{:.4},{:.4},{:.4},{:.6},{:.4},{:.6},{},{:.6},{:.6},{:.6},{:.6},{},{}\n",
+                "{:.4},{:.4},{:.4},{:.4},{:.6},{:.4},{:.6},{},{:.6},{:.6},{:.6},{:.6},{},{},{}\n",
                 r.confinement_pa * 1e-6,
                 r.lateral_stress_confined_pa * 1e-6,
                 r.lateral_stress_at_peak_pa * 1e-6,
@@ -167,6 +174,7 @@ impl Envelope {
                 r.broken_to_peak[1],
                 r.broken_to_peak[2],
                 r.dominant_term,
+                r.failed_in_confinement,
                 line
             ));
         }

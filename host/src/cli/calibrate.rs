@@ -365,7 +365,13 @@ fn envelope_table(env: &Envelope) -> String {
             r.broken_to_peak[0] * 1e2,
             r.broken_to_peak[1] * 1e2,
             r.broken_to_peak[2] * 1e2,
-            if r.softened { "" } else { " (no fall after the peak)" },
+            if r.failed_in_confinement {
+                " (failed in the confinement)"
+            } else if r.softened {
+                ""
+            } else {
+                " (no fall after the peak)"
+            },
             r.dominant_term
         ));
     }
