@@ -91,9 +91,8 @@ pub struct EnvelopeRow {
     pub broken_to_peak: [f64; 3],
     /// The term that broke most beams up to the peak.
     pub dominant_term: &'static str,
-    /// Whether the bar failed already under the confinement: its largest
-    /// sigma_1 came at the start of the axial loading (left out of the
-    /// Mohr-Coulomb fit).
+    /// Whether the bar failed already under the confinement: its sigma_1
+    /// never rose above sigma_3 (left out of the Mohr-Coulomb fit).
     pub failed_in_confinement: bool,
 }
 
@@ -113,7 +112,7 @@ impl EnvelopeRow {
             broken_in_confinement: r.broken_in_confinement.total() as f64 / n,
             broken_to_peak: [b.stretch as f64 / n, b.bend as f64 / n, b.both as f64 / n],
             dominant_term: b.dominant(),
-            failed_in_confinement: r.confinement_pa > 0.0 && r.strain_at_peak <= 0.0,
+            failed_in_confinement: r.confinement_pa > 0.0 && r.peak_stress_pa <= r.confinement_pa,
         }
     }
 }
