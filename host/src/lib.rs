@@ -15,6 +15,7 @@ pub mod impact;
 pub mod material;
 pub mod parallel;
 pub mod progress;
+pub mod report;
 pub mod simulation;
 pub mod specimen;
 pub mod storage;

@@ -250,6 +250,11 @@ pub struct MeanStd {
     pub mean: f64,
     /// Sample standard deviation (`None` for a single realization).
     pub std_dev: Option<f64>,
+    /// The smallest and the largest value: the plots clip the
+    /// `mean +- std_dev` bars to them, so that no bar claims a value no
+    /// realization had (`None` in analyses written before they were kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<[f64; 2]>,
 }
 
 impl MeanStd {
@@ -257,7 +262,19 @@ impl MeanStd {
     pub fn of(values: &[f64]) -> Self {
         use statrs::statistics::Statistics;
         let mean = values.iter().mean();
-        Self { mean, std_dev: (values.len() > 1).then(|| values.iter().std_dev()) }
+        let range = values.iter().fold(None, |r: Option<[f64; 2]>, &v| {
+            Some(r.map_or([v, v], |[lo, hi]| [lo.min(v), hi.max(v)]))
+        });
+        Self { mean, std_dev: (values.len() > 1).then(|| values.iter().std_dev()), range }
+    }
+
+    /// The error bar `mean +- std_dev`, clipped to [`Self::range`] and to
+    /// `floor` (the least value the quantity can take); `None` without a
+    /// standard deviation.
+    pub fn bar(&self, floor: f64) -> Option<(f64, f64)> {
+        let sd = self.std_dev?;
+        let [lo, hi] = self.range.unwrap_or([f64::NEG_INFINITY, f64::INFINITY]);
+        Some(((self.mean - sd).max(lo).max(floor), (self.mean + sd).min(hi)))
     }
 }
 

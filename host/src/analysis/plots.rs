@@ -13,7 +13,9 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{Analysis, LargestMasses, VelocityAnalysis};
+use plotters::coord::combinators::BindKeyPoints;
+
+use super::{Analysis, LargestMasses, MeanStd, VelocityAnalysis};
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
@@ -172,26 +174,26 @@ impl Plot for LargestMassesPlot<'_> {
         let (v_lo, v_hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
         let pad = ((v_hi - v_lo) * 0.05).max(1.0);
         let series: [(&str, Pick); 3] = [
-            ("M_max / M_tot", |p| (p.largest_mass_fraction.mean, p.largest_mass_fraction.std_dev)),
-            ("M_2nd / M_tot", |p| (p.second_largest_mass_fraction.mean, p.second_largest_mass_fraction.std_dev)),
-            ("M_2 / M_1", |p| (p.mean_fragment_mass_m2_m1.mean, p.mean_fragment_mass_m2_m1.std_dev)),
+            ("M_max / M_tot", |p| &p.largest_mass_fraction),
+            ("M_2nd / M_tot", |p| &p.second_largest_mass_fraction),
+            ("M_2 / M_1", |p| &p.mean_fragment_mass_m2_m1),
         ];
         // Down to the decade below the smallest mean, so that it has labels.
-        let (smallest, _) = log_bounds(self.points.iter().flat_map(|p| series.map(|s| s.1(p).0)));
+        let (smallest, _) = log_bounds(self.points.iter().flat_map(|p| series.map(|s| s.1(p).mean)));
         let y_lo = 10f64.powf((2.0 * smallest).log10().floor());
         let mut chart = ChartBuilder::on(root)
             .caption("Largest fragment masses against impact velocity", ("sans-serif", 26))
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(80)
-            .build_cartesian_2d((v_lo - pad)..(v_hi + pad), (y_lo.min(0.1)..1.5).log_scale())
+            .build_cartesian_2d(((v_lo - pad)..(v_hi + pad)).with_key_points(v.clone()), (y_lo.min(0.1)..1.5).log_scale())
             .map_err(err)?;
         chart
             .configure_mesh()
             .x_desc("impact velocity [m/s]")
             .y_desc("mass fraction")
             .label_style(("sans-serif", 16))
-            .x_labels(10)
+            .x_labels(v.len())
             .y_labels(10)
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
@@ -200,7 +202,7 @@ impl Plot for LargestMassesPlot<'_> {
         for (i, (name, pick)) in series.iter().enumerate() {
             let c = colour(i);
             let data: Vec<(f64, f64)> =
-                self.points.iter().map(|p| (p.velocity_m_s, pick(p).0)).filter(|p| p.1 > 0.0).collect();
+                self.points.iter().map(|p| (p.velocity_m_s, pick(p).mean)).filter(|p| p.1 > 0.0).collect();
             chart
                 .draw_series(LineSeries::new(data.clone(), c.stroke_width(2)))
                 .map_err(err)?
@@ -208,13 +210,12 @@ impl Plot for LargestMassesPlot<'_> {
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
             chart.draw_series(data.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
             let bars = self.points.iter().filter_map(|p| {
-                let (mean, sd) = pick(p);
-                let sd = sd?;
-                let lo = (mean - sd).max(y_lo.min(0.1));
-                (mean + sd > lo).then(|| PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, mean + sd)], c))
+                let (lo, hi) = pick(p).bar(y_lo.min(0.1))?;
+                (hi > lo).then(|| PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, hi)], c))
             });
             chart.draw_series(bars).map_err(err)?;
         }
+        bar_key(&mut chart)?;
         if let Some(vt) = self.transition_m_s {
             chart
                 .draw_series(LineSeries::new([(vt, y_lo.min(0.1)), (vt, 1.5)], BLACK.stroke_width(1)))
@@ -235,10 +236,19 @@ struct ClassesPlot<'a> {
     large_mass_fraction: f64,
 }
 
-type Pick = fn(&LargestMasses) -> (f64, Option<f64>);
+type Pick = fn(&LargestMasses) -> &MeanStd;
 
-fn mean_sd(m: &super::MeanStd) -> (f64, Option<f64>) {
-    (m.mean, m.std_dev)
+/// The legend entry that says what the bars are.
+fn bar_key<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>) -> DrawResult
+where
+    CT::From: Clone + 'static,
+{
+    chart
+        .draw_series(std::iter::empty::<Circle<CT::From, i32>>())
+        .map_err(err)?
+        .label("bars: +- 1 sd over the realizations, within their range")
+        .legend(|(x, y)| PathElement::new(vec![(x + 10, y - 7), (x + 10, y + 7)], BLACK));
+    Ok(())
 }
 
 impl ClassesPlot<'_> {
@@ -250,24 +260,23 @@ impl ClassesPlot<'_> {
         y_hi: f64,
         series: &[(String, Pick)],
     ) -> DrawResult {
-        let (v_lo, v_hi) = self
-            .points
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.velocity_m_s), b.max(p.velocity_m_s)));
+        let velocities: Vec<f64> = self.points.iter().map(|p| p.velocity_m_s).collect();
+        let (v_lo, v_hi) =
+            velocities.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
         let pad = ((v_hi - v_lo) * 0.05).max(1.0);
         let mut chart = ChartBuilder::on(area)
             .caption(caption, ("sans-serif", 22))
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(70)
-            .build_cartesian_2d((v_lo - pad)..(v_hi + pad), 0.0..y_hi)
+            .build_cartesian_2d(((v_lo - pad)..(v_hi + pad)).with_key_points(velocities.clone()), 0.0..y_hi)
             .map_err(err)?;
         chart
             .configure_mesh()
             .x_desc("impact velocity [m/s]")
             .y_desc(y_desc)
             .label_style(("sans-serif", 16))
-            .x_labels(8)
+            .x_labels(velocities.len())
             .y_labels(10)
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
@@ -275,7 +284,7 @@ impl ClassesPlot<'_> {
             .map_err(err)?;
         for (i, (name, pick)) in series.iter().enumerate() {
             let c = colour(i);
-            let data: Vec<(f64, f64)> = self.points.iter().map(|p| (p.velocity_m_s, pick(p).0)).collect();
+            let data: Vec<(f64, f64)> = self.points.iter().map(|p| (p.velocity_m_s, pick(p).mean)).collect();
             chart
                 .draw_series(LineSeries::new(data.clone(), c.stroke_width(2)))
                 .map_err(err)?
@@ -283,12 +292,12 @@ impl ClassesPlot<'_> {
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
             chart.draw_series(data.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
             let bars = self.points.iter().filter_map(|p| {
-                let (mean, sd) = pick(p);
-                let sd = sd?;
-                Some(PathElement::new(vec![(p.velocity_m_s, (mean - sd).max(0.0)), (p.velocity_m_s, mean + sd)], c))
+                let (lo, hi) = pick(p).bar(0.0)?;
+                Some(PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, hi)], c))
             });
             chart.draw_series(bars).map_err(err)?;
         }
+        bar_key(&mut chart)?;
         legend(&mut chart, SeriesLabelPosition::UpperRight)
     }
 }
@@ -297,15 +306,15 @@ impl Plot for ClassesPlot<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         let (left, right) = root.split_horizontally(root.dim_in_pixel().0 * 3 / 5);
         let mass: [(String, Pick); 3] = [
-            ("largest fragment".into(), |p| mean_sd(&p.largest_mass_fraction)),
-            ("single particles".into(), |p| mean_sd(&p.single_particle_mass_fraction)),
-            ("power-law range".into(), |p| mean_sd(&p.intermediate_mass_fraction)),
+            ("largest fragment".into(), |p| &p.largest_mass_fraction),
+            ("single particles".into(), |p| &p.single_particle_mass_fraction),
+            ("power-law range".into(), |p| &p.intermediate_mass_fraction),
         ];
         self.panel(&left, "Where the mass goes", "mass fraction", 1.05, &mass)?;
         let most = self.points.iter().map(|p| p.large_fragments.mean + p.large_fragments.std_dev.unwrap_or(0.0));
         let y_hi = (most.fold(1.0, f64::max) * 1.15).ceil();
         let large: [(String, Pick); 1] =
-            [(format!("fragments > {}% of M", self.large_mass_fraction * 100.0), |p| mean_sd(&p.large_fragments))];
+            [(format!("fragments > {}% of M", self.large_mass_fraction * 100.0), |p| &p.large_fragments)];
         self.panel(&right, "Large fragments", "fragments per run", y_hi, &large)
     }
 }

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use crate::impact::frames::FrameSeries;
 use crate::impact::{
     self, DEFAULT_ENERGY_EVERY, DropSettings, ImpactConfig, ImpactError, ImpactRequest, ImpactStop, ImpactSummary,
     ReadingChoice, StopRule,
@@ -63,6 +64,11 @@ pub struct ImpactArgs {
     /// Skip the pictures.
     #[arg(long)]
     pub no_pictures: bool,
+    /// Write a time series into OUT/frames every TIME of simulated time,
+    /// e.g. `1us`: `frames.xyz` (extended XYZ, for OVITO) and a `.vtu` per
+    /// frame with `frames.pvd` (for ParaView); see docs/report-and-frames.md.
+    #[arg(long, value_name = "TIME", value_parser = units::positive_time, conflicts_with = "resume")]
+    pub frames_every: Option<f64>,
     /// The live Rerun view (`--spawn`, `--connect`, `--save FILE.rrd`).
     #[cfg(feature = "viz")]
     #[command(flatten)]
@@ -182,14 +188,15 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
         None => args.request()?.start(&args.choice, &exec)?,
     };
     run.config.threads = exec.threads();
+    let mut frames = args.frames_every.map(|every| FrameSeries::create(&run.config.out_dir, every, &run)).transpose()?;
     #[cfg(feature = "viz")]
     if let Some(stream) = stream {
         let mut observer = impact::viz::RerunObserver::new(stream, &args.viz, &run)?;
-        let summary = impact::finish_observed(&mut run, &exec, &mut observer)?;
+        let summary = impact::finish_observed(&mut run, &exec, &mut (&mut observer, &mut frames))?;
         eprintln!("{}", impact::phase_table(&run));
         return observer.into_result().map(|()| summary);
     }
-    let summary = impact::finish(&mut run, &exec)?;
+    let summary = impact::finish_observed(&mut run, &exec, &mut frames)?;
     eprintln!("{}", impact::phase_table(&run));
     Ok(summary)
 }

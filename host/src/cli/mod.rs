@@ -1,6 +1,6 @@
 //! The `shatter` command line, the top floor of the house: one file per
 //! command ([`impact`], [`sweep`], [`bench`](mod@bench), [`specimen`],
-//! [`calibrate`], [`analyze`]), each turning its flags into the plain
+//! [`calibrate`], [`analyze`], [`report`]), each turning its flags into the plain
 //! request or plan of a driver and printing what the driver returns; the
 //! run flags that `impact` and `sweep` share are [`impact::RunArgs`]. No
 //! other wing imports this one.
@@ -8,6 +8,7 @@
 //! `shatter impact` runs a specimen against the plate (the main job; a
 //! built-in small default without arguments), `shatter sweep` runs impacts
 //! over velocities and realizations, `shatter analyze` analyses run folders,
+//! `shatter report` writes a self-contained HTML page of a run or a sweep,
 //! `shatter specimen` generates a specimen by the paper's recipe
 //! (docs/model.md, "Specimen"), `shatter calibrate` measures its
 //! macroscopic properties and `shatter bench` times a fixed number of impact
@@ -22,6 +23,7 @@ pub mod analyze;
 pub mod bench;
 pub mod calibrate;
 pub mod impact;
+pub mod report;
 pub mod specimen;
 pub mod sweep;
 
@@ -33,6 +35,7 @@ use analyze::AnalyzeArgs;
 use bench::BenchArgs;
 use calibrate::CalibrateArgs;
 use impact::ImpactArgs;
+use report::ReportArgs;
 use specimen::SpecimenArgs;
 use sweep::SweepArgs;
 
@@ -55,6 +58,10 @@ enum Command {
     /// Analyse a run folder or a folder of runs: fragment masses against
     /// velocity, F(m) with power-law and Eq. 7/8 fits, Q3(s), g(theta).
     Analyze(AnalyzeArgs),
+    /// Write report.html for a run or a sweep folder: the summary, the
+    /// energy ledger, the damage profile, every picture (inlined) and links
+    /// to the data files; opens in any browser without a network.
+    Report(ReportArgs),
     /// Run impacts at every (velocity, realization) pair in parallel into
     /// one folder (resumable), then analyse it.
     Sweep(SweepArgs),
@@ -99,6 +106,11 @@ pub fn main() -> ExitCode {
         Command::Specimen(args) => specimen::run(args),
         Command::Analyze(args) => analyze::run(args).map(|(a, files)| {
             print!("{}", crate::analysis::folder::table(&a));
+            for f in files {
+                println!("wrote {}", f.display());
+            }
+        }),
+        Command::Report(args) => report::run(args).map(|files| {
             for f in files {
                 println!("wrote {}", f.display());
             }

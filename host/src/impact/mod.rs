@@ -30,12 +30,15 @@
 //! * [`fcc`]: a stand-in fcc sphere for fast tests (not the paper's
 //!   specimen);
 //! * [`observe`]: the hook the checkpoints and a live view follow a run by;
+//! * [`frames`]: the time series for OVITO and ParaView (`--frames-every`),
+//!   an observer;
 //! * `viz` (feature `viz`): the live Rerun view, `shatter impact --spawn`,
 //!   `--connect`, `--save FILE.rrd`.
 
 pub mod checkpoint;
 pub mod driver;
 pub mod fcc;
+pub mod frames;
 pub mod observe;
 pub mod output;
 pub mod pictures;

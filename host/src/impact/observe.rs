@@ -54,3 +54,23 @@ impl<A: Observer + ?Sized, B: Observer + ?Sized> Observer for (&mut A, &mut B) {
         self.0.take_failure().or_else(|| self.1.take_failure())
     }
 }
+
+/// An observer that may be absent (an option of the command line that was
+/// not given): `None` does nothing.
+impl<A: Observer> Observer for Option<A> {
+    fn frame(&mut self, run: &ImpactRun) {
+        if let Some(a) = self {
+            a.frame(run);
+        }
+    }
+
+    fn finish(&mut self, run: &ImpactRun) {
+        if let Some(a) = self {
+            a.finish(run);
+        }
+    }
+
+    fn take_failure(&mut self) -> Option<ImpactError> {
+        self.as_mut().and_then(Observer::take_failure)
+    }
+}

@@ -1,12 +1,18 @@
 //! Pictures of a finished impact, PNG and SVG (plotters):
 //!
 //! * `crack_pattern`: the particles at their initial positions, coloured by
-//!   the fragment they end in, seen from the side (from -y) and from above;
+//!   the fragment they end in, seen from the side (from -y) and from above:
+//!   the largest fragments ([`MAX_COLOURED_FRAGMENTS`], those of at least
+//!   [`MIN_COLOURED_MASS_FRACTION`] of the mass) each in its own colour, the
+//!   same in both views, the rest grey, with a legend of their masses;
 //! * `broken_beams`: the broken beams' initial midpoints coloured by their
 //!   time of failure, side and top view;
 //! * `meridional_cut`: the vertical slab |y - y_c| < one particle diameter
 //!   through the axis, its particles in grey and its broken beams as
-//!   segments between their ends' initial positions, coloured by time.
+//!   segments between their ends' initial positions, coloured by time;
+//! * `cut_sequence`: the same cut at four instants (as in [W08] Fig. 3):
+//!   the beams broken by a quarter, half, three quarters and all of the
+//!   time from the first to the last break.
 //!
 //! Text is set in the DejaVu Sans that `host/assets` holds (the analysis
 //! plots embed the same file), so no system fonts are needed.
@@ -20,9 +26,35 @@ use super::ImpactError;
 use super::output::ImpactOutcome;
 use super::record::ImpactRun;
 use super::write_atomic;
-use crate::analysis::plots::{PALETTE, register_font};
+use crate::analysis::plots::register_font;
 
-const SIZE: (u32, u32) = (1400, 640);
+/// At most this many fragments get a colour of their own in the crack
+/// pattern (the largest ones).
+pub const MAX_COLOURED_FRAGMENTS: usize = 10;
+
+/// A fragment gets a colour of its own only if it holds at least this
+/// share of the specimen's mass \[-\]; smaller ones are grey.
+pub const MIN_COLOURED_MASS_FRACTION: f64 = 0.01;
+
+/// The colours of the largest fragments, by rank (the Tableau 10 set with
+/// its grey replaced, so that no fragment looks like the grey rest).
+const FRAGMENT_COLOURS: [RGBColor; MAX_COLOURED_FRAGMENTS] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(0, 0, 128),
+];
+
+/// The grey of the small fragments in the crack pattern.
+const SMALL_FRAGMENTS: RGBColor = RGBColor(200, 200, 200);
+/// The grey of the particles of the cut.
+const CUT_PARTICLES: RGBColor = RGBColor(220, 220, 220);
 
 /// A viridis-like map of `t` in \[0, 1\].
 pub(crate) fn time_colour(t: f64) -> RGBColor {
@@ -37,6 +69,20 @@ pub(crate) fn time_colour(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
+/// How many of the largest fragments (mass fractions by rank, largest
+/// first) get a colour of their own: at most [`MAX_COLOURED_FRAGMENTS`],
+/// each of at least [`MIN_COLOURED_MASS_FRACTION`] of the mass.
+pub fn coloured_fragments(mass_fractions: &[f64]) -> usize {
+    mass_fractions.iter().take(MAX_COLOURED_FRAGMENTS).take_while(|&&m| m >= MIN_COLOURED_MASS_FRACTION).count()
+}
+
+/// The colour of the fragment of `rank` when the first `coloured` ranks
+/// have their own: the same rank always gets the same colour, every other
+/// fragment the one grey.
+pub(crate) fn fragment_colour(rank: usize, coloured: usize) -> RGBColor {
+    if rank < coloured.min(MAX_COLOURED_FRAGMENTS) { FRAGMENT_COLOURS[rank] } else { SMALL_FRAGMENTS }
+}
+
 /// Half the width of the meridional cut \[m\]: the slab |y - y_c| < one
 /// particle diameter (the largest) through the axis.
 pub(crate) fn cut_half_width(radii: &[f64]) -> f64 {
@@ -48,13 +94,19 @@ struct Scene {
     /// Initial positions relative to the specimen centre \[m\].
     positions: Vec<[f64; 3]>,
     radii: Vec<f64>,
-    /// Fragment rank of each particle and the size of its fragment.
-    fragment: Vec<(u32, u64)>,
+    /// Fragment rank of each particle.
+    fragment: Vec<u32>,
+    /// Mass fraction of each fragment, by rank \[-\].
+    fragment_mass_fraction: Vec<f64>,
+    /// The ranks below this one have a colour of their own.
+    coloured: usize,
     /// Broken beams: initial positions of both ends (relative to the
     /// centre) and the time of failure \[s\].
     broken: Vec<([f64; 3], [f64; 3], f64)>,
     /// Half the extent of the plots \[m\].
     half: f64,
+    /// Times of the first and the last break \[s\].
+    t_min: f64,
     t_max: f64,
 }
 
@@ -65,7 +117,10 @@ impl Scene {
         let positions: Vec<[f64; 3]> = run.initial_positions.iter().map(rel).collect();
         let radii = run.sim.state.particles.radii().to_vec();
         let f = &outcome.fragmentation;
-        let fragment = f.particle_fragment.iter().map(|&k| (k, f.fragments[k as usize].particle_count)).collect();
+        let fragment = f.particle_fragment.clone();
+        let fragment_mass_fraction: Vec<f64> =
+            f.fragments.iter().map(|g| g.mass_kg / run.specimen.mass_kg.max(f64::MIN_POSITIVE)).collect();
+        let coloured = coloured_fragments(&fragment_mass_fraction);
         let ends = run.beam_ends_by_id();
         let broken: Vec<_> = run
             .events
@@ -82,13 +137,22 @@ impl Scene {
             .fold(0.0f64, f64::max)
             * 1.05;
         let t_max = broken.iter().map(|b| b.2).fold(0.0f64, f64::max);
-        Self { positions, radii, fragment, broken, half: half.max(1e-6), t_max }
+        let t_min = broken.iter().map(|b| b.2).fold(t_max, f64::min);
+        Self {
+            positions,
+            radii,
+            fragment,
+            fragment_mass_fraction,
+            coloured,
+            broken,
+            half: half.max(1e-6),
+            t_min,
+            t_max,
+        }
     }
 
     fn particle_colour(&self, i: usize) -> RGBColor {
-        let (rank, size) = self.fragment[i];
-        // The largest fragments get distinct colours, single particles light grey.
-        if size <= 1 { RGBColor(215, 215, 215) } else { PALETTE[rank as usize % PALETTE.len()] }
+        fragment_colour(self.fragment[i] as usize, self.coloured)
     }
 
     fn time_fraction(&self, t: f64) -> f64 {
@@ -163,9 +227,10 @@ fn scale<DB: DrawingBackend>(
 }
 
 fn draw_crack_pattern<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shift>) -> DrawResult {
-    let panels = root.split_evenly((1, 2));
+    let (w, _) = root.dim_in_pixel();
+    let (plots, key) = root.split_horizontally(w - LEGEND_WIDTH);
     let half = s.half * 1e3;
-    for (area, view) in panels.iter().zip([SIDE, TOP]) {
+    for (area, view) in plots.split_evenly((1, 2)).iter().zip([SIDE, TOP]) {
         let area = square(area);
         let mut c = chart(&area, &format!("fragments, {}", view.name), view.labels, half)?;
         let px = scale(&c, half);
@@ -181,6 +246,42 @@ fn draw_crack_pattern<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shif
             Circle::new((p[view.axes.0] * 1e3, p[view.axes.1] * 1e3), r, s.particle_colour(i).filled())
         }))
         .map_err(err)?;
+    }
+    fragment_legend(s, &key)
+}
+
+/// Width of the legend column of the crack pattern \[px\].
+const LEGEND_WIDTH: u32 = 300;
+
+/// The legend of the crack pattern: one swatch per coloured fragment with
+/// its share of the mass, then the grey rest.
+fn fragment_legend<DB: DrawingBackend>(s: &Scene, area: &DrawingArea<DB, Shift>) -> DrawResult {
+    let font = ("sans-serif", 17).into_font();
+    let text = |t: String, x: i32, y: i32| Text::new(t, (x, y), font.clone());
+    let mut y = 70;
+    area.draw(&Text::new("fragments by mass", (10, y - 34), ("sans-serif", 19).into_font())).map_err(err)?;
+    for (rank, m) in s.fragment_mass_fraction.iter().take(s.coloured).enumerate() {
+        area.draw(&Rectangle::new([(10, y), (34, y + 18)], fragment_colour(rank, s.coloured).filled())).map_err(err)?;
+        area.draw(&text(format!("{}: {:.1} % of the mass", rank + 1, 100.0 * m), 44, y)).map_err(err)?;
+        y += 28;
+    }
+    let rest = s.fragment_mass_fraction.len() - s.coloured;
+    let rest_mass: f64 = s.fragment_mass_fraction.iter().skip(s.coloured).sum();
+    area.draw(&Rectangle::new([(10, y), (34, y + 18)], SMALL_FRAGMENTS.filled())).map_err(err)?;
+    area.draw(&text(format!("the other {rest} fragments:"), 44, y)).map_err(err)?;
+    area.draw(&text(format!("{:.1} % of the mass", 100.0 * rest_mass), 44, y + 22)).map_err(err)?;
+    y += 60;
+    let note = [
+        "particles at their initial".to_string(),
+        "positions, coloured by the".to_string(),
+        "fragment they end in".to_string(),
+        format!("(coloured: the {MAX_COLOURED_FRAGMENTS} largest"),
+        format!("of at least {:.0} % of the mass)", 100.0 * MIN_COLOURED_MASS_FRACTION),
+    ];
+    for line in note {
+        area.draw(&Text::new(line, (10, y), ("sans-serif", 15).into_font().color(&RGBColor(90, 90, 90))))
+            .map_err(err)?;
+        y += 20;
     }
     Ok(())
 }
@@ -228,47 +329,116 @@ fn draw_broken_beams<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shift
     colour_bar(&bar, s.t_max)
 }
 
-fn draw_meridional_cut<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shift>) -> DrawResult {
-    let (w, _) = root.dim_in_pixel();
-    let (plot, bar) = root.split_horizontally(w - 130);
-    let plot = square(&plot);
+/// Height of the key strip under the cuts \[px\].
+const KEY_HEIGHT: u32 = 44;
+
+/// The key of the cuts: what the grey discs and the coloured segments are.
+fn cut_key<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, width_mm: f64) -> DrawResult {
+    let font = ("sans-serif", 16).into_font();
+    area.draw(&Circle::new((30, 20), 8, CUT_PARTICLES.filled())).map_err(err)?;
+    area.draw(&Circle::new((30, 20), 8, RGBColor(170, 170, 170))).map_err(err)?;
+    let particles = format!("particle with its centre in |y| < {width_mm:.2} mm (initial position)");
+    area.draw(&Text::new(particles, (46, 11), font.clone())).map_err(err)?;
+    let (w, _) = area.dim_in_pixel();
+    let x = (w as i32 / 2 + 20).max(560);
+    for k in 0..4 {
+        let c = time_colour(k as f64 / 3.0);
+        area.draw(&PathElement::new(vec![(x + 9 * k, 27), (x + 9 * k + 9, 13)], c.stroke_width(3))).map_err(err)?;
+    }
+    area.draw(&Text::new("broken beam, coloured by its failure time", (x + 46, 11), font)).map_err(err)
+}
+
+/// One meridional cut: its particles in grey and the beams broken by
+/// `until_s` \[s\] (both ends inside), coloured by their failure time.
+fn draw_cut<DB: DrawingBackend>(s: &Scene, area: &DrawingArea<DB, Shift>, caption: &str, until_s: f64) -> DrawResult {
     let width = cut_half_width(&s.radii);
     let inside = |p: &[f64; 3]| p[1].abs() < width;
     let half = s.half * 1e3;
-    let n = s.broken.iter().filter(|(a, b, _)| inside(a) && inside(b)).count();
-    let caption = format!("meridional cut |y| < {:.2} mm: {n} broken beams", width * 1e3);
-    let mut c = chart(&plot, &caption, SIDE.labels, half)?;
+    let mut c = chart(area, caption, SIDE.labels, half)?;
     let px = scale(&c, half);
     c.draw_series(s.positions.iter().zip(&s.radii).filter(|(p, _)| inside(p)).map(|(p, r)| {
         let r = ((r * 1e3 * px).round() as i32).max(1);
-        Circle::new((p[0] * 1e3, p[2] * 1e3), r, RGBColor(225, 225, 225).filled())
+        Circle::new((p[0] * 1e3, p[2] * 1e3), r, CUT_PARTICLES.filled())
     }))
     .map_err(err)?;
-    for (a, b, t) in s.broken.iter().filter(|(a, b, _)| inside(a) && inside(b)) {
-        let style = time_colour(s.time_fraction(*t)).stroke_width(3);
+    let line = if px > 40.0 { 3 } else { 2 };
+    for (a, b, t) in s.broken.iter().filter(|(a, b, t)| *t <= until_s && inside(a) && inside(b)) {
+        let style = time_colour(s.time_fraction(*t)).stroke_width(line);
         c.draw_series(std::iter::once(PathElement::new(
             vec![(a[0] * 1e3, a[2] * 1e3), (b[0] * 1e3, b[2] * 1e3)],
             style,
         )))
         .map_err(err)?;
     }
-    colour_bar(&bar, s.t_max)
+    Ok(())
 }
 
-/// The three pictures.
+/// Broken beams of the cut (both ends inside) by `until_s` \[s\].
+fn cut_breaks(s: &Scene, until_s: f64) -> usize {
+    let width = cut_half_width(&s.radii);
+    s.broken.iter().filter(|(a, b, t)| *t <= until_s && a[1].abs() < width && b[1].abs() < width).count()
+}
+
+fn draw_meridional_cut<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shift>) -> DrawResult {
+    let (w, h) = root.dim_in_pixel();
+    let (top, key) = root.split_vertically(h - KEY_HEIGHT);
+    let (plot, bar) = top.split_horizontally(w - 130);
+    let width = cut_half_width(&s.radii);
+    let caption = format!("meridional cut |y| < {:.2} mm: {} broken beams", width * 1e3, cut_breaks(s, f64::INFINITY));
+    draw_cut(s, &square(&plot), &caption, f64::INFINITY)?;
+    colour_bar(&bar, s.t_max)?;
+    cut_key(&key, width * 1e3)
+}
+
+/// The four instants of the cut sequence \[s\]: a quarter, half, three
+/// quarters and all of the time from the first to the last break.
+pub(crate) fn sequence_instants(t_first_s: f64, t_last_s: f64) -> [f64; 4] {
+    [1.0, 2.0, 3.0, 4.0].map(|k| t_first_s + (t_last_s - t_first_s) * k / 4.0)
+}
+
+fn draw_cut_sequence<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shift>) -> DrawResult {
+    let (w, h) = root.dim_in_pixel();
+    let (top, key) = root.split_vertically(h - KEY_HEIGHT);
+    let (panels, bar) = top.split_horizontally(w - 130);
+    for (area, t) in panels.split_evenly((1, 4)).iter().zip(sequence_instants(s.t_min, s.t_max)) {
+        // The last instant is the last break itself: every break counts.
+        let until = if t >= s.t_max { f64::INFINITY } else { t };
+        let caption = format!("t = {:.1} us: {} broken", t * 1e6, cut_breaks(s, until));
+        draw_cut(s, &square(area), &caption, until)?;
+    }
+    colour_bar(&bar, s.t_max)?;
+    cut_key(&key, cut_half_width(&s.radii) * 1e3)
+}
+
+/// The pictures.
 #[derive(Clone, Copy)]
 enum Kind {
     CrackPattern,
     BrokenBeams,
     MeridionalCut,
+    CutSequence,
 }
 
 impl Kind {
+    const ALL: [Self; 4] = [Self::CrackPattern, Self::BrokenBeams, Self::MeridionalCut, Self::CutSequence];
+
     fn name(self) -> &'static str {
         match self {
             Self::CrackPattern => "crack_pattern",
             Self::BrokenBeams => "broken_beams",
             Self::MeridionalCut => "meridional_cut",
+            Self::CutSequence => "cut_sequence",
+        }
+    }
+
+    /// The canvas \[px\]: each panel about square, so the spheres look round
+    /// and no blank band separates a plot from its colour bar or legend.
+    fn size(self) -> (u32, u32) {
+        match self {
+            Self::CrackPattern => (1220 + LEGEND_WIDTH, 640),
+            Self::BrokenBeams => (1400, 640),
+            Self::MeridionalCut => (790, 660 + KEY_HEIGHT),
+            Self::CutSequence => (4 * 430 + 130, 446 + KEY_HEIGHT),
         }
     }
 
@@ -278,6 +448,7 @@ impl Kind {
             Self::CrackPattern => draw_crack_pattern(s, root),
             Self::BrokenBeams => draw_broken_beams(s, root),
             Self::MeridionalCut => draw_meridional_cut(s, root),
+            Self::CutSequence => draw_cut_sequence(s, root),
         }?;
         root.present().map_err(err)
     }
@@ -290,12 +461,12 @@ fn render(kind: Kind, scene: &Scene, path: &Path) -> Result<(), ImpactError> {
     register_font().map_err(fail)?;
     if path.extension().is_some_and(|e| e == "svg") {
         let mut svg = String::new();
-        kind.draw(scene, &SVGBackend::with_string(&mut svg, SIZE).into_drawing_area()).map_err(fail)?;
+        kind.draw(scene, &SVGBackend::with_string(&mut svg, kind.size()).into_drawing_area()).map_err(fail)?;
         write_atomic(path, svg.as_bytes())
     } else {
         // The encoder picks the format by extension: keep `.png` last.
         let tmp = crate::files::temporary_beside(path, ".png");
-        let drawn = kind.draw(scene, &BitMapBackend::new(&tmp, SIZE).into_drawing_area());
+        let drawn = kind.draw(scene, &BitMapBackend::new(&tmp, kind.size()).into_drawing_area());
         if let Err(m) = drawn {
             let _ = std::fs::remove_file(&tmp);
             return Err(fail(m));
@@ -308,7 +479,7 @@ fn render(kind: Kind, scene: &Scene, path: &Path) -> Result<(), ImpactError> {
 pub fn write_pictures(run: &ImpactRun, outcome: &ImpactOutcome, dir: &Path) -> Result<Vec<PathBuf>, ImpactError> {
     let scene = Scene::of(run, outcome);
     let mut written = Vec::new();
-    for kind in [Kind::CrackPattern, Kind::BrokenBeams, Kind::MeridionalCut] {
+    for kind in Kind::ALL {
         for ext in ["png", "svg"] {
             let path = dir.join(format!("{}.{ext}", kind.name()));
             render(kind, &scene, &path)?;
@@ -327,5 +498,27 @@ mod tests {
         assert_eq!(time_colour(0.0), RGBColor(68, 1, 84));
         assert_eq!(time_colour(1.0), RGBColor(253, 231, 37));
         assert_eq!(time_colour(f64::NAN), RGBColor(68, 1, 84));
+    }
+
+    /// The colours went by `rank % 12` once, so that small chips were drawn
+    /// in the largest fragment's blue.
+    #[test]
+    fn only_the_largest_fragments_have_colours_of_their_own() {
+        let masses = [0.5, 0.2, 0.1, 0.05, 0.04, 0.03, 0.02, 0.015, 0.012, 0.011, 0.011, 0.001];
+        assert_eq!(coloured_fragments(&masses), MAX_COLOURED_FRAGMENTS);
+        assert_eq!(coloured_fragments(&[0.9, 0.05, 0.009, 0.001]), 2);
+        assert_eq!(coloured_fragments(&[]), 0);
+        let n = coloured_fragments(&masses);
+        let colours: std::collections::BTreeSet<_> = (0..n).map(|r| fragment_colour(r, n)).map(|c| (c.0, c.1, c.2)).collect();
+        assert_eq!(colours.len(), n, "each coloured fragment has its own colour");
+        assert!(!colours.contains(&(SMALL_FRAGMENTS.0, SMALL_FRAGMENTS.1, SMALL_FRAGMENTS.2)));
+        for rank in [n, n + 2, 12, 24] {
+            assert_eq!(fragment_colour(rank, n), SMALL_FRAGMENTS, "rank {rank} is grey");
+        }
+    }
+
+    #[test]
+    fn the_cut_sequence_ends_at_the_last_break() {
+        assert_eq!(sequence_instants(10e-6, 50e-6), [20e-6, 30e-6, 40e-6, 50e-6]);
     }
 }
