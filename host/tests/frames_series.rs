@@ -119,7 +119,8 @@ fn labels_follow_the_beams(fragment: &[i64], beams: &[(u32, u32)]) -> bool {
     let mut root_of_label = BTreeMap::new();
     (0..fragment.len()).all(|i| {
         let r = find(&mut parent, i);
-        *label_of_root.entry(r).or_insert(fragment[i]) == fragment[i] && *root_of_label.entry(fragment[i]).or_insert(r) == r
+        *label_of_root.entry(r).or_insert(fragment[i]) == fragment[i]
+            && *root_of_label.entry(fragment[i]).or_insert(r) == r
     })
 }
 

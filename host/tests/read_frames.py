@@ -25,7 +25,7 @@ for ds in ET.parse(os.path.join(d, "frames.pvd")).getroot().iter("DataSet"):
         "points": int(m.points.shape[0]),
         "vertices": cells.get("vertex", 0),
         "lines": cells.get("line", 0),
-        "fragment": [int(x) for x in m.point_data["fragment"]],
+        "fragment": [int(x) for x in m.point_data["fragment"].reshape(-1)],
         "broken_beams": int(m.point_data["broken_beams"].sum()),
         "velocity_components": int(m.point_data["velocity"].shape[1]),
     })

@@ -28,7 +28,11 @@ fn cells(html: &str) -> Vec<(String, String, Option<String>)> {
         .skip(1)
         .filter_map(|t| {
             let tag = format!(" {}", &t[..t.find('>')?]);
-            Some((attr(&tag, "data-key")?.to_string(), attr(&tag, "data-value")?.to_string(), attr(&tag, "data-run").map(str::to_string)))
+            Some((
+                attr(&tag, "data-key")?.to_string(),
+                attr(&tag, "data-value")?.to_string(),
+                attr(&tag, "data-run").map(str::to_string),
+            ))
         })
         .collect()
 }
@@ -76,10 +80,14 @@ fn the_reports_numbers_are_the_summaries_and_its_pictures_are_inlined() {
     for (key, value, _) in &found {
         assert!(same(lookup(&summary, key), value), "{key}: page {value}, summary {}", lookup(&summary, key));
     }
-    for key in ["fragments", "largest_fragment_mass_fraction", "broken_beams", "energy.total_j", "damage.first_breaks"] {
+    for key in ["fragments", "largest_fragment_mass_fraction", "broken_beams", "energy.total_j", "damage.first_breaks"]
+    {
         assert!(found.iter().any(|c| c.0 == key), "{key} missing");
     }
-    let pngs = std::fs::read_dir(&dir).unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "png")).count();
+    let pngs = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "png"))
+        .count();
     assert_eq!(html.matches("<img ").count(), pngs);
     assert_eq!(html.matches("src=\"data:image/png;base64,iVBORw0KGgo").count(), pngs, "every picture inlined as a PNG");
     assert!(!html.contains("http://") && !html.contains("https://"), "nothing from the network");

@@ -262,9 +262,9 @@ impl MeanStd {
     pub fn of(values: &[f64]) -> Self {
         use statrs::statistics::Statistics;
         let mean = values.iter().mean();
-        let range = values.iter().fold(None, |r: Option<[f64; 2]>, &v| {
-            Some(r.map_or([v, v], |[lo, hi]| [lo.min(v), hi.max(v)]))
-        });
+        let range = values
+            .iter()
+            .fold(None, |r: Option<[f64; 2]>, &v| Some(r.map_or([v, v], |[lo, hi]| [lo.min(v), hi.max(v)])));
         Self { mean, std_dev: (values.len() > 1).then(|| values.iter().std_dev()), range }
     }
 

@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use plotters::coord::combinators::BindKeyPoints;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 
 use super::{Analysis, LargestMasses, MeanStd, VelocityAnalysis};
 
@@ -163,6 +163,49 @@ fn log_grid(lo: f64, hi: f64, n: usize) -> impl Iterator<Item = f64> {
     (0..n).map(move |i| (lo.ln() + (hi / lo).ln() * i as f64 / (n - 1) as f64).exp())
 }
 
+/// A linear axis of impact velocity \[m/s\] over `lo..hi` whose ticks are
+/// the velocities of the sweep (every one up to 12, else every k-th), so
+/// that no velocity lacks its tick.
+#[derive(Clone, Debug)]
+struct VelocityAxis {
+    lo: f64,
+    hi: f64,
+    ticks: Vec<f64>,
+}
+
+impl VelocityAxis {
+    /// The axis of `velocities` \[m/s\], padded by 5 % (at least 1 m/s).
+    fn of(velocities: &[f64]) -> Self {
+        let (lo, hi) = velocities.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+        let pad = ((hi - lo) * 0.05).max(1.0);
+        let mut ticks = velocities.to_vec();
+        ticks.sort_by(f64::total_cmp);
+        ticks.dedup();
+        let every = ticks.len().div_ceil(12).max(1);
+        let ticks = ticks.into_iter().step_by(every).collect();
+        Self { lo: lo - pad, hi: hi + pad, ticks }
+    }
+}
+
+impl Ranged for VelocityAxis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        let f = (value - self.lo) / (self.hi - self.lo);
+        limit.0 + (f * f64::from(limit.1 - limit.0)).round() as i32
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, _: Hint) -> Vec<f64> {
+        self.ticks.clone()
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
+    }
+}
+
 struct LargestMassesPlot<'a> {
     points: &'a [LargestMasses],
     transition_m_s: Option<f64>,
@@ -171,8 +214,6 @@ struct LargestMassesPlot<'a> {
 impl Plot for LargestMassesPlot<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         let v: Vec<f64> = self.points.iter().map(|p| p.velocity_m_s).collect();
-        let (v_lo, v_hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-        let pad = ((v_hi - v_lo) * 0.05).max(1.0);
         let series: [(&str, Pick); 3] = [
             ("M_max / M_tot", |p| &p.largest_mass_fraction),
             ("M_2nd / M_tot", |p| &p.second_largest_mass_fraction),
@@ -186,14 +227,14 @@ impl Plot for LargestMassesPlot<'_> {
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(80)
-            .build_cartesian_2d(((v_lo - pad)..(v_hi + pad)).with_key_points(v.clone()), (y_lo.min(0.1)..1.5).log_scale())
+            .build_cartesian_2d(VelocityAxis::of(&v), (y_lo.min(0.1)..1.5).log_scale())
             .map_err(err)?;
         chart
             .configure_mesh()
             .x_desc("impact velocity [m/s]")
             .y_desc("mass fraction")
             .label_style(("sans-serif", 16))
-            .x_labels(v.len())
+            .x_labels(v.len().max(1))
             .y_labels(10)
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
@@ -209,13 +250,20 @@ impl Plot for LargestMassesPlot<'_> {
                 .label(*name)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
             chart.draw_series(data.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
-            let bars = self.points.iter().filter_map(|p| {
-                let (lo, hi) = pick(p).bar(y_lo.min(0.1))?;
-                (hi > lo).then(|| PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, hi)], c))
-            });
-            chart.draw_series(bars).map_err(err)?;
+            let bars: Vec<_> = self
+                .points
+                .iter()
+                .filter_map(|p| {
+                    let (lo, hi) = pick(p).bar(y_lo.min(0.1))?;
+                    (hi > lo).then(|| PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, hi)], c))
+                })
+                .collect();
+            let any = !bars.is_empty();
+            let drawn = chart.draw_series(bars).map_err(err)?;
+            if i == 0 && any {
+                drawn.label(BAR_KEY).legend(bar_mark(BLACK));
+            }
         }
-        bar_key(&mut chart)?;
         if let Some(vt) = self.transition_m_s {
             chart
                 .draw_series(LineSeries::new([(vt, y_lo.min(0.1)), (vt, 1.5)], BLACK.stroke_width(1)))
@@ -238,17 +286,12 @@ struct ClassesPlot<'a> {
 
 type Pick = fn(&LargestMasses) -> &MeanStd;
 
-/// The legend entry that says what the bars are.
-fn bar_key<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>) -> DrawResult
-where
-    CT::From: Clone + 'static,
-{
-    chart
-        .draw_series(std::iter::empty::<Circle<CT::From, i32>>())
-        .map_err(err)?
-        .label("bars: +- 1 sd over the realizations, within their range")
-        .legend(|(x, y)| PathElement::new(vec![(x + 10, y - 7), (x + 10, y + 7)], BLACK));
-    Ok(())
+/// The legend text that says what the bars are.
+const BAR_KEY: &str = "bars: +- 1 sd over the realizations, within their range";
+
+/// A vertical bar as a legend mark.
+fn bar_mark(c: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x + 10, y - 7), (x + 10, y + 7)], c.stroke_width(2))
 }
 
 impl ClassesPlot<'_> {
@@ -261,22 +304,19 @@ impl ClassesPlot<'_> {
         series: &[(String, Pick)],
     ) -> DrawResult {
         let velocities: Vec<f64> = self.points.iter().map(|p| p.velocity_m_s).collect();
-        let (v_lo, v_hi) =
-            velocities.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-        let pad = ((v_hi - v_lo) * 0.05).max(1.0);
         let mut chart = ChartBuilder::on(area)
             .caption(caption, ("sans-serif", 22))
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(70)
-            .build_cartesian_2d(((v_lo - pad)..(v_hi + pad)).with_key_points(velocities.clone()), 0.0..y_hi)
+            .build_cartesian_2d(VelocityAxis::of(&velocities), 0.0..y_hi)
             .map_err(err)?;
         chart
             .configure_mesh()
             .x_desc("impact velocity [m/s]")
             .y_desc(y_desc)
             .label_style(("sans-serif", 16))
-            .x_labels(velocities.len())
+            .x_labels(velocities.len().max(1))
             .y_labels(10)
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
@@ -291,13 +331,20 @@ impl ClassesPlot<'_> {
                 .label(name.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
             chart.draw_series(data.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(err)?;
-            let bars = self.points.iter().filter_map(|p| {
-                let (lo, hi) = pick(p).bar(0.0)?;
-                Some(PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, hi)], c))
-            });
-            chart.draw_series(bars).map_err(err)?;
+            let bars: Vec<_> = self
+                .points
+                .iter()
+                .filter_map(|p| {
+                    let (lo, hi) = pick(p).bar(0.0)?;
+                    Some(PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, hi)], c))
+                })
+                .collect();
+            let any = !bars.is_empty();
+            let drawn = chart.draw_series(bars).map_err(err)?;
+            if i == 0 && any {
+                drawn.label(BAR_KEY).legend(bar_mark(BLACK));
+            }
         }
-        bar_key(&mut chart)?;
         legend(&mut chart, SeriesLabelPosition::UpperRight)
     }
 }
@@ -600,6 +647,29 @@ mod tests {
         assert_eq!(tick(&0.0015), "0.0015");
         assert_eq!(tick(&1.0), "1");
         assert_eq!(tick(&0.0), "0");
+    }
+
+    /// `fragment_classes.png` had no tick at 70 m/s: plotters' round ticks
+    /// skipped velocities of the sweep.
+    #[test]
+    fn every_velocity_has_its_tick() {
+        let v = [70.0, 80.0, 90.0, 100.0, 110.0, 120.0, 130.0, 140.0, 150.0, 160.0];
+        let axis = VelocityAxis::of(&v);
+        assert_eq!(axis.key_points(10usize), v.to_vec());
+        assert!(axis.range().start < 70.0 && axis.range().end > 160.0);
+        let many: Vec<f64> = (0..30).map(|k| 100.0 + k as f64).collect();
+        assert_eq!(VelocityAxis::of(&many).key_points(10usize).len(), 10);
+    }
+
+    #[test]
+    fn error_bars_stay_within_the_realizations() {
+        let m = MeanStd::of(&[1.0, 1.0, 2.0]);
+        let (lo, hi) = m.bar(0.0).unwrap();
+        assert_eq!(lo, 1.0, "no bar below the fewest a realization had");
+        assert!(hi > m.mean && hi <= 2.0);
+        assert_eq!(MeanStd::of(&[3.0]).bar(0.0), None);
+        let old = MeanStd { mean: 0.2, std_dev: Some(0.5), range: None };
+        assert_eq!(old.bar(0.0), Some((0.0, 0.7)));
     }
 
     #[test]

@@ -188,7 +188,8 @@ pub fn run(args: &ImpactArgs) -> Result<ImpactSummary, ImpactError> {
         None => args.request()?.start(&args.choice, &exec)?,
     };
     run.config.threads = exec.threads();
-    let mut frames = args.frames_every.map(|every| FrameSeries::create(&run.config.out_dir, every, &run)).transpose()?;
+    let mut frames =
+        args.frames_every.map(|every| FrameSeries::create(&run.config.out_dir, every, &run)).transpose()?;
     #[cfg(feature = "viz")]
     if let Some(stream) = stream {
         let mut observer = impact::viz::RerunObserver::new(stream, &args.viz, &run)?;

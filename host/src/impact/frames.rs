@@ -24,8 +24,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use vtkio::model::{
-    Attribute, Attributes, ByteOrder, CellType, Cells, DataArray, DataSet, ElementType, UnstructuredGridPiece,
-    Version, VertexNumbers, Vtk,
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataArray, DataSet, ElementType, UnstructuredGridPiece, Version,
+    VertexNumbers, Vtk,
 };
 
 use super::ImpactError;
@@ -125,8 +125,9 @@ impl Frame {
         let connectivity: Vec<u64> =
             (0..n).chain(self.intact_beams.iter().flat_map(|&(i, j)| [u64::from(i), u64::from(j)])).collect();
         let offsets: Vec<u64> = (1..=n).chain((1..=m).map(|k| n + 2 * k)).collect();
-        let types: Vec<CellType> =
-            std::iter::repeat_n(CellType::Vertex, n as usize).chain(std::iter::repeat_n(CellType::Line, m as usize)).collect();
+        let types: Vec<CellType> = std::iter::repeat_n(CellType::Vertex, n as usize)
+            .chain(std::iter::repeat_n(CellType::Line, m as usize))
+            .collect();
         let array = |name: &str, num_comp: u32, data: vtkio::IOBuffer| {
             let elem = if num_comp == 3 {
                 ElementType::Vectors
@@ -232,9 +233,10 @@ impl FrameSeries {
         let name = vtu_name(self.written.len());
         let path = self.dir.join(&name);
         let mut bytes = Vec::new();
-        frame.vtk().write_xml(&mut bytes).map_err(|e| {
-            ImpactError::io(&path, std::io::Error::other(e.to_string().replace('\n', " ")))
-        })?;
+        frame
+            .vtk()
+            .write_xml(&mut bytes)
+            .map_err(|e| ImpactError::io(&path, std::io::Error::other(e.to_string().replace('\n', " "))))?;
         super::write_atomic(&path, &bytes)?;
         self.written.push((name, frame.time_s));
         super::write_atomic(&self.dir.join(PVD_FILE), pvd(&self.written).as_bytes())?;

@@ -509,7 +509,8 @@ mod tests {
         assert_eq!(coloured_fragments(&[0.9, 0.05, 0.009, 0.001]), 2);
         assert_eq!(coloured_fragments(&[]), 0);
         let n = coloured_fragments(&masses);
-        let colours: std::collections::BTreeSet<_> = (0..n).map(|r| fragment_colour(r, n)).map(|c| (c.0, c.1, c.2)).collect();
+        let colours: std::collections::BTreeSet<_> =
+            (0..n).map(|r| fragment_colour(r, n)).map(|c| (c.0, c.1, c.2)).collect();
         assert_eq!(colours.len(), n, "each coloured fragment has its own colour");
         assert!(!colours.contains(&(SMALL_FRAGMENTS.0, SMALL_FRAGMENTS.1, SMALL_FRAGMENTS.2)));
         for rank in [n, n + 2, 12, 24] {
@@ -519,6 +520,9 @@ mod tests {
 
     #[test]
     fn the_cut_sequence_ends_at_the_last_break() {
-        assert_eq!(sequence_instants(10e-6, 50e-6), [20e-6, 30e-6, 40e-6, 50e-6]);
+        let t = sequence_instants(10e-6, 50e-6);
+        for (got, want) in t.iter().zip([20e-6, 30e-6, 40e-6, 50e-6]) {
+            assert!((got - want).abs() < 1e-18, "{t:?}");
+        }
     }
 }

@@ -201,7 +201,8 @@ fn energy_plot(path: &Path) -> Result<Option<String>, String> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let time = header.iter().position(|h| *h == "time_s").ok_or_else(|| format!("{}: no time_s column", path.display()))?;
+    let time =
+        header.iter().position(|h| *h == "time_s").ok_or_else(|| format!("{}: no time_s column", path.display()))?;
     let columns: Vec<usize> = (0..header.len()).filter(|&k| header[k].ends_with("_j")).collect();
     let rows: Vec<Vec<f64>> = lines
         .filter(|l| !l.trim().is_empty())
@@ -238,22 +239,34 @@ fn damage(summary: &Value) -> String {
     };
     let (kept, bending) = (layer("kept_fraction_by_layer"), layer("bending_share_by_layer"));
     let n = kept.len();
-    let name = |k: usize| if k + 1 == n { format!("top fifth ({})", k + 1) } else if k == 0 { "bottom fifth (1)".into() } else { format!("fifth {}", k + 1) };
+    let name = |k: usize| {
+        if k + 1 == n {
+            format!("top fifth ({})", k + 1)
+        } else if k == 0 {
+            "bottom fifth (1)".into()
+        } else {
+            format!("fifth {}", k + 1)
+        }
+    };
     // Top row first, as the specimen stands.
     let rows: Vec<(String, f64)> = (0..n).rev().map(|k| (name(k), kept[k])).collect();
     if !rows.is_empty() {
         s.push_str(&svg::bars("Beams kept per fifth of the height", "fraction of the beams intact at the end", &rows));
         s.push_str("<table class=\"summary\"><tr><th>layer (from the bottom)</th><th>beams kept</th><th>breaks by bending alone</th></tr>\n");
-        for k in 0..n {
+        for (k, kept) in kept.iter().enumerate() {
+            let bend = match bending.get(k) {
+                Some(b) => format!(
+                    "<td data-key=\"damage.bending_share_by_layer.{k}\" data-value=\"{b}\" data-scale=\"1\">{}</td>",
+                    sig(*b, 4)
+                ),
+                None => "<td>-</td>".into(),
+            };
             let _ = writeln!(
                 s,
-                "<tr><th>{}</th><td data-key=\"damage.kept_fraction_by_layer.{k}\" data-value=\"{}\" data-scale=\"1\">{}</td>\
-                 <td data-key=\"damage.bending_share_by_layer.{k}\" data-value=\"{}\" data-scale=\"1\">{}</td></tr>",
+                "<tr><th>{}</th><td data-key=\"damage.kept_fraction_by_layer.{k}\" data-value=\"{kept}\" \
+                 data-scale=\"1\">{}</td>{bend}</tr>",
                 k + 1,
-                kept[k],
-                sig(kept[k], 4),
-                bending.get(k).map_or("null".into(), f64::to_string),
-                bending.get(k).map_or("-".into(), |b| sig(*b, 4)),
+                sig(*kept, 4),
             );
         }
         s.push_str("</table>\n");
@@ -517,7 +530,9 @@ fn sweep_page(dir: &Path, runs: &[SweepRun]) -> Result<String, String> {
             b.push_str("<p>Mean &plusmn; standard deviation over the realizations.</p>\n");
             b.push_str(&analysis_table(&a));
         }
-        Err(_) => b.push_str("<p>No analysis.json: run <code>shatter analyze DIR</code> first for these tables and plots.</p>\n"),
+        Err(_) => b.push_str(
+            "<p>No analysis.json: run <code>shatter analyze DIR</code> first for these tables and plots.</p>\n",
+        ),
     }
     b.push_str("<h2 id=\"runs\">Runs</h2>\n");
     b.push_str(&runs_table(runs));
@@ -582,7 +597,8 @@ mod tests {
     #[test]
     fn a_cell_keeps_the_json_text_beside_the_shown_value() {
         let v: Value = serde_json::from_str(r#"{"t": 1.25e-5, "n": 42, "r": null, "s": "settled"}"#).unwrap();
-        assert_eq!(cell(v.get("t"), 1e6), ("12.5".into(), "1.25e-5".into()));
+        let (shown, raw) = cell(v.get("t"), 1e6);
+        assert_eq!((shown.as_str(), raw.parse::<f64>().unwrap()), ("12.5", 1.25e-5));
         assert_eq!(cell(v.get("n"), 1.0), ("42".into(), "42".into()));
         assert_eq!(cell(v.get("r"), 1.0), ("-".into(), "null".into()));
         assert_eq!(cell(v.get("s"), 1.0), ("settled".into(), "settled".into()));

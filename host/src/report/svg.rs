@@ -31,16 +31,21 @@ pub fn ticks(lo: f64, hi: f64) -> Vec<f64> {
         return vec![lo];
     }
     let raw = (hi - lo) / 5.0;
-    let decade = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * decade).find(|s| *s >= raw).unwrap_or(10.0 * decade);
+    let exponent = raw.log10().floor() as i32;
+    let decade = 10f64.powi(exponent);
+    let m = [1.0, 2.0, 5.0, 10.0].into_iter().find(|m| m * decade >= raw).unwrap_or(10.0);
+    let step = m * decade;
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
+    // k m / 10^-e rather than k (m 10^e): 3 x 0.1 is not 0.3, 3 / 10 is.
+    let value = |k: i64| if exponent < 0 { k as f64 * m / 10f64.powi(-exponent) } else { k as f64 * step };
+    (first..=last).map(value).collect()
 }
 
 /// `[lo, hi]` of `values`, widened when flat.
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) =
+        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
@@ -62,7 +67,7 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) -
     let mut s = String::new();
     let _ = write!(
         s,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {WIDTH} {HEIGHT}\" width=\"{WIDTH}\" \
+        "<svg viewBox=\"0 0 {WIDTH} {HEIGHT}\" width=\"{WIDTH}\" \
          height=\"{HEIGHT}\" role=\"img\" aria-label=\"{t}\" font-family=\"sans-serif\" font-size=\"13\">\
          <text x=\"{cx}\" y=\"22\" text-anchor=\"middle\" font-size=\"16\">{t}</text>\
          <rect x=\"{LEFT}\" y=\"{TOP}\" width=\"{pw}\" height=\"{ph}\" fill=\"none\" stroke=\"#000\"/>",
@@ -134,7 +139,7 @@ pub fn bars(title: &str, value_label: &str, rows: &[(String, f64)]) -> String {
     let mut s = String::new();
     let _ = write!(
         s,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" role=\"img\" \
+        "<svg viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" role=\"img\" \
          aria-label=\"{t}\" font-family=\"sans-serif\" font-size=\"13\">\
          <text x=\"{cx}\" y=\"22\" text-anchor=\"middle\" font-size=\"16\">{t}</text>",
         t = escape(title),
