@@ -11,8 +11,9 @@
 //!   through the axis, its particles in grey and its broken beams as
 //!   segments between their ends' initial positions, coloured by time;
 //! * `cut_sequence`: the same cut at four instants (as in [W08] Fig. 3):
-//!   the beams broken by a quarter, half, three quarters and all of the
-//!   time from the first to the last break.
+//!   when a quarter, half, three quarters and all of the run's beams that
+//!   break had broken (instants evenly spaced in time would show the end
+//!   state thrice: most beams break early, a few chips late).
 //!
 //! Text is set in the DejaVu Sans that `host/assets` holds (the analysis
 //! plots embed the same file), so no system fonts are needed.
@@ -50,6 +51,10 @@ const FRAGMENT_COLOURS: [RGBColor; MAX_COLOURED_FRAGMENTS] = [
     RGBColor(188, 189, 34),
     RGBColor(0, 0, 128),
 ];
+
+/// The share of the breaks that the colour scale of failure times spans
+/// \[-\].
+pub const COLOUR_SCALE_SHARE: f64 = 0.95;
 
 /// The grey of the small fragments in the crack pattern.
 const SMALL_FRAGMENTS: RGBColor = RGBColor(200, 200, 200);
@@ -105,8 +110,9 @@ struct Scene {
     broken: Vec<([f64; 3], [f64; 3], f64)>,
     /// Half the extent of the plots \[m\].
     half: f64,
-    /// Times of the first and the last break \[s\].
-    t_min: f64,
+    /// The top of the colour scale of failure times \[s\]: the time by
+    /// which [`COLOUR_SCALE_SHARE`] of the breaks had happened (the late
+    /// few are drawn in its colour, so the early many are not all one).
     t_max: f64,
 }
 
@@ -136,19 +142,13 @@ impl Scene {
             .map(|(p, r)| p.iter().fold(0.0f64, |m, x| m.max(x.abs())) + r)
             .fold(0.0f64, f64::max)
             * 1.05;
-        let t_max = broken.iter().map(|b| b.2).fold(0.0f64, f64::max);
-        let t_min = broken.iter().map(|b| b.2).fold(t_max, f64::min);
-        Self {
-            positions,
-            radii,
-            fragment,
-            fragment_mass_fraction,
-            coloured,
-            broken,
-            half: half.max(1e-6),
-            t_min,
-            t_max,
-        }
+        let mut times: Vec<f64> = broken.iter().map(|b| b.2).collect();
+        times.sort_by(f64::total_cmp);
+        let t_max = match times.len() {
+            0 => 0.0,
+            n => times[((COLOUR_SCALE_SHARE * n as f64).ceil() as usize).clamp(1, n) - 1],
+        };
+        Self { positions, radii, fragment, fragment_mass_fraction, coloured, broken, half: half.max(1e-6), t_max }
     }
 
     fn particle_colour(&self, i: usize) -> RGBColor {
@@ -209,7 +209,14 @@ fn chart<'a, DB: DrawingBackend>(
         .y_label_area_size(55)
         .build_cartesian_2d(-half_mm..half_mm, -half_mm..half_mm)
         .map_err(err)?;
-    c.configure_mesh().x_desc(labels.0).y_desc(labels.1).light_line_style(WHITE).draw().map_err(err)?;
+    c.configure_mesh()
+        .x_desc(labels.0)
+        .y_desc(labels.1)
+        .axis_desc_style(("sans-serif", 16))
+        .label_style(("sans-serif", 13))
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(err)?;
     Ok(c)
 }
 
@@ -309,6 +316,12 @@ fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t_max: f64) -> 
         Rectangle::new([(0.0, a * t_us), (1.0, b * t_us)], time_colour(a).filled())
     }))
     .map_err(err)?;
+    let (_, h) = area.dim_in_pixel();
+    let note = ("sans-serif", 13).into_font().color(&RGBColor(90, 90, 90));
+    let share = format!("top: {:.0} % of the", 100.0 * COLOUR_SCALE_SHARE);
+    for (k, line) in [share.as_str(), "breaks done; later", "ones in yellow"].into_iter().enumerate() {
+        area.draw(&Text::new(line, (4, h as i32 - 48 + 15 * k as i32), note.clone())).map_err(err)?;
+    }
     Ok(())
 }
 
@@ -330,22 +343,22 @@ fn draw_broken_beams<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shift
 }
 
 /// Height of the key strip under the cuts \[px\].
-const KEY_HEIGHT: u32 = 44;
+const KEY_HEIGHT: u32 = 56;
 
-/// The key of the cuts: what the grey discs and the coloured segments are.
+/// The key of the cuts: what the grey discs and the coloured segments are,
+/// one line each.
 fn cut_key<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, width_mm: f64) -> DrawResult {
     let font = ("sans-serif", 16).into_font();
-    area.draw(&Circle::new((30, 20), 8, CUT_PARTICLES.filled())).map_err(err)?;
-    area.draw(&Circle::new((30, 20), 8, RGBColor(170, 170, 170))).map_err(err)?;
-    let particles = format!("particle with its centre in |y| < {width_mm:.2} mm (initial position)");
-    area.draw(&Text::new(particles, (46, 11), font.clone())).map_err(err)?;
-    let (w, _) = area.dim_in_pixel();
-    let x = (w as i32 / 2 + 20).max(560);
+    area.draw(&Circle::new((30, 14), 8, CUT_PARTICLES.filled())).map_err(err)?;
+    area.draw(&Circle::new((30, 14), 8, RGBColor(170, 170, 170))).map_err(err)?;
+    let particles = format!("particle with its centre in |y| < {width_mm:.2} mm, at its initial position");
+    area.draw(&Text::new(particles, (52, 5), font.clone())).map_err(err)?;
     for k in 0..4 {
         let c = time_colour(k as f64 / 3.0);
-        area.draw(&PathElement::new(vec![(x + 9 * k, 27), (x + 9 * k + 9, 13)], c.stroke_width(3))).map_err(err)?;
+        area.draw(&PathElement::new(vec![(12 + 8 * k, 46), (12 + 8 * k + 8, 32)], c.stroke_width(3))).map_err(err)?;
     }
-    area.draw(&Text::new("broken beam, coloured by its failure time", (x + 46, 11), font)).map_err(err)
+    let beams = "broken beam with both ends in the cut, coloured by its failure time";
+    area.draw(&Text::new(beams, (52, 31), font)).map_err(err)
 }
 
 /// One meridional cut: its particles in grey and the beams broken by
@@ -390,21 +403,25 @@ fn draw_meridional_cut<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shi
     cut_key(&key, width * 1e3)
 }
 
-/// The four instants of the cut sequence \[s\]: a quarter, half, three
-/// quarters and all of the time from the first to the last break.
-pub(crate) fn sequence_instants(t_first_s: f64, t_last_s: f64) -> [f64; 4] {
-    [1.0, 2.0, 3.0, 4.0].map(|k| t_first_s + (t_last_s - t_first_s) * k / 4.0)
+/// The four instants of the cut sequence \[s\]: when a quarter, half,
+/// three quarters and all of the run's breaks had happened (`times` the
+/// failure times, any order; none without breaks).
+pub(crate) fn sequence_instants(times: &[f64]) -> Option<[f64; 4]> {
+    let mut t = times.to_vec();
+    t.sort_by(f64::total_cmp);
+    let n = t.len();
+    (n > 0).then(|| [1, 2, 3, 4].map(|q| t[(q * n).div_ceil(4) - 1]))
 }
 
 fn draw_cut_sequence<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shift>) -> DrawResult {
     let (w, h) = root.dim_in_pixel();
     let (top, key) = root.split_vertically(h - KEY_HEIGHT);
     let (panels, bar) = top.split_horizontally(w - 130);
-    for (area, t) in panels.split_evenly((1, 4)).iter().zip(sequence_instants(s.t_min, s.t_max)) {
-        // The last instant is the last break itself: every break counts.
-        let until = if t >= s.t_max { f64::INFINITY } else { t };
-        let caption = format!("t = {:.1} us: {} broken", t * 1e6, cut_breaks(s, until));
-        draw_cut(s, &square(area), &caption, until)?;
+    let times: Vec<f64> = s.broken.iter().map(|b| b.2).collect();
+    let instants = sequence_instants(&times).unwrap_or([0.0; 4]);
+    for ((area, t), share) in panels.split_evenly((1, 4)).iter().zip(instants).zip(["1/4", "1/2", "3/4", "all"]) {
+        let caption = format!("t = {:.1} us ({share} of the breaks): {} in the cut", t * 1e6, cut_breaks(s, t));
+        draw_cut(s, &square(area), &caption, t)?;
     }
     colour_bar(&bar, s.t_max)?;
     cut_key(&key, cut_half_width(&s.radii) * 1e3)
@@ -519,10 +536,10 @@ mod tests {
     }
 
     #[test]
-    fn the_cut_sequence_ends_at_the_last_break() {
-        let t = sequence_instants(10e-6, 50e-6);
-        for (got, want) in t.iter().zip([20e-6, 30e-6, 40e-6, 50e-6]) {
-            assert!((got - want).abs() < 1e-18, "{t:?}");
-        }
+    fn the_cut_sequence_falls_on_quarters_of_the_breaks() {
+        let times = [8.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+        assert_eq!(sequence_instants(&times), Some([2.0, 4.0, 6.0, 8.0]));
+        assert_eq!(sequence_instants(&[3.0]), Some([3.0; 4]));
+        assert_eq!(sequence_instants(&[]), None);
     }
 }
