@@ -219,9 +219,10 @@ impl Plot for LargestMassesPlot<'_> {
             ("M_2nd / M_tot", |p| &p.second_largest_mass_fraction),
             ("M_2 / M_1", |p| &p.mean_fragment_mass_m2_m1),
         ];
-        // Down to the decade below the smallest mean, so that it has labels.
+        // Down to the decade below the smallest mean, so that it has labels,
+        // and one more for the legend below the data.
         let (smallest, _) = log_bounds(self.points.iter().flat_map(|p| series.map(|s| s.1(p).mean)));
-        let y_lo = 10f64.powf((2.0 * smallest).log10().floor());
+        let y_lo = 10f64.powf((2.0 * smallest).log10().floor() - 1.0);
         let mut chart = ChartBuilder::on(root)
             .caption("Largest fragment masses against impact velocity", ("sans-serif", 26))
             .margin(15)
@@ -287,7 +288,7 @@ struct ClassesPlot<'a> {
 type Pick = fn(&LargestMasses) -> &MeanStd;
 
 /// The legend text that says what the bars are.
-const BAR_KEY: &str = "bars: +- 1 sd over the realizations, within their range";
+const BAR_KEY: &str = "bars: +-1 sd, within the runs' range";
 
 /// A vertical bar as a legend mark.
 fn bar_mark(c: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
@@ -336,7 +337,7 @@ impl ClassesPlot<'_> {
                 .iter()
                 .filter_map(|p| {
                     let (lo, hi) = pick(p).bar(0.0)?;
-                    Some(PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, hi)], c))
+                    (hi > lo).then(|| PathElement::new(vec![(p.velocity_m_s, lo), (p.velocity_m_s, hi)], c))
                 })
                 .collect();
             let any = !bars.is_empty();

@@ -420,7 +420,7 @@ fn draw_cut_sequence<DB: DrawingBackend>(s: &Scene, root: &DrawingArea<DB, Shift
     let times: Vec<f64> = s.broken.iter().map(|b| b.2).collect();
     let instants = sequence_instants(&times).unwrap_or([0.0; 4]);
     for ((area, t), share) in panels.split_evenly((1, 4)).iter().zip(instants).zip(["1/4", "1/2", "3/4", "all"]) {
-        let caption = format!("t = {:.1} us ({share} of the breaks): {} in the cut", t * 1e6, cut_breaks(s, t));
+        let caption = format!("t = {:.1} us ({share}): {} broken", t * 1e6, cut_breaks(s, t));
         draw_cut(s, &square(area), &caption, t)?;
     }
     colour_bar(&bar, s.t_max)?;

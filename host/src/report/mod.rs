@@ -387,6 +387,9 @@ fn sweep_runs(dir: &Path) -> Result<Vec<SweepRun>, String> {
             }
         }
     }
+    // By velocity (names sort v90 after v160), then by name.
+    let speed = |r: &SweepRun| r.summary.get("velocity_m_s").and_then(Value::as_f64).unwrap_or(f64::NAN);
+    runs.sort_by(|a, b| speed(a).total_cmp(&speed(b)).then_with(|| a.name.cmp(&b.name)));
     Ok(runs)
 }
 
