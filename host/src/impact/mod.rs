@@ -27,6 +27,9 @@
 //!   [`DropSettings`]) and the one place their precedence is settled (a
 //!   named reading, else the material file's, else the default); the
 //!   command's flags (`crate::cli::impact`) and the Python binding build it;
+//! * [`stability`]: the guard every run passes: the time step against the
+//!   specimen's highest frequency before the first step, the energy drift
+//!   at every energy sample, the impact speed against the p-wave speed;
 //! * [`fcc`]: a stand-in fcc sphere for fast tests (not the paper's
 //!   specimen);
 //! * [`observe`]: the hook the checkpoints and a live view follow a run by;
@@ -44,6 +47,7 @@ pub mod output;
 pub mod pictures;
 pub mod record;
 pub mod request;
+pub mod stability;
 pub mod termination;
 #[cfg(feature = "viz")]
 pub mod viz;
@@ -55,11 +59,13 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::KernelError;
 use shatter_kernel::params::DEFAULT_DT_S;
 
-use crate::material::{AngleReading, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings};
+use crate::material::{
+    AngleReading, BondReadings, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings,
+};
 pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
-pub use driver::{finish, finish_observed, phase_table, run};
+pub use driver::{finish, finish_into, finish_observed, phase_table, run};
 pub use fcc::fcc_sphere;
 pub use output::{ImpactOutcome, ImpactSummary};
 pub use record::{ImpactRun, StopReason};
@@ -94,6 +100,11 @@ pub enum ImpactError {
     /// The Rerun recording could not be started or failed (the run's own
     /// outputs are written all the same).
     Recording(String),
+    /// The integration went unstable during the run (the energy ledger
+    /// drifted past its bound, [`stability::check_drift`]).
+    Unstable(String),
+    /// A run failed; the note says what was kept of its output folder.
+    Abandoned(Box<ImpactError>, String),
 }
 
 impl fmt::Display for ImpactError {
@@ -108,6 +119,8 @@ impl fmt::Display for ImpactError {
             Self::Picture(m) => write!(f, "picture: {m}"),
             Self::Threads(m) => write!(f, "cannot start the thread pool: {m}"),
             Self::Recording(m) => write!(f, "recording: {m}"),
+            Self::Unstable(m) => f.write_str(m),
+            Self::Abandoned(e, note) => write!(f, "{e}{note}"),
         }
     }
 }
@@ -203,6 +216,10 @@ pub struct ImpactConfig {
     /// The tangential law of the contacts (default viscous).
     #[serde(default)]
     pub friction: FrictionReading,
+    /// The compression rule and the bonded contact (older files: the
+    /// defaults).
+    #[serde(default)]
+    pub bond: BondReadings,
 }
 
 fn default_damping() -> DampingReading {
@@ -240,6 +257,7 @@ impl Default for ImpactConfig {
             damping: default_damping(),
             prefactor: default_prefactor(),
             friction: Readings::default().friction,
+            bond: BondReadings::default(),
         }
     }
 }
@@ -254,6 +272,7 @@ impl ImpactConfig {
             damping: self.damping,
             prefactor: self.prefactor,
             friction: self.friction,
+            bond: self.bond,
             ..Readings::default()
         }
     }
@@ -268,6 +287,7 @@ impl ImpactConfig {
             damping: r.damping,
             prefactor: r.prefactor,
             friction: r.friction,
+            bond: r.bond,
             ..self
         }
     }

@@ -73,6 +73,8 @@ impl SweepRequest {
                 if let Some(m) = &self.material {
                     m.apply_params(&mut params);
                 }
+                let flag = self.choice.diameter.map_or("--preset".to_string(), |d| format!("--diameter {}mm", d * 1e3));
+                crate::limits::check_memory(params.sites() as u64, &flag)?;
                 SpecimenSource::Generated { params }
             }
         };
@@ -89,6 +91,7 @@ impl SweepRequest {
             damping: c.damping,
             prefactor: c.prefactor,
             friction: c.friction,
+            bond: c.bond,
         };
         // The same checks as a single impact, before any time is spent.
         task::impact_config(&m, &self.settings(), self.choice.default_velocity(), PathBuf::new(), 1)
