@@ -16,6 +16,7 @@ pub mod limits;
 pub mod material;
 pub mod parallel;
 pub mod progress;
+pub mod report;
 pub mod simulation;
 pub mod specimen;
 pub mod storage;

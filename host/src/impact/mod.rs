@@ -36,6 +36,8 @@
 //!   the cap's stress path and the break forensics of `--stress-at`, and
 //!   their pictures;
 //! * [`observe`]: the hook the checkpoints and a live view follow a run by;
+//! * [`frames`]: the time series for OVITO and ParaView (`--frames-every`),
+//!   an observer;
 //! * `viz` (feature `viz`): the live Rerun view, `shatter impact --spawn`,
 //!   `--connect`, `--save FILE.rrd`.
 
@@ -43,6 +45,7 @@ pub mod checkpoint;
 pub mod driver;
 pub mod fcc;
 pub mod forensics;
+pub mod frames;
 pub mod observe;
 pub mod output;
 pub mod pictures;
