@@ -66,7 +66,7 @@ pub enum Lateral {
     #[default]
     Platens,
     /// A membrane's dead loads: every face particle carries p A_f / N_f
-    /// along the inward normal ([`GroupMotion::loaded`]).
+    /// along the inward normal (`GroupMotion::loaded`).
     Membrane,
 }
 

@@ -21,7 +21,7 @@ use shatter_kernel::breaking;
 use shatter_kernel::params::StrainRule;
 use shatter_kernel::{BreakEvent, BreakMode, Vec3};
 
-use super::record::SpecimenInfo;
+use super::specimen_info::SpecimenInfo;
 use crate::analysis::stress::{self, Cell, Cylindrical, Invariants, MapGrid, VirialProbe};
 use crate::simulation::Simulation;
 

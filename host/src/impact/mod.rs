@@ -51,6 +51,7 @@ pub mod output;
 pub mod pictures;
 pub mod record;
 pub mod request;
+pub mod specimen_info;
 pub mod stability;
 pub mod stress_maps;
 pub mod termination;
