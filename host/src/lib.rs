@@ -10,6 +10,7 @@ pub mod bench;
 pub mod calibration;
 pub mod cli;
 pub mod delaunay;
+pub mod eigen;
 pub mod files;
 pub mod impact;
 pub mod limits;

@@ -680,6 +680,7 @@ impl Session<'_> {
                     plan.dt_s,
                     120,
                 )
+                .map_err(CalibrationError::from)
             })?;
             if r.warning {
                 self.warnings.push(format!(

@@ -32,7 +32,9 @@ pub mod brazilian;
 pub mod contact_time;
 mod csv;
 pub mod driver;
-pub mod eigen;
+/// The highest frequency of a specimen's beam network, which calibration reports and
+/// every impact checks its step against (moved below both: [`crate::eigen`]).
+pub use crate::eigen;
 pub mod envelope;
 pub mod fit;
 pub mod paper;
@@ -79,6 +81,12 @@ impl fmt::Display for CalibrationError {
 }
 
 impl std::error::Error for CalibrationError {}
+
+impl From<crate::eigen::EigenError> for CalibrationError {
+    fn from(e: crate::eigen::EigenError) -> Self {
+        Self::Config(e.0)
+    }
+}
 
 impl From<KernelError> for CalibrationError {
     fn from(e: KernelError) -> Self {

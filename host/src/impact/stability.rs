@@ -5,7 +5,7 @@
 //! * **Before the first step** ([`check_step`]): the highest natural
 //!   frequency of the specimen under the run's material, the beams' from
 //!   the Lanczos search that `shatter calibrate` reports as omega_max dt
-//!   ([`crate::calibration::eigen::highest_frequency`], reused, not copied)
+//!   ([`crate::eigen::highest_frequency`], reused, not copied)
 //!   and the stiffest contact's from Hertz's law at the impact speed
 //!   ([`contact_frequency`]). A time step with omega_max dt above
 //!   [`OMEGA_DT_MAX`] is refused with the figure and the largest stable
@@ -28,7 +28,7 @@ use shatter_kernel::beam::BeamStiffness;
 use shatter_kernel::sets::ParticleInit;
 
 use super::{ImpactError, ImpactSpecimen};
-use crate::calibration::eigen;
+use crate::eigen;
 
 /// Largest omega_max dt a run may start with \[-\]: the level at which
 /// `shatter calibrate` warns (docs/model.md, "Time step"), safely below

@@ -24,7 +24,18 @@ use shatter_kernel::beam::{self, BeamFrame, BeamStiffness};
 use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::sets::{BeamInit, ParticleInit};
 
-use super::CalibrationError;
+/// Why the highest frequency could not be computed (a specimen without
+/// beams, a particle without mass, a degenerate spectrum): one line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EigenError(pub String);
+
+impl std::fmt::Display for EigenError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for EigenError {}
 
 /// The warning level of omega_max dt (docs/model.md, "Time step") \[-\].
 pub const OMEGA_DT_LIMIT: f64 = 0.25;
@@ -172,13 +183,13 @@ pub fn highest_frequency(
     stiffness: BeamStiffness,
     dt: f64,
     iterations: usize,
-) -> Result<EigenResult, CalibrationError> {
+) -> Result<EigenResult, EigenError> {
     let n = particles.len();
     if n < 2 || beams.is_empty() {
-        return Err(CalibrationError::Config("eigenvalues: need at least two particles and one beam".into()));
+        return Err(EigenError("eigenvalues: need at least two particles and one beam".into()));
     }
     if particles.iter().any(|p| !(p.mass > 0.0 && p.inertia > 0.0)) {
-        return Err(CalibrationError::Config("eigenvalues: every particle needs a positive mass and inertia".into()));
+        return Err(EigenError("eigenvalues: every particle needs a positive mass and inertia".into()));
     }
     let mut op = operator(particles, beams, stiffness);
     let dim = 6 * n;
@@ -214,7 +225,7 @@ pub fn highest_frequency(
     }
     let lambda = *ritz.last().expect("one iteration at least");
     if !(lambda.is_finite() && lambda > 0.0) {
-        return Err(CalibrationError::Config(format!("eigenvalues: largest eigenvalue {lambda} is not positive")));
+        return Err(EigenError(format!("eigenvalues: largest eigenvalue {lambda} is not positive")));
     }
     let back = ritz.len() - 1 - ritz.len() / 10;
     let last_change = (lambda - ritz[back]).abs() / lambda;
