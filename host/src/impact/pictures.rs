@@ -10,7 +10,7 @@
 //! * `meridional_cut`: the vertical slab |y - y_c| < one particle diameter
 //!   through the axis, its particles in grey and its broken beams as
 //!   segments between their ends' initial positions, coloured by time;
-//! * `cut_sequence`: the same cut at four instants (as in [W08] Fig. 3):
+//! * `cut_sequence`: the same cut at four instants (as in \[W08\] Fig. 3):
 //!   when a quarter, half, three quarters and all of the run's beams that
 //!   break had broken (instants evenly spaced in time would show the end
 //!   state thrice: most beams break early, a few chips late).

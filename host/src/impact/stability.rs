@@ -174,7 +174,7 @@ pub fn check_drift(total: f64, start: f64, impact_j: f64, at_s: f64) -> Result<(
 /// (1 - 2 nu)) of the beam and the particle materials added (the beams
 /// and the contacts carry the load side by side) over the specimen's
 /// density rho_eff = M/V. 2282 m/s for the default material, against the
-/// 2210 m/s that [W08] measures.
+/// 2210 m/s that \[W08\] measures.
 pub fn p_wave_bound_m_s(specimen: &ImpactSpecimen) -> f64 {
     let m = &specimen.material;
     let p_modulus = |e: f64, nu: f64| e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
