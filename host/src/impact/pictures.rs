@@ -37,20 +37,13 @@ pub const MAX_COLOURED_FRAGMENTS: usize = 10;
 /// share of the specimen's mass \[-\]; smaller ones are grey.
 pub const MIN_COLOURED_MASS_FRACTION: f64 = 0.01;
 
-/// The colours of the largest fragments, by rank (the Tableau 10 set with
-/// its grey replaced, so that no fragment looks like the grey rest).
-const FRAGMENT_COLOURS: [RGBColor; MAX_COLOURED_FRAGMENTS] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-    RGBColor(188, 189, 34),
-    RGBColor(0, 0, 128),
-];
+/// The colours of the largest fragments, by rank: the host's palette
+/// ([`crate::analysis::plots::PALETTE`]) with its grey replaced by navy, so
+/// that no fragment looks like the grey rest.
+const FRAGMENT_COLOURS: [RGBColor; MAX_COLOURED_FRAGMENTS] = {
+    let p = crate::analysis::plots::PALETTE;
+    [p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], RGBColor(0, 0, 128)]
+};
 
 /// The share of the breaks that the colour scale of failure times spans
 /// \[-\].
