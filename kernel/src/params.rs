@@ -8,6 +8,7 @@ use crate::math::Vec3;
 
 /// Beam (bond) material and cross-section (docs/model.md, "Beam").
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BeamParams {
     /// Young's modulus of the beams E_b \[Pa\].
     pub youngs_modulus: f64,
@@ -27,6 +28,8 @@ pub struct BeamParams {
 
 /// The beam's bending law (docs/model.md, "Beam").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum BeamLaw {
     /// Shear-flexible Timoshenko beam, Phi = 12 E_b I/(kappa G_b A l0^2) per
     /// beam (default: the paper's beams are stubby, l0/D_b ~ 1.05, far
@@ -35,6 +38,12 @@ pub enum BeamLaw {
     Timoshenko,
     /// Euler-Bernoulli beam (Phi = 0): no shear deformation.
     EulerBernoulli,
+}
+
+impl BeamLaw {
+    /// Every beam law, in the order of the declaration (for the names a host
+    /// offers on its command line and in files).
+    pub const ALL: [Self; 2] = [Self::Timoshenko, Self::EulerBernoulli];
 }
 
 /// The default beam Young's modulus E_b \[Pa\]: 6 GPa, \[W08\] Table 1's,
@@ -96,6 +105,8 @@ impl BeamParams {
 
 /// How the strain enters the breaking rule, Eq. 5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum StrainRule {
     /// Only tension breaks: eps_+ = max(eps, 0) (default: \[W08\] attributes
     /// the damage to tension and shear, and this reading gives its meridional
@@ -106,8 +117,16 @@ pub enum StrainRule {
     Squared,
 }
 
+impl StrainRule {
+    /// Every strain rule, in the order of the declaration (for the names a host
+    /// offers on its command line and in files).
+    pub const ALL: [Self; 2] = [Self::TensionOnly, Self::Squared];
+}
+
 /// Which angle enters the breaking rule, Eq. 5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum AngleRule {
     /// The larger end bending angle max(|theta_i|, |theta_j|), each measured
     /// from the chord (default).
@@ -123,11 +142,19 @@ pub enum AngleRule {
     Moment,
 }
 
+impl AngleRule {
+    /// Every angle rule, in the order of the declaration (for the names a host
+    /// offers on its command line and in files).
+    pub const ALL: [Self; 4] = [Self::EndBending, Self::BendingAndTwist, Self::Curvature, Self::Moment];
+}
+
 /// How a beam's compression acts on the angle term of Eq. 5 (docs/model.md,
 /// "Breaking"). \[W08\] is silent; a cemented bond under compression is
 /// stronger in shear, as the Mohr-Coulomb bonds of rock-mechanics
 /// bonded-particle models have it.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum CompressionRule {
     /// The angle term acts the same in compression as in tension (Eq. 5 as
     /// printed).
@@ -147,6 +174,7 @@ pub enum CompressionRule {
 
 /// Breaking of beams, Eq. 5 and 6.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BreakingParams {
     /// Whether beams break at all (off for elastic calibration).
     pub enabled: bool,
@@ -171,6 +199,8 @@ impl Default for BreakingParams {
 
 /// The reading of the damping constants gamma_n, gamma_t of Table 1 (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum Damping {
     /// (a) Rates per unit reduced mass: F_n^diss = gamma_n m_eff xi_dot,
     /// tangential coefficient gamma_t m_eff (default, gamma_n = 0.25 1/s,
@@ -201,6 +231,8 @@ pub enum Damping {
 
 /// The prefactor of Hertz's law between two particles (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum HertzPrefactor {
     /// Standard Hertz: 1/E* = (1 - nu_i^2)/E_i + (1 - nu_j^2)/E_j (default).
     Standard,
@@ -209,8 +241,16 @@ pub enum HertzPrefactor {
     Literal,
 }
 
+impl HertzPrefactor {
+    /// Every prefactor, in the order of the declaration (for the names a host
+    /// offers on its command line and in files).
+    pub const ALL: [Self; 2] = [Self::Standard, Self::Literal];
+}
+
 /// The tangential (friction) law of a contact (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum Tangential {
     /// Haff and Werner: F_t = -min(gamma_t' |v_t|, mu F_n) v_t/|v_t|, a
     /// viscous force capped by Coulomb's limit, with no history (default;
@@ -242,6 +282,8 @@ pub enum Tangential {
 /// What acts between two overlapping particles still joined by an intact
 /// beam (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum BondedContact {
     /// The full contact law, beside the beam (\[W08\] read literally: contacts
     /// act between all overlapping pairs).
@@ -256,8 +298,15 @@ pub enum BondedContact {
     Excluded,
 }
 
+impl BondedContact {
+    /// Every bonded contact, in the order of the declaration (for the names a host
+    /// offers on its command line and in files).
+    pub const ALL: [Self; 3] = [Self::Hertz, Self::Undamped, Self::Excluded];
+}
+
 /// Particle-particle contacts (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactParams {
     /// Particle Young's modulus E_p \[Pa\].
     pub youngs_modulus: f64,
@@ -316,6 +365,7 @@ impl ContactParams {
 
 /// The rigid, immovable target plate z = `height` with normal +z (docs/model.md, "Plate").
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PlateParams {
     /// Height of the plate surface z_w \[m\].
     pub height: f64,

@@ -10,6 +10,7 @@ use rand_core::{Infallible, TryRng};
 
 /// Shape and scales of the threshold distributions.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct WeibullParams {
     /// Strain scale eps_0 \[-\].
     pub eps_0: f64,
