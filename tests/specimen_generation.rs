@@ -61,7 +61,7 @@ fn beams_carry_the_reference_state_of_the_reset_geometry() {
     let s = specimen();
     let ps = &s.particles;
     assert!(s.beams.windows(2).all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j)), "beams sorted by (i, j)");
-    let w: WeibullParams = s.params.thresholds.into();
+    let w: WeibullParams = s.params.thresholds;
     for (k, b) in s.beams.iter().enumerate() {
         assert!(b.i < b.j && (b.j as usize) < ps.len());
         let (p, q) = (&ps[b.i as usize], &ps[b.j as usize]);

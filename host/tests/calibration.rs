@@ -9,7 +9,7 @@ use shatter_host::calibration::contact_time::{self, DropConfig};
 use shatter_host::calibration::eigen;
 use shatter_host::calibration::uniaxial::{self, Loading, UniaxialConfig};
 use shatter_host::calibration::wave::{self, WaveConfig};
-use shatter_host::calibration::{Readings, no_tick};
+use shatter_host::calibration::{CalibrationReadings, no_tick};
 use shatter_host::impact::ImpactSpecimen;
 use shatter_host::specimen::Material;
 use shatter_kernel::Serial;
@@ -82,8 +82,14 @@ fn simple_cubic_bar_has_the_analytic_modulus_and_no_lateral_contraction() {
         }
     }
     let bar = lattice(&sites);
-    let r = uniaxial::run(&bar, &Readings::default(), &UniaxialConfig::elastic(Loading::Tension), &Serial, &no_tick)
-        .expect("the test runs");
+    let r = uniaxial::run(
+        &bar,
+        &CalibrationReadings::default(),
+        &UniaxialConfig::elastic(Loading::Tension),
+        &Serial,
+        &no_tick,
+    )
+    .expect("the test runs");
     let expected = axial_stiffness() / A;
     let e = r.youngs_modulus_pa.expect("a modulus");
     assert!((e / expected - 1.0).abs() < 0.01, "E = {e:e} Pa, analytic {expected:e} Pa");
@@ -94,9 +100,14 @@ fn simple_cubic_bar_has_the_analytic_modulus_and_no_lateral_contraction() {
     assert!((r.gauge_length_m / (11.0 * A) - 1.0).abs() < 1e-12);
     assert_eq!(r.broken_beams, 0);
     // Compression gives the same modulus with the sign of the strain.
-    let c =
-        uniaxial::run(&bar, &Readings::default(), &UniaxialConfig::elastic(Loading::Compression), &Serial, &no_tick)
-            .expect("the test runs");
+    let c = uniaxial::run(
+        &bar,
+        &CalibrationReadings::default(),
+        &UniaxialConfig::elastic(Loading::Compression),
+        &Serial,
+        &no_tick,
+    )
+    .expect("the test runs");
     let ec = c.youngs_modulus_pa.expect("a modulus");
     assert!((ec / expected - 1.0).abs() < 0.01, "E = {ec:e} Pa in compression");
     assert!(c.curve.last().expect("points").stress_pa < 0.0);
@@ -112,7 +123,7 @@ fn chain_wave_speed_is_the_analytic_one() {
     let m = chain.particles[0].mass;
     let expected = A * (axial_stiffness() / m).sqrt();
     let cfg = WaveConfig { pulse_s: 10e-6, ..WaveConfig::default() };
-    let r = wave::run(&chain, &Readings::default(), &cfg, &Serial, &no_tick).expect("the test runs");
+    let r = wave::run(&chain, &CalibrationReadings::default(), &cfg, &Serial, &no_tick).expect("the test runs");
     let c = r.speed_m_s.expect("a speed");
     assert!((c / expected - 1.0).abs() < 0.01, "c = {c} m/s, analytic {expected} m/s");
     assert!(r.stations.iter().all(|s| s.arrival_s.is_some()));
@@ -121,7 +132,7 @@ fn chain_wave_speed_is_the_analytic_one() {
 #[test]
 fn single_sphere_on_the_plate_matches_hertz() {
     let sphere = lattice(&[[0, 0, 0]]);
-    let readings = Readings::default();
+    let readings = CalibrationReadings::default();
     let model = readings.model(&sphere, 1e-9, false);
     let e_star = model.plate_modulus(&PlateParams::default());
     let p = &sphere.particles[0];
@@ -444,7 +455,7 @@ fn one_threshold_scale_scales_the_tensile_curve() {
         let mut b = bar.clone();
         m.apply_specimen(&mut b, 5);
         let cfg = UniaxialConfig { max_strain: 0.03, ..UniaxialConfig::strength(Loading::Tension) };
-        uniaxial::run(&b, &Readings::default(), &cfg, &Serial, &no_tick).unwrap()
+        uniaxial::run(&b, &CalibrationReadings::default(), &cfg, &Serial, &no_tick).unwrap()
     };
     let (a, b) = (tension(1.0), tension(1.5));
     assert!(a.broken_beams > 0 && b.broken_beams > 0);

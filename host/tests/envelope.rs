@@ -6,7 +6,7 @@
 
 use shatter_host::calibration::brazilian::{self, BrazilianConfig};
 use shatter_host::calibration::triaxial::{self, TriaxialConfig};
-use shatter_host::calibration::{Readings, no_tick};
+use shatter_host::calibration::{CalibrationReadings, no_tick};
 use shatter_host::impact::ImpactSpecimen;
 use shatter_host::impact::fcc::fcc_block;
 use shatter_host::specimen::{Material, Shape};
@@ -68,7 +68,8 @@ fn the_confining_pressure_measured_back_is_the_requested_one() {
     // axial reaction of the free end layers are the requested pressure.
     let bar = cubic_bar([10, 5, 5], 1e9, 1e9);
     for p in [20e6, 100e6] {
-        let r = triaxial::run(&bar, &Readings::default(), &confined(p), &Serial, &no_tick).expect("the test runs");
+        let r = triaxial::run(&bar, &CalibrationReadings::default(), &confined(p), &Serial, &no_tick)
+            .expect("the test runs");
         assert_eq!(r.layer_particles, [25, 25]);
         assert!(r.face_particles.iter().all(|&n| n > 0), "{:?}", r.face_particles);
         for (name, s) in [("lateral", r.lateral_stress_confined_pa), ("axial", r.axial_stress_confined_pa)] {
@@ -76,7 +77,8 @@ fn the_confining_pressure_measured_back_is_the_requested_one() {
         }
     }
     // Without confinement there is no confinement stage and no stress.
-    let r = triaxial::run(&bar, &Readings::default(), &confined(0.0), &Serial, &no_tick).expect("the test runs");
+    let r =
+        triaxial::run(&bar, &CalibrationReadings::default(), &confined(0.0), &Serial, &no_tick).expect("the test runs");
     assert!(r.curve.iter().all(|pt| pt.lateral_stress_pa.abs() < 1e3), "{:?}", r.curve.first());
 }
 
@@ -102,7 +104,7 @@ fn confinement_adds_to_the_elastic_response_and_the_weak_bar_peaks() {
         ..TriaxialConfig::strength(p)
     };
     let run = |cfg: &TriaxialConfig| {
-        triaxial::run(&bar, &Readings::default(), cfg, &Serial, &no_tick).expect("the test runs")
+        triaxial::run(&bar, &CalibrationReadings::default(), cfg, &Serial, &no_tick).expect("the test runs")
     };
     let (free, held) = (run(&elastic(0.0)), run(&elastic(25e6)));
     let at_end = |r: &triaxial::TriaxialResult| *r.curve.last().expect("points");
@@ -141,7 +143,7 @@ fn the_brazilian_disc_is_the_cylinder_inside_the_bar_and_splits() {
     // The fcc disc splits: the load falls after its peak.
     let bar = fcc_bar([5e-3, 5e-3, 1.5e-3]);
     let cfg = BrazilianConfig { strain_rate: 500.0, ..BrazilianConfig::default() };
-    let r = brazilian::run(&bar, &Readings::default(), &cfg, &Serial, &no_tick).expect("the test runs");
+    let r = brazilian::run(&bar, &CalibrationReadings::default(), &cfg, &Serial, &no_tick).expect("the test runs");
     assert!(r.peak_load_n > 0.0 && r.broken_at_end.total() > 0, "{r:?}");
     let last = r.curve.last().expect("points");
     assert!(

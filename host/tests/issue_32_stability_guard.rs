@@ -63,11 +63,8 @@ fn a_stiff_material_is_refused_before_the_first_step() {
 fn a_stiff_material_runs_stably_at_the_largest_stable_step() {
     for e in [2e11, 1e12] {
         let s = stiff(e);
-        let model = material::model(
-            &s.material,
-            Purpose::Impact { readings: ImpactConfig::default().readings() },
-            DEFAULT_DT_S,
-        );
+        let model =
+            material::model(&s.material, Purpose::Impact { readings: ImpactConfig::default().readings }, DEFAULT_DT_S);
         let check = stability::frequencies(&s, &model, 150.0).unwrap();
         assert!(!check.is_stable(), "{e} Pa: {check:?}");
         let dt = stability::round_down(check.largest_stable_dt_s());

@@ -304,6 +304,11 @@ impl BondedContact {
     pub const ALL: [Self; 3] = [Self::Hertz, Self::Undamped, Self::Excluded];
 }
 
+/// Table 1's damping constants (gamma_n, gamma_t) = (0.25, 0.05), in the
+/// units of their reading: rates \[1/s\] in the default [`Damping::Rate`],
+/// dimensionless in [`Damping::Ratio`].
+pub const TABLE_DAMPING: (f64, f64) = (0.25, 0.05);
+
 /// Particle-particle contacts (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -330,7 +335,7 @@ impl Default for ContactParams {
             youngs_modulus: 3.0e9,
             poisson_ratio: 0.2,
             friction: 1.0,
-            damping: Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 },
+            damping: Damping::Rate { gamma_n: TABLE_DAMPING.0, gamma_t: TABLE_DAMPING.1 },
             prefactor: HertzPrefactor::Standard,
             tangential: Tangential::Viscous,
             bonded: BondedContact::Hertz,

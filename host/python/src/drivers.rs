@@ -18,20 +18,21 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use clap::ValueEnum;
 use shatter_host::calibration::fit::{Targets, Tolerances};
-use shatter_host::calibration::{AngleReading, BreakingReading};
-use shatter_host::calibration::{CalibrationPlan, FitPlan, Measurement};
+use shatter_host::calibration::{CalibrationPlan, CalibrationReadings, FitPlan, Measurement};
 use shatter_host::impact::observe::Observer;
 use shatter_host::impact::output::{self, energy_terms};
 use shatter_host::impact::{
     DropSettings, ImpactError, ImpactOutcome, ImpactRequest, ImpactRun, ReadingChoice, StopReason, StopRule,
     checkpoint, pictures,
 };
-use shatter_host::material::{DampingReading, FrictionReading, MaterialFile, PrefactorReading};
+use shatter_host::material::names::{Named, names};
+use shatter_host::material::{DampingReading, FrictionReading, MaterialFile};
 use shatter_host::parallel::Rayon;
 use shatter_host::specimen::preset::generate_cached;
-use shatter_host::specimen::{self, BeamLawName, Preset, Specimen, SpecimenChoice};
+use shatter_host::specimen::{self, Preset, Specimen, SpecimenChoice};
 use shatter_host::sweep::{self, SweepRequest};
 use shatter_host::{analysis, calibration};
+use shatter_kernel::params::{AngleRule, BeamLaw, HertzPrefactor, StrainRule};
 use shatter_kernel::{EnergyLedger, Executor};
 
 /// Which Python exception a failure becomes.
@@ -108,6 +109,19 @@ fn parse_enum<T: ValueEnum>(keyword: &str, text: &str) -> Result<T> {
         T::value_variants().iter().filter_map(|v| v.to_possible_value()).map(|p| p.get_name().to_string()).collect();
     T::from_str(&text.replace('_', "-"), true)
         .map_err(|_| value(format!("invalid value '{text}' for {keyword} [possible values: {}]", names.join(", "))))
+}
+
+/// A kernel switch's name (`tension-only`, `tension_only`) as the switch,
+/// or the message of [`parse_enum`].
+fn parse_named<T: Named>(keyword: &str, text: &str) -> Result<T> {
+    T::from_name(&text.replace('_', "-")).ok_or_else(|| {
+        value(format!("invalid value '{text}' for {keyword} [possible values: {}]", names::<T>().join(", ")))
+    })
+}
+
+/// [`parse_named`] of an optional keyword (none stays none).
+fn parse_opt_named<T: Named>(keyword: &str, text: &Option<String>) -> Result<Option<T>> {
+    text.as_deref().map(|t| parse_named(keyword, t)).transpose()
 }
 
 /// [`parse_enum`] of an optional keyword (none stays none).
@@ -217,7 +231,7 @@ pub fn material_from(
     weibull_shape: f64,
 ) -> Result<MaterialFile> {
     let m = MaterialFile {
-        beam_law: parse_enum::<BeamLawName>("beam_law", beam_law)?,
+        beam_law: parse_named::<BeamLaw>("beam_law", beam_law)?,
         beam_modulus_pa,
         beam_poisson,
         eps_0,
@@ -246,7 +260,7 @@ pub fn material_json(m: &MaterialFile) -> String {
 
 /// The beam law's CLI name.
 pub fn beam_law_name(m: &MaterialFile) -> String {
-    m.beam_law.to_possible_value().map(|p| p.get_name().to_string()).unwrap_or_default()
+    m.beam_law.name()
 }
 
 /// What `Material.fit` passes on to `shatter calibrate --fit`.
@@ -292,7 +306,7 @@ pub fn fit_material(r: &FitRequest) -> Result<(MaterialFile, String)> {
     }
     let d = CalibrationPlan::default();
     // The start's readings where it names them, as `--material` gives them.
-    let readings = r.start.map_or(d.readings, |m| m.readings_over(d.readings));
+    let readings = r.start.map_or(d.readings, |m| CalibrationReadings { readings: m.readings, ..d.readings });
     let plan = CalibrationPlan {
         bar: r.specimen.clone(),
         seed: r.seed,
@@ -460,13 +474,13 @@ fn drop_settings(o: &ImpactOptions) -> Result<DropSettings> {
         gap_m: o.gap_m.unwrap_or(d.gap_m),
         energy_every: o.energy_every.unwrap_or(d.energy_every),
         readings: ReadingChoice {
-            breaking: parse_opt::<BreakingReading>("breaking_rule", &o.breaking_rule)?,
-            angle: parse_opt::<AngleReading>("angle_rule", &o.angle_rule)?,
+            breaking_rule: parse_opt_named::<StrainRule>("breaking_rule", &o.breaking_rule)?,
+            angle_rule: parse_opt_named::<AngleRule>("angle_rule", &o.angle_rule)?,
             damping: parse_opt::<DampingReading>("damping", &o.damping)?,
-            prefactor: parse_opt::<PrefactorReading>("hertz_prefactor", &o.hertz_prefactor)?,
+            hertz_prefactor: parse_opt_named::<HertzPrefactor>("hertz_prefactor", &o.hertz_prefactor)?,
             friction: parse_opt::<FrictionReading>("friction", &o.friction)?,
             // The bond readings reach Python through a material file.
-            bond: Default::default(),
+            ..Default::default()
         },
     })
 }

@@ -24,7 +24,7 @@ use shatter_kernel::params::GroupMotion;
 use shatter_kernel::sets::BeamInit;
 
 use super::triaxial::BreakTally;
-use super::{CalibrationError, Readings, Tick, bounding_box, largest_diameter, strain_controlled_steps};
+use super::{CalibrationError, CalibrationReadings, Tick, bounding_box, largest_diameter, strain_controlled_steps};
 use crate::simulation::Simulation;
 use crate::specimen::ImpactSpecimen;
 
@@ -151,7 +151,7 @@ pub fn disc(bar: &ImpactSpecimen) -> (ImpactSpecimen, f64, f64) {
 /// `readings`.
 pub fn run<E: Executor>(
     bar: &ImpactSpecimen,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     cfg: &BrazilianConfig,
     exec: &E,
     tick: Tick<'_>,

@@ -18,7 +18,7 @@ use serde::Serialize;
 use shatter_kernel::Executor;
 use shatter_kernel::params::PlateParams;
 
-use super::{CalibrationError, Readings, Tick};
+use super::{CalibrationError, CalibrationReadings, Tick};
 use crate::impact::termination::Termination;
 use crate::simulation::Simulation;
 use crate::specimen::ImpactSpecimen;
@@ -79,7 +79,7 @@ pub struct DropResult {
 /// Drops `specimen` on the default plate under `readings`.
 pub fn run<E: Executor>(
     specimen: &ImpactSpecimen,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     cfg: &DropConfig,
     exec: &E,
     tick: Tick<'_>,

@@ -23,7 +23,7 @@ use super::paper;
 use super::triaxial::{self, Lateral, TriaxialConfig, TriaxialResult};
 use super::uniaxial::{self, Loading, UniaxialConfig, UniaxialResult};
 use super::wave::{self, WaveConfig, WaveResult};
-use super::{CalibrationError, Readings, bounding_box, density};
+use super::{CalibrationError, CalibrationReadings, bounding_box, density};
 use crate::material::{Material, MaterialFile};
 use crate::parallel::Rayon;
 use crate::specimen::preset::generate_cached;
@@ -93,7 +93,7 @@ pub struct CalibrationPlan {
     pub dt_s: f64,
     /// The readings; with a `material` or a fit, its beam law and Weibull
     /// shape take the place of the readings'.
-    pub readings: Readings,
+    pub readings: CalibrationReadings,
     /// Nominal strain rate of the strength tests \[1/s\].
     pub strength_rate: f64,
     /// Nominal strain rate of the elastic test \[1/s\].
@@ -138,7 +138,7 @@ impl Default for CalibrationPlan {
             threads: 0,
             progress: true,
             dt_s: shatter_kernel::params::DEFAULT_DT_S,
-            readings: Readings::default(),
+            readings: CalibrationReadings::default(),
             strength_rate: 62.5,
             elastic_rate: 10.0,
             max_strain: 0.04,
@@ -246,7 +246,7 @@ fn scaled(d: f64, seed: u64, sites_per_half_mm: f64, shape: Shape) -> SpecimenPa
 fn specimen_from(
     file: Option<&Path>,
     params: SpecimenParams,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     seed: u64,
     cut: Option<[f64; 3]>,
 ) -> Result<ImpactSpecimen, CalibrationError> {
@@ -348,7 +348,7 @@ pub struct Calibration {
     /// omega_max dt \[-\].
     pub omega_max_dt: Option<f64>,
     /// The readings.
-    pub readings: Readings,
+    pub readings: CalibrationReadings,
     /// Time step \[s\].
     pub dt_s: f64,
     /// D_max of the bar tested \[m\]: its largest particle's diameter when
@@ -389,7 +389,7 @@ pub struct Calibration {
 /// One calibration in progress: its plan, readings, executor and warnings.
 struct Session<'a> {
     plan: &'a CalibrationPlan,
-    readings: Readings,
+    readings: CalibrationReadings,
     exec: Rayon,
     visible: bool,
     warnings: Vec<String>,
@@ -529,7 +529,7 @@ impl Session<'_> {
             )
         })?;
         // The material carries the readings it was fitted under.
-        r.material = r.material.with_readings(&self.readings);
+        r.material = r.material.with_readings(&self.readings.readings);
         let path = plan.out_dir.join("material.json");
         r.material.save(&path).map_err(CalibrationError::Io)?;
         files.push(path);

@@ -42,7 +42,7 @@ use shatter_kernel::Executor;
 
 use super::paper;
 use super::uniaxial::{self, Loading, UniaxialConfig};
-use super::{CalibrationError, Readings, Tick};
+use super::{CalibrationError, CalibrationReadings, Tick};
 use crate::material::MaterialFile;
 use crate::specimen::ImpactSpecimen;
 
@@ -272,7 +272,7 @@ impl StrengthTests {
 pub fn fit<E: Executor>(
     bar: &ImpactSpecimen,
     seed: u64,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     start: MaterialFile,
     targets: Targets,
     tol: Tolerances,
@@ -282,7 +282,7 @@ pub fn fit<E: Executor>(
     tick: Tick<'_>,
 ) -> Result<FitResult, CalibrationError> {
     targets.validate().map_err(CalibrationError::Config)?;
-    let readings = Readings { weibull_shape: start.weibull_shape, ..*readings };
+    let readings = CalibrationReadings { weibull_shape: start.weibull_shape, ..*readings };
     let mut evaluations = Vec::new();
     let (m, elastic_ok) =
         fit_elastic(bar, seed, &readings, start, &targets, &tol, elastic, exec, tick, &mut evaluations)?;
@@ -307,7 +307,7 @@ pub fn fit<E: Executor>(
 fn fit_elastic<E: Executor>(
     bar: &ImpactSpecimen,
     seed: u64,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     start: MaterialFile,
     targets: &Targets,
     tol: &Tolerances,
@@ -358,7 +358,7 @@ fn fit_elastic<E: Executor>(
 fn measure_strength<E: Executor>(
     bar: &ImpactSpecimen,
     seed: u64,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     m: &MaterialFile,
     start: &MaterialFile,
     wanted: &[(StrengthQuantity, f64)],
@@ -400,7 +400,7 @@ fn measure_strength<E: Executor>(
 fn fit_strength<E: Executor>(
     bar: &ImpactSpecimen,
     seed: u64,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     mut m: MaterialFile,
     origin: (f64, f64),
     targets: &Targets,

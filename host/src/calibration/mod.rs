@@ -25,8 +25,9 @@
 //!   is [`crate::cli::calibrate`].
 //!
 //! The open readings (docs/model.md, "Readings") that the measurements compare are the
-//! [`Readings`] (the material wing's); every measurement takes its model from
-//! [`Readings::model`], which asks [`crate::material::model`].
+//! [`CalibrationReadings`] (the beam law, the Weibull shape and the material
+//! wing's [`Readings`]); every measurement takes its model from
+//! [`CalibrationReadings::model`], which asks [`crate::material::model`].
 
 pub mod brazilian;
 pub mod contact_time;
@@ -45,12 +46,14 @@ pub mod wave;
 
 use std::fmt;
 
+use serde::{Deserialize, Serialize};
 use shatter_kernel::math::Vec3;
+use shatter_kernel::params::{BeamLaw, BeamParams};
 use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{KernelError, Model};
 
+use crate::material::Readings;
 use crate::material::{self, Material, Purpose};
-pub use crate::material::{AngleReading, BreakingReading, DampingReading, PrefactorReading, Readings};
 use crate::specimen::ImpactSpecimen;
 pub use driver::{
     Calibration, CalibrationPlan, FitPlan, Measurement, WallTimes, bar_params, contact_sphere_params, run,
@@ -100,15 +103,50 @@ pub type Tick<'a> = &'a dyn Fn(u64, u64);
 /// A [`Tick`] that reports nothing.
 pub fn no_tick(_: u64, _: u64) {}
 
+/// What a calibration varies besides the material's beams: the beam law,
+/// the Weibull shape of the thresholds and the run's [`Readings`] (written
+/// into `calibration.json` as one object).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationReadings {
+    /// The beam law (Timoshenko or Euler-Bernoulli).
+    pub beam_law: BeamLaw,
+    /// Weibull shape k of the thresholds \[-\].
+    pub weibull_shape: f64,
+    /// The breaking rule and the contact law.
+    #[serde(flatten)]
+    pub readings: Readings,
+}
+
+impl Default for CalibrationReadings {
+    /// The kernel's beam law and Weibull shape, the default readings.
+    fn default() -> Self {
+        Self {
+            beam_law: BeamParams::default().law,
+            weibull_shape: WeibullParams::default().shape,
+            readings: Readings::default(),
+        }
+    }
+}
+
 // How a calibration's readings reach its specimens (the readings
 // themselves are the material wing's).
-impl Readings {
+impl CalibrationReadings {
+    /// A short tag for file names and tables, e.g.
+    /// `eb-k0.3-tension-rate-standard`.
+    pub fn tag(&self) -> String {
+        let law = match self.beam_law {
+            BeamLaw::Timoshenko => "timo",
+            BeamLaw::EulerBernoulli => "eb",
+        };
+        format!("{law}-k{}-{}", self.weibull_shape, self.readings.tag())
+    }
+
     /// The kernel model of a calibration test on `specimen`: its materials
     /// with this reading's beam law, these readings, no plate, breaking as
     /// `breaking`, time step `dt` \[s\] ([`crate::material::model`]).
     pub fn model(&self, specimen: &ImpactSpecimen, dt: f64, breaking: bool) -> Model {
         let material = Material { beam_law: self.beam_law, ..specimen.material };
-        material::model(&material, Purpose::CalibrationTest { readings: *self, breaking }, dt)
+        material::model(&material, Purpose::CalibrationTest { readings: self.readings, breaking }, dt)
     }
 
     /// Draws every beam's thresholds again with this reading's Weibull

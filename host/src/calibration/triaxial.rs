@@ -52,7 +52,7 @@ use shatter_kernel::events::BreakMode;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::GroupMotion;
 
-use super::{CalibrationError, Readings, Tick, bounding_box, largest_diameter, strain_controlled_steps};
+use super::{CalibrationError, CalibrationReadings, Tick, bounding_box, largest_diameter, strain_controlled_steps};
 use crate::simulation::Simulation;
 use crate::specimen::ImpactSpecimen;
 
@@ -263,7 +263,7 @@ const FIRST_FACE_GROUP: u8 = 3;
 /// Runs one triaxial test of `specimen` (long axis x) under `readings`.
 pub fn run<E: Executor>(
     specimen: &ImpactSpecimen,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     cfg: &TriaxialConfig,
     exec: &E,
     tick: Tick<'_>,

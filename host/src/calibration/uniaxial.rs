@@ -32,7 +32,9 @@ use shatter_kernel::Executor;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::GroupMotion;
 
-use super::{CalibrationError, Readings, Tick, bounding_box, largest_diameter, linear_fit, strain_controlled_steps};
+use super::{
+    CalibrationError, CalibrationReadings, Tick, bounding_box, largest_diameter, linear_fit, strain_controlled_steps,
+};
 use crate::simulation::Simulation;
 use crate::specimen::ImpactSpecimen;
 
@@ -202,7 +204,7 @@ pub const ELASTIC_STRAIN: f64 = 1e-3;
 /// Runs one uniaxial test of `specimen` (long axis x) under `readings`.
 pub fn run<E: Executor>(
     specimen: &ImpactSpecimen,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     cfg: &UniaxialConfig,
     exec: &E,
     tick: Tick<'_>,

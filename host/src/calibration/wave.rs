@@ -18,7 +18,7 @@ use shatter_kernel::Executor;
 use shatter_kernel::math::Vec3;
 use shatter_kernel::params::GroupMotion;
 
-use super::{CalibrationError, Readings, Tick, bounding_box, largest_diameter, linear_fit};
+use super::{CalibrationError, CalibrationReadings, Tick, bounding_box, largest_diameter, linear_fit};
 use crate::simulation::Simulation;
 use crate::specimen::ImpactSpecimen;
 
@@ -90,7 +90,7 @@ pub const BULK_MARGIN: f64 = 2.0;
 /// Runs the wave test on `specimen` (long axis x) under `readings`.
 pub fn run<E: Executor>(
     specimen: &ImpactSpecimen,
-    readings: &Readings,
+    readings: &CalibrationReadings,
     cfg: &WaveConfig,
     exec: &E,
     tick: Tick<'_>,

@@ -5,13 +5,15 @@
 use std::path::PathBuf;
 
 use crate::calibration::envelope::Envelope;
+use crate::calibration::paper;
 use crate::calibration::uniaxial::UniaxialResult;
 use crate::calibration::{
-    AngleReading, BreakingReading, Calibration, CalibrationError, CalibrationPlan, DampingReading, FitPlan,
-    Measurement, PrefactorReading, Readings, fit,
+    Calibration, CalibrationError, CalibrationPlan, CalibrationReadings, FitPlan, Measurement, fit,
 };
-use crate::material::{BeamLawName, FrictionReading, MaterialFile};
+use crate::material::names::named;
+use crate::material::{MaterialFile, ReadingChoice};
 use crate::units;
+use shatter_kernel::params::BeamLaw;
 
 /// Runs `shatter calibrate` with `args` ([`crate::calibration::run`]):
 /// the results and the files written.
@@ -65,34 +67,15 @@ pub struct CalibrateArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "TIME", value_parser = units::positive_time, default_value = "10ns")]
     pub dt: f64,
     /// Weibull shape k of the thresholds.
-    #[arg(long, allow_hyphen_values = true, value_name = "K", default_value_t = Readings::default().weibull_shape)]
+    #[arg(long, allow_hyphen_values = true, value_name = "K", default_value_t = CalibrationReadings::default().weibull_shape)]
     pub weibull_shape: f64,
-    /// The beam law.
-    #[arg(long, value_enum, default_value_t = Readings::default().beam_law)]
-    pub beam_law: BeamLawName,
-    /// The angle of the breaking rule (default: the `--material` file's,
-    /// else end-bending).
-    #[arg(long, value_enum)]
-    pub angle_rule: Option<AngleReading>,
-    /// Strain term of the breaking rule (default: the `--material` file's,
-    /// else tension-only).
-    #[arg(long, value_enum)]
-    pub breaking_rule: Option<BreakingReading>,
-    /// Reading of gamma_n, gamma_t (default: the `--material` file's, else
-    /// rate).
-    #[arg(long, value_enum)]
-    pub damping: Option<DampingReading>,
-    /// Hertz prefactor between particles (default: the `--material` file's,
-    /// else standard).
-    #[arg(long, value_enum)]
-    pub hertz_prefactor: Option<PrefactorReading>,
-    /// Tangential law of the contacts, `viscous`, `spring` or `spring-particles` (default: the
-    /// `--material` file's, else viscous).
-    #[arg(long, value_enum)]
-    pub friction: Option<FrictionReading>,
-    /// The compression rule and the bonded contact.
+    /// The beam law: `timoshenko` or `euler-bernoulli` (default:
+    /// timoshenko; with `--material` or `--fit`, the material's).
+    #[arg(long, value_parser = named::<BeamLaw>())]
+    pub beam_law: Option<BeamLaw>,
+    /// The readings of the tests.
     #[command(flatten)]
-    pub bond: crate::material::BondChoice,
+    pub choice: ReadingChoice,
     /// Nominal strain rate of the strength tests, in 1/s.
     #[arg(long, allow_hyphen_values = true, value_name = "RATE", default_value_t = CalibrationPlan::default().strength_rate)]
     pub strength_rate: f64,
@@ -229,17 +212,12 @@ impl CalibrateArgs {
 
     /// The readings these flags ask for: each flag's, else the material
     /// file's, else the default.
-    pub fn readings(&self, material: Option<&MaterialFile>) -> Readings {
-        let base = Readings { beam_law: self.beam_law, weibull_shape: self.weibull_shape, ..Readings::default() };
-        let r = material.map_or(base, |m| m.readings_over(base));
-        Readings {
-            angle: self.angle_rule.unwrap_or(r.angle),
-            breaking: self.breaking_rule.unwrap_or(r.breaking),
-            damping: self.damping.unwrap_or(r.damping),
-            prefactor: self.hertz_prefactor.unwrap_or(r.prefactor),
-            friction: self.friction.unwrap_or(r.friction),
-            bond: self.bond.over(r.bond),
-            ..r
+    pub fn readings(&self, material: Option<&MaterialFile>) -> CalibrationReadings {
+        let base = CalibrationReadings::default();
+        CalibrationReadings {
+            beam_law: self.beam_law.unwrap_or(base.beam_law),
+            weibull_shape: self.weibull_shape,
+            readings: self.choice.over(material.map_or(base.readings, |m| m.readings)),
         }
     }
 }
@@ -308,15 +286,23 @@ pub fn table(cal: &Calibration) -> String {
         ));
     }
     s.push_str(&format!("  {:<34} {:>12}   {:<18}\n", "quantity", "measured", "paper"));
+    // Table 1's targets, from their one definition (crate::calibration::paper).
+    let e_paper = format!("{} +- 0.5", paper::YOUNGS_MODULUS_PA * 1e-9);
+    let (nu_paper, rho_paper) = (paper::POISSON_RATIO.to_string(), paper::DENSITY_KG_M3.to_string());
+    let strain_paper = format!("{} +- 0.2 (C08)", paper::TENSILE_FAILURE_STRAIN * 1e2);
     let rows = [
-        ("Young's modulus E [GPa]", f(cal.youngs_modulus_pa, 1e-9, 2), "7.4 +- 0.5"),
-        ("Poisson's ratio nu", f(cal.poisson_ratio, 1.0, 3), "0.2"),
-        ("density [kg/m^3]", f(cal.density_kg_m3, 1.0, 0), "1920"),
-        ("bulk density [kg/m^3]", f(cal.bulk_density_kg_m3, 1.0, 0), "1920"),
+        ("Young's modulus E [GPa]", f(cal.youngs_modulus_pa, 1e-9, 2), e_paper.as_str()),
+        ("Poisson's ratio nu", f(cal.poisson_ratio, 1.0, 3), nu_paper.as_str()),
+        ("density [kg/m^3]", f(cal.density_kg_m3, 1.0, 0), rho_paper.as_str()),
+        ("bulk density [kg/m^3]", f(cal.bulk_density_kg_m3, 1.0, 0), rho_paper.as_str()),
         ("beams per particle, bar", f(cal.bar_beams_per_particle, 1.0, 2), "-"),
         ("beams per particle, sphere", f(cal.sphere_beams_per_particle, 1.0, 2), "12.35"),
         ("tensile strength [MPa]", f(cal.tensile_strength_pa, 1e-6, 1), "~140 (C08)"),
-        ("tensile strain at peak [%]", f(cal.tension.as_ref().map(|r| r.strain_at_peak), 1e2, 2), "1.9 +- 0.2 (C08)"),
+        (
+            "tensile strain at peak [%]",
+            f(cal.tension.as_ref().map(|r| r.strain_at_peak), 1e2, 2),
+            strain_paper.as_str(),
+        ),
         (
             "tension: secant at peak / initial",
             f(cal.tension.as_ref().and_then(|r| r.linearity), 1.0, 2),

@@ -34,16 +34,6 @@ pub struct ImpactArgs {
     /// calibrated material.
     #[arg(long, value_name = "FILE")]
     pub material: Option<PathBuf>,
-    /// The strain term of the breaking rule: `tension-only` or `squared`
-    /// (default: the material file's, else tension-only).
-    #[arg(long, value_enum)]
-    pub breaking_rule: Option<crate::material::BreakingReading>,
-    /// The angle of the breaking rule: `end-bending` (the larger end angle
-    /// from the chord), `curvature` (half the ends' relative rotation),
-    /// `moment` (the larger end moment over the end stiffness) or
-    /// `bending-and-twist` (default: the material file's, else end-bending).
-    #[arg(long, value_enum)]
-    pub angle_rule: Option<crate::material::AngleReading>,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "impact")]
     pub out: PathBuf,
@@ -168,24 +158,10 @@ pub struct RunArgs {
     /// One row of `energy.csv` every N steps.
     #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_ENERGY_EVERY)]
     pub energy_every: u64,
-    /// Reading of the contacts' gamma_n, gamma_t: `rate` (per unit reduced
-    /// mass) or `ratio` (damping ratios) (docs/model.md, "Contacts";
-    /// default: the material file's, else rate).
-    #[arg(long, value_enum)]
-    pub damping: Option<crate::material::DampingReading>,
-    /// Hertz prefactor between particles: `standard` or `literal` (Eq. 1 as
-    /// printed; default: the material file's, else standard).
-    #[arg(long, value_enum)]
-    pub hertz_prefactor: Option<crate::material::PrefactorReading>,
-    /// Tangential law of the contacts: `viscous` (Haff-Werner, no history),
-    /// `spring` (Cundall-Strack spring sliding at mu F_n, mu = 1, at the
-    /// plate too) or `spring-particles` (the plate frictionless)
-    /// (docs/model.md, "Contacts"; default: the material file's, else viscous).
-    #[arg(long, value_enum)]
-    pub friction: Option<crate::material::FrictionReading>,
-    /// The compression rule and the bonded contact.
+    /// The readings of the run (flags `--breaking-rule` to
+    /// `--bonded-contact`).
     #[command(flatten)]
-    pub bond: crate::material::BondChoice,
+    pub readings: ReadingChoice,
 }
 
 impl RunArgs {
@@ -200,13 +176,7 @@ impl RunArgs {
             resolution_particles: self.resolution,
             gap_m: self.gap,
             energy_every: self.energy_every,
-            readings: ReadingChoice {
-                damping: self.damping,
-                prefactor: self.hertz_prefactor,
-                friction: self.friction,
-                bond: self.bond,
-                ..ReadingChoice::default()
-            },
+            readings: self.readings,
         }
     }
 }
@@ -215,11 +185,8 @@ impl ImpactArgs {
     /// The request these flags make (the `--material` file read).
     pub fn request(&self) -> Result<ImpactRequest, ImpactError> {
         let material = self.material.as_deref().map(MaterialFile::load).transpose().map_err(ImpactError::Config)?;
-        let mut drop = self.run.settings();
-        drop.readings.breaking = self.breaking_rule;
-        drop.readings.angle = self.angle_rule;
         Ok(ImpactRequest {
-            drop,
+            drop: self.run.settings(),
             velocity_m_s: self.velocity,
             seed: self.seed,
             material,
@@ -300,22 +267,23 @@ mod tests {
     /// (they were settable only for `calibrate`).
     #[test]
     fn the_contact_readings_reach_the_model() {
-        use crate::material::{DampingReading, Material, PrefactorReading, Purpose, model};
+        use crate::material::{DampingReading, Material, Purpose, model};
+        use shatter_kernel::params::HertzPrefactor;
         let run = Cmd::try_parse_from(["impact", "--damping", "ratio", "--hertz-prefactor", "literal"]).unwrap().run;
-        let config = run.settings().config(None);
-        let readings = config.readings();
-        assert_eq!((readings.damping, readings.prefactor), (DampingReading::Ratio, PrefactorReading::Literal));
+        let readings = run.settings().config(None).readings;
+        assert_eq!((readings.damping, readings.hertz_prefactor), (DampingReading::Ratio, HertzPrefactor::Literal));
         let m = model(&Material::default(), Purpose::Impact { readings }, 1e-8);
         assert_eq!(m.contact.damping, DampingReading::Ratio.into());
-        assert_eq!(m.contact.prefactor, PrefactorReading::Literal.into());
-        let plain = model(&Material::default(), Purpose::Impact { readings: ImpactConfig::default().readings() }, 1e-8);
+        assert_eq!(m.contact.prefactor, HertzPrefactor::Literal);
+        let plain = model(&Material::default(), Purpose::Impact { readings: ImpactConfig::default().readings }, 1e-8);
         assert_ne!(m.contact, plain.contact);
     }
 
     /// A material file's readings reach the run; a flag overrides the file.
     #[test]
     fn the_material_files_readings_reach_the_run_and_flags_override_them() {
-        use crate::material::{AngleReading, BreakingReading, DampingReading, Readings};
+        use crate::material::{DampingReading, Readings};
+        use shatter_kernel::params::{AngleRule, StrainRule};
         #[derive(Parser)]
         struct Impact {
             #[command(flatten)]
@@ -325,22 +293,22 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("squared.json");
         let named =
-            Readings { breaking: BreakingReading::Squared, damping: DampingReading::Ratio, ..Readings::default() };
+            Readings { breaking_rule: StrainRule::Squared, damping: DampingReading::Ratio, ..Readings::default() };
         MaterialFile::default().with_readings(&named).save(&path).unwrap();
         let file = path.to_str().unwrap();
         let parse = |extra: &[&str]| {
             let argv = ["impact", "--material", file].into_iter().chain(extra.iter().copied());
             Impact::try_parse_from(argv).unwrap().args.config().unwrap()
         };
-        let c = parse(&[]);
+        let r = parse(&[]).readings;
         assert_eq!(
-            (c.strain_rule, c.damping, c.angle_rule),
-            (BreakingReading::Squared, DampingReading::Ratio, AngleReading::EndBending)
+            (r.breaking_rule, r.damping, r.angle_rule),
+            (StrainRule::Squared, DampingReading::Ratio, AngleRule::EndBending)
         );
-        let c = parse(&["--breaking-rule", "tension-only", "--damping", "rate"]);
-        assert_eq!((c.strain_rule, c.damping), (BreakingReading::TensionOnly, DampingReading::Rate));
+        let r = parse(&["--breaking-rule", "tension-only", "--damping", "rate"]).readings;
+        assert_eq!((r.breaking_rule, r.damping), (StrainRule::TensionOnly, DampingReading::Rate));
         let plain = Impact::try_parse_from(["impact"]).unwrap().args.config().unwrap();
-        assert_eq!(plain.readings(), Readings::default());
+        assert_eq!(plain.readings, Readings::default());
         let e =
             Impact::try_parse_from(["impact", "--material", "/nonexistent/m.json"]).unwrap().args.config().unwrap_err();
         assert!(e.to_string().contains("cannot read material"), "{e}");

@@ -146,8 +146,14 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
         return Err("checksum mismatch (truncated or corrupted file)".into());
     }
     let mut r = Reader(files::Reader::new(body, 12));
-    let config: ImpactConfig =
-        serde_json::from_slice(r.blob()?).map_err(|e| format!("bad configuration in checkpoint: {e}"))?;
+    // Checkpoints of before the readings were one struct nested the bond
+    // readings (crate::material::readings::lift_nested_bond).
+    let config: ImpactConfig = serde_json::from_slice(r.blob()?)
+        .and_then(|mut v| {
+            crate::material::readings::lift_nested_bond(&mut v);
+            serde_json::from_value(v)
+        })
+        .map_err(|e| format!("bad configuration in checkpoint: {e}"))?;
     let model = Model::decode(r.0.source()).map_err(|e| format!("bad model in checkpoint: {e}"))?;
     model.validate().map_err(|e| format!("bad model in checkpoint: {e}"))?;
     let header = StateHeader::decode(r.0.source()).map_err(|e| format!("bad state: {e}"))?;

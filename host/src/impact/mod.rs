@@ -65,9 +65,7 @@ use serde::{Deserialize, Serialize};
 use shatter_kernel::KernelError;
 use shatter_kernel::params::DEFAULT_DT_S;
 
-use crate::material::{
-    AngleReading, BondReadings, BreakingReading, DampingReading, FrictionReading, PrefactorReading, Readings,
-};
+use crate::material::Readings;
 pub use crate::specimen::ImpactSpecimen;
 use crate::specimen::preset::{DEFAULT_VELOCITY, Preset};
 
@@ -207,25 +205,10 @@ pub struct ImpactConfig {
     pub out_dir: PathBuf,
     /// The built-in specimen, if one is used (for the record).
     pub preset: Option<Preset>,
-    /// The strain term of the breaking rule (default tension-only).
-    #[serde(default)]
-    pub strain_rule: BreakingReading,
-    /// The angle of the breaking rule (default the end bending angle).
-    #[serde(default)]
-    pub angle_rule: AngleReading,
-    /// The reading of the contacts' damping constants (default rates).
-    #[serde(default)]
-    pub damping: DampingReading,
-    /// The Hertz prefactor between particles (default standard).
-    #[serde(default)]
-    pub prefactor: PrefactorReading,
-    /// The tangential law of the contacts (default viscous).
-    #[serde(default)]
-    pub friction: FrictionReading,
-    /// The compression rule and the bonded contact (older files: the
-    /// defaults).
-    #[serde(default)]
-    pub bond: BondReadings,
+    /// The readings of the run (configurations written before they were
+    /// one struct load too: [`crate::material::readings`]).
+    #[serde(flatten)]
+    pub readings: Readings,
     /// Times at which the stress field is mapped \[s\] (`--stress-at`);
     /// any turns on the break forensics ([`forensics`]). Default none.
     #[serde(default)]
@@ -246,47 +229,13 @@ impl Default for ImpactConfig {
             progress: true,
             out_dir: PathBuf::from("impact"),
             preset: None,
-            strain_rule: BreakingReading::default(),
-            angle_rule: AngleReading::default(),
-            damping: DampingReading::default(),
-            prefactor: PrefactorReading::default(),
-            friction: FrictionReading::default(),
-            bond: BondReadings::default(),
+            readings: Readings::default(),
             stress_at_s: Vec::new(),
         }
     }
 }
 
 impl ImpactConfig {
-    /// The readings of the run: its breaking rule and contact readings, the
-    /// rest the defaults.
-    pub fn readings(&self) -> Readings {
-        Readings {
-            breaking: self.strain_rule,
-            angle: self.angle_rule,
-            damping: self.damping,
-            prefactor: self.prefactor,
-            friction: self.friction,
-            bond: self.bond,
-            ..Readings::default()
-        }
-    }
-
-    /// This configuration with the readings that material file `m` names
-    /// (the others stay).
-    pub fn with_readings(self, m: &crate::material::MaterialFile) -> Self {
-        let r = m.readings_over(self.readings());
-        Self {
-            strain_rule: r.breaking,
-            angle_rule: r.angle,
-            damping: r.damping,
-            prefactor: r.prefactor,
-            friction: r.friction,
-            bond: r.bond,
-            ..self
-        }
-    }
-
     /// Checks every setting; the message names the one that is wrong.
     pub fn validate(&self) -> Result<(), ImpactError> {
         let bad = |m: String| Err(ImpactError::Config(m));

@@ -105,7 +105,7 @@ impl ImpactRun {
         let mass: f64 = specimen.mass_kg();
         let (particles, centre) = specimen.placed(config.gap_m, config.velocity_m_s);
         let initial_positions = particles.iter().map(|p| p.position).collect();
-        let model = material::model(&specimen.material, Purpose::Impact { readings: config.readings() }, config.dt_s);
+        let model = material::model(&specimen.material, Purpose::Impact { readings: config.readings }, config.dt_s);
         // The guard every run passes before its first step.
         stability::check_speed(specimen, config.velocity_m_s)?;
         stability::check_step(specimen, &model, config.velocity_m_s)?;

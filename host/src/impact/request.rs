@@ -12,29 +12,10 @@ use shatter_kernel::Executor;
 use super::record::ImpactRun;
 use super::{DEFAULT_ENERGY_EVERY, DEFAULT_GAP_M, ImpactConfig, ImpactError, ImpactSpecimen, ImpactStop, StopRule};
 use super::{checkpoint, output, stability};
-use crate::material::{
-    AngleReading, BondChoice, BreakingReading, DampingReading, FrictionReading, MaterialFile, PrefactorReading,
-};
+use crate::material::MaterialFile;
+pub use crate::material::ReadingChoice;
 use crate::specimen::Specimen;
 use crate::specimen::preset::{Preset, SpecimenChoice, default_velocity, generate_cached};
-
-/// The readings a run names; each `None` is the material file's, else the
-/// default ([`crate::material::Readings::default`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ReadingChoice {
-    /// The strain term of the breaking rule.
-    pub breaking: Option<BreakingReading>,
-    /// The angle of the breaking rule.
-    pub angle: Option<AngleReading>,
-    /// The reading of the contacts' damping constants.
-    pub damping: Option<DampingReading>,
-    /// The Hertz prefactor between particles.
-    pub prefactor: Option<PrefactorReading>,
-    /// The tangential law of the contacts.
-    pub friction: Option<FrictionReading>,
-    /// The compression rule and the bonded contact.
-    pub bond: BondChoice,
-}
 
 /// How a drop is set up, stopped and recorded: what one impact and every
 /// run of a sweep share. The defaults are the impact's own
@@ -83,8 +64,7 @@ impl DropSettings {
     /// these settings: each reading named here, else the material file's,
     /// else the default.
     pub fn config(&self, material: Option<&MaterialFile>) -> ImpactConfig {
-        let base = material.map_or_else(ImpactConfig::default, |m| ImpactConfig::default().with_readings(m));
-        let r = &self.readings;
+        let base = ImpactConfig::default();
         ImpactConfig {
             gap_m: self.gap_m,
             stop: ImpactStop {
@@ -96,12 +76,7 @@ impl DropSettings {
                 ..base.stop
             },
             energy_every: self.energy_every,
-            strain_rule: r.breaking.unwrap_or(base.strain_rule),
-            angle_rule: r.angle.unwrap_or(base.angle_rule),
-            damping: r.damping.unwrap_or(base.damping),
-            prefactor: r.prefactor.unwrap_or(base.prefactor),
-            friction: r.friction.unwrap_or(base.friction),
-            bond: r.bond.over(base.bond),
+            readings: self.readings.over(material.map_or(base.readings, |m| m.readings)),
             ..base
         }
     }
@@ -247,7 +222,7 @@ impl ImpactRequest {
         let dt = shatter_kernel::params::DEFAULT_DT_S;
         let model = crate::material::model(
             &specimen.material,
-            crate::material::Purpose::Impact { readings: config.readings() },
+            crate::material::Purpose::Impact { readings: config.readings },
             dt,
         );
         let check = stability::frequencies(specimen, &model, config.velocity_m_s)?;
@@ -302,7 +277,8 @@ pub fn resume(dir: &Path, checkpoint_every: Option<u64>, pictures: bool) -> Resu
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::Readings;
+    use crate::material::{DampingReading, FrictionReading, Readings};
+    use shatter_kernel::params::{AngleRule, StrainRule};
 
     #[test]
     fn the_default_request_is_the_default_config() {
@@ -323,26 +299,26 @@ mod tests {
     #[test]
     fn named_readings_beat_the_material_files() {
         let named =
-            Readings { breaking: BreakingReading::Squared, damping: DampingReading::Ratio, ..Readings::default() };
+            Readings { breaking_rule: StrainRule::Squared, damping: DampingReading::Ratio, ..Readings::default() };
         let file = MaterialFile::default().with_readings(&named);
-        let c = DropSettings::default().config(Some(&file));
+        let r = DropSettings::default().config(Some(&file)).readings;
         assert_eq!(
-            (c.strain_rule, c.damping, c.angle_rule),
-            (BreakingReading::Squared, DampingReading::Ratio, AngleReading::EndBending)
+            (r.breaking_rule, r.damping, r.angle_rule),
+            (StrainRule::Squared, DampingReading::Ratio, AngleRule::EndBending)
         );
         let drop = DropSettings {
             readings: ReadingChoice {
-                breaking: Some(BreakingReading::TensionOnly),
+                breaking_rule: Some(StrainRule::TensionOnly),
                 friction: Some(FrictionReading::Spring),
                 ..ReadingChoice::default()
             },
             ..DropSettings::default()
         };
-        let c = drop.config(Some(&file));
+        let r = drop.config(Some(&file)).readings;
         assert_eq!(
-            (c.strain_rule, c.damping, c.friction),
-            (BreakingReading::TensionOnly, DampingReading::Ratio, FrictionReading::Spring)
+            (r.breaking_rule, r.damping, r.friction),
+            (StrainRule::TensionOnly, DampingReading::Ratio, FrictionReading::Spring)
         );
-        assert_eq!(DropSettings::default().config(None).readings(), Readings::default());
+        assert_eq!(DropSettings::default().config(None).readings, Readings::default());
     }
 }

@@ -19,13 +19,10 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use shatter_kernel::params::BeamParams;
+use shatter_kernel::params::{BeamLaw, BeamParams};
 use shatter_kernel::weibull::WeibullParams;
 
-use super::{
-    AngleReading, BeamLawName, BondChoice, BondReadings, BondedContactReading, BreakingReading, CompressionReading,
-    DampingReading, FrictionReading, Material, PrefactorReading, Readings, Thresholds,
-};
+use super::{Material, Readings};
 
 /// The material file's format version.
 pub const FORMAT: u32 = 1;
@@ -41,42 +38,19 @@ pub struct MaterialFile {
     /// Beam Poisson ratio nu_b \[-\] (G_b = E_b/(2 (1 + nu_b))).
     pub beam_poisson: f64,
     /// The beam law.
-    pub beam_law: BeamLawName,
+    pub beam_law: BeamLaw,
     /// Weibull scale of the strain thresholds eps_0 \[-\].
     pub eps_0: f64,
     /// Weibull scale of the angle thresholds theta_0 \[rad\].
     pub theta_0_rad: f64,
     /// Weibull shape k \[-\].
     pub weibull_shape: f64,
-    /// The strain term of the breaking rule (absent: the built-in default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub breaking_rule: Option<BreakingReading>,
-    /// The angle of the breaking rule (absent: the built-in default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub angle_rule: Option<AngleReading>,
-    /// The reading of the contacts' damping constants (absent: the built-in
-    /// default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub damping: Option<DampingReading>,
-    /// The Hertz prefactor between particles (absent: the built-in
-    /// default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub hertz_prefactor: Option<PrefactorReading>,
-    /// The tangential law of the contacts (absent: the built-in default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub friction: Option<FrictionReading>,
-    /// How compression acts on the angle term (absent: the built-in
-    /// default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub compression_rule: Option<CompressionReading>,
-    /// The bond friction mu_b of the Mohr-Coulomb compression rule \[-\]
-    /// (absent: the built-in default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bond_friction: Option<f64>,
-    /// The contact between particles joined by an intact beam (absent: the
-    /// built-in default).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bonded_contact: Option<BondedContactReading>,
+    /// The readings the material was fitted under, each key as
+    /// [`Readings`] names it (`breaking_rule`, `angle_rule`, `damping`,
+    /// `hertz_prefactor`, `friction`, `compression_rule`, `bond_friction`,
+    /// `bonded_contact`); a key left out is the built-in default.
+    #[serde(flatten)]
+    pub readings: Readings,
 }
 
 impl Default for MaterialFile {
@@ -87,18 +61,11 @@ impl Default for MaterialFile {
             format: FORMAT,
             beam_modulus_pa: b.youngs_modulus,
             beam_poisson: b.poisson_ratio,
-            beam_law: b.law.into(),
+            beam_law: b.law,
             eps_0: w.eps_0,
             theta_0_rad: w.theta_0,
             weibull_shape: w.shape,
-            breaking_rule: None,
-            angle_rule: None,
-            damping: None,
-            hertz_prefactor: None,
-            friction: None,
-            compression_rule: None,
-            bond_friction: None,
-            bonded_contact: None,
+            readings: Readings::default(),
         }
     }
 }
@@ -134,9 +101,7 @@ impl MaterialFile {
         if !(self.beam_poisson > -1.0 && self.beam_poisson < 0.5) {
             return Err(format!("beam_poisson must be in (-1, 0.5), got {}", self.beam_poisson));
         }
-        if let Some(mu) = self.bond_friction {
-            BondReadings { bond_friction: mu, ..BondReadings::default() }.validate()?;
-        }
+        self.readings.validate()?;
         Ok(())
     }
 
@@ -158,46 +123,14 @@ impl MaterialFile {
         crate::files::write_atomic(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))
     }
 
-    /// `base` with the readings this file names.
-    pub fn readings_over(&self, base: Readings) -> Readings {
-        Readings {
-            breaking: self.breaking_rule.unwrap_or(base.breaking),
-            angle: self.angle_rule.unwrap_or(base.angle),
-            damping: self.damping.unwrap_or(base.damping),
-            prefactor: self.hertz_prefactor.unwrap_or(base.prefactor),
-            friction: self.friction.unwrap_or(base.friction),
-            bond: self.bond_choice().over(base.bond),
-            ..base
-        }
-    }
-
-    /// The bond readings this file names.
-    pub fn bond_choice(&self) -> BondChoice {
-        BondChoice {
-            compression_rule: self.compression_rule,
-            bond_friction: self.bond_friction,
-            bonded_contact: self.bonded_contact,
-        }
-    }
-
-    /// This file naming every reading of `r` that a material file holds.
+    /// This file with the readings `r`.
     pub fn with_readings(self, r: &Readings) -> Self {
-        Self {
-            breaking_rule: Some(r.breaking),
-            angle_rule: Some(r.angle),
-            damping: Some(r.damping),
-            hertz_prefactor: Some(r.prefactor),
-            friction: Some(r.friction),
-            compression_rule: Some(r.bond.compression_rule),
-            bond_friction: Some(r.bond.bond_friction),
-            bonded_contact: Some(r.bond.bonded_contact),
-            ..self
-        }
+        Self { readings: *r, ..self }
     }
 
     /// The threshold distributions.
-    pub fn thresholds(&self) -> Thresholds {
-        Thresholds { eps_0: self.eps_0, theta_0: self.theta_0_rad, shape: self.weibull_shape }
+    pub fn thresholds(&self) -> WeibullParams {
+        WeibullParams { eps_0: self.eps_0, theta_0: self.theta_0_rad, shape: self.weibull_shape }
     }
 
     /// `base` with this file's beams: their modulus, Poisson ratio and law
@@ -215,6 +148,8 @@ impl MaterialFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::material::{DampingReading, FrictionReading};
+    use shatter_kernel::params::StrainRule;
 
     #[test]
     fn round_trip_and_named_errors() {
@@ -232,10 +167,15 @@ mod tests {
         assert!(e.contains("not a material file"), "{e}");
         // The readings: absent in older files, then the defaults; named,
         // they travel with the material and a misspelt one is an error.
-        let old = serde_json::to_value(m).unwrap();
-        assert!(old.get("damping").is_none(), "absent readings are not written: {old}");
+        std::fs::write(
+            &path,
+            r#"{"format": 1, "beam_modulus_pa": 7.1e9, "beam_poisson": 0.2, "beam_law": "timoshenko",
+            "eps_0": 0.04, "theta_0_rad": 0.1, "weibull_shape": 3}"#,
+        )
+        .unwrap();
+        assert_eq!(MaterialFile::load(&path).unwrap().readings, Readings::default());
         let named = m.with_readings(&Readings {
-            breaking: BreakingReading::Squared,
+            breaking_rule: StrainRule::Squared,
             damping: DampingReading::Ratio,
             friction: FrictionReading::Spring,
             ..Readings::default()
@@ -243,13 +183,16 @@ mod tests {
         named.save(&path).unwrap();
         let back = MaterialFile::load(&path).unwrap();
         assert_eq!(back, named);
-        let r = back.readings_over(Readings::default());
-        assert_eq!((r.breaking, r.damping), (BreakingReading::Squared, DampingReading::Ratio));
-        assert_eq!(r.friction, FrictionReading::Spring);
-        assert_eq!(m.readings_over(Readings::default()), Readings::default());
-        let text = std::fs::read_to_string(&path).unwrap().replace("\"ratio\"", "\"ratios\"");
-        std::fs::write(&path, text).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\"breaking_rule\": \"squared\"") && !text.contains("bond\""), "{text}");
+        std::fs::write(&path, text.replace("\"ratio\"", "\"ratios\"")).unwrap();
         assert!(MaterialFile::load(&path).unwrap_err().contains("not a material file"));
+        std::fs::write(&path, text.replace("\"damping\"", "\"dampig\"")).unwrap();
+        let e = MaterialFile::load(&path).unwrap_err();
+        assert!(e.contains("unknown field `dampig`"), "{e}");
+        std::fs::write(&path, text.replace("\"bond_friction\": 1.0", "\"bond_friction\": -1.0")).unwrap();
+        let e = MaterialFile::load(&path).unwrap_err();
+        assert!(e.contains("bond_friction must be a finite number >= 0"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

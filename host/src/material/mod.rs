@@ -10,18 +10,17 @@
 //!   calibration, impact and sweep ask it, and nobody else builds a model.
 
 pub mod file;
+pub mod names;
 pub mod readings;
 
 pub use file::MaterialFile;
 pub use readings::{
-    AngleReading, BondChoice, BondReadings, BondedContactReading, BreakingReading, CompressionReading,
-    DEFAULT_BOND_FRICTION, DampingReading, FrictionReading, PrefactorReading, Readings,
+    CompressionReading, DEFAULT_BOND_FRICTION, DampingReading, FrictionReading, ReadingChoice, Readings,
 };
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::Model;
 use shatter_kernel::params::{BeamLaw, BeamParams, BreakingParams, ContactParams, PlateParams};
-use shatter_kernel::weibull::WeibullParams;
 
 /// Particle and beam materials (Table 1 of \[W08\]; docs/model.md, "Parameters").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,36 +38,7 @@ pub struct Material {
     /// Beam diameter D_b \[m\].
     pub beam_diameter: f64,
     /// The beam's bending law.
-    pub beam_law: BeamLawName,
-}
-
-/// The beam law, as files and the command line name it (mirrors the
-/// kernel's `BeamLaw`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum BeamLawName {
-    /// Shear-flexible Timoshenko beam (default).
-    Timoshenko,
-    /// Euler-Bernoulli beam (no shear deformation).
-    EulerBernoulli,
-}
-
-impl From<BeamLawName> for BeamLaw {
-    fn from(n: BeamLawName) -> Self {
-        match n {
-            BeamLawName::Timoshenko => BeamLaw::Timoshenko,
-            BeamLawName::EulerBernoulli => BeamLaw::EulerBernoulli,
-        }
-    }
-}
-
-impl From<BeamLaw> for BeamLawName {
-    fn from(l: BeamLaw) -> Self {
-        match l {
-            BeamLaw::Timoshenko => BeamLawName::Timoshenko,
-            BeamLaw::EulerBernoulli => BeamLawName::EulerBernoulli,
-        }
-    }
+    pub beam_law: BeamLaw,
 }
 
 impl Default for Material {
@@ -81,31 +51,8 @@ impl Default for Material {
             beam_modulus: b.youngs_modulus,
             beam_poisson: b.poisson_ratio,
             beam_diameter: b.diameter,
-            beam_law: b.law.into(),
+            beam_law: b.law,
         }
-    }
-}
-
-/// The Weibull threshold distributions (Eq. 6; docs/model.md, "Breaking"), serialisable.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Thresholds {
-    /// Strain scale eps_0 \[-\].
-    pub eps_0: f64,
-    /// Bending-angle scale theta_0 \[rad\].
-    pub theta_0: f64,
-    /// Shape k \[-\].
-    pub shape: f64,
-}
-
-impl From<Thresholds> for WeibullParams {
-    fn from(t: Thresholds) -> Self {
-        Self { eps_0: t.eps_0, theta_0: t.theta_0, shape: t.shape }
-    }
-}
-
-impl From<WeibullParams> for Thresholds {
-    fn from(w: WeibullParams) -> Self {
-        Self { eps_0: w.eps_0, theta_0: w.theta_0, shape: w.shape }
     }
 }
 
@@ -145,7 +92,7 @@ pub fn model(material: &Material, purpose: Purpose, dt: f64) -> Model {
     m.beam.youngs_modulus = material.beam_modulus;
     m.beam.poisson_ratio = material.beam_poisson;
     m.beam.diameter = material.beam_diameter;
-    m.beam.law = material.beam_law.into();
+    m.beam.law = material.beam_law;
     let (readings, breaking) = match purpose {
         Purpose::Preparation => {
             m.breaking.enabled = false;
@@ -159,13 +106,13 @@ pub fn model(material: &Material, purpose: Purpose, dt: f64) -> Model {
     };
     m.breaking = BreakingParams {
         enabled: breaking,
-        strain_rule: readings.breaking.into(),
-        angle_rule: readings.angle.into(),
-        compression: readings.bond.compression(),
+        strain_rule: readings.breaking_rule,
+        angle_rule: readings.angle_rule,
+        compression: readings.compression(),
     };
-    m.contact.bonded = readings.bond.bonded_contact.into();
+    m.contact.bonded = readings.bonded_contact;
     m.contact.damping = readings.damping.into();
-    m.contact.prefactor = readings.prefactor.into();
+    m.contact.prefactor = readings.hertz_prefactor;
     m.contact.tangential = readings.friction.law(&m.contact);
     m
 }
@@ -173,6 +120,7 @@ pub fn model(material: &Material, purpose: Purpose, dt: f64) -> Model {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use shatter_kernel::params::HertzPrefactor;
 
     #[test]
     fn the_default_readings_are_the_kernels_defaults() {
@@ -187,7 +135,7 @@ mod tests {
         let prep = model(&material, Purpose::Preparation, 1e-9);
         assert_eq!(prep.contact, ContactParams::default());
         assert_eq!((prep.plate, prep.breaking.enabled), (None, false));
-        let literal = Readings { prefactor: PrefactorReading::Literal, ..readings };
+        let literal = Readings { hertz_prefactor: HertzPrefactor::Literal, ..readings };
         assert_ne!(model(&material, Purpose::Impact { readings: literal }, 1e-9).contact, impact.contact);
         let spring = Readings { friction: FrictionReading::Spring, ..readings };
         let law = model(&material, Purpose::Impact { readings: spring }, 1e-9).contact.tangential;

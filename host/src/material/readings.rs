@@ -1,44 +1,54 @@
 //! The readings of the open points of the paper (docs/model.md,
 //! "Readings"): where \[W08\] can be read more than one way, the way a run
-//! takes. Each enum mirrors a kernel switch and names it on the command line
-//! and in files.
+//! takes.
+//!
+//! [`Readings`] is the one struct of them: the material file, the impact
+//! configuration (and so the checkpoint) and the sweep manifest embed it
+//! (`#[serde(flatten)]`) under the material file's key names, and each
+//! reading has its one default there. [`ReadingChoice`] is what a command
+//! names of them (its flags, the Python keywords). Where a reading is one of
+//! the kernel's own switches ([`StrainRule`], [`AngleRule`],
+//! [`HertzPrefactor`], [`BondedContact`]) it is that type; the three below
+//! that are not ([`DampingReading`], [`FrictionReading`],
+//! [`CompressionReading`]) name a kernel switch together with the numbers
+//! the paper gives it.
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::params::{
-    AngleRule, BeamParams, BondedContact, BreakingParams, CompressionRule, ContactParams, Damping, HertzPrefactor,
-    StrainRule, Tangential,
+    AngleRule, BondedContact, BreakingParams, CompressionRule, ContactParams, Damping, HertzPrefactor, StrainRule,
+    TABLE_DAMPING, Tangential,
 };
-use shatter_kernel::weibull::WeibullParams;
 
-use super::BeamLawName;
+use super::names::named;
 
-/// The readings of the open points (docs/model.md, "Readings") that change a measured
-/// property; everything else is the kernel's default. The contact law
-/// (`damping`, `prefactor`, `friction`) and the breaking rule (`angle`, `breaking`)
-/// reach the model through [`super::Purpose`]; the beam law and the Weibull
-/// shape are choices of the material (its beams, its thresholds) that a
-/// calibration varies.
+/// The readings of a run (docs/model.md, "Readings"). The key names are the
+/// material file's (docs/impact.md); the impact configurations and sweep
+/// manifests written before they shared this struct spelled three of them
+/// otherwise (`strain_rule` or `breaking`, `angle`, `prefactor`) and nested
+/// the last three under `bond`: those still load ([`lift_nested_bond`]).
+/// A key left out is its default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Readings {
-    /// The beam law (Timoshenko or Euler-Bernoulli).
-    pub beam_law: BeamLawName,
-    /// The angle of the breaking rule.
-    pub angle: AngleReading,
-    /// Weibull shape k of the thresholds \[-\].
-    pub weibull_shape: f64,
     /// The strain term of the breaking rule.
-    pub breaking: BreakingReading,
-    /// The reading of gamma_n, gamma_t.
+    #[serde(alias = "strain_rule", alias = "breaking")]
+    pub breaking_rule: StrainRule,
+    /// The angle of the breaking rule.
+    #[serde(alias = "angle")]
+    pub angle_rule: AngleRule,
+    /// The reading of the contacts' damping constants gamma_n, gamma_t.
     pub damping: DampingReading,
     /// The Hertz prefactor between particles.
-    pub prefactor: PrefactorReading,
+    #[serde(alias = "prefactor")]
+    pub hertz_prefactor: HertzPrefactor,
     /// The tangential (friction) law of the contacts.
-    #[serde(default)]
     pub friction: FrictionReading,
-    /// How compression and an intact bond act (the compression rule of the
-    /// breaking rule, the contact between bonded particles).
-    #[serde(default)]
-    pub bond: BondReadings,
+    /// How compression acts on the angle term of the breaking rule.
+    pub compression_rule: CompressionReading,
+    /// The bond friction mu_b of [`CompressionReading::Friction`] \[-\].
+    pub bond_friction: f64,
+    /// What acts between overlapping particles joined by an intact beam.
+    pub bonded_contact: BondedContact,
 }
 
 /// The bond friction mu_b of the Mohr-Coulomb compression rule \[-\]: Table
@@ -46,36 +56,29 @@ pub struct Readings {
 /// the material (docs/model.md, "Breaking").
 pub const DEFAULT_BOND_FRICTION: f64 = 1.0;
 
-/// How a beam's compression enters the breaking rule, and what acts between
-/// overlapping particles still joined by an intact beam (docs/model.md,
-/// "Breaking" and "Contacts").
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BondReadings {
-    /// How compression acts on the angle term.
-    pub compression_rule: CompressionReading,
-    /// The bond friction mu_b of [`CompressionReading::Friction`] \[-\].
-    pub bond_friction: f64,
-    /// The contact between particles joined by an intact beam.
-    pub bonded_contact: BondedContactReading,
-}
-
-impl Default for BondReadings {
-    /// The kernel's defaults (the compression rule and the bonded contact)
-    /// with [`DEFAULT_BOND_FRICTION`].
+impl Default for Readings {
+    /// The kernel's defaults (docs/model.md, "Readings"), and
+    /// [`DEFAULT_BOND_FRICTION`] where the kernel's default compression
+    /// rule has no friction.
     fn default() -> Self {
+        let (breaking, contact) = (BreakingParams::default(), ContactParams::default());
         Self {
-            compression_rule: BreakingParams::default().compression.into(),
-            bond_friction: match BreakingParams::default().compression {
+            breaking_rule: breaking.strain_rule,
+            angle_rule: breaking.angle_rule,
+            damping: DampingReading::default(),
+            hertz_prefactor: contact.prefactor,
+            friction: FrictionReading::of(contact.tangential),
+            compression_rule: breaking.compression.into(),
+            bond_friction: match breaking.compression {
                 CompressionRule::Friction { mu } => mu,
                 _ => DEFAULT_BOND_FRICTION,
             },
-            bonded_contact: ContactParams::default().bonded.into(),
+            bonded_contact: contact.bonded,
         }
     }
 }
 
-impl BondReadings {
+impl Readings {
     /// The kernel's compression rule.
     pub fn compression(&self) -> CompressionRule {
         match self.compression_rule {
@@ -85,7 +88,7 @@ impl BondReadings {
         }
     }
 
-    /// Checks the bond friction; the message names the field.
+    /// Checks the bond friction; the message names the key.
     pub fn validate(&self) -> Result<(), String> {
         if self.bond_friction.is_finite() && self.bond_friction >= 0.0 {
             Ok(())
@@ -93,13 +96,91 @@ impl BondReadings {
             Err(format!("bond_friction must be a finite number >= 0, got {}", self.bond_friction))
         }
     }
+
+    /// A short tag for file names and tables, e.g. `tension-rate-standard`
+    /// (a reading at its default adds nothing where it is an addition).
+    pub fn tag(&self) -> String {
+        let angle = match self.angle_rule {
+            AngleRule::EndBending => "",
+            AngleRule::BendingAndTwist => "-twist",
+            AngleRule::Curvature => "-curv",
+            AngleRule::Moment => "-moment",
+        };
+        let breaking = match self.breaking_rule {
+            StrainRule::TensionOnly => "tension",
+            StrainRule::Squared => "squared",
+        };
+        let damping = match self.damping {
+            DampingReading::Rate => "rate",
+            DampingReading::Ratio => "ratio",
+        };
+        let prefactor = match self.hertz_prefactor {
+            HertzPrefactor::Standard => "standard",
+            HertzPrefactor::Literal => "literal",
+        };
+        let friction = match self.friction {
+            FrictionReading::Viscous => "",
+            FrictionReading::Spring => "-spring",
+            FrictionReading::SpringParticles => "-spring-particles",
+        };
+        let compression = match self.compression_rule {
+            CompressionReading::Unaffected => String::new(),
+            CompressionReading::Holds => "-holds".into(),
+            CompressionReading::Friction => format!("-mc{}", self.bond_friction),
+        };
+        let bonded = match self.bonded_contact {
+            BondedContact::Hertz => "",
+            BondedContact::Undamped => "-bonded-undamped",
+            BondedContact::Excluded => "-bonded-excluded",
+        };
+        format!("{breaking}{angle}{compression}-{damping}-{prefactor}{friction}{bonded}")
+    }
 }
 
-/// The bond readings a command names (`--compression-rule`,
-/// `--bond-friction`, `--bonded-contact`): each one named here, else the
-/// material file's, else the default.
+/// Moves the keys of an object `bond` (how impact configurations and sweep
+/// manifests held `compression_rule`, `bond_friction` and `bonded_contact`
+/// before they embedded [`Readings`]) up into `value`, so that a file of
+/// that time loads with its values.
+pub fn lift_nested_bond(value: &mut serde_json::Value) {
+    let Some(object) = value.as_object_mut() else { return };
+    if let Some(serde_json::Value::Object(bond)) = object.remove("bond") {
+        for (key, v) in bond {
+            object.entry(key).or_insert(v);
+        }
+    }
+}
+
+/// The readings a command names (`--breaking-rule`, `--angle-rule`,
+/// `--damping`, `--hertz-prefactor`, `--friction`, `--compression-rule`,
+/// `--bond-friction`, `--bonded-contact`; the same keywords in Python):
+/// each one named here, else the material file's, else the default.
 #[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
-pub struct BondChoice {
+pub struct ReadingChoice {
+    /// The strain term of the breaking rule: `tension-only` or `squared`
+    /// (default: the material file's, else tension-only).
+    #[arg(long, value_parser = named::<StrainRule>())]
+    pub breaking_rule: Option<StrainRule>,
+    /// The angle of the breaking rule: `end-bending` (the larger end angle
+    /// from the chord), `curvature` (half the ends' relative rotation),
+    /// `moment` (the larger end moment over the end stiffness) or
+    /// `bending-and-twist` (default: the material file's, else end-bending).
+    #[arg(long, value_parser = named::<AngleRule>())]
+    pub angle_rule: Option<AngleRule>,
+    /// Reading of the contacts' gamma_n, gamma_t: `rate` (per unit reduced
+    /// mass) or `ratio` (damping ratios) (docs/model.md, "Contacts";
+    /// default: the material file's, else rate).
+    #[arg(long, value_enum)]
+    pub damping: Option<DampingReading>,
+    /// Hertz prefactor between particles: `standard` or `literal` (Eq. 1 as
+    /// printed; default: the material file's, else standard).
+    #[arg(long, value_parser = named::<HertzPrefactor>())]
+    pub hertz_prefactor: Option<HertzPrefactor>,
+    /// Tangential law of the contacts: `viscous` (Haff-Werner, no history),
+    /// `spring` (Cundall-Strack spring sliding at mu F_n, mu = 1, at the
+    /// plate too) or `spring-particles` (the plate frictionless)
+    /// (docs/model.md, "Contacts"; default: the material file's, else viscous).
+    #[arg(long, value_enum)]
+    pub friction: Option<FrictionReading>,
     /// How a beam's compression acts on the angle term of the breaking rule:
     /// `unaffected` (Eq. 5 as printed), `holds` (a compressed beam never
     /// breaks: a diagnostic) or `friction` (Mohr-Coulomb: the angle
@@ -116,14 +197,19 @@ pub struct BondChoice {
     /// `hertz` (the full contact law), `undamped` (Hertz without the contact
     /// damping) or `excluded` (nothing until the beam breaks)
     /// (docs/model.md, "Contacts"; default: the material file's, else hertz).
-    #[arg(long, value_enum)]
-    pub bonded_contact: Option<BondedContactReading>,
+    #[arg(long, value_parser = named::<BondedContact>())]
+    pub bonded_contact: Option<BondedContact>,
 }
 
-impl BondChoice {
+impl ReadingChoice {
     /// `base` with the readings named here.
-    pub fn over(&self, base: BondReadings) -> BondReadings {
-        BondReadings {
+    pub fn over(&self, base: Readings) -> Readings {
+        Readings {
+            breaking_rule: self.breaking_rule.unwrap_or(base.breaking_rule),
+            angle_rule: self.angle_rule.unwrap_or(base.angle_rule),
+            damping: self.damping.unwrap_or(base.damping),
+            hertz_prefactor: self.hertz_prefactor.unwrap_or(base.hertz_prefactor),
+            friction: self.friction.unwrap_or(base.friction),
             compression_rule: self.compression_rule.unwrap_or(base.compression_rule),
             bond_friction: self.bond_friction.unwrap_or(base.bond_friction),
             bonded_contact: self.bonded_contact.unwrap_or(base.bonded_contact),
@@ -131,7 +217,9 @@ impl BondChoice {
     }
 }
 
-/// How compression acts on the angle term (mirrors [`CompressionRule`]).
+/// How compression acts on the angle term (the kernel's
+/// [`CompressionRule`] without its number: the bond friction is a reading
+/// of its own, [`Readings::bond_friction`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum CompressionReading {
@@ -155,118 +243,14 @@ impl From<CompressionRule> for CompressionReading {
     }
 }
 
-/// The contact between particles joined by an intact beam (mirrors
-/// [`BondedContact`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum BondedContactReading {
-    /// The full contact law beside the beam.
-    #[default]
-    Hertz,
-    /// Hertz without the contact damping.
-    Undamped,
-    /// No contact while the beam is intact (LAMMPS' bonded-particle models).
-    Excluded,
-}
-
-impl From<BondedContactReading> for BondedContact {
-    fn from(b: BondedContactReading) -> Self {
-        match b {
-            BondedContactReading::Hertz => BondedContact::Hertz,
-            BondedContactReading::Undamped => BondedContact::Undamped,
-            BondedContactReading::Excluded => BondedContact::Excluded,
-        }
-    }
-}
-
-impl From<BondedContact> for BondedContactReading {
-    fn from(b: BondedContact) -> Self {
-        match b {
-            BondedContact::Hertz => BondedContactReading::Hertz,
-            BondedContact::Undamped => BondedContactReading::Undamped,
-            BondedContact::Excluded => BondedContactReading::Excluded,
-        }
-    }
-}
-
-impl Default for Readings {
-    /// The kernel's defaults (docs/model.md, "Readings").
-    fn default() -> Self {
-        Self {
-            beam_law: BeamParams::default().law.into(),
-            angle: AngleReading::default(),
-            weibull_shape: WeibullParams::default().shape,
-            breaking: BreakingReading::default(),
-            damping: DampingReading::default(),
-            prefactor: PrefactorReading::default(),
-            friction: FrictionReading::default(),
-            bond: BondReadings::default(),
-        }
-    }
-}
-
-/// The angle of the breaking rule (mirrors [`AngleRule`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum AngleReading {
-    /// The larger end bending angle, measured from the chord.
-    EndBending,
-    /// Bending plus half the twist.
-    BendingAndTwist,
-    /// Half the relative rotation of the two ends (curvature).
-    Curvature,
-    /// The larger end moment over the end's rotational stiffness.
-    Moment,
-}
-
-impl From<AngleReading> for AngleRule {
-    fn from(a: AngleReading) -> Self {
-        match a {
-            AngleReading::EndBending => AngleRule::EndBending,
-            AngleReading::BendingAndTwist => AngleRule::BendingAndTwist,
-            AngleReading::Curvature => AngleRule::Curvature,
-            AngleReading::Moment => AngleRule::Moment,
-        }
-    }
-}
-
-impl From<AngleRule> for AngleReading {
-    fn from(a: AngleRule) -> Self {
-        match a {
-            AngleRule::EndBending => AngleReading::EndBending,
-            AngleRule::BendingAndTwist => AngleReading::BendingAndTwist,
-            AngleRule::Curvature => AngleReading::Curvature,
-            AngleRule::Moment => AngleReading::Moment,
-        }
-    }
-}
-
-/// The strain term of the breaking rule (mirrors [`StrainRule`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum BreakingReading {
-    /// Only tension breaks: eps_+ = max(eps, 0).
-    TensionOnly,
-    /// The literal squared rule: compression breaks as well.
-    Squared,
-}
-
-impl From<BreakingReading> for StrainRule {
-    fn from(b: BreakingReading) -> Self {
-        match b {
-            BreakingReading::TensionOnly => StrainRule::TensionOnly,
-            BreakingReading::Squared => StrainRule::Squared,
-        }
-    }
-}
-
-/// The reading of gamma_n, gamma_t (mirrors [`Damping`] (a) and (b) with Table 1's numbers).
+/// The reading of gamma_n, gamma_t: the kernel's [`Damping`] (a) and (b)
+/// with Table 1's numbers (the kernel's [`TABLE_DAMPING`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum DampingReading {
     /// Rates per unit reduced mass, gamma_n = 0.25 1/s, gamma_t = 0.05 1/s
-    /// (the kernel's default: the kernel's third reading, viscoelastic, has
-    /// no name here, so this default is spelled here;
+    /// (the kernel's default; its third reading, viscoelastic, has no name
+    /// here, so this default is the variant's, and
     /// `material::tests::the_default_readings_are_the_kernels_defaults`
     /// holds it to the kernel's).
     #[default]
@@ -275,18 +259,18 @@ pub enum DampingReading {
     Ratio,
 }
 
-/// The Hertz prefactor (mirrors [`HertzPrefactor`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum PrefactorReading {
-    /// Standard Hertz combination of the two moduli.
-    Standard,
-    /// Eq. 1 as printed (twice the standard value between equal spheres).
-    Literal,
+impl From<DampingReading> for Damping {
+    fn from(d: DampingReading) -> Self {
+        let (normal, tangential) = TABLE_DAMPING;
+        match d {
+            DampingReading::Rate => Damping::Rate { gamma_n: normal, gamma_t: tangential },
+            DampingReading::Ratio => Damping::Ratio { zeta_n: normal, zeta_t: tangential },
+        }
+    }
 }
 
-/// The tangential law of the contacts (mirrors
-/// [`shatter_kernel::params::Tangential`]; Table 1's mu = 1 either way).
+/// The tangential law of the contacts (the kernel's [`Tangential`] with
+/// Mindlin's stiffness ratio; Table 1's mu = 1 either way).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum FrictionReading {
@@ -302,15 +286,31 @@ pub enum FrictionReading {
     SpringParticles,
 }
 
+impl Default for FrictionReading {
+    /// The kernel's default tangential law.
+    fn default() -> Self {
+        Self::of(ContactParams::default().tangential)
+    }
+}
+
 impl FrictionReading {
+    /// The reading of the kernel's tangential law `t`.
+    fn of(t: Tangential) -> Self {
+        match t {
+            Tangential::Viscous => FrictionReading::Viscous,
+            Tangential::Spring { plate: true, .. } => FrictionReading::Spring,
+            Tangential::Spring { plate: false, .. } => FrictionReading::SpringParticles,
+        }
+    }
+
     /// The kernel's tangential law for the contact parameters `c`.
-    pub fn law(self, c: &ContactParams) -> shatter_kernel::params::Tangential {
+    pub fn law(self, c: &ContactParams) -> Tangential {
         match self {
-            FrictionReading::Viscous => shatter_kernel::params::Tangential::Viscous,
+            FrictionReading::Viscous => Tangential::Viscous,
             FrictionReading::Spring => c.spring(),
             FrictionReading::SpringParticles => match c.spring() {
-                shatter_kernel::params::Tangential::Spring { stiffness_ratio, bonded_pairs, .. } => {
-                    shatter_kernel::params::Tangential::Spring { stiffness_ratio, bonded_pairs, plate: false }
+                Tangential::Spring { stiffness_ratio, bonded_pairs, .. } => {
+                    Tangential::Spring { stiffness_ratio, bonded_pairs, plate: false }
                 }
                 viscous => viscous,
             },
@@ -318,101 +318,37 @@ impl FrictionReading {
     }
 }
 
-// Each reading's default is the kernel's (docs/model.md, "Readings"), named
-// once there: the files, the CLI and the drivers take it from here.
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-impl Default for AngleReading {
-    fn default() -> Self {
-        BreakingParams::default().angle_rule.into()
-    }
-}
-
-impl Default for BreakingReading {
-    fn default() -> Self {
-        match BreakingParams::default().strain_rule {
-            StrainRule::TensionOnly => BreakingReading::TensionOnly,
-            StrainRule::Squared => BreakingReading::Squared,
-        }
-    }
-}
-
-impl Default for PrefactorReading {
-    fn default() -> Self {
-        match ContactParams::default().prefactor {
-            HertzPrefactor::Standard => PrefactorReading::Standard,
-            HertzPrefactor::Literal => PrefactorReading::Literal,
-        }
-    }
-}
-
-impl Default for FrictionReading {
-    fn default() -> Self {
-        match ContactParams::default().tangential {
-            Tangential::Viscous => FrictionReading::Viscous,
-            Tangential::Spring { plate: true, .. } => FrictionReading::Spring,
-            Tangential::Spring { plate: false, .. } => FrictionReading::SpringParticles,
-        }
-    }
-}
-
-impl From<DampingReading> for Damping {
-    fn from(d: DampingReading) -> Self {
-        match d {
-            DampingReading::Rate => Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 },
-            DampingReading::Ratio => Damping::Ratio { zeta_n: 0.25, zeta_t: 0.05 },
-        }
-    }
-}
-
-impl From<PrefactorReading> for HertzPrefactor {
-    fn from(p: PrefactorReading) -> Self {
-        match p {
-            PrefactorReading::Standard => HertzPrefactor::Standard,
-            PrefactorReading::Literal => HertzPrefactor::Literal,
-        }
-    }
-}
-
-impl Readings {
-    /// A short tag for file names and tables, e.g. `eb-k0.3-tension-rate-standard`.
-    pub fn tag(&self) -> String {
-        let law = match self.beam_law {
-            BeamLawName::Timoshenko => "timo",
-            BeamLawName::EulerBernoulli => "eb",
+    /// The impact configurations and manifests of before the one struct:
+    /// their spellings and the nested `bond` load with their values.
+    #[test]
+    fn the_older_spellings_load_with_their_values() {
+        let mut old = serde_json::json!({
+            "strain_rule": "squared", "angle_rule": "moment", "prefactor": "literal", "friction": "spring",
+            "bond": {"compression_rule": "friction", "bond_friction": 0.5, "bonded_contact": "excluded"}
+        });
+        lift_nested_bond(&mut old);
+        let r: Readings = serde_json::from_value(old).unwrap();
+        let expected = Readings {
+            breaking_rule: StrainRule::Squared,
+            angle_rule: AngleRule::Moment,
+            hertz_prefactor: HertzPrefactor::Literal,
+            friction: FrictionReading::Spring,
+            compression_rule: CompressionReading::Friction,
+            bond_friction: 0.5,
+            bonded_contact: BondedContact::Excluded,
+            ..Readings::default()
         };
-        let angle = match self.angle {
-            AngleReading::EndBending => "",
-            AngleReading::BendingAndTwist => "-twist",
-            AngleReading::Curvature => "-curv",
-            AngleReading::Moment => "-moment",
-        };
-        let breaking = match self.breaking {
-            BreakingReading::TensionOnly => "tension",
-            BreakingReading::Squared => "squared",
-        };
-        let damping = match self.damping {
-            DampingReading::Rate => "rate",
-            DampingReading::Ratio => "ratio",
-        };
-        let prefactor = match self.prefactor {
-            PrefactorReading::Standard => "standard",
-            PrefactorReading::Literal => "literal",
-        };
-        let friction = match self.friction {
-            FrictionReading::Viscous => "",
-            FrictionReading::Spring => "-spring",
-            FrictionReading::SpringParticles => "-spring-particles",
-        };
-        let compression = match self.bond.compression_rule {
-            CompressionReading::Unaffected => String::new(),
-            CompressionReading::Holds => "-holds".into(),
-            CompressionReading::Friction => format!("-mc{}", self.bond.bond_friction),
-        };
-        let bonded = match self.bond.bonded_contact {
-            BondedContactReading::Hertz => "",
-            BondedContactReading::Undamped => "-bonded-undamped",
-            BondedContactReading::Excluded => "-bonded-excluded",
-        };
-        format!("{law}-k{}-{breaking}{angle}{compression}-{damping}-{prefactor}{friction}{bonded}", self.weibull_shape)
+        assert_eq!(r, expected);
+        let calibration: Readings = serde_json::from_str(r#"{"breaking": "squared", "angle": "moment"}"#).unwrap();
+        assert_eq!((calibration.breaking_rule, calibration.angle_rule), (StrainRule::Squared, AngleRule::Moment));
+        // Written, they are the material file's names, and read back equal.
+        let text = serde_json::to_string(&expected).unwrap();
+        assert!(text.contains("\"breaking_rule\":\"squared\"") && text.contains("\"hertz_prefactor\""), "{text}");
+        assert_eq!(serde_json::from_str::<Readings>(&text).unwrap(), expected);
+        assert_eq!(serde_json::from_str::<Readings>("{}").unwrap(), Readings::default());
     }
 }

@@ -20,8 +20,9 @@ use std::path::{Path, PathBuf};
 use shatter_kernel::Executor;
 
 use super::file::{self, fnv1a64};
-use super::{Error, Material, NoProgress, Specimen, SpecimenParams, Thresholds, generate_with};
+use super::{Error, Material, NoProgress, Specimen, SpecimenParams, generate_with};
 use crate::parallel::Rayon;
+use shatter_kernel::weibull::WeibullParams;
 
 /// The cache directory (see the module docs), if one can be named.
 pub fn default_dir() -> Option<PathBuf> {
@@ -47,7 +48,7 @@ pub fn path_for(params: &SpecimenParams, dir: &Path) -> PathBuf {
         ..params.material
     };
     let geometry =
-        SpecimenParams { thresholds: Thresholds { eps_0: 0.0, theta_0: 0.0, shape: 0.0 }, material, ..*params };
+        SpecimenParams { thresholds: WeibullParams { eps_0: 0.0, theta_0: 0.0, shape: 0.0 }, material, ..*params };
     let mut key = file::VERSION.to_le_bytes().to_vec();
     key.extend(GENERATOR_REVISION.to_le_bytes());
     key.extend(serde_json::to_vec(&geometry).expect("parameters serialise"));

@@ -84,7 +84,7 @@ impl MaterialFile {
     /// thresholds redrawn by the generation's rule under `seed`.
     pub fn apply_specimen(&self, s: &mut ImpactSpecimen, seed: u64) {
         s.material = self.beams(s.material);
-        trim::draw_thresholds(&mut s.beams, seed, &self.thresholds().into());
+        trim::draw_thresholds(&mut s.beams, seed, &self.thresholds());
         s.seed = seed;
     }
 }

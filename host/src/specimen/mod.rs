@@ -42,8 +42,9 @@ pub use impact_specimen::ImpactSpecimen;
 pub use metrics::Metrics;
 pub use params::{CentralField, Compaction, DEFAULT_BEAM_CUTOFF, Randomise, Shape, SpecimenParams, Stiffening};
 // The materials are the material wing's; a specimen's recipe holds one.
-pub use crate::material::{BeamLawName, Material, Thresholds};
+pub use crate::material::Material;
 pub use preset::{Preset, SpecimenChoice};
+use shatter_kernel::weibull::WeibullParams;
 
 use std::fmt;
 use std::time::Instant;
@@ -238,10 +239,10 @@ impl Specimen {
     /// Draws new thresholds for every beam from `thresholds` under `seed`
     /// (e.g. for another Weibull shape, docs/model.md, "Breaking"), with the same rule as
     /// generation: beam k gets `thresholds_for(seed, k, ..)`.
-    pub fn redraw_thresholds(&mut self, seed: u64, thresholds: Thresholds) {
+    pub fn redraw_thresholds(&mut self, seed: u64, thresholds: WeibullParams) {
         self.params.seed = seed;
         self.params.thresholds = thresholds;
-        trim::draw_thresholds(&mut self.beams, seed, &thresholds.into());
+        trim::draw_thresholds(&mut self.beams, seed, &thresholds);
     }
 
     /// Total particle mass \[kg\].
@@ -316,7 +317,7 @@ pub fn generate_with<E: Executor>(
         )));
     }
     let mut beams = beams;
-    trim::draw_thresholds(&mut beams, params.seed, &params.thresholds.into());
+    trim::draw_thresholds(&mut beams, params.seed, &params.thresholds);
     progress.advance(1);
     timed(Phase::Trim, t0, 0, 0.0, progress);
 

@@ -6,7 +6,7 @@ use shatter_kernel::params::{Attraction, DEFAULT_BEAM_MODULUS_PA, DEFAULT_BEAM_P
 use shatter_kernel::weibull::WeibullParams;
 
 use super::Error;
-use crate::material::{self, Material, Purpose, Thresholds};
+use crate::material::{self, Material, Purpose};
 
 /// The final shape cut from the relaxed cluster (docs/model.md, "Specimen", step 6).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -186,7 +186,7 @@ pub struct SpecimenParams {
     /// The shape cut from the cluster.
     pub shape: Shape,
     /// Threshold distributions.
-    pub thresholds: Thresholds,
+    pub thresholds: WeibullParams,
 }
 
 impl Default for SpecimenParams {
@@ -230,7 +230,7 @@ impl SpecimenParams {
             },
             beam_cutoff: Some(DEFAULT_BEAM_CUTOFF),
             shape: Shape::PAPER,
-            thresholds: WeibullParams::default().into(),
+            thresholds: WeibullParams::default(),
         }
     }
 

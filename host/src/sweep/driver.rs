@@ -88,10 +88,7 @@ impl SweepRequest {
             stop: c.stop,
             dt_s: c.dt_s,
             energy_every: c.energy_every,
-            damping: c.damping,
-            prefactor: c.prefactor,
-            friction: c.friction,
-            bond: c.bond,
+            readings: c.readings,
         };
         // The same checks as a single impact, before any time is spent.
         task::impact_config(&m, &self.settings(), self.choice.default_velocity(), PathBuf::new(), 1)

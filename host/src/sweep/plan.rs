@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::impact::ImpactStop;
-use crate::material::{DampingReading, FrictionReading, MaterialFile, PrefactorReading};
+use crate::material::readings::lift_nested_bond;
+use crate::material::{MaterialFile, Readings};
 use crate::specimen::Preset;
 use crate::specimen::SpecimenParams;
 use crate::units;
@@ -135,26 +136,32 @@ pub struct Manifest {
     /// also in the recipe).
     #[serde(default)]
     pub material: Option<MaterialFile>,
-    /// The reading of the contacts' damping constants (older manifests:
-    /// the default).
-    #[serde(default)]
-    pub damping: DampingReading,
-    /// The Hertz prefactor between particles (older manifests: the default).
-    #[serde(default)]
-    pub prefactor: PrefactorReading,
-    /// The tangential law of the contacts (older manifests: the default).
-    #[serde(default)]
-    pub friction: FrictionReading,
-    /// The compression rule and the bonded contact (older manifests: the
-    /// defaults).
-    #[serde(default)]
-    pub bond: crate::material::BondReadings,
+    /// The readings of every run (older manifests: their contact readings,
+    /// nested or not, and the material file's breaking rule, else the
+    /// defaults; [`Manifest::upgrade`]).
+    #[serde(flatten)]
+    pub readings: Readings,
 }
 
 /// The manifest format written by this version.
 pub const MANIFEST_FORMAT: u32 = 2;
 
 impl Manifest {
+    /// A manifest of before the readings were one struct, as this version
+    /// reads it: the bond readings out of their `bond` object, and the
+    /// breaking rule and angle (then the material file's, not the
+    /// manifest's) from its material.
+    pub fn upgrade(value: &mut serde_json::Value) {
+        lift_nested_bond(value);
+        let Some(object) = value.as_object_mut() else { return };
+        let material = object.get("material").and_then(|m| m.as_object()).cloned().unwrap_or_default();
+        for key in ["breaking_rule", "angle_rule"] {
+            if let (false, Some(v)) = (object.contains_key(key), material.get(key)) {
+                object.insert(key.to_owned(), v.clone());
+            }
+        }
+    }
+
     /// The seed of realization `r`.
     pub fn seed(&self, r: u32) -> u64 {
         self.first_seed.wrapping_add(r as u64)
@@ -164,7 +171,7 @@ impl Manifest {
 /// Binds `dir` to `manifest`: writes `sweep.json` in a new sweep folder, or
 /// checks that an existing one holds the same settings.
 pub fn bind(dir: &Path, manifest: &Manifest) -> Result<(), String> {
-    match read_json::<Manifest>(dir, super::MANIFEST_FILE, "sweep manifest")? {
+    match read_json::<Manifest>(dir, super::MANIFEST_FILE, "sweep manifest", Some(Manifest::upgrade))? {
         Some(old) if &old != manifest => Err(format!(
             "{} holds a sweep with other settings ({}); use another --out or the same settings",
             dir.display(),
@@ -175,13 +182,26 @@ pub fn bind(dir: &Path, manifest: &Manifest) -> Result<(), String> {
     }
 }
 
-/// Reads `dir/file`, a `what` of this version; `None` when it is not there.
-fn read_json<T: serde::de::DeserializeOwned>(dir: &Path, file: &str, what: &str) -> Result<Option<T>, String> {
+/// Reads `dir/file`, a `what` of this version (or of an older one that
+/// `upgrade` turns into this version's); `None` when it is not there.
+fn read_json<T: serde::de::DeserializeOwned>(
+    dir: &Path,
+    file: &str,
+    what: &str,
+    upgrade: Option<fn(&mut serde_json::Value)>,
+) -> Result<Option<T>, String> {
     let path = dir.join(file);
+    let parse = |text: &str| match upgrade {
+        None => serde_json::from_str(text),
+        Some(upgrade) => serde_json::from_str(text).and_then(|mut v| {
+            upgrade(&mut v);
+            serde_json::from_value(v)
+        }),
+    };
     match std::fs::read_to_string(&path) {
-        Ok(text) => serde_json::from_str(&text)
-            .map(Some)
-            .map_err(|e| format!("{}: not a {what} of this version ({e})", path.display())),
+        Ok(text) => {
+            parse(&text).map(Some).map_err(|e| format!("{}: not a {what} of this version ({e})", path.display()))
+        }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(format!("{}: {e}", path.display())),
     }
@@ -224,7 +244,7 @@ pub const PLAN_FORMAT: u32 = 1;
 impl Plan {
     /// Reads `DIR/plan.json`.
     pub fn load(dir: &Path) -> Result<Plan, String> {
-        read_json(dir, super::PLAN_FILE, "sweep plan")?.ok_or_else(|| {
+        read_json(dir, super::PLAN_FILE, "sweep plan", None)?.ok_or_else(|| {
             format!(
                 "{} has no {} (not a sweep folder, or one from before plans: the same `shatter sweep` command \
                  with --slurm writes it)",
@@ -239,7 +259,7 @@ impl Plan {
     /// writes it; returns the merged plan.
     pub fn merge_into(mut self, dir: &Path) -> Result<Plan, String> {
         let keys = std::mem::take(&mut self.tasks);
-        if let Some(old) = read_json::<Plan>(dir, super::PLAN_FILE, "sweep plan")? {
+        if let Some(old) = read_json::<Plan>(dir, super::PLAN_FILE, "sweep plan", None)? {
             self.tasks = old.tasks;
         }
         self.append_new(keys);
@@ -276,7 +296,7 @@ impl Plan {
 
 /// Reads the manifest of the sweep folder `dir`.
 pub fn load_manifest(dir: &Path) -> Result<Manifest, String> {
-    read_json(dir, super::MANIFEST_FILE, "sweep manifest")?
+    read_json(dir, super::MANIFEST_FILE, "sweep manifest", Some(Manifest::upgrade))?
         .ok_or_else(|| format!("{} is not a sweep folder (no {})", dir.display(), super::MANIFEST_FILE))
 }
 
@@ -294,8 +314,8 @@ fn difference(a: &Manifest, b: &Manifest) -> &'static str {
         "stopping rule"
     } else if a.material != b.material {
         "material"
-    } else if (a.damping, a.prefactor, a.friction, a.bond) != (b.damping, b.prefactor, b.friction, b.bond) {
-        "contact readings"
+    } else if a.readings != b.readings {
+        "readings"
     } else if a.dt_s != b.dt_s {
         "time step"
     } else {

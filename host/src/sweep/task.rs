@@ -270,12 +270,8 @@ pub(crate) fn impact_config(
         progress: false,
         out_dir,
         preset: settings.preset,
-        damping: m.damping,
-        prefactor: m.prefactor,
-        friction: m.friction,
-        bond: m.bond,
-        // The material's breaking rule, if its file names one.
-        ..m.material.map_or_else(ImpactConfig::default, |f| ImpactConfig::default().with_readings(&f))
+        readings: m.readings,
+        ..ImpactConfig::default()
     }
 }
 
