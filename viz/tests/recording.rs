@@ -1,8 +1,13 @@
-//! The Rerun recording of a small impact (`--features viz`), saved to a
-//! file and read back by an independent reader: the `rerun` command-line
-//! tool and Python reader of the matching PyPI wheel, installed by
-//! `scripts/install-viewer` (skipped with a message where that cannot run).
-#![cfg(feature = "viz")]
+//! The Rerun recording of a small impact (the host's `--features viz`),
+//! saved to a file and read back by an independent reader: the `rerun`
+//! command-line tool and Python reader of the matching PyPI wheel,
+//! installed by `scripts/install-viewer` (skipped with a message where that
+//! cannot run).
+//!
+//! It lives in the viz crate (a dev-dependency on the host with `viz`) so
+//! that `cargo test -p shatter-viz` builds rerun once, under one feature
+//! set, for the viz crate's own tests and this one; the workspace's other
+//! test binaries never link rerun.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
