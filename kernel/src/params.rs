@@ -130,7 +130,8 @@ pub enum AngleRule {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CompressionRule {
     /// The angle term acts the same in compression as in tension (Eq. 5 as
-    /// printed).
+    /// printed: it crushes the contact zone into single particles,
+    /// docs/results.md).
     Unaffected,
     /// A compressed beam (eps < 0) never breaks: a diagnostic bound, the
     /// limit of infinite bond friction.
@@ -138,12 +139,22 @@ pub enum CompressionRule {
     /// A Mohr-Coulomb bond: the angle threshold rises with the compression,
     /// theta_th' = theta_th (1 + mu_b max(-eps, 0)/eps_th), i.e. the bond's
     /// shear strength is its cohesion (the unconfined threshold) plus mu_b
-    /// times the normal compression in units of the tensile threshold.
+    /// times the normal compression in units of the tensile threshold
+    /// (default, with mu_b = [`BOND_FRICTION`]).
     Friction {
         /// Bond friction coefficient mu_b \[-\] (>= 0).
         mu: f64,
     },
 }
+
+/// The default bond friction mu_b of [`CompressionRule::Friction`] \[-\]:
+/// the smallest of the measured values (1, 2, 4, 10) at which the lattice's
+/// triaxial strength rises with the confinement at least as fast as the
+/// confinement itself (slope q of sigma_1 against sigma_3 >= 1 over
+/// 0-400 MPa, as in every brittle solid; q = 0.24 with the rule
+/// unaffected, 1.31 at mu_b = 4, 1.49 in the limit `Holds`), set from the
+/// failure envelope of the bar, never from an impact (docs/envelope.md).
+pub const BOND_FRICTION: f64 = 4.0;
 
 /// Breaking of beams, Eq. 5 and 6.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -164,7 +175,7 @@ impl Default for BreakingParams {
             enabled: true,
             strain_rule: StrainRule::TensionOnly,
             angle_rule: AngleRule::EndBending,
-            compression: CompressionRule::Unaffected,
+            compression: CompressionRule::Friction { mu: BOND_FRICTION },
         }
     }
 }

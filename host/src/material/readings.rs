@@ -41,10 +41,9 @@ pub struct Readings {
     pub bond: BondReadings,
 }
 
-/// The bond friction mu_b of the Mohr-Coulomb compression rule \[-\]: Table
-/// 1's friction coefficient mu = 1, the one friction the paper gives for
-/// the material (docs/model.md, "Breaking").
-pub const DEFAULT_BOND_FRICTION: f64 = 1.0;
+/// The bond friction mu_b of the Mohr-Coulomb compression rule \[-\]: the
+/// kernel's default, set from the bar's failure envelope (docs/envelope.md).
+pub const DEFAULT_BOND_FRICTION: f64 = shatter_kernel::params::BOND_FRICTION;
 
 /// How a beam's compression enters the breaking rule, and what acts between
 /// overlapping particles still joined by an intact beam (docs/model.md,
@@ -105,11 +104,12 @@ pub struct BondChoice {
     /// breaks: a diagnostic) or `friction` (Mohr-Coulomb: the angle
     /// threshold rises by mu_b times the compression over the strain
     /// threshold) (docs/model.md, "Breaking"; default: the material file's,
-    /// else unaffected).
+    /// else friction).
     #[arg(long, value_enum)]
     pub compression_rule: Option<CompressionReading>,
     /// The bond friction mu_b of `--compression-rule friction` (default: the
-    /// material file's, else 1, Table 1's mu).
+    /// material file's, else 4, set from the bar's failure envelope:
+    /// docs/envelope.md).
     #[arg(long, value_name = "MU")]
     pub bond_friction: Option<f64>,
     /// What acts between overlapping particles joined by an intact beam:
@@ -136,12 +136,12 @@ impl BondChoice {
 #[serde(rename_all = "kebab-case")]
 pub enum CompressionReading {
     /// The angle term acts alike in compression and tension (Eq. 5 as printed).
-    #[default]
     Unaffected,
     /// A compressed beam never breaks (a diagnostic bound).
     Holds,
     /// Mohr-Coulomb: the angle threshold rises by mu_b times the compression
-    /// in units of the strain threshold.
+    /// in units of the strain threshold (default).
+    #[default]
     Friction,
 }
 
