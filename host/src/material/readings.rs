@@ -51,10 +51,9 @@ pub struct Readings {
     pub bonded_contact: BondedContact,
 }
 
-/// The bond friction mu_b of the Mohr-Coulomb compression rule \[-\]: Table
-/// 1's friction coefficient mu = 1, the one friction the paper gives for
-/// the material (docs/model.md, "Breaking").
-pub const DEFAULT_BOND_FRICTION: f64 = 1.0;
+/// The bond friction mu_b of the Mohr-Coulomb compression rule \[-\]: the
+/// kernel's default, set from the bar's failure envelope (docs/envelope.md).
+pub const DEFAULT_BOND_FRICTION: f64 = shatter_kernel::params::BOND_FRICTION;
 
 impl Default for Readings {
     /// The kernel's defaults (docs/model.md, "Readings"), and
@@ -186,11 +185,12 @@ pub struct ReadingChoice {
     /// breaks: a diagnostic) or `friction` (Mohr-Coulomb: the angle
     /// threshold rises by mu_b times the compression over the strain
     /// threshold) (docs/model.md, "Breaking"; default: the material file's,
-    /// else unaffected).
+    /// else friction).
     #[arg(long, value_enum)]
     pub compression_rule: Option<CompressionReading>,
     /// The bond friction mu_b of `--compression-rule friction` (default: the
-    /// material file's, else 1, Table 1's mu).
+    /// material file's, else 4, set from the bar's failure envelope:
+    /// docs/envelope.md).
     #[arg(long, value_name = "MU")]
     pub bond_friction: Option<f64>,
     /// What acts between overlapping particles joined by an intact beam:
@@ -224,12 +224,12 @@ impl ReadingChoice {
 #[serde(rename_all = "kebab-case")]
 pub enum CompressionReading {
     /// The angle term acts alike in compression and tension (Eq. 5 as printed).
-    #[default]
     Unaffected,
     /// A compressed beam never breaks (a diagnostic bound).
     Holds,
     /// Mohr-Coulomb: the angle threshold rises by mu_b times the compression
-    /// in units of the strain threshold.
+    /// in units of the strain threshold (default).
+    #[default]
     Friction,
 }
 
