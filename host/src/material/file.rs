@@ -190,7 +190,8 @@ mod tests {
         std::fs::write(&path, text.replace("\"damping\"", "\"dampig\"")).unwrap();
         let e = MaterialFile::load(&path).unwrap_err();
         assert!(e.contains("unknown field `dampig`"), "{e}");
-        std::fs::write(&path, text.replace("\"bond_friction\": 1.0", "\"bond_friction\": -1.0")).unwrap();
+        let negative = named.with_readings(&Readings { bond_friction: -1.0, ..named.readings });
+        std::fs::write(&path, serde_json::to_string(&negative).unwrap()).unwrap();
         let e = MaterialFile::load(&path).unwrap_err();
         assert!(e.contains("bond_friction must be a finite number >= 0"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
