@@ -110,8 +110,17 @@ impl MaterialFile {
     pub fn load(path: &Path) -> Result<Self, String> {
         let text =
             std::fs::read_to_string(path).map_err(|e| format!("cannot read material {}: {e}", path.display()))?;
-        let m: Self = serde_json::from_str(&text)
-            .map_err(|e| format!("{}: not a material file of this version ({e})", path.display()))?;
+        let not_one = |e: String| format!("{}: not a material file of this version ({e})", path.display());
+        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| not_one(e.to_string()))?;
+        // A misspelt key is named first: with the readings flattened in,
+        // serde would report a required key missing before the unknown one.
+        let known = serde_json::to_value(Self::default()).map_err(|e| not_one(e.to_string()))?;
+        if let (Some(keys), Some(known)) = (value.as_object(), known.as_object())
+            && let Some(k) = keys.keys().find(|k| !known.contains_key(*k))
+        {
+            return Err(not_one(format!("unknown field `{k}`")));
+        }
+        let m: Self = serde_json::from_value(value).map_err(|e| not_one(e.to_string()))?;
         m.validate().map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(m)
     }
@@ -162,9 +171,11 @@ mod tests {
         std::fs::write(&path, serde_json::to_string(&MaterialFile { beam_poisson: 0.7, ..m }).unwrap()).unwrap();
         let e = MaterialFile::load(&path).unwrap_err();
         assert!(e.contains("beam_poisson must be in (-1, 0.5)") && !e.contains('\n'), "{e}");
-        std::fs::write(&path, r#"{"format": 1, "beam_modulus": 1}"#).unwrap();
+        // A misspelt key is named, not the key it leaves missing
+        // (tests/bad_input/impact-material-unknown-key.case).
+        std::fs::write(&path, r#"{"format": 1, "beam_modulus": 6e9}"#).unwrap();
         let e = MaterialFile::load(&path).unwrap_err();
-        assert!(e.contains("not a material file"), "{e}");
+        assert!(e.contains("not a material file") && e.contains("unknown field `beam_modulus`"), "{e}");
         // The readings: absent in older files, then the defaults; named,
         // they travel with the material and a misspelt one is an error.
         std::fs::write(
