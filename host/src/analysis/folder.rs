@@ -109,6 +109,8 @@ pub fn run(plan: &FolderPlan) -> Result<(Analysis, Vec<PathBuf>), String> {
             plots::write_plots(&analysis, &out, &[PlotFormat::Png, PlotFormat::Svg])
                 .map_err(|e| format!("plots: {e}"))?,
         );
+        files
+            .extend(super::montage::write_montage(&plan.dir, &out).map_err(|e| format!("crack-pattern montage: {e}"))?);
     }
     Ok((analysis, files))
 }

@@ -32,6 +32,7 @@ pub mod fits;
 pub mod folder;
 pub mod fragments;
 pub mod moments;
+pub mod montage;
 pub mod plots;
 pub mod powerlaw;
 pub mod stress;
