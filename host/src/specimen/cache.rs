@@ -62,7 +62,11 @@ pub fn load_or_generate(params: &SpecimenParams, dir: &Path) -> Result<Specimen,
 }
 
 /// [`load_or_generate`] with the given executor for a generation.
-pub fn load_or_generate_with<E: Executor>(params: &SpecimenParams, dir: &Path, exec: &E) -> Result<Specimen, Error> {
+pub fn load_or_generate_with<E: Executor + Sync>(
+    params: &SpecimenParams,
+    dir: &Path,
+    exec: &E,
+) -> Result<Specimen, Error> {
     let path = path_for(params, dir);
     if let Ok(mut s) = file::load(&path) {
         if s.params.thresholds != params.thresholds {
@@ -79,8 +83,8 @@ pub fn load_or_generate_with<E: Executor>(params: &SpecimenParams, dir: &Path, e
     let specimen = generate_with(params, exec, &mut NoProgress)?;
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("cannot create {}: {e}", dir.display()))))?;
-    // Written beside and renamed, so a concurrent reader never sees half a file.
-    crate::files::write_atomic(&path, &file::to_bytes(&specimen))
-        .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))))?;
+    // Written beside and renamed (`file::save`), so a concurrent reader never
+    // sees half a file; the generation report goes beside it.
+    file::save(&specimen, &path)?;
     Ok(specimen)
 }

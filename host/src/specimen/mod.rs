@@ -40,7 +40,9 @@ pub mod web;
 
 pub use impact_specimen::ImpactSpecimen;
 pub use metrics::Metrics;
-pub use params::{CentralField, Compaction, DEFAULT_BEAM_CUTOFF, Randomise, Shape, SpecimenParams, Stiffening};
+pub use params::{
+    CentralField, Compaction, DEFAULT_BEAM_CUTOFF, INFALL_TIMES, Randomise, Shape, SpecimenParams, Stiffening,
+};
 // The materials are the material wing's; a specimen's recipe holds one.
 pub use crate::material::{BeamLawName, Material, Thresholds};
 pub use preset::{Preset, SpecimenChoice};
@@ -138,8 +140,10 @@ impl Phase {
     }
 }
 
-/// Receives the progress of a generation (e.g. a progress bar).
-pub trait Progress {
+/// Receives the progress of a generation (e.g. a progress bar). `Send`,
+/// because the generation runs on one of the executor's threads
+/// ([`Executor::scope`]).
+pub trait Progress: Send {
     /// A phase starts; `total` units of work are expected (a step count, or
     /// 1000 for phases measured in per mille).
     fn start(&mut self, phase: Phase, total: u64);
@@ -186,7 +190,7 @@ pub struct GenerationReport {
     /// \[s\].
     pub contact_time: f64,
     /// Whether the compaction reached its kinetic-energy target (else it
-    /// stopped at `max_time`).
+    /// stopped at [`SpecimenParams::compaction_time_limit`]).
     pub compaction_converged: bool,
     /// Kinetic energy at the end of compaction over its peak \[-\].
     pub compaction_ke_ratio: f64,
@@ -203,6 +207,9 @@ pub struct GenerationReport {
     pub delaunay_edges: usize,
     /// Beams of the cluster (after the cut-off).
     pub cluster_beams: usize,
+    /// Threads of the executor that generated it (the result does not
+    /// depend on them; the wall times do).
+    pub threads: usize,
 }
 
 /// A specimen: particles at rest in their reference state, beams with their
@@ -258,12 +265,25 @@ pub fn generate(params: &SpecimenParams) -> Result<Specimen, Error> {
 
 /// Generates a specimen with the given executor, reporting progress. The
 /// result does not depend on the executor's thread count.
-pub fn generate_with<E: Executor>(
+///
+/// The whole generation runs inside [`Executor::scope`], as an impact's
+/// loop of steps does: on a thread pool the serial phases of each step then
+/// run on a pool thread beside the parallel ones, and no phase pays a
+/// hand-over to the pool (tens of thousands of steps in the compaction).
+pub fn generate_with<E: Executor + Sync>(
     params: &SpecimenParams,
     exec: &E,
     progress: &mut dyn Progress,
 ) -> Result<Specimen, Error> {
     params.validate()?;
+    exec.scope(|| generate_in_scope(params, exec, progress))
+}
+
+fn generate_in_scope<E: Executor>(
+    params: &SpecimenParams,
+    exec: &E,
+    progress: &mut dyn Progress,
+) -> Result<Specimen, Error> {
     let start = Instant::now();
     let mut phases = Vec::with_capacity(Phase::ALL.len());
     let mut timed = |phase: Phase, t0: Instant, steps: u64, sim_t: f64, progress: &mut dyn Progress| {
@@ -333,6 +353,7 @@ pub fn generate_with<E: Executor>(
         cluster_particles,
         delaunay_edges: network.edges,
         cluster_beams: network.beams.len(),
+        threads: exec.threads(),
     };
     Ok(Specimen { params: *params, particles, beams, report: Some(report) })
 }
