@@ -60,6 +60,19 @@ fn round_trip_is_exact() {
     s.save(&path).unwrap();
     let loaded = Specimen::load(&path).unwrap();
     assert_eq!((loaded.particles, loaded.beams), (s.particles.clone(), s.beams.clone()));
+    // A generated specimen's report goes beside it: every phase timed, the
+    // thread count, the metrics; a loaded one (no report) writes none.
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(file::metadata_path(&path)).expect("metadata written")).unwrap();
+    let phases: Vec<&str> =
+        meta["report"]["phases"].as_array().unwrap().iter().map(|p| p["phase"].as_str().unwrap()).collect();
+    assert_eq!(phases, ["randomise", "compact", "triangulate", "stiffen", "reset", "trim"]);
+    assert!(meta["report"]["phases"].as_array().unwrap().iter().all(|p| p["seconds"].as_f64().unwrap() >= 0.0));
+    assert_eq!(meta["report"]["threads"], 2);
+    assert_eq!(meta["metrics"]["beams"].as_u64(), Some(s.beams.len() as u64));
+    let again = dir.join("again.shs");
+    loaded.save(&again).unwrap();
+    assert!(!file::metadata_path(&again).exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -2,10 +2,16 @@
 //! every Delaunay edge between particle centres into a beam (docs/model.md, "Specimen", step 3).
 //!
 //! # Why our own
-//! The crates tried (CRATES.md) each fail one requirement: `tritet`'s TetGen
-//! is fast but makes the binary AGPL-3.0 once enabled, `qhull` needs libclang
-//! to build and returns near-flat hull tetrahedra, and the pure-Rust
-//! `delaunay` crate took 44 s for 5,000 points. This module is Bowyer-Watson
+//! The crates tried each fail one requirement: `tritet`'s TetGen is fast but
+//! makes the binary AGPL-3.0 once enabled, `qhull` needs libclang to build
+//! and returns near-flat hull tetrahedra, and the pure-Rust `delaunay` crate
+//! (exact predicates, actively maintained; its 0.8 releases need rustc 1.97
+//! or newer, 0.7.7 was measured) gives the same tetrahedra as this module
+//! but about 500 times slower: on the 2,420 particle centres of the default
+//! 8 mm sphere (seed 1) both gave the same 13,988 tetrahedra, this module in
+//! 0.071 s and `delaunay` 0.7.7 in 35.2 s (2026-12-24, one run each on a
+//! loaded 2-core machine; BENCHMARKS.md). The paper's 27,000 compacted
+//! centres take this module 0.2 s, under 0.1 % of a generation. This module is Bowyer-Watson
 //! on Shewchuk's exact predicates (the `robust` crate), so the project stays
 //! permissively licensed and builds with cargo alone. The tests cross-check it
 //! against TetGen, which is a dev-dependency only.

@@ -212,9 +212,38 @@ fn parse_content(content: &[u8]) -> Result<Specimen, Error> {
 }
 
 /// Writes `specimen` to `path`.
+///
+/// A specimen generated in this process also gets its generation report
+/// (the phases' wall times, steps and simulated times, the thread count,
+/// how the compaction and stiffening ended) and its metrics beside it, in
+/// [`metadata_path`] as JSON: what the file format leaves out, for the
+/// record of how long a specimen took to make.
 pub fn save(specimen: &Specimen, path: &Path) -> Result<(), Error> {
-    crate::files::write_atomic(path, &to_bytes(specimen))
-        .map_err(|e| Error::Io(std::io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))))
+    let io = |p: &Path| {
+        let p = p.to_path_buf();
+        move |e: std::io::Error| Error::Io(std::io::Error::new(e.kind(), format!("cannot write {}: {e}", p.display())))
+    };
+    crate::files::write_atomic(path, &to_bytes(specimen)).map_err(io(path))?;
+    if let Some(report) = &specimen.report {
+        let meta = Metadata { report, metrics: specimen.metrics() };
+        let text = serde_json::to_string_pretty(&meta).expect("the report serialises");
+        let mp = metadata_path(path);
+        crate::files::write_atomic(&mp, text.as_bytes()).map_err(io(&mp))?;
+    }
+    Ok(())
+}
+
+/// Where [`save`] puts a generated specimen's report: `NAME.generation.json`
+/// beside `NAME.shs`.
+pub fn metadata_path(path: &Path) -> std::path::PathBuf {
+    path.with_extension("generation.json")
+}
+
+/// The JSON of [`metadata_path`].
+#[derive(serde::Serialize)]
+struct Metadata<'a> {
+    report: &'a super::GenerationReport,
+    metrics: super::Metrics,
 }
 
 /// Reads the specimen in `path`.

@@ -30,9 +30,13 @@
 //! not reached within 12 ms at 3,375, for fields of 2e4-1e5 m/s^2 and
 //! damping rates of 2e3-3e4 1/s (stronger damping slowed the late decay;
 //! 1e5 m/s^2 with 1e4 1/s was the fastest pair tried). So the compaction
-//! ends at the kinetic-energy target or at `max_time` (default 3 ms),
-//! whichever comes first, and the generation report gives the ratio
-//! reached (3-4e-4 at paper size). The stiffening then freezes the
+//! ends at the kinetic-energy target or at its time limit, whichever comes
+//! first, and the generation report gives the ratio reached (3-4e-4 at
+//! paper size). The limit is `max_time` (default 3 ms, 2.0 infall times of
+//! the paper's lattice) or 1.5 times the lattice's infall time where that is
+//! longer ([`SpecimenParams::compaction_time_limit`]): the infall grows with
+//! the cluster, and a fixed 3 ms would stop a 32 mm sphere's lattice
+//! (infall 3.07 ms) before it had assembled. The stiffening then freezes the
 //! structure: the beams stop the creep, and its damping brings the cluster
 //! to rest.
 
@@ -141,14 +145,14 @@ pub struct CompactionStats {
     pub peak_kinetic_energy: f64,
     /// Final kinetic energy over the peak \[-\].
     pub ke_ratio: f64,
-    /// Whether the ratio reached the target before `max_time`.
+    /// Whether the ratio reached the target before the time limit.
     pub converged: bool,
 }
 
 /// Runs the compaction on the randomised gas: the central field towards the
 /// origin and global damping, until the kinetic energy has fallen to
 /// `kinetic_energy_ratio` of its peak (checked every 64 steps) or
-/// `max_time` has passed.
+/// [`SpecimenParams::compaction_time_limit`] has passed.
 pub fn compact<E: Executor>(
     params: &SpecimenParams,
     sim: &mut Simulation,
@@ -163,7 +167,8 @@ pub fn compact<E: Executor>(
     let target = c.kinetic_energy_ratio;
     let mut ke = peak;
     let mut converged = false;
-    while sim.state.clock.time - time0 < c.max_time {
+    let limit = params.compaction_time_limit();
+    while sim.state.clock.time - time0 < limit {
         for _ in 0..REPORT_EVERY {
             let r = sim.step(exec).map_err(kernel(Phase::Compact))?;
             ke = r.energy.kinetic();
@@ -171,7 +176,7 @@ pub fn compact<E: Executor>(
         }
         let ratio = ke / peak;
         let done = (ratio.ln() / target.ln()).clamp(0.0, 1.0);
-        let by_time = (sim.state.clock.time - time0) / c.max_time;
+        let by_time = (sim.state.clock.time - time0) / limit;
         progress.advance((1000.0 * done.max(by_time)).min(1000.0) as u64);
         if ratio <= target {
             converged = true;
@@ -209,6 +214,7 @@ pub fn particles_of(sim: &Simulation) -> Vec<ParticleInit> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::specimen::INFALL_TIMES;
     use shatter_kernel::math::Quat;
 
     fn is_unit(q: &Quat) -> bool {
@@ -234,6 +240,39 @@ mod tests {
         // The seed decides sizes and velocities.
         assert_eq!(ps, lattice(&params));
         assert_ne!(ps, lattice(&SpecimenParams { seed: 2, ..params }));
+    }
+
+    #[test]
+    fn the_time_limit_grows_with_the_infall_and_keeps_the_presets() {
+        // Both presets keep their 3 ms (their specimens stay the bits they were).
+        for p in [SpecimenParams::paper(), SpecimenParams::small()] {
+            assert_eq!(p.compaction_time_limit(), p.compaction.max_time);
+        }
+        let paper = SpecimenParams::paper();
+        assert!((paper.infall_time() - 1.507e-3).abs() < 1e-6, "{}", paper.infall_time());
+        // A 32 mm sphere's lattice: 60 sites a side, infall 3.07 ms.
+        let big = SpecimenParams { lattice: [60; 3], ..paper };
+        assert!((big.infall_time() - 3.066e-3).abs() < 1e-6, "{}", big.infall_time());
+        assert_eq!(big.compaction_time_limit(), INFALL_TIMES * big.infall_time());
+    }
+
+    #[test]
+    fn the_compaction_runs_to_its_scaled_limit() {
+        // A 4 x 4 x 4 gas whose own max_time is far shorter than its infall
+        // and whose energy target is out of reach: it stops at 1.5 infall
+        // times, not at max_time.
+        let mut p = SpecimenParams { lattice: [4; 3], ..SpecimenParams::paper() };
+        p.randomise.time = 1e-5;
+        p.compaction.max_time = 1e-5;
+        p.compaction.kinetic_energy_ratio = 1e-300;
+        let limit = p.compaction_time_limit();
+        assert!(limit > 10.0 * p.compaction.max_time);
+        let dt = p.contact_time_step();
+        let mut sim = randomise(&p, dt, &shatter_kernel::Serial, &mut crate::specimen::NoProgress).unwrap();
+        let stats = compact(&p, &mut sim, &shatter_kernel::Serial, &mut crate::specimen::NoProgress).unwrap();
+        assert!(!stats.converged);
+        assert!(stats.simulated_time >= limit, "{} < {limit}", stats.simulated_time);
+        assert!(stats.simulated_time < limit + 65.0 * dt, "{} s for a limit of {limit} s", stats.simulated_time);
     }
 
     #[test]

@@ -95,7 +95,9 @@ pub struct Compaction {
     /// Stop when the kinetic energy has fallen to this fraction of its peak
     /// during the compaction \[-\].
     pub kinetic_energy_ratio: f64,
-    /// Stop after this much simulated time at the latest \[s\].
+    /// Stop after this much simulated time at the latest \[s\], unless the
+    /// cluster's infall takes longer: then after [`INFALL_TIMES`] infall
+    /// times ([`SpecimenParams::compaction_time_limit`]).
     pub max_time: f64,
     /// Time step of randomisation and compaction \[s\]; `None`: the Hertz
     /// contact duration of two D_min spheres at the reference speed divided
@@ -105,6 +107,13 @@ pub struct Compaction {
     /// Steps per Hertz contact duration when `dt` is derived \[-\].
     pub contact_resolution: f64,
 }
+
+/// The shortest compaction in infall times ([`SpecimenParams::infall_time`])
+/// \[-\]: one infall time assembles the cluster, and the kinetic energy
+/// needs about half as long again to fall by two decades from its peak (the
+/// trials of `packing`'s module doc; the paper's lattice, at its 3 ms, has
+/// 2.0).
+pub const INFALL_TIMES: f64 = 1.5;
 
 /// Young's modulus of the preparation beam \[Pa\]: the beam that stiffens
 /// the cluster (docs/model.md, "Specimen", step 4). The kernel's default beam
@@ -258,6 +267,30 @@ impl SpecimenParams {
         let half = self.lattice.iter().map(|&n| (n as f64 - 1.0) * self.spacing).fold(0.0, f64::max) * 0.5;
         let g = self.compaction.field.max_acceleration(half * 3f64.sqrt());
         2.0 * self.initial_speed + g / self.compaction.damping
+    }
+
+    /// The time the lattice's farthest corner takes to fall to the centre
+    /// at the terminal speed of the compaction's field, g/gamma_g with g the
+    /// field's largest acceleration within the lattice \[s\]: the time scale
+    /// on which the cluster assembles, which grows with its size (1.51 ms
+    /// for the paper's 30 x 30 x 30 sites 0.6 mm apart under the default
+    /// field; 3.07 ms for 60 x 60 x 60, the lattice of a 32 mm sphere).
+    pub fn infall_time(&self) -> f64 {
+        let corner = 0.5 * self.spacing * self.lattice.iter().map(|&n| (n as f64 - 1.0).powi(2)).sum::<f64>().sqrt();
+        let c = &self.compaction;
+        corner / (c.field.max_acceleration(corner) / c.damping)
+    }
+
+    /// The simulated time after which the compaction stops if its
+    /// kinetic-energy target was not reached \[s\]: `compaction.max_time`,
+    /// or [`INFALL_TIMES`] infall times ([`Self::infall_time`]) where that
+    /// is longer. A fixed limit would stop a large cluster before it has
+    /// assembled (the 3 ms default is 2.0 infall times of the paper's
+    /// lattice but 0.98 of a 32 mm sphere's); the floor scales with the
+    /// cluster and leaves every lattice of up to 39 sites a side at
+    /// the default spacing on `max_time` (both presets among them).
+    pub fn compaction_time_limit(&self) -> f64 {
+        self.compaction.max_time.max(INFALL_TIMES * self.infall_time())
     }
 
     /// Duration of an elastic Hertz collision of two D_min spheres meeting
