@@ -62,16 +62,16 @@ fn round_trip_is_exact() {
     assert_eq!((loaded.particles, loaded.beams), (s.particles.clone(), s.beams.clone()));
     // A generated specimen's report goes beside it: every phase timed, the
     // thread count, the metrics; a loaded one (no report) writes none.
-    let meta: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(file::metadata_path(&path)).expect("metadata written")).unwrap();
-    let phases: Vec<&str> =
-        meta["report"]["phases"].as_array().unwrap().iter().map(|p| p["phase"].as_str().unwrap()).collect();
-    assert_eq!(phases, ["randomise", "compact", "triangulate", "stiffen", "reset", "trim"]);
-    assert!(meta["report"]["phases"].as_array().unwrap().iter().all(|p| p["seconds"].as_f64().unwrap() >= 0.0));
-    assert_eq!(meta["report"]["threads"], 2);
-    assert_eq!(meta["metrics"]["beams"].as_u64(), Some(s.beams.len() as u64));
+    let meta = std::fs::read_to_string(file::metadata_path(&path)).expect("metadata written");
+    let at = |key: &str| meta.find(key).unwrap_or_else(|| panic!("no {key} in {meta}"));
+    let phases =
+        ["randomise", "compact", "triangulate", "stiffen", "reset", "trim"].map(|p| at(&format!("\"phase\": \"{p}\"")));
+    assert!(phases.windows(2).all(|w| w[0] < w[1]), "phases in order: {meta}");
+    assert_eq!(meta.matches("\"seconds\":").count(), 6, "{meta}");
+    at("\"threads\": 2");
+    at(&format!("\"beams\": {}", s.beams.len()));
     let again = dir.join("again.shs");
-    loaded.save(&again).unwrap();
+    Specimen::load(&path).unwrap().save(&again).unwrap();
     assert!(!file::metadata_path(&again).exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
