@@ -62,7 +62,8 @@ pub struct SpecimenArgs {
     #[arg(long, value_name = "TIME", allow_hyphen_values = true, value_parser = units::non_negative_time)]
     randomise_time: Option<f64>,
     /// Longest compaction (simulated time), e.g. `4ms`: it stops earlier
-    /// when the kinetic energy has fallen to 1e-8 of its peak.
+    /// when the kinetic energy has fallen to 1e-8 of its peak; a lattice
+    /// whose infall takes longer gets 1.5 infall times.
     #[arg(long, value_name = "TIME", allow_hyphen_values = true, value_parser = units::positive_time)]
     max_compaction_time: Option<f64>,
     /// Steps of the stiffening ramp (the settle after it takes at most as
