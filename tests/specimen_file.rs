@@ -60,6 +60,19 @@ fn round_trip_is_exact() {
     s.save(&path).unwrap();
     let loaded = Specimen::load(&path).unwrap();
     assert_eq!((loaded.particles, loaded.beams), (s.particles.clone(), s.beams.clone()));
+    // A generated specimen's report goes beside it: every phase timed, the
+    // thread count, the metrics; a loaded one (no report) writes none.
+    let meta = std::fs::read_to_string(file::metadata_path(&path)).expect("metadata written");
+    let at = |key: &str| meta.find(key).unwrap_or_else(|| panic!("no {key} in {meta}"));
+    let phases =
+        ["randomise", "compact", "triangulate", "stiffen", "reset", "trim"].map(|p| at(&format!("\"phase\": \"{p}\"")));
+    assert!(phases.windows(2).all(|w| w[0] < w[1]), "phases in order: {meta}");
+    assert_eq!(meta.matches("\"seconds\":").count(), 6, "{meta}");
+    at("\"threads\": 2");
+    at(&format!("\"beams\": {}", s.beams.len()));
+    let again = dir.join("again.shs");
+    Specimen::load(&path).unwrap().save(&again).unwrap();
+    assert!(!file::metadata_path(&again).exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
