@@ -20,6 +20,8 @@ use clap::ValueEnum;
 use shatter_host::calibration::fit::{Targets, Tolerances};
 use shatter_host::calibration::{AngleReading, BreakingReading};
 use shatter_host::calibration::{CalibrationPlan, FitPlan, Measurement};
+use shatter_host::impact::checkpoint::Checkpoints;
+use shatter_host::impact::frames::Frame;
 use shatter_host::impact::observe::Observer;
 use shatter_host::impact::output::{self, energy_terms};
 use shatter_host::impact::{
@@ -29,7 +31,8 @@ use shatter_host::impact::{
 use shatter_host::material::{DampingReading, FrictionReading, MaterialFile, PrefactorReading};
 use shatter_host::parallel::Rayon;
 use shatter_host::specimen::preset::generate_cached;
-use shatter_host::specimen::{self, BeamLawName, Preset, Specimen, SpecimenChoice};
+use shatter_host::specimen::{self, BeamLawName, Preset, Specimen, SpecimenChoice, SpecimenParams, cache};
+use shatter_host::sweep::plan::SpecimenSource;
 use shatter_host::sweep::{self, SweepRequest};
 use shatter_host::{analysis, calibration};
 use shatter_kernel::{EnergyLedger, Executor};
@@ -88,7 +91,9 @@ fn impact_failure(e: ImpactError) -> Failure {
 
 fn specimen_failure_ref(s: &specimen::Error, message: String) -> Failure {
     let kind = match s {
-        specimen::Error::Parameter(_) | specimen::Error::Format(_) => Kind::Value,
+        // An empty specimen: the recipe's size (a diameter too small for
+        // its lattice), a bad argument.
+        specimen::Error::Parameter(_) | specimen::Error::Format(_) | specimen::Error::Empty(_) => Kind::Value,
         specimen::Error::Io(io) => io_kind(io),
         _ => Kind::Runtime,
     };
@@ -399,36 +404,30 @@ struct Finished {
 }
 
 /// What the waiting thread and a run share: the flag that stops the run
-/// (Ctrl-C) and the step it has reached (for a progress display).
+/// (Ctrl-C, a callback's False) and the step it has reached (for a
+/// progress display).
 #[derive(Debug, Default)]
 pub struct Watch {
     /// Set to stop the run after its current step.
     pub stop: AtomicBool,
-    /// The run's step counter.
+    /// The run's step counter (a sweep's: runs done).
     pub step: AtomicU64,
 }
 
 impl Watch {
-    fn stopped(&self) -> bool {
+    /// Whether the run was asked to stop.
+    pub fn stopped(&self) -> bool {
         self.stop.load(Ordering::Relaxed)
     }
 }
 
-/// The observer that publishes the step and ends a run once the watch's
-/// flag is set.
-struct Interrupt<'a>(&'a Watch);
+/// What an observer hands over ([`Observer::take_failure`]) to end a run
+/// because its watch was stopped.
+pub fn interrupted() -> ImpactError {
+    ImpactError::Config(INTERRUPTED.into())
+}
 
 const INTERRUPTED: &str = "interrupted";
-
-impl Observer for Interrupt<'_> {
-    fn frame(&mut self, run: &ImpactRun) {
-        self.0.step.store(run.sim.state.clock.step, Ordering::Relaxed);
-    }
-    fn finish(&mut self, _: &ImpactRun) {}
-    fn take_failure(&mut self) -> Option<ImpactError> {
-        self.0.stopped().then(|| ImpactError::Config(INTERRUPTED.into()))
-    }
-}
 
 /// One column of a result table.
 pub enum Column {
@@ -525,11 +524,13 @@ impl ImpactDriver {
     }
 
     /// Runs to the stop rule ([`ImpactRun::run_to_end_observed`], the
-    /// CLI's loop with its checkpoints and progress bar); stops after the
-    /// step at which the watch's flag is seen set and returns `None` then.
-    pub fn run_to_end(&mut self, watch: &Watch) -> Result<Option<StopReason>> {
+    /// CLI's loop with its checkpoints and progress bar), `observer`
+    /// called after every step; stops after the step at which the watch's
+    /// flag is seen set (the observer hands over [`interrupted`]) and
+    /// returns `None` then.
+    pub fn run_to_end<O: Observer + Send>(&mut self, watch: &Watch, observer: &mut O) -> Result<Option<StopReason>> {
         self.reopen();
-        match self.run.run_to_end_observed(&self.exec, &mut Interrupt(watch)) {
+        match self.run.run_to_end_observed(&self.exec, observer) {
             Ok(reason) => Ok(Some(reason)),
             Err(ImpactError::Config(m)) if m == INTERRUPTED && watch.stopped() => Ok(None),
             Err(e) => Err(impact_failure(e)),
@@ -537,33 +538,48 @@ impl ImpactDriver {
     }
 
     /// Up to `n` steps ([`ImpactRun::step`]), fewer when the stop rule
-    /// fires or the watch's flag is set; returns the steps taken.
-    pub fn step(&mut self, n: u64, watch: &Watch) -> Result<u64> {
+    /// fires or the watch's flag is set, writing the checkpoints of
+    /// `checkpoint_every` as `run_to_end` does and calling `observer` after
+    /// every step; returns the steps taken.
+    pub fn step<O: Observer + Send>(&mut self, n: u64, watch: &Watch, observer: &mut O) -> Result<u64> {
         self.reopen();
         let (run, exec) = (&mut self.run, &self.exec);
+        let mut checkpoints = Checkpoints::of(&run.config);
+        let mut observers = (observer, &mut checkpoints);
         exec.scope(|| {
+            observers.frame(run);
             let mut taken = 0;
             while taken < n && run.stop_reason().is_none() && !watch.stopped() {
                 run.step(exec).map_err(impact_failure)?;
                 taken += 1;
-                watch.step.store(run.sim.state.clock.step, Ordering::Relaxed);
+                observers.frame(run);
+                if let Some(e) = observers.take_failure()
+                    && !(watch.stopped() && matches!(&e, ImpactError::Config(m) if m == INTERRUPTED))
+                {
+                    return Err(impact_failure(e));
+                }
             }
             Ok(taken)
         })
     }
 
-    /// The steps to the maximum time (a progress bar's length), if the
-    /// run was asked to show progress, and whether the host's own bar
-    /// shows (stderr a terminal, `CI` not set).
-    pub fn progress(&self) -> Option<(u64, bool)> {
-        let c = &self.run.config;
-        let total = (c.stop.max_time_s / self.run.dt_s()).ceil() as u64;
-        c.progress.then(|| (total, shatter_host::progress::visible(true)))
+    /// The run (its state and record), for the readers of [`particles`]
+    /// and the other views.
+    pub fn run(&self) -> &ImpactRun {
+        &self.run
     }
 
-    /// Why the run is over, if it is.
-    pub fn stop_reason(&self) -> Option<&'static str> {
-        self.run.stop_reason().map(StopReason::name)
+    /// The run's state now as a VTK unstructured grid (`.vtu`: the
+    /// particles with velocity, radius, fragment and broken beams, the
+    /// intact beams as lines), the frame `--frames-every` writes.
+    pub fn write_vtu(&self, path: &Path) -> Result<()> {
+        if path.extension().and_then(|e| e.to_str()) != Some("vtu") {
+            return Err(value(format!("path: an impact state is written as .vtu, got {}", path.display())));
+        }
+        let frame = Frame::of(&self.run).map_err(impact_failure)?;
+        let mut bytes = Vec::new();
+        frame.vtk().write_xml(&mut bytes).map_err(|e| fail(Kind::Os, e.to_string()))?;
+        std::fs::write(path, bytes).map_err(|e| fail(io_kind(&e), format!("cannot write {}: {e}", path.display())))
     }
 
     fn finished(&mut self) -> Result<&Finished> {
@@ -585,6 +601,14 @@ impl ImpactDriver {
         serde_json::to_string(&f.outcome.summary).map_err(|e| fail(Kind::Runtime, e.to_string()))
     }
 
+    /// `realization.json`'s content for the current state: the run as the
+    /// analysis takes it (its fragments and broken beams).
+    pub fn realization_json(&mut self) -> Result<String> {
+        self.finished()?;
+        let f = self.outcome.as_ref().expect("finished above");
+        serde_json::to_string(&f.outcome.realization(&self.run)).map_err(|e| fail(Kind::Runtime, e.to_string()))
+    }
+
     /// Writes the files of `shatter impact` into `dir`: `summary.json`,
     /// `fragments.csv`, `broken_beams.csv`, `energy.csv`,
     /// `realization.json` and (unless `--no-pictures`) the pictures.
@@ -599,70 +623,6 @@ impl ImpactDriver {
         }
         let _ = f.reason;
         Ok(files)
-    }
-
-    /// FNV-1a hash of the complete kernel state (the host's
-    /// `Simulation::state_hash`): equal hashes mean bit-identical runs.
-    pub fn state_hash(&self) -> u64 {
-        self.run.sim.state_hash()
-    }
-
-    /// Steps taken and simulated time \[s\].
-    pub fn clock(&self) -> (u64, f64) {
-        (self.run.sim.state.clock.step, self.run.sim.state.clock.time)
-    }
-
-    /// Time step \[s\].
-    pub fn dt_s(&self) -> f64 {
-        self.run.dt_s()
-    }
-
-    /// Impact speed \[m/s\].
-    pub fn velocity_m_s(&self) -> f64 {
-        self.run.config.velocity_m_s
-    }
-
-    /// Worker threads.
-    pub fn threads(&self) -> usize {
-        self.run.config.threads
-    }
-
-    /// The configuration as JSON (the checkpoint's record of it).
-    pub fn config_json(&self) -> String {
-        serde_json::to_string(&self.run.config).unwrap_or_default()
-    }
-
-    /// Positions \[m\] and velocities \[m/s\] (n x 3, row-major), radii \[m\]
-    /// and masses \[kg\] of the current state.
-    pub fn particles(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
-        let ps = &self.run.sim.state.particles;
-        let pos = ps.positions().iter().flat_map(|p| [p.x, p.y, p.z]).collect();
-        let vel = (0..ps.len()).flat_map(|i| {
-            let v = ps.velocity(i);
-            [v.x, v.y, v.z]
-        });
-        (pos, vel.collect(), ps.radii().to_vec(), ps.masses().to_vec())
-    }
-
-    /// Each beam's broken flag and particle pair, by beam id (the
-    /// specimen's beam order).
-    pub fn beams(&self) -> (Vec<bool>, Vec<u32>) {
-        let beams = &self.run.sim.state.beams;
-        let mut broken = vec![false; beams.len()];
-        for k in 0..beams.len() {
-            broken[beams.id(k) as usize] = beams.is_broken(k);
-        }
-        let ends = self.run.beam_ends_by_id().into_iter().flat_map(|(i, j)| [i, j]).collect();
-        (broken, ends)
-    }
-
-    /// The energy ledger now: each energy term as `NAME_j` and `total_j`
-    /// \[J\].
-    pub fn energy(&self) -> Vec<(String, f64)> {
-        let e = &self.run.sim.state.energy;
-        let mut v: Vec<(String, f64)> = energy_terms(e).map(|(n, x)| (format!("{n}_j"), x)).collect();
-        v.push(("total_j".into(), e.total()));
-        v
     }
 
     /// The fragments (`fragments.csv`'s columns) and each particle's
@@ -728,6 +688,81 @@ impl ImpactDriver {
     }
 }
 
+// ---------------------------------------------------------------- views of a run
+
+/// The steps to the maximum time (a progress bar's expected length), if
+/// the run was asked to show progress, and whether the host's own bar
+/// shows (stderr a terminal, `CI` not set).
+pub fn progress(run: &ImpactRun) -> Option<(u64, bool)> {
+    let c = &run.config;
+    let total = (c.stop.max_time_s / run.dt_s()).ceil() as u64;
+    c.progress.then(|| (total, shatter_host::progress::visible(true)))
+}
+
+/// Why the run is over, if it is.
+pub fn stop_reason(run: &ImpactRun) -> Option<&'static str> {
+    run.stop_reason().map(StopReason::name)
+}
+
+/// FNV-1a hash of the complete kernel state (the host's
+/// `Simulation::state_hash`): equal hashes mean bit-identical runs.
+pub fn state_hash(run: &ImpactRun) -> u64 {
+    run.sim.state_hash()
+}
+
+/// Steps taken and simulated time \[s\].
+pub fn clock(run: &ImpactRun) -> (u64, f64) {
+    (run.sim.state.clock.step, run.sim.state.clock.time)
+}
+
+/// Time step \[s\], impact speed \[m/s\] and worker threads.
+pub fn run_settings(run: &ImpactRun) -> (f64, f64, usize) {
+    (run.dt_s(), run.config.velocity_m_s, run.config.threads)
+}
+
+/// The configuration as JSON (the checkpoint's record of it).
+pub fn config_json(run: &ImpactRun) -> String {
+    serde_json::to_string(&run.config).unwrap_or_default()
+}
+
+/// Positions \[m\] and velocities \[m/s\] (n x 3, row-major), radii \[m\]
+/// and masses \[kg\] of the current state.
+pub fn particles(run: &ImpactRun) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    let ps = &run.sim.state.particles;
+    let pos = ps.positions().iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+    let vel = (0..ps.len()).flat_map(|i| {
+        let v = ps.velocity(i);
+        [v.x, v.y, v.z]
+    });
+    (pos, vel.collect(), ps.radii().to_vec(), ps.masses().to_vec())
+}
+
+/// Each beam's broken flag and particle pair, by beam id (the specimen's
+/// beam order).
+pub fn beams(run: &ImpactRun) -> (Vec<bool>, Vec<u32>) {
+    let beams = &run.sim.state.beams;
+    let mut broken = vec![false; beams.len()];
+    for k in 0..beams.len() {
+        broken[beams.id(k) as usize] = beams.is_broken(k);
+    }
+    let ends = run.beam_ends_by_id().into_iter().flat_map(|(i, j)| [i, j]).collect();
+    (broken, ends)
+}
+
+/// Beams broken so far.
+pub fn broken_count(run: &ImpactRun) -> u64 {
+    let beams = &run.sim.state.beams;
+    (0..beams.len()).filter(|&k| beams.is_broken(k)).count() as u64
+}
+
+/// The energy ledger now: each energy term as `NAME_j` and `total_j` \[J\].
+pub fn energy(run: &ImpactRun) -> Vec<(String, f64)> {
+    let e = &run.sim.state.energy;
+    let mut v: Vec<(String, f64)> = energy_terms(e).map(|(n, x)| (format!("{n}_j"), x)).collect();
+    v.push(("total_j".into(), e.total()));
+    v
+}
+
 // ---------------------------------------------------------------- sweeps
 
 /// The arguments of `shatter sweep` (SI units).
@@ -774,12 +809,26 @@ pub struct SweepOutcome {
     pub finished: Vec<String>,
     /// Runs that failed, with the reason.
     pub failed: Vec<(String, String)>,
-    /// Specimens generated now.
+    /// Specimens generated now (into the specimen cache, then copied into
+    /// the sweep's folder).
     pub specimens_generated: usize,
+    /// Specimens taken from the specimen cache (the CLI's and
+    /// `Specimen.generate`'s).
+    pub specimens_from_cache: usize,
     /// Wall time \[s\].
     pub wall_seconds: f64,
     /// Whether `stop` ended it between batches.
     pub interrupted: bool,
+}
+
+/// The runs a sweep asks for (velocities x realizations; 0 when the
+/// velocities do not parse, which [`run_sweep`] reports).
+pub fn sweep_size(o: &SweepOptions) -> usize {
+    let n = match &o.velocities {
+        Velocities::Text(text) => sweep::parse_velocities(text).map_or(0, |v| v.len()),
+        Velocities::Numbers(numbers) => numbers.len(),
+    };
+    n * o.realizations as usize
 }
 
 /// `shatter sweep` with `o`, in batches of velocities (each batch all
@@ -808,33 +857,148 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
     let per_batch = threads.div_ceil(o.realizations as usize).max(1);
     let start = std::time::Instant::now();
     let mut out = SweepOutcome::default();
+    let request = |velocities: &[f64]| SweepRequest {
+        velocities: velocities.to_vec(),
+        realizations: o.realizations,
+        seed: o.seed,
+        out: o.out.clone(),
+        choice: SpecimenChoice { specimen: o.specimen.clone(), preset, diameter: o.diameter_m },
+        material: o.material,
+        drop: drop.clone(),
+        threads: r.threads,
+        pictures: r.pictures,
+        analyze: false,
+        progress: r.progress,
+    };
+    let to_failure = |e: String| about_path(&o.out, Kind::Value, e);
+    let (cached, generated) = specimens_from_cache(&request(&velocities).plan().map_err(to_failure)?, o.realizations)?;
+    out.specimens_from_cache = cached;
+    out.specimens_generated = generated;
     for batch in velocities.chunks(per_batch) {
         if watch.stopped() {
             out.interrupted = true;
             break;
         }
-        let request = SweepRequest {
-            velocities: batch.to_vec(),
-            realizations: o.realizations,
-            seed: o.seed,
-            out: o.out.clone(),
-            choice: SpecimenChoice { specimen: o.specimen.clone(), preset, diameter: o.diameter_m },
-            material: o.material,
-            drop: drop.clone(),
-            threads: r.threads,
-            pictures: r.pictures,
-            analyze: false,
-            progress: r.progress,
-        };
-        let rep = request.plan().and_then(|p| sweep::run(&p)).map_err(|e| about_path(&o.out, Kind::Value, e))?;
+        let rep = request(batch).plan().and_then(|p| sweep::run(&p)).map_err(to_failure)?;
         out.total += rep.total;
         out.skipped += rep.skipped;
         out.finished.extend(rep.finished);
         out.failed.extend(rep.failed);
         out.specimens_generated += rep.specimens_generated;
+        watch.step.store((out.skipped + out.finished.len() + out.failed.len()) as u64, Ordering::Relaxed);
     }
     out.wall_seconds = start.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// The specimens of a generated sweep (`plan`'s realizations, each
+/// with its seed) from the specimen cache that `Specimen.generate` and the
+/// CLI's `impact` use ([`generate_cached`]), generated into it when
+/// missing, then written into the sweep's `specimens/` folder, where the
+/// sweep's runs read them (a file already there is kept). The folder is
+/// bound to the plan's manifest first, so a folder of another sweep is
+/// refused before anything is written. Returns how many came from the
+/// cache and how many were generated.
+fn specimens_from_cache(plan: &sweep::SweepPlan, realizations: u32) -> Result<(usize, usize)> {
+    let SpecimenSource::Generated { params } = &plan.manifest.specimen else { return Ok((0, 0)) };
+    let dir = &plan.out;
+    output::prepare_dir(dir).map_err(impact_failure)?;
+    sweep::plan::bind(dir, &plan.manifest).map_err(|e| about_path(dir, Kind::Value, e))?;
+    let cache_dir = cache::default_dir();
+    let (mut cached, mut generated) = (0, 0);
+    for r in 0..realizations {
+        let path = sweep::task::specimen_path(dir, r);
+        if Specimen::load(&path).is_ok() {
+            continue;
+        }
+        let params = SpecimenParams { seed: plan.manifest.seed(r), ..**params };
+        let in_cache = cache_dir.as_ref().is_some_and(|d| cache::path_for(&params, d).is_file());
+        let s = generate_cached(&params).map_err(specimen_failure)?;
+        let folder = path.parent().unwrap_or(dir);
+        std::fs::create_dir_all(folder).map_err(|e| fail(io_kind(&e), format!("{}: {e}", folder.display())))?;
+        shatter_host::files::write_atomic(&path, &specimen::file::to_bytes(&s))
+            .map_err(|e| fail(io_kind(&e), format!("cannot write {}: {e}", path.display())))?;
+        if in_cache { cached += 1 } else { generated += 1 }
+    }
+    Ok((cached, generated))
+}
+
+/// The settings of an analysis: `config`'s JSON text (the keys of
+/// `analysis.json`'s `config`, missing keys their defaults) or the
+/// defaults.
+fn analysis_config(config: Option<&str>) -> Result<analysis::AnalysisConfig> {
+    config.map_or_else(
+        || Ok(analysis::AnalysisConfig::default()),
+        |text| serde_json::from_str(text).map_err(|e| value(format!("config: {e}"))),
+    )
+}
+
+/// [`analysis::analyze`] of realizations given as `realization.json`'s
+/// content (an impact's result in memory, or read from its folder), with
+/// the settings `config` (JSON text); `analysis.json`'s content. Nothing
+/// is written.
+pub fn analyze_realizations(realizations: &[String], config: Option<&str>) -> Result<String> {
+    let config = analysis_config(config)?;
+    let rs = realizations
+        .iter()
+        .enumerate()
+        .map(|(i, text)| serde_json::from_str(text).map_err(|e| value(format!("results[{i}]: not a realization ({e})"))))
+        .collect::<Result<Vec<analysis::Realization>>>()?;
+    let a = analysis::analyze(&rs, &config).map_err(|e| value(format!("analysis failed: {e}")))?;
+    serde_json::to_string(&a).map_err(|e| fail(Kind::Runtime, e.to_string()))
+}
+
+/// Run folders, each with its `realization.json` content.
+pub type RunFiles = Vec<(PathBuf, String)>;
+
+/// The realizations of the runs under `dir` (one run's folder or a sweep's),
+/// as the CLI's `shatter analyze` reads them (its skips as warnings):
+/// each run's folder and its `realization.json` content.
+pub fn read_runs(dir: &Path) -> Result<(RunFiles, Vec<String>)> {
+    if !dir.is_dir() {
+        return Err(fail(Kind::NotFound, format!("{}: no such folder", dir.display())));
+    }
+    let (realizations, warnings) = analysis::folder::read_runs(dir).map_err(value)?;
+    let paths = analysis::folder::find_runs(dir).map_err(value)?;
+    // `read_runs` skips some; pair each kept realization with its folder.
+    let mut out = Vec::new();
+    let mut kept = realizations.into_iter().peekable();
+    for path in paths {
+        let Some(next) = kept.peek() else { break };
+        let text = std::fs::read_to_string(&path).map_err(|e| fail(io_kind(&e), format!("{}: {e}", path.display())))?;
+        let r: analysis::Realization =
+            serde_json::from_str(&text).map_err(|e| value(format!("{}: {e}", path.display())))?;
+        if &r == next && !path.parent().is_some_and(|p| p.join(output::FAILURE_FILE).is_file()) {
+            kept.next();
+            out.push((path.parent().unwrap_or(dir).to_path_buf(), text));
+        }
+    }
+    Ok((out, warnings))
+}
+
+/// The host's named defaults that Python's signatures and help show
+/// (JSON): the drop's settings, the default velocities and the fit's
+/// targets.
+pub fn defaults_json() -> String {
+    let d = DropSettings::default();
+    let stop = shatter_host::impact::ImpactStop::default();
+    let config = shatter_host::impact::ImpactConfig::default();
+    serde_json::json!({
+        "velocity_m_s": shatter_host::specimen::preset::DEFAULT_VELOCITY,
+        "default_preset_velocity_m_s": shatter_host::specimen::preset::DEFAULT_PRESET_VELOCITY,
+        "stop_rule": d.stop_rule.to_possible_value().map(|p| p.get_name().to_string()),
+        "max_time_s": stop.max_time_s,
+        "quiet_time_s": d.quiet_time_s,
+        "settle_tolerance": d.settle_tolerance,
+        "resolution_particles": d.resolution_particles,
+        "gap_m": d.gap_m,
+        "energy_every": d.energy_every,
+        "dt_s": config.dt_s,
+        "youngs_modulus_pa": shatter_host::calibration::paper::YOUNGS_MODULUS_PA,
+        "poisson_ratio": shatter_host::calibration::paper::POISSON_RATIO,
+        "analysis": analysis::AnalysisConfig::default(),
+    })
+    .to_string()
 }
 
 /// `shatter analyze DIR [--config FILE] [--no-plots]`: `analysis.json`'s

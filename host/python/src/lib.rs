@@ -12,11 +12,12 @@
 //! under `catch_unwind` and a panic becomes a `RuntimeError`.
 
 mod drivers;
+mod live;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
-use std::sync::{Condvar, Mutex};
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 use std::time::Duration;
 
 use numpy::{PyArray1, PyArrayMethods};
@@ -26,6 +27,8 @@ use pyo3::types::{PyDict, PyList};
 use shatter_host::calibration::paper;
 
 use drivers::{Column, Failure, Kind};
+use live::Live;
+use shatter_host::impact::ImpactRun;
 
 fn to_py(f: Failure) -> PyErr {
     match f.kind {
@@ -45,6 +48,27 @@ fn panic_message(p: Box<dyn std::any::Any + Send>) -> PyErr {
     PyRuntimeError::new_err(format!("internal error in shatter (please report): {what}"))
 }
 
+/// A whole-number argument: a `ValueError` naming it when it is negative
+/// or too large (not the `OverflowError` of pyo3's conversion).
+fn whole_arg(name: &str, unit: &str, o: &Bound<'_, PyAny>) -> PyResult<u64> {
+    o.extract::<u64>().map_err(|_| {
+        PyValueError::new_err(format!("{name} [{unit}] must be a whole number from 0 to 2**64 - 1, got {o}"))
+    })
+}
+
+/// A thread count (0: one per core), capped at the cores with a
+/// `UserWarning` (more threads than cores only slow a run down).
+fn threads_arg(py: Python<'_>, name: &str, o: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let n = whole_arg(name, "threads", o)?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    if n > cores {
+        let message = format!("{name}={n} is more than the {cores} cores of this machine; using {cores}");
+        PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &std::ffi::CString::new(message)?, 1)?;
+        return Ok(cores as usize);
+    }
+    Ok(n as usize)
+}
+
 /// `f` with any panic caught, its failure as the Python exception.
 fn guarded<T>(f: impl FnOnce() -> drivers::Result<T>) -> PyResult<T> {
     match catch_unwind(AssertUnwindSafe(f)) {
@@ -59,34 +83,45 @@ fn released<T: Send>(py: Python<'_>, f: impl FnOnce() -> drivers::Result<T> + Se
 }
 
 /// Runs `work` on a worker thread while this thread waits without the GIL
-/// and, every 50 ms, checks for signals and calls `tick` with the step
-/// the work has reached. A signal's exception (Ctrl-C's
-/// `KeyboardInterrupt`) sets the flag `work` watches, and is returned once
-/// `work` has ended, in place of its result.
+/// and, every 50 ms or when the work posts an event, checks for signals,
+/// calls `tick` with the step the work has reached and `on_event` with
+/// the event (its `false` or its exception stops the work). A signal's
+/// exception (Ctrl-C's `KeyboardInterrupt`) sets the flag `work` watches
+/// and is returned once `work` has ended, in place of its result; then a
+/// callback's exception. `live` must have been started
+/// ([`Live::start`]) before the driver `work` uses was locked.
 fn interruptible<T: Send>(
     py: Python<'_>,
+    live: &Live,
     mut tick: impl FnMut(Python<'_>, u64),
+    mut on_event: impl FnMut(Python<'_>, live::Event) -> PyResult<bool>,
     work: impl FnOnce(&drivers::Watch) -> drivers::Result<T> + Send,
 ) -> PyResult<T> {
     let watch = drivers::Watch::default();
-    let done = (Mutex::new(false), Condvar::new());
     let mut signal: Option<PyErr> = None;
+    let mut raised: Option<PyErr> = None;
     let outcome = std::thread::scope(|s| {
         let worker = s.spawn(|| {
             let r = catch_unwind(AssertUnwindSafe(|| work(&watch)));
-            *done.0.lock().unwrap_or_else(|e| e.into_inner()) = true;
-            done.1.notify_all();
+            live.end();
             r
         });
         loop {
-            let finished = py.detach(|| {
-                let guard = done.0.lock().unwrap_or_else(|e| e.into_inner());
-                let (guard, _) = done
-                    .1
-                    .wait_timeout_while(guard, Duration::from_millis(50), |d| !*d)
-                    .unwrap_or_else(|e| e.into_inner());
-                *guard
-            });
+            let (finished, event) = py.detach(|| live.wait(Duration::from_millis(50)));
+            if let Some(event) = event {
+                let go_on = match event {
+                    _ if signal.is_some() || raised.is_some() => false,
+                    Ok(event) => on_event(py, event).unwrap_or_else(|e| {
+                        raised = Some(e);
+                        false
+                    }),
+                    Err(message) => {
+                        raised = Some(PyRuntimeError::new_err(message));
+                        false
+                    }
+                };
+                live.answer(go_on);
+            }
             tick(py, watch.step.load(Ordering::Relaxed));
             if finished {
                 break;
@@ -104,10 +139,15 @@ fn interruptible<T: Send>(
         Ok(Ok(r)) => r.map_err(to_py),
         Ok(Err(p)) | Err(p) => Err(panic_message(p)),
     };
-    match signal {
+    match signal.or(raised) {
         Some(e) => Err(e),
         None => result,
     }
+}
+
+/// `interruptible` of work with no events to hand to Python.
+fn no_events(_: Python<'_>, _: live::Event) -> PyResult<bool> {
+    Ok(true)
 }
 
 /// A progress bar in a notebook (`shatter._progress.notebook_bar`: tqdm
@@ -119,11 +159,11 @@ struct NotebookBar<'py> {
 }
 
 impl<'py> NotebookBar<'py> {
-    fn new(py: Python<'py>, progress: Option<(u64, bool)>, start: u64) -> Self {
+    fn new(py: Python<'py>, progress: Option<(u64, bool)>, start: u64, unit: &str) -> Self {
         let bar = match progress {
             Some((total, false)) => py
                 .import("shatter._progress")
-                .and_then(|m| m.getattr("notebook_bar")?.call1((total, start)))
+                .and_then(|m| m.getattr("notebook_bar")?.call1((total, start, unit)))
                 .ok()
                 .filter(|b| !b.is_none()),
             _ => None,
@@ -140,8 +180,15 @@ impl<'py> NotebookBar<'py> {
         }
     }
 
+    /// Ends the bar where the work really ended: its total becomes the
+    /// count reached (a run that settles before its maximum time ends
+    /// full, not at 36 %).
     fn close(self) {
         if let Some(bar) = self.bar {
+            if let Ok(n) = bar.getattr("n") {
+                let _ = bar.setattr("total", n);
+                let _ = bar.call_method0("refresh");
+            }
             let _ = bar.call_method0("close");
         }
     }
@@ -199,10 +246,11 @@ impl PySpecimen {
         py: Python<'_>,
         preset: Option<String>,
         diameter: Option<f64>,
-        seed: Option<u64>,
+        seed: Option<Bound<'_, PyAny>>,
         material: Option<PyRef<'_, PyMaterial>>,
         cache: bool,
     ) -> PyResult<Self> {
+        let seed = seed.map(|s| whole_arg("seed", "-", &s)).transpose()?;
         let m = material.map(|m| m.material);
         let data = released(py, || drivers::generate_specimen(preset.as_deref(), diameter, seed, m.as_ref(), cache))?;
         Ok(Self { data })
@@ -224,6 +272,7 @@ impl PySpecimen {
     /// beams as lines): `.vtp` (XML poly data) or `.vtk` (legacy), by the
     /// extension of `path`.
     fn to_vtk(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        self.idle("to_vtk()")?;
         released(py, || drivers::specimen_to_vtk(&self.data.specimen, &path))
     }
 
@@ -380,7 +429,9 @@ impl PyMaterial {
     /// `material.json`, `fit.json` and the calibration files into `out`
     /// (default: a temporary folder, removed). Returns `(material, fit)`,
     /// `fit` being fit.json's content. Takes minutes.
-    #[pyo3(signature = (*, youngs_modulus=paper::YOUNGS_MODULUS_PA, poisson_ratio=paper::POISSON_RATIO, compressive_strength=None, tensile_strength=None, tensile_strain=None, poisson_tolerance=None, seed=1, particle_diameter=None, specimen=None, threads=0, out=None, progress=true))]
+    /// A fit that does not meet its targets (fit.json's `converged` false)
+    /// warns (`RuntimeWarning`), or with `strict` raises `RuntimeError`.
+    #[pyo3(signature = (*, youngs_modulus=paper::YOUNGS_MODULUS_PA, poisson_ratio=paper::POISSON_RATIO, compressive_strength=None, tensile_strength=None, tensile_strain=None, poisson_tolerance=None, seed=None, particle_diameter=None, specimen=None, threads=None, out=None, progress=true, strict=false))]
     #[allow(clippy::too_many_arguments)]
     fn fit<'py>(
         &self,
@@ -391,13 +442,16 @@ impl PyMaterial {
         tensile_strength: Option<f64>,
         tensile_strain: Option<f64>,
         poisson_tolerance: Option<f64>,
-        seed: u64,
+        seed: Option<Bound<'py, PyAny>>,
         particle_diameter: Option<f64>,
         specimen: Option<PathBuf>,
-        threads: usize,
+        threads: Option<Bound<'py, PyAny>>,
         out: Option<PathBuf>,
         progress: bool,
+        strict: bool,
     ) -> PyResult<(Self, Bound<'py, PyAny>)> {
+        let seed = seed.map_or(Ok(1), |s| whole_arg("seed", "-", &s))?;
+        let threads = threads.map_or(Ok(0), |t| threads_arg(py, "threads", &t))?;
         let temp = out.is_none();
         let out = out.unwrap_or_else(|| {
             std::env::temp_dir().join(format!("shatter-fit-{}-{:x}", std::process::id(), self as *const _ as usize))
@@ -422,7 +476,18 @@ impl PyMaterial {
             let _ = std::fs::remove_dir_all(&out);
         }
         let (material, fit) = r?;
-        Ok((Self { material }, json(py, &fit)?))
+        let fit = json(py, &fit)?;
+        if !fit.get_item("converged").and_then(|c| c.is_truthy()).unwrap_or(false) {
+            let message = format!(
+                "the fit did not meet its targets (fit[\"converged\"] is False): nu_b = {}, see fit[\"evaluations\"]",
+                material.beam_poisson
+            );
+            if strict {
+                return Err(PyRuntimeError::new_err(message));
+            }
+            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(), &std::ffi::CString::new(message)?, 1)?;
+        }
+        Ok((Self { material }, fit))
     }
 
     /// Beam Young's modulus E_b [Pa].
@@ -482,35 +547,124 @@ impl PyMaterial {
 
 // ---------------------------------------------------------------- Impact
 
-/// One impact: the specimen dropped onto the rigid plate at z = 0 with
-/// `velocity` [m/s] (default: the CLI's, 200 m/s for the default preset,
-/// else 120 m/s), as `shatter impact` runs it. Keyword arguments are the
-/// CLI's flags in SI units (seconds, metres): `material` (applied to the
-/// beams and thresholds as `--material`), `seed` (redraws the thresholds),
-/// `threads` (0: one per core; results do not depend on it), `stop_rule`
-/// ("settled", "quiet", "max-time"), `max_time` [s] (default 400e-6),
-/// `quiet_time` [s] (50e-6), `settle_tolerance`, `resolution`
-/// [particles], `gap` [m] (5e-6), `energy_every` [steps] (100), `dt` [s],
-/// `breaking_rule`, `angle_rule`, `checkpoint_every` [steps] (into
-/// `out/checkpoint/`), `pictures` (drawn by `save`), `progress` (a bar on
-/// a terminal).
+/// The native impact behind `shatter.Impact` (python/shatter/_impact.py,
+/// which checks the arguments and documents them): the specimen dropped
+/// onto the rigid plate at z = 0, as `shatter impact` runs it.
 ///
-/// `run()` runs to the stop rule; `step(n)` takes up to n steps. Ctrl-C
-/// stops either after the current step and raises KeyboardInterrupt: the
-/// impact stays usable and consistent, nothing is written.
-#[pyclass(name = "Impact", module = "shatter")]
+/// A run holds the driver while it steps; properties read meanwhile (from
+/// any thread) are computed between two of its steps ([`Live`]).
+#[pyclass(name = "Impact", module = "shatter._shatter", frozen)]
 struct PyImpact {
     driver: Mutex<drivers::ImpactDriver>,
+    live: Live,
+}
+
+/// What a callback asked for with `run(every, callback, arrays)`.
+struct Callback<'py> {
+    every: u64,
+    arrays: bool,
+    f: Bound<'py, PyAny>,
 }
 
 impl PyImpact {
-    fn driver(&mut self) -> &mut drivers::ImpactDriver {
-        self.driver.get_mut().unwrap_or_else(|e| e.into_inner())
+    fn of(driver: drivers::ImpactDriver) -> Self {
+        Self { driver: Mutex::new(driver), live: Live::default() }
     }
 
-    fn get(&self) -> std::sync::MutexGuard<'_, drivers::ImpactDriver> {
+    /// Refuses `what` while a run holds the driver.
+    fn idle(&self, what: &str) -> PyResult<()> {
+        if self.live.running() { Err(running_error(what)) } else { Ok(()) }
+    }
+
+    fn lock(&self) -> MutexGuard<'_, drivers::ImpactDriver> {
         self.driver.lock().unwrap_or_else(|e| e.into_inner())
     }
+
+    /// `f` of the run's state: read directly when no run holds it, else
+    /// computed by the run between two steps. Waits without the GIL.
+    fn with_run<T: Send + 'static, F: FnOnce(&ImpactRun) -> T + Send + 'static>(&self, py: Python<'_>, f: F) -> T {
+        let cell = Arc::new(Mutex::new(Some(f)));
+        let take = |cell: &Arc<Mutex<Option<F>>>| {
+            cell.lock().unwrap_or_else(|e| e.into_inner()).take().expect("a job not served keeps its closure")
+        };
+        py.detach(|| {
+            loop {
+                match self.driver.try_lock() {
+                    Ok(d) => return take(&cell)(d.run()),
+                    Err(TryLockError::Poisoned(p)) => return take(&cell)(p.into_inner().run()),
+                    Err(TryLockError::WouldBlock) => {}
+                }
+                if !self.live.running() {
+                    // Held for a moment (a result, a save): wait for it.
+                    return take(&cell)(self.lock().run());
+                }
+                if let Some(v) = self.live.ask(&cell) {
+                    return v;
+                }
+            }
+        })
+    }
+
+    /// Runs `work` on the driver on a worker thread (see `interruptible`),
+    /// the run's observer serving readers and `callback`.
+    fn drive<T: Send>(
+        &self,
+        py: Python<'_>,
+        callback: Option<Callback<'_>>,
+        bar: bool,
+        work: impl FnOnce(&mut drivers::ImpactDriver, &drivers::Watch, &mut live::Watched<'_>) -> drivers::Result<T>
+        + Send,
+    ) -> PyResult<T> {
+        let (progress, start) = self.with_run(py, |run| (drivers::progress(run), drivers::clock(run).0));
+        let mut bar = NotebookBar::new(py, progress.filter(|_| bar), start, "step");
+        let wanted = callback.as_ref().map(|c| (c.every, c.arrays));
+        if !self.live.start() {
+            return Err(running_error("run() or step()"));
+        }
+        let on_event = |py: Python<'_>, e: live::Event| match &callback {
+            Some(c) => {
+                let view = event_dict(py, e)?;
+                let verdict = c.f.call1((view,))?;
+                Ok(!verdict.is(pyo3::types::PyBool::new(py, false)))
+            }
+            None => Ok(true),
+        };
+        let live = &self.live;
+        let r = interruptible(py, live, |_, step| bar.tick(step), on_event, |watch| {
+            let mut d = self.lock();
+            let mut observer = live::Watched::new(live, watch, wanted);
+            work(&mut d, watch, &mut observer)
+        });
+        bar.close();
+        r
+    }
+}
+
+/// What a call that needs the idle driver raises while a run holds it
+/// (from the run's own callback it would wait forever).
+fn running_error(what: &str) -> PyErr {
+    PyRuntimeError::new_err(format!(
+        "{what}: the impact is running (in a callback or another thread); its properties can be read, \
+         this only once run() or step() has returned"
+    ))
+}
+
+/// A callback's view of the run (`shatter.RunView` wraps it).
+fn event_dict<'py>(py: Python<'py>, e: live::Event) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("step", e.step)?;
+    d.set_item("time_s", e.time_s)?;
+    d.set_item("broken_beams", e.broken_beams)?;
+    let energy = PyDict::new(py);
+    for (k, v) in e.energy {
+        energy.set_item(k, v)?;
+    }
+    d.set_item("energy", energy)?;
+    if let Some((positions, fragment)) = e.arrays {
+        d.set_item("positions", rows3(py, positions, 3)?)?;
+        d.set_item("fragment", array(py, fragment))?;
+    }
+    Ok(d)
 }
 
 #[pymethods]
@@ -568,173 +722,180 @@ impl PyImpact {
         };
         let data = &specimen.data;
         let driver = released(py, || drivers::ImpactDriver::new(data, &options))?;
-        Ok(Self { driver: Mutex::new(driver) })
+        Ok(Self::of(driver))
     }
 
-    /// `shatter impact --resume DIR`: the run saved in `DIR/checkpoint/`
-    /// (by `checkpoint_every`), to continue with `run()`.
+    /// `shatter impact --resume DIR`: the run saved in `DIR/checkpoint/`.
     #[staticmethod]
     #[pyo3(signature = (dir, threads=0))]
     fn resume(py: Python<'_>, dir: PathBuf, threads: usize) -> PyResult<Self> {
         let driver = released(py, || drivers::ImpactDriver::resume(&dir, threads))?;
-        Ok(Self { driver: Mutex::new(driver) })
+        Ok(Self::of(driver))
     }
 
-    /// Runs to the stop rule (with a progress bar on a terminal); returns
-    /// why it stopped ("settled", "quiet", "max_time"). Ctrl-C raises
-    /// KeyboardInterrupt after the current step.
-    fn run(&mut self, py: Python<'_>) -> PyResult<Option<String>> {
-        let driver = self.driver();
-        let mut bar = NotebookBar::new(py, driver.progress(), driver.clock().0);
-        let reason = interruptible(py, |_, step| bar.tick(step), |watch| driver.run_to_end(watch));
-        bar.close();
-        Ok(reason?.map(|r| r.name().to_string()))
+    /// Runs to the stop rule; returns why it stopped, or None when a
+    /// callback returned False. `callback(view)` is called every `every`
+    /// steps (0: never) with a dict (step, time_s, broken_beams, energy;
+    /// positions and fragment when `arrays`).
+    #[pyo3(signature = (every=0, callback=None, arrays=false))]
+    fn run(&self, py: Python<'_>, every: u64, callback: Option<Bound<'_, PyAny>>, arrays: bool) -> PyResult<Option<String>> {
+        let callback = callback.map(|f| Callback { every, arrays, f });
+        let reason = self.drive(py, callback, true, |d, watch, observer| d.run_to_end(watch, observer))?;
+        Ok(reason.map(|r| r.name().to_string()))
     }
 
-    /// Takes up to `n` steps (fewer when the stop rule fires); returns the
-    /// steps taken. Stepping to the end gives the state `run()` gives.
+    /// Takes up to `n` steps (fewer when the stop rule fires), writing the
+    /// checkpoints of `checkpoint_every`; returns the steps taken.
     #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
-        let driver = self.driver();
-        interruptible(py, |_, _| {}, |watch| driver.step(n, watch))
+    fn step(&self, py: Python<'_>, n: u64) -> PyResult<u64> {
+        self.drive(py, None, false, |d, watch, observer| d.step(n, watch, observer))
     }
 
     /// Whether the stop rule has fired.
     #[getter]
-    fn finished(&self) -> bool {
-        self.get().stop_reason().is_some()
+    fn finished(&self, py: Python<'_>) -> bool {
+        self.with_run(py, |run| drivers::stop_reason(run).is_some())
     }
 
     /// Why the run is over ("settled", "quiet", "max_time"), or None.
     #[getter]
-    fn stop_reason(&self) -> Option<&'static str> {
-        self.get().stop_reason()
+    fn stop_reason(&self, py: Python<'_>) -> Option<&'static str> {
+        self.with_run(py, drivers::stop_reason)
     }
 
     /// Steps taken.
     #[getter]
-    fn steps(&self) -> u64 {
-        self.get().clock().0
+    fn steps(&self, py: Python<'_>) -> u64 {
+        self.with_run(py, |run| drivers::clock(run).0)
     }
 
     /// Simulated time [s].
     #[getter]
-    fn time(&self) -> f64 {
-        self.get().clock().1
+    fn time(&self, py: Python<'_>) -> f64 {
+        self.with_run(py, |run| drivers::clock(run).1)
     }
 
     /// Time step [s].
     #[getter]
-    fn dt(&self) -> f64 {
-        self.get().dt_s()
+    fn dt(&self, py: Python<'_>) -> f64 {
+        self.with_run(py, |run| drivers::run_settings(run).0)
     }
 
     /// Impact speed [m/s].
     #[getter]
-    fn velocity(&self) -> f64 {
-        self.get().velocity_m_s()
+    fn velocity(&self, py: Python<'_>) -> f64 {
+        self.with_run(py, |run| drivers::run_settings(run).1)
     }
 
     /// Worker threads.
     #[getter]
-    fn threads(&self) -> usize {
-        self.get().threads()
+    fn threads(&self, py: Python<'_>) -> usize {
+        self.with_run(py, |run| drivers::run_settings(run).2)
     }
 
     /// The configuration (the CLI's, SI units) as a dict.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json(py, &self.get().config_json())
+        json(py, &self.with_run(py, drivers::config_json))
     }
 
     /// FNV-1a hash of the complete kernel state (as `shatter bench`
     /// prints it): equal hashes mean bit-identical runs.
     #[getter]
-    fn state_hash(&self) -> u64 {
-        self.get().state_hash()
+    fn state_hash(&self, py: Python<'_>) -> u64 {
+        self.with_run(py, drivers::state_hash)
     }
 
     /// Particle centres now [m], shape (n, 3), float64.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows3(py, self.get().particles().0, 3)
+        rows3(py, self.with_run(py, |run| drivers::particles(run).0), 3)
     }
 
     /// Particle velocities now [m/s], shape (n, 3), float64.
     #[getter]
     fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows3(py, self.get().particles().1, 3)
+        rows3(py, self.with_run(py, |run| drivers::particles(run).1), 3)
     }
 
     /// Particle radii [m], shape (n,), float64.
     #[getter]
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array(py, self.get().particles().2)
+        array(py, self.with_run(py, |run| drivers::particles(run).2))
     }
 
     /// Particle masses [kg], shape (n,), float64.
     #[getter]
     fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array(py, self.get().particles().3)
+        array(py, self.with_run(py, |run| drivers::particles(run).3))
     }
 
     /// Whether each beam is broken, by beam id (the specimen's order),
     /// shape (m,), bool.
     #[getter]
     fn broken<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        array(py, self.get().beams().0)
+        array(py, self.with_run(py, |run| drivers::beams(run).0))
     }
 
     /// Beam particle pairs by beam id, shape (m, 2), uint32.
     #[getter]
     fn beam_ends<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows3(py, self.get().beams().1, 2)
+        rows3(py, self.with_run(py, |run| drivers::beams(run).1), 2)
     }
 
     /// The energy ledger now [J]: each term as "NAME_j" and "total_j".
     #[getter]
     fn energy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (k, v) in self.get().energy() {
+        for (k, v) in self.with_run(py, drivers::energy) {
             d.set_item(k, v)?;
         }
         Ok(d)
     }
 
-    /// The result of the run so far (finished or not): the summary
-    /// (summary.json's content) and the fragments, broken beams and
-    /// energy series as numpy structured arrays (`shatter.ImpactResult`).
-    fn result<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let driver = self.driver();
-        let summary = guarded(|| driver.summary_json())?;
-        let (fragments, particle_fragment) = guarded(|| driver.fragments())?;
+    /// The parts of the result of the run so far (finished or not): the
+    /// summary, the fragments, each particle's fragment, the broken beams,
+    /// the energy series and the realization (`shatter.ImpactResult`
+    /// takes them).
+    fn _result_parts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.idle("result()")?;
+        let (summary, (fragments, particle_fragment), broken, energy, realization) = released(py, || {
+            let mut d = self.lock();
+            Ok((d.summary_json()?, d.fragments()?, d.broken_beams(), d.energy_series(), d.realization_json()?))
+        })?;
         let parts = PyDict::new(py);
         parts.set_item("summary", json(py, &summary)?)?;
         parts.set_item("fragments", table(py, fragments)?)?;
         parts.set_item("particle_fragment", array(py, particle_fragment))?;
-        parts.set_item("broken_beams", table(py, driver.broken_beams())?)?;
-        parts.set_item("energy", table(py, driver.energy_series())?)?;
-        py.import("shatter._result")?.getattr("ImpactResult")?.call1((parts,))
+        parts.set_item("broken_beams", table(py, broken)?)?;
+        parts.set_item("energy", table(py, energy)?)?;
+        parts.set_item("realization", json(py, &realization)?)?;
+        Ok(parts)
     }
 
-    /// Writes the files of `shatter impact --out DIR` into `dir`:
-    /// summary.json, fragments.csv, broken_beams.csv, energy.csv,
-    /// realization.json and the pictures (unless `pictures` is False, or
-    /// the impact was made with pictures=False). Returns the paths.
+    /// Writes the files of `shatter impact --out DIR` into `dir`; returns
+    /// the paths.
     #[pyo3(signature = (dir, pictures=None))]
-    fn save(&mut self, py: Python<'_>, dir: PathBuf, pictures: Option<bool>) -> PyResult<Vec<PathBuf>> {
-        let driver = self.driver();
-        released(py, || driver.save(&dir, pictures))
+    fn save(&self, py: Python<'_>, dir: PathBuf, pictures: Option<bool>) -> PyResult<Vec<PathBuf>> {
+        self.idle("save()")?;
+        released(py, || self.lock().save(&dir, pictures))
     }
 
-    fn __repr__(&self) -> String {
-        let d = self.get();
-        let (step, time) = d.clock();
+    /// Writes the state now for ParaView as a `.vtu` file.
+    fn to_vtk(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        self.idle("to_vtk()")?;
+        released(py, || self.lock().write_vtu(&path))
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let (step, time, v, reason) = self.with_run(py, |run| {
+            let (step, time) = drivers::clock(run);
+            (step, time, drivers::run_settings(run).1, drivers::stop_reason(run))
+        });
         format!(
-            "Impact({} m/s, step {step}, t = {:.2} us{})",
-            d.velocity_m_s(),
+            "Impact({v} m/s, step {step}, t = {:.2} us{})",
             time * 1e6,
-            d.stop_reason().map(|r| format!(", {r}")).unwrap_or_default()
+            reason.map(|r| format!(", {r}")).unwrap_or_default()
         )
     }
 }
@@ -815,13 +976,21 @@ fn _sweep<'py>(
             progress,
         },
     };
-    let r = interruptible(py, |_, _| {}, |watch| drivers::run_sweep(&options, watch))?;
+    let live = Live::default();
+    live.start();
+    let total = drivers::sweep_size(&options) as u64;
+    let shown = options.run.progress.then(|| (total, shatter_host::progress::visible(true)));
+    let mut bar = NotebookBar::new(py, shown, 0, "run");
+    let r = interruptible(py, &live, |_, done| bar.tick(done), no_events, |watch| drivers::run_sweep(&options, watch));
+    bar.close();
+    let r = r?;
     let d = PyDict::new(py);
     d.set_item("total", r.total)?;
     d.set_item("skipped", r.skipped)?;
     d.set_item("finished", r.finished)?;
     d.set_item("failed", r.failed)?;
     d.set_item("specimens_generated", r.specimens_generated)?;
+    d.set_item("specimens_from_cache", r.specimens_from_cache)?;
     d.set_item("wall_seconds", r.wall_seconds)?;
     d.set_item("interrupted", r.interrupted)?;
     Ok(d)
@@ -834,6 +1003,29 @@ fn _analyze(py: Python<'_>, dir: PathBuf, config: Option<PathBuf>, plots: bool) 
     released(py, || drivers::analyze(&dir, config.as_deref(), plots))
 }
 
+/// `shatter.analysis` of results in memory: the host's analysis of
+/// realizations (`realization.json`'s content each, as JSON text) with the
+/// settings `config` (JSON text); analysis.json's content as JSON text.
+#[pyfunction]
+#[pyo3(signature = (realizations, config=None))]
+fn _analyze_results(py: Python<'_>, realizations: Vec<String>, config: Option<String>) -> PyResult<String> {
+    released(py, || drivers::analyze_realizations(&realizations, config.as_deref()))
+}
+
+/// The runs under `dir` as `shatter analyze` reads them: a list of
+/// (folder, realization.json text) and the warnings of the runs skipped.
+#[pyfunction]
+fn _read_runs(py: Python<'_>, dir: PathBuf) -> PyResult<(drivers::RunFiles, Vec<String>)> {
+    released(py, || drivers::read_runs(&dir))
+}
+
+/// The host's named defaults (JSON text) that the package's signatures
+/// and help show.
+#[pyfunction]
+fn _defaults() -> String {
+    drivers::defaults_json()
+}
+
 /// The native module of `shatter`.
 #[pymodule]
 fn _shatter(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -842,6 +1034,9 @@ fn _shatter(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyImpact>()?;
     m.add_function(wrap_pyfunction!(_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(_analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(_analyze_results, m)?)?;
+    m.add_function(wrap_pyfunction!(_read_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(_defaults, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

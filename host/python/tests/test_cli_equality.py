@@ -15,7 +15,8 @@ def test_state_hash_equals_the_cli_run(cli, small, small_file, tmp_path):
     cli("impact", "--specimen", small_file, "--velocity", "150m/s", "--stop-rule", "max-time", "--max-time", "30us",
         "--checkpoint-every", "1000", "--no-pictures", "--threads", "2", "--out", out)
     py = shatter.Impact(shatter.Specimen.load(small_file), 150.0, stop_rule="max-time", max_time=MAX_TIME, threads=1)
-    assert py.run() == "max_time"
+    # The stop rule's spelling, as given (summary.json writes max_time).
+    assert py.run() == "max-time"
     from_cli = shatter.Impact.resume(out)
     assert from_cli.steps == py.steps == 3000
     assert from_cli.state_hash == py.state_hash

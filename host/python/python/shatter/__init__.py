@@ -4,15 +4,21 @@
 The objects are named as in the CLI and docs (docs/python.md):
 
 * :class:`Specimen`: ``Specimen.generate(preset=..., diameter=..., seed=...)``
-  (the paper's recipe, cached like the CLI), ``Specimen.load(path)``,
-  ``save``, ``to_vtk``; positions, radii and beams as numpy arrays.
+  (the paper's recipe, from the specimen cache the CLI and :func:`sweep`
+  share), ``Specimen.load(path)``, ``save``, ``to_vtk``; positions, radii
+  and beams as numpy arrays.
 * :class:`Material`: ``Material.default()``, ``Material.load(path)``,
   ``save``, ``fit(...)`` (``shatter calibrate --fit``).
-* :class:`Impact`: one drop onto the plate, ``run()`` to its stop rule or
-  ``step(n)``; ``result()`` (:class:`ImpactResult`) and ``save(dir)`` (the
-  files of ``shatter impact``).
+* :class:`Impact`: one drop onto the plate, ``run()`` to its stop rule
+  (``run(every=N, callback=f)`` to watch it) or ``step(n)``; ``result()``
+  (:class:`ImpactResult`), ``save(dir)`` (the files of ``shatter impact``),
+  ``to_vtk``.
 * :func:`sweep`: velocities x realizations into one resumable folder
-  (``shatter sweep``); :func:`analyze`: ``shatter analyze DIR``.
+  (``shatter sweep``), a :class:`SweepResult`; :func:`load_run` and
+  :func:`load_sweep` read finished folders back as the same types.
+* :func:`analysis`: the host's analysis (F(m), Q3, g(theta), M_max(v)) of
+  results in memory; :func:`analyze`: ``shatter analyze DIR``; the
+  ``plot_*`` helpers draw its figures with matplotlib.
 
 Every quantity is in SI units (m, s, kg, Pa, J); a run and the CLI's run of
 the same input give bit-identical states (the same ``state_hash``).
@@ -24,11 +30,24 @@ import json
 import os
 from typing import Any, Dict, Iterable, List, Optional, Union
 
-from ._result import ImpactResult
-from ._shatter import Impact, Material, Specimen, __version__
-from . import _shatter
+from . import _shatter, _validate as check
+from ._impact import DEFAULTS, Impact, RunView, run_settings
+from ._plots import (
+    plot_angular,
+    plot_fragment_classes,
+    plot_largest_masses,
+    plot_mass_distribution,
+    plot_size_distribution,
+)
+from ._result import Analysis, ImpactResult, SweepResult, analysis, load_run, load_sweep
+from ._shatter import Material, Specimen, __version__
 
-__all__ = ["Specimen", "Material", "Impact", "ImpactResult", "sweep", "analyze", "__version__"]
+__all__ = [
+    "Specimen", "Material", "Impact", "RunView", "ImpactResult", "SweepResult", "Analysis",
+    "sweep", "analyze", "analysis", "load_run", "load_sweep", "DEFAULTS",
+    "plot_largest_masses", "plot_fragment_classes", "plot_mass_distribution", "plot_size_distribution",
+    "plot_angular", "__version__",
+]  # fmt: skip
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -38,9 +57,12 @@ def _velocities(velocities: Union[str, float, Iterable[float]]) -> Union[str, Li
     # through text).
     if isinstance(velocities, str):
         return velocities
-    if isinstance(velocities, (int, float)):
-        return [float(velocities)]
-    return [float(v) for v in velocities]
+    if not isinstance(velocities, Iterable):
+        velocities = [velocities]  # type: ignore[list-item]
+    vs = [check.number("velocities", v, "m/s") for v in velocities]
+    if not vs:
+        raise ValueError("velocities [m/s]: a sweep needs at least one velocity")
+    return vs
 
 
 def sweep(
@@ -54,7 +76,7 @@ def sweep(
     diameter: Optional[float] = None,
     material: Optional[Material] = None,
     threads: int = 0,
-    stop_rule: str = "settled",
+    stop_rule: str = DEFAULTS["stop_rule"],
     max_time: Optional[float] = None,
     quiet_time: Optional[float] = None,
     settle_tolerance: Optional[float] = None,
@@ -68,56 +90,77 @@ def sweep(
     analyze: bool = True,
     plots: bool = True,
     progress: bool = True,
-) -> Dict[str, Any]:
+) -> SweepResult:
     """``shatter sweep``: an impact at every (velocity, realization) pair,
     in parallel, into the folder ``out`` (one subfolder per run, the same
     layout as the CLI's, so either resumes the other's folder).
 
     ``velocities`` [m/s]: a list, one number, or the CLI's text
-    (``"100:140:10"``, ``"100,120"``). Realization r uses seed ``seed + r``
-    for its specimen (``preset``, a sphere of ``diameter`` [m], or the file
-    ``specimen`` with its thresholds redrawn), the same at every velocity.
-    The run settings are :class:`Impact`'s keywords (SI units). A
-    ``material`` applies to every run, as the CLI's ``--material`` file
-    does (the folder is bound to its content, in ``sweep.json``).
+    (``"100:140:10"``, ``"100,120"``). ``realizations`` (default 1):
+    realization r uses seed ``seed + r`` (default seed 1) for its specimen
+    (``preset``, a sphere of ``diameter`` [m], or the file ``specimen`` with
+    its thresholds redrawn), the same at every velocity. Generated
+    specimens come from the specimen cache that ``Specimen.generate`` and
+    the CLI use (``SHATTER_CACHE_DIR``), so none is generated twice. The
+    run settings are :class:`Impact`'s keywords (SI units, the same
+    defaults). A ``material`` applies to every run, as the CLI's
+    ``--material`` file does (the folder is bound to its content, in
+    ``sweep.json``). ``threads`` (default 0: one per core) are shared by
+    the runs. ``pictures`` (default False): each run's pictures.
 
     A finished run is never redone: calling again with the same or more
     velocities or realizations resumes. Runs go in batches of velocities;
     Ctrl-C lets the batch in flight finish, then raises KeyboardInterrupt
-    (the folder stays a resumable sweep).
+    (the folder stays a resumable sweep). ``progress``: a bar of runs (the
+    CLI's on a terminal, tqdm's in a notebook).
 
-    Returns the report (``total``, ``skipped``, ``finished``, ``failed``,
-    ``specimens_generated``, ``wall_seconds``) with ``analysis``, the
-    content of analysis.json (None with ``analyze=False``).
+    Returns a :class:`SweepResult` (that of :func:`load_sweep`) with the
+    report (``result.report``: ``total``, ``skipped``, ``finished``,
+    ``failed``, ``specimens_generated``, ``specimens_from_cache``,
+    ``wall_seconds``, ``interrupted``). With ``analyze`` (default) the
+    folder's analysis.json (and with ``plots`` the CLI's plots) is written
+    as ``shatter analyze`` writes it.
     """
+    vs = _velocities(velocities)
+    run = run_settings(
+        stop_rule=stop_rule,
+        max_time=max_time,
+        quiet_time=quiet_time,
+        settle_tolerance=settle_tolerance,
+        resolution=resolution,
+        gap=gap,
+        energy_every=energy_every,
+        velocity=None if isinstance(vs, str) else min(vs),
+    )
     report = _shatter._sweep(
-        _velocities(velocities),
-        realizations,
-        seed,
+        vs,
+        check.whole("realizations", realizations),
+        check.whole("seed", seed),
         os.fspath(out),
         None if specimen is None else os.fspath(specimen),
-        preset,
-        diameter,
+        check.text("preset", preset),
+        check.optional_number("diameter", diameter, "m"),
         material,
-        threads,
-        stop_rule,
-        max_time,
-        quiet_time,
-        settle_tolerance,
-        resolution,
-        gap,
-        energy_every,
-        damping,
-        hertz_prefactor,
-        friction,
-        pictures,
-        progress,
+        check.threads("threads", threads),
+        run["stop_rule"],
+        run["max_time"],
+        run["quiet_time"],
+        run["settle_tolerance"],
+        run["resolution"],
+        run["gap"],
+        run["energy_every"],
+        check.text("damping", damping),
+        check.text("hertz_prefactor", hertz_prefactor),
+        check.text("friction", friction),
+        bool(pictures),
+        bool(progress),
     )
-    report["analysis"] = None
     done = report["skipped"] + len(report["finished"])
+    result = load_sweep(out, analyze=False) if done > 0 else SweepResult(os.fspath(out), [], None, None, [])
     if analyze and done > 0:
-        report["analysis"] = globals()["analyze"](out, plots=plots)
-    return report
+        result.analysis = Analysis(globals()["analyze"](out, plots=plots))
+    result.report = report
+    return result
 
 
 def analyze(dir: PathLike, *, config: Optional[PathLike] = None, plots: bool = True) -> Dict[str, Any]:

@@ -1,13 +1,16 @@
-"""Type stubs of the native module ``shatter._shatter`` (SI units throughout)."""
+"""Type stubs of the native module ``shatter._shatter`` (SI units throughout).
+
+Defaults shown as ``...`` are the host's named defaults (the CLI's); their
+values are in ``shatter.DEFAULTS`` and in ``help()``. The checked and
+documented face of ``Impact`` is ``shatter.Impact`` (``_impact.py``)."""
 
 import os
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
-from ._result import ImpactResult
 
 _Path = Union[str, "os.PathLike[str]"]
 
@@ -25,8 +28,13 @@ class Specimen:
         material: Optional[Material] = None,
         cache: bool = True,
     ) -> Specimen:
-        """The paper's recipe: ``preset`` "default" (8 mm) or "paper" (16 mm),
-        or a sphere of ``diameter`` [m]; ``seed`` of packing and thresholds."""
+        """The paper's recipe: ``preset`` "default" (8 mm sphere, the default)
+        or "paper" (16 mm), or a sphere of ``diameter`` [m] (the lattice
+        scaled from 30 sites per 16 mm); ``seed`` of packing and thresholds
+        (a whole number >= 0; default 1, the recipe's); ``material`` for the
+        beams and thresholds (default the built-in one); ``cache`` (default
+        True): from the specimen cache that the CLI and ``sweep`` share
+        (``SHATTER_CACHE_DIR``)."""
     @staticmethod
     def load(path: _Path) -> Specimen:
         """Reads a ``.shs`` file."""
@@ -92,20 +100,35 @@ class Material:
     def fit(
         self,
         *,
-        youngs_modulus: float = 7.4e9,
-        poisson_ratio: float = 0.2,
+        youngs_modulus: float = ...,
+        poisson_ratio: float = ...,
         compressive_strength: Optional[float] = None,
         tensile_strength: Optional[float] = None,
         tensile_strain: Optional[float] = None,
         poisson_tolerance: Optional[float] = None,
-        seed: int = 1,
+        seed: Optional[int] = None,
         particle_diameter: Optional[float] = None,
         specimen: Optional[_Path] = None,
-        threads: int = 0,
+        threads: Optional[int] = None,
         out: Optional[_Path] = None,
         progress: bool = True,
+        strict: bool = False,
     ) -> Tuple[Material, Dict[str, Any]]:
-        """``shatter calibrate --fit``: the fitted material and fit.json's content."""
+        """``shatter calibrate --fit``: the fitted material and fit.json's content.
+
+        ``youngs_modulus`` [Pa] and ``poisson_ratio`` [-]: the targets
+        (default Table 1's, ``DEFAULTS["youngs_modulus_pa"]`` and
+        ``DEFAULTS["poisson_ratio"]``); one or two strength targets:
+        ``compressive_strength`` [Pa], ``tensile_strength`` [Pa],
+        ``tensile_strain`` [-] (none: the built-in tensile failure);
+        ``poisson_tolerance`` [-] (default the fit's); ``seed`` of the bar
+        (default 1); ``particle_diameter`` D_max of the bar [m] (default
+        the calibration's); ``specimen`` a bar file instead; ``threads``
+        (default 0: one per core, capped at the cores with a warning);
+        ``out`` the folder of the calibration files (default a temporary
+        one, removed); ``progress`` (default True); ``strict`` (default
+        False): a fit that misses its targets raises RuntimeError instead
+        of a RuntimeWarning."""
     @property
     def beam_modulus_pa(self) -> float:
         """Beam Young's modulus E_b [Pa]."""
@@ -126,7 +149,8 @@ class Material:
     def to_dict(self) -> Dict[str, Any]: ...
 
 class Impact:
-    """One impact onto the rigid plate, as ``shatter impact`` runs it."""
+    """The native impact behind ``shatter.Impact`` (which checks and
+    documents the arguments)."""
 
     def __init__(
         self,
@@ -136,7 +160,7 @@ class Impact:
         material: Optional[Material] = None,
         seed: Optional[int] = None,
         threads: int = 0,
-        stop_rule: str = "settled",
+        stop_rule: str = ...,
         max_time: Optional[float] = None,
         quiet_time: Optional[float] = None,
         settle_tolerance: Optional[float] = None,
@@ -153,14 +177,19 @@ class Impact:
         out: Optional[_Path] = None,
         pictures: bool = True,
         progress: bool = True,
-    ) -> None: ...
+    ) -> None:
+        """``velocity`` [m/s], ``max_time`` [s], ``quiet_time`` [s],
+        ``settle_tolerance`` [-], ``resolution`` [particles], ``gap`` [m],
+        ``energy_every`` [steps], ``dt`` [s], ``checkpoint_every`` [steps]:
+        see ``help(shatter.Impact)`` for each default."""
     @staticmethod
     def resume(dir: _Path, threads: int = 0) -> Impact:
         """``shatter impact --resume DIR``."""
-    def run(self) -> Optional[str]:
-        """Runs to the stop rule; returns why it stopped."""
+    def run(self, every: int = 0, callback: Optional[Callable[[Dict[str, Any]], Any]] = None, arrays: bool = False) -> Optional[str]:
+        """Runs to the stop rule; returns why it stopped (None: the
+        callback returned False). ``callback(view)`` every ``every`` [steps]."""
     def step(self, n: int = 1) -> int:
-        """Up to ``n`` steps; returns the steps taken."""
+        """Up to ``n`` [steps]; returns the steps taken."""
     @property
     def finished(self) -> bool: ...
     @property
@@ -202,10 +231,15 @@ class Impact:
     @property
     def energy(self) -> Dict[str, float]:
         """The energy ledger now [J]."""
-    def result(self) -> ImpactResult:
-        """Summary, fragments, broken beams and energy series."""
+    def _result_parts(self) -> Dict[str, Any]:
+        """What ``shatter.ImpactResult`` is made of."""
     def save(self, dir: _Path, pictures: Optional[bool] = None) -> List[Path]:
         """Writes the files of ``shatter impact --out DIR``."""
+    def to_vtk(self, path: _Path) -> None:
+        """Writes the state now as ``.vtu``."""
 
 def _sweep(*args: Any) -> Dict[str, Any]: ...
 def _analyze(dir: str, config: Optional[str] = None, plots: bool = True) -> str: ...
+def _analyze_results(realizations: List[str], config: Optional[str] = None) -> str: ...
+def _read_runs(dir: str) -> Tuple[List[Tuple[Path, str]], List[str]]: ...
+def _defaults() -> str: ...
