@@ -272,7 +272,6 @@ impl PySpecimen {
     /// beams as lines): `.vtp` (XML poly data) or `.vtk` (legacy), by the
     /// extension of `path`.
     fn to_vtk(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        self.idle("to_vtk()")?;
         released(py, || drivers::specimen_to_vtk(&self.data.specimen, &path))
     }
 

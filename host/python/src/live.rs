@@ -211,20 +211,26 @@ pub struct Watched<'a> {
     live: &'a Live,
     watch: &'a Watch,
     callback: Option<(u64, bool)>,
+    /// Whether the frame before the first step has been seen (it gets no
+    /// callback: its state is the one the run started from, which a
+    /// callback of an earlier run may have seen already).
+    started: bool,
 }
 
 impl<'a> Watched<'a> {
     /// The observer of `live` and `watch`, with the callback's `(every,
     /// arrays)` if there is one.
     pub fn new(live: &'a Live, watch: &'a Watch, callback: Option<(u64, bool)>) -> Self {
-        Self { live, watch, callback }
+        Self { live, watch, callback, started: false }
     }
 }
 
 impl Observer for Watched<'_> {
     fn frame(&mut self, run: &ImpactRun) {
         self.watch.step.store(run.sim.state.clock.step, Ordering::Relaxed);
-        self.live.frame(run, self.callback, self.watch);
+        let callback = if self.started { self.callback } else { None };
+        self.started = true;
+        self.live.frame(run, callback, self.watch);
     }
 
     fn finish(&mut self, _: &ImpactRun) {}
