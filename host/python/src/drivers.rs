@@ -942,7 +942,9 @@ pub fn analyze_realizations(realizations: &[String], config: Option<&str>) -> Re
     let rs = realizations
         .iter()
         .enumerate()
-        .map(|(i, text)| serde_json::from_str(text).map_err(|e| value(format!("results[{i}]: not a realization ({e})"))))
+        .map(|(i, text)| {
+            serde_json::from_str(text).map_err(|e| value(format!("results[{i}]: not a realization ({e})")))
+        })
         .collect::<Result<Vec<analysis::Realization>>>()?;
     let a = analysis::analyze(&rs, &config).map_err(|e| value(format!("analysis failed: {e}")))?;
     serde_json::to_string(&a).map_err(|e| fail(Kind::Runtime, e.to_string()))

@@ -484,7 +484,12 @@ impl PyMaterial {
             if strict {
                 return Err(PyRuntimeError::new_err(message));
             }
-            PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(), &std::ffi::CString::new(message)?, 1)?;
+            PyErr::warn(
+                py,
+                &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(),
+                &std::ffi::CString::new(message)?,
+                1,
+            )?;
         }
         Ok((Self { material }, fit))
     }
@@ -611,8 +616,7 @@ impl PyImpact {
         py: Python<'_>,
         callback: Option<Callback<'_>>,
         bar: bool,
-        work: impl FnOnce(&mut drivers::ImpactDriver, &drivers::Watch, &mut live::Watched<'_>) -> drivers::Result<T>
-        + Send,
+        work: impl FnOnce(&mut drivers::ImpactDriver, &drivers::Watch, &mut live::Watched<'_>) -> drivers::Result<T> + Send,
     ) -> PyResult<T> {
         let (progress, start) = self.with_run(py, |run| (drivers::progress(run), drivers::clock(run).0));
         let mut bar = NotebookBar::new(py, progress.filter(|_| bar), start, "step");
@@ -629,11 +633,17 @@ impl PyImpact {
             None => Ok(true),
         };
         let live = &self.live;
-        let r = interruptible(py, live, |_, step| bar.tick(step), on_event, |watch| {
-            let mut d = self.lock();
-            let mut observer = live::Watched::new(live, watch, wanted);
-            work(&mut d, watch, &mut observer)
-        });
+        let r = interruptible(
+            py,
+            live,
+            |_, step| bar.tick(step),
+            on_event,
+            |watch| {
+                let mut d = self.lock();
+                let mut observer = live::Watched::new(live, watch, wanted);
+                work(&mut d, watch, &mut observer)
+            },
+        );
         bar.close();
         r
     }
@@ -737,7 +747,13 @@ impl PyImpact {
     /// steps (0: never) with a dict (step, time_s, broken_beams, energy;
     /// positions and fragment when `arrays`).
     #[pyo3(signature = (every=0, callback=None, arrays=false))]
-    fn run(&self, py: Python<'_>, every: u64, callback: Option<Bound<'_, PyAny>>, arrays: bool) -> PyResult<Option<String>> {
+    fn run(
+        &self,
+        py: Python<'_>,
+        every: u64,
+        callback: Option<Bound<'_, PyAny>>,
+        arrays: bool,
+    ) -> PyResult<Option<String>> {
         let callback = callback.map(|f| Callback { every, arrays, f });
         let reason = self.drive(py, callback, true, |d, watch, observer| d.run_to_end(watch, observer))?;
         Ok(reason.map(|r| r.name().to_string()))

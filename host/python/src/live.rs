@@ -201,7 +201,6 @@ impl Live {
         i.verdict = Some(go_on);
         self.changed.notify_all();
     }
-
 }
 
 /// The observer of a watched run: publishes the step, serves readers and
