@@ -6,7 +6,7 @@ use shatter_kernel::Serial;
 use shatter_kernel::breaking::{self, Deformation};
 use shatter_kernel::events::BreakMode;
 use shatter_kernel::math::Vec3;
-use shatter_kernel::params::{AngleRule, BondedContact, BreakingParams, CompressionRule, StrainRule};
+use shatter_kernel::params::{AngleRule, BOND_FRICTION, BondedContact, BreakingParams, CompressionRule, StrainRule};
 use shatter_suite::{L0, RADIUS, beam, elastic_model, sphere};
 
 fn check(strain: f64, angle_i: f64, angle_j: f64, twist: f64, p: &BreakingParams) -> Option<BreakMode> {
@@ -39,8 +39,8 @@ fn rule_combines_strain_squared_and_angle_linearly() {
 /// the angle threshold rises by mu_b |eps|/eps_th, and tension is as before.
 #[test]
 fn compression_rules_strengthen_only_compressed_beams() {
-    let p = BreakingParams::default();
-    assert_eq!(p.compression, CompressionRule::Unaffected);
+    assert_eq!(BreakingParams::default().compression, CompressionRule::Friction { mu: BOND_FRICTION });
+    let p = BreakingParams { compression: CompressionRule::Unaffected, ..BreakingParams::default() };
     // eps_th = 0.01, theta_th = 0.05 (see `check`).
     assert_eq!(check(-0.005, 0.06, 0.0, 0.0, &p), Some(BreakMode::Bend));
     let holds = BreakingParams { compression: CompressionRule::Holds, ..p };

@@ -8,7 +8,7 @@ use shatter_host::simulation::Simulation;
 use shatter_host::storage::VecStorage;
 use shatter_kernel::codec::{Codec, Count, DecodeError, SliceSink, Source};
 use shatter_kernel::math::Vec3;
-use shatter_kernel::params::{AngleRule, Attraction, Damping, PlateParams, Tangential};
+use shatter_kernel::params::{AngleRule, Attraction, CompressionRule, Damping, PlateParams, Tangential};
 use shatter_kernel::sets::{BeamArena, HistoryArena, ParticleArena};
 use shatter_kernel::state::StateHeader;
 use shatter_kernel::weibull::WeibullParams;
@@ -75,6 +75,9 @@ fn a_decoded_state_continues_bit_identically() {
 fn a_decoded_state_with_friction_springs_continues_bit_identically() {
     let mut model = Model::default();
     model.contact.tangential = model.contact.spring();
+    // Eq. 5 as printed: the block's compressed beams break, so broken pairs
+    // touch and carry springs (under the default Mohr-Coulomb bond they hold).
+    model.breaking.compression = CompressionRule::Unaffected;
     let sim = broken_block_under(model);
     let springs = sim.state.history.as_ref().map_or(0, |h| h.len());
     let plate = sim.state.particles.arena().plate_spring.iter().filter(|s| **s != Vec3::zeros()).count();

@@ -36,9 +36,19 @@ fn impact_under(model: Model) -> Simulation {
     Simulation::new(model, &ps, &bs).expect("valid specimen")
 }
 
-/// The default model with the Cundall-Strack friction springs.
-fn friction_model() -> Model {
+/// The default model under Eq. 5 as printed: the block's compressed beams
+/// break, so the runs break enough beams in enough steps to exercise the
+/// breaking paths (under the default Mohr-Coulomb bond too few break;
+/// `bond_readings_give_identical_bits_on_every_path` runs the bond itself).
+fn printed_model() -> Model {
     let mut m = Model::default();
+    m.breaking.compression = CompressionRule::Unaffected;
+    m
+}
+
+/// [`printed_model`] with the Cundall-Strack friction springs.
+fn friction_model() -> Model {
+    let mut m = printed_model();
     m.contact.tangential = m.contact.spring();
     m
 }
@@ -79,7 +89,7 @@ struct Outcome {
 }
 
 fn run<E: Executor>(exec: &E) -> Outcome {
-    run_under(exec, Model::default())
+    run_under(exec, printed_model())
 }
 
 fn run_under<E: Executor>(exec: &E, model: Model) -> Outcome {

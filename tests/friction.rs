@@ -259,6 +259,9 @@ fn the_ledger_closes_through_a_rubbing_rebound() {
     let mut errors = Vec::new();
     for spring in [false, true] {
         let mut model = Model::default();
+        // Eq. 5 as printed, so that the rebound breaks beams and new faces
+        // rub (under the default Mohr-Coulomb bond the block holds).
+        model.breaking.compression = shatter_kernel::params::CompressionRule::Unaffected;
         if spring {
             model.contact.tangential = model.contact.spring();
         }

@@ -337,7 +337,14 @@ fn fit_recovers_a_known_material() {
     let known_path = dir.join("known.json");
     known.save(&known_path).unwrap();
     let bar = shs.to_str().unwrap();
-    let common = ["--specimen", bar, "--threads", "1", "--json", "--max-strain", "0.02", "--only", "e,strength"];
+    // Eq. 5 as printed: under it the compressive strength scales with the
+    // thresholds, so a compressive target fixes the scale. Under the default
+    // Mohr-Coulomb bond the friction term holds most of the compressed
+    // bar's strength, and different scales meet the same strength to the
+    // fit's tolerance (measured: eps_0 0.0141 against 0.012).
+    #[rustfmt::skip]
+    let common = ["--specimen", bar, "--threads", "1", "--json", "--max-strain", "0.02", "--only", "e,strength",
+        "--compression-rule", "unaffected"];
     let measure = |extra: &[&str], out: &str| {
         let mut args = vec!["calibrate"];
         args.extend_from_slice(&common);
@@ -392,7 +399,10 @@ fn two_strength_targets_recover_both_threshold_scales() {
     let known_path = dir.join("known.json");
     known.save(&known_path).unwrap();
     let bar = shs.to_str().unwrap();
-    let common = ["--specimen", bar, "--threads", "1", "--json", "--max-strain", "0.03", "--only", "e,strength"];
+    // Eq. 5 as printed, for the reason of `fit_recovers_a_known_material`.
+    #[rustfmt::skip]
+    let common = ["--specimen", bar, "--threads", "1", "--json", "--max-strain", "0.03", "--only", "e,strength",
+        "--compression-rule", "unaffected"];
     let measure = |extra: &[&str], out: &str| {
         let mut args = vec!["calibrate", "--breaking-rule", "tension-only"];
         args.extend_from_slice(&common);

@@ -10,6 +10,7 @@ use shatter_host::calibration::{CalibrationReadings, no_tick};
 use shatter_host::impact::ImpactSpecimen;
 use shatter_host::impact::fcc::fcc_block;
 use shatter_host::specimen::{Material, Shape};
+use shatter_host::material::CompressionReading;
 use shatter_kernel::Serial;
 use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
@@ -103,9 +104,12 @@ fn confinement_adds_to_the_elastic_response_and_the_weak_bar_peaks() {
         breaking: false,
         ..TriaxialConfig::strength(p)
     };
-    let run = |cfg: &TriaxialConfig| {
-        triaxial::run(&bar, &CalibrationReadings::default(), cfg, &Serial, &no_tick).expect("the test runs")
-    };
+    // Eq. 5 as printed: the weak bar must peak within the test's 4 % strain,
+    // which under the default Mohr-Coulomb bond (a compressed bar stronger
+    // by the bond's friction) it does not.
+    let mut printed = CalibrationReadings::default();
+    printed.readings.compression_rule = CompressionReading::Unaffected;
+    let run = |cfg: &TriaxialConfig| triaxial::run(&bar, &printed, cfg, &Serial, &no_tick).expect("the test runs");
     let (free, held) = (run(&elastic(0.0)), run(&elastic(25e6)));
     let at_end = |r: &triaxial::TriaxialResult| *r.curve.last().expect("points");
     let (f, h) = (at_end(&free), at_end(&held));

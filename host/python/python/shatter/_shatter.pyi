@@ -100,8 +100,8 @@ class Material:
     def fit(
         self,
         *,
-        youngs_modulus: float = ...,
-        poisson_ratio: float = ...,
+        youngs_modulus: float = 7.4e9,
+        poisson_ratio: float = 0.2,
         compressive_strength: Optional[float] = None,
         tensile_strength: Optional[float] = None,
         tensile_strain: Optional[float] = None,
