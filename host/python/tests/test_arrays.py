@@ -39,7 +39,7 @@ def test_impact_state_arrays(small):
     assert imp.step(200) == 200 and imp.steps == 200
     assert abs(imp.time - 200 * imp.dt) < 1e-15
     imp.run()
-    assert imp.finished and imp.stop_reason == "max_time"
+    assert imp.finished and imp.stop_reason == "max-time"
     assert imp.step(10) == 0
 
 

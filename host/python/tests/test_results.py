@@ -14,7 +14,9 @@ RUN = dict(stop_rule="max-time", max_time=40e-6, progress=False, pictures=False,
 
 @pytest.fixture(scope="module")
 def finished(small, tmp_path_factory):
-    imp = shatter.Impact(small, 220.0, **RUN)
+    # Fast enough that the small sphere breaks into several fragments within
+    # 40 us under the default Mohr-Coulomb bond (at 220 m/s it stays whole).
+    imp = shatter.Impact(small, 400.0, **RUN)
     imp.run()
     out = tmp_path_factory.mktemp("run")
     imp.save(out)
