@@ -1,4 +1,4 @@
-//! The crack patterns of a sweep in one picture, as [W08] shows the fragments
+//! The crack patterns of a sweep in one picture, as \[W08\] shows the fragments
 //! of each velocity side by side: `crack_patterns.png`, a row per velocity
 //! and a column per realization (in the order of their seeds).
 //!
