@@ -109,8 +109,10 @@ pub fn run(plan: &FolderPlan) -> Result<(Analysis, Vec<PathBuf>), String> {
             plots::write_plots(&analysis, &out, &[PlotFormat::Png, PlotFormat::Svg])
                 .map_err(|e| format!("plots: {e}"))?,
         );
-        files
-            .extend(super::montage::write_montage(&plan.dir, &out).map_err(|e| format!("crack-pattern montage: {e}"))?);
+        let run_dirs: Vec<PathBuf> =
+            find_runs(&plan.dir)?.iter().map(|r| r.parent().unwrap_or(&plan.dir).to_path_buf()).collect();
+        let montage = super::montage::write_montage(&run_dirs, &out);
+        files.extend(montage.map_err(|e| format!("crack-pattern montage: {e}"))?);
     }
     Ok((analysis, files))
 }

@@ -23,6 +23,10 @@ use super::plots::{err, register_font};
 pub const MONTAGE_FILE: &str = "crack_patterns.png";
 /// Each run's own picture that the montage tiles.
 pub const TILE_FILE: &str = "crack_pattern.png";
+/// The summary each finished run writes (`crate::impact::output::SUMMARY_FILE`,
+/// named here so that the analysis does not import the impact above it; a test
+/// of the impact's output checks that the two agree).
+pub(crate) const SUMMARY_FILE: &str = "summary.json";
 /// The width of one tile \[px\] (a run's picture is about 1500 px wide).
 const TILE_WIDTH: u32 = 640;
 /// The strip above each tile that carries its label \[px\].
@@ -44,14 +48,13 @@ struct Tile {
     picture: PathBuf,
 }
 
-/// The runs under `dir` that have a crack pattern, a row per velocity
+/// The run folders of `runs` that have a crack pattern, a row per velocity
 /// (increasing), each row in the order of the seeds.
-fn tiles(dir: &Path) -> Result<Vec<Vec<Tile>>, String> {
+fn tiles(runs: &[PathBuf]) -> Result<Vec<Vec<Tile>>, String> {
     let mut rows: BTreeMap<i64, Vec<Tile>> = BTreeMap::new();
-    for realization in super::folder::find_runs(dir)? {
-        let folder = realization.parent().unwrap_or(dir);
+    for folder in runs {
         let picture = folder.join(TILE_FILE);
-        let summary = folder.join(crate::impact::output::SUMMARY_FILE);
+        let summary = folder.join(SUMMARY_FILE);
         if !picture.is_file() || !summary.is_file() {
             continue;
         }
@@ -70,12 +73,12 @@ fn tiles(dir: &Path) -> Result<Vec<Vec<Tile>>, String> {
         .collect())
 }
 
-/// Writes the montage of the crack patterns of the runs under `dir` into
+/// Writes the montage of the crack patterns of the run folders `runs` into
 /// `out` ([`MONTAGE_FILE`]) and returns its path; `None` (nothing written)
 /// when fewer than two runs have a crack pattern (a sweep run without
 /// `--pictures`, or a single impact).
-pub fn write_montage(dir: &Path, out: &Path) -> Result<Option<PathBuf>, String> {
-    let rows = tiles(dir)?;
+pub fn write_montage(runs: &[PathBuf], out: &Path) -> Result<Option<PathBuf>, String> {
+    let rows = tiles(runs)?;
     if rows.iter().map(Vec::len).sum::<usize>() < 2 {
         return Ok(None);
     }
@@ -131,15 +134,15 @@ pub fn write_montage(dir: &Path, out: &Path) -> Result<Option<PathBuf>, String> 
 mod tests {
     use super::*;
 
-    fn run(dir: &Path, name: &str, velocity: f64, seed: u64, colour: [u8; 3]) {
+    fn run(dir: &Path, name: &str, velocity: f64, seed: u64, colour: [u8; 3]) -> PathBuf {
         let folder = dir.join(name);
         std::fs::create_dir_all(&folder).unwrap();
-        std::fs::write(folder.join(super::super::folder::REALIZATION_FILE), "{}").unwrap();
         let summary = format!(
             "{{\"velocity_m_s\": {velocity}, \"seed\": {seed}, \"largest_fragment_mass_fraction\": 0.5, \"fragments\": 3}}"
         );
-        std::fs::write(folder.join(crate::impact::output::SUMMARY_FILE), summary).unwrap();
+        std::fs::write(folder.join(SUMMARY_FILE), summary).unwrap();
         RgbImage::from_pixel(320, 120, Rgb(colour)).save(folder.join(TILE_FILE)).unwrap();
+        folder
     }
 
     /// Rows by velocity, columns by seed, each tile the run's own picture
@@ -148,10 +151,12 @@ mod tests {
     fn tiles_each_run_in_its_row_and_column() {
         let dir = std::env::temp_dir().join(format!("shatter-montage-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        run(&dir, "b", 120.0, 2, [0, 200, 0]);
-        run(&dir, "a", 120.0, 1, [200, 0, 0]);
-        run(&dir, "c", 100.0, 1, [0, 0, 200]);
-        let path = write_montage(&dir, &dir).unwrap().expect("three pictures make a montage");
+        let runs = [
+            run(&dir, "b", 120.0, 2, [0, 200, 0]),
+            run(&dir, "a", 120.0, 1, [200, 0, 0]),
+            run(&dir, "c", 100.0, 1, [0, 0, 200]),
+        ];
+        let path = write_montage(&runs, &dir).unwrap().expect("three pictures make a montage");
         let m = image::open(&path).unwrap().to_rgb8();
         // 320 x 120 scaled to 640 wide is 240 high; two rows, two columns.
         assert_eq!((m.width(), m.height()), (2 * TILE_WIDTH, 2 * (240 + LABEL_HEIGHT)));
@@ -170,8 +175,8 @@ mod tests {
     fn one_picture_is_no_montage() {
         let dir = std::env::temp_dir().join(format!("shatter-montage-one-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        run(&dir, "a", 120.0, 1, [200, 0, 0]);
-        assert_eq!(write_montage(&dir, &dir).unwrap(), None);
+        let runs = [run(&dir, "a", 120.0, 1, [200, 0, 0])];
+        assert_eq!(write_montage(&runs, &dir).unwrap(), None);
         assert!(!dir.join(MONTAGE_FILE).exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -559,3 +559,13 @@ fn to_json<T: Serialize>(v: &T) -> Vec<u8> {
     bytes.push(b'\n');
     bytes
 }
+
+#[cfg(test)]
+mod tests {
+    /// The analysis names the summary file itself (it stands below the
+    /// impact); both names must be the one file.
+    #[test]
+    fn the_analysis_reads_the_summary_this_writes() {
+        assert_eq!(super::SUMMARY_FILE, crate::analysis::montage::SUMMARY_FILE);
+    }
+}
