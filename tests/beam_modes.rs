@@ -5,14 +5,15 @@
 
 use shatter_kernel::beam::{self, BeamFrame, BeamStiffness};
 use shatter_kernel::math::{Quat, Vec3, perpendicular};
-use shatter_kernel::params::{BeamLaw, BeamParams};
+use shatter_kernel::params::{BeamLaw, BeamMaterial, BeamParams};
 use shatter_kernel::sets::BeamReference;
 use shatter_kernel::weibull::BeamStream;
 use shatter_suite::{L0, random_rotation};
 
 /// Euler-Bernoulli with E_b = G_b = 6 GPa.
 fn euler_bernoulli() -> BeamParams {
-    BeamParams { law: BeamLaw::EulerBernoulli, poisson_ratio: -0.5, ..BeamParams::default() }
+    let material = BeamMaterial { law: BeamLaw::EulerBernoulli, poisson_ratio: -0.5, ..BeamMaterial::default() };
+    BeamParams { material, ..BeamParams::default() }
 }
 
 fn stiffness() -> BeamStiffness {
@@ -171,7 +172,7 @@ fn cantilever_tip_deflection_and_rotation() {
 #[test]
 fn timoshenko_cantilever_adds_the_shear_deflection() {
     for nu in [0.2, 0.0, -0.5] {
-        let b = BeamParams { poisson_ratio: nu, ..BeamParams::default() };
+        let b = BeamParams { material: BeamMaterial { poisson_ratio: nu, ..BeamMaterial::default() }, ..BeamParams::default() };
         let (k, p) = (BeamStiffness::from_params(&b), 0.01);
         let (d, phi, torque) = cantilever(&k, p);
         let bending = p * L0.powi(3) / (3.0 * k.ei);
@@ -204,7 +205,10 @@ fn timoshenko_tends_to_euler_bernoulli_as_phi_vanishes() {
     assert!(phi < 1e-4 && phi > 0.0, "Phi {phi}");
     let (kt, ke) = (
         BeamStiffness::from_params(&slender),
-        BeamStiffness::from_params(&BeamParams { law: BeamLaw::EulerBernoulli, ..slender }),
+        BeamStiffness::from_params(&BeamParams {
+            material: BeamMaterial { law: BeamLaw::EulerBernoulli, ..slender.material },
+            ..slender
+        }),
     );
     for _ in 0..20 {
         let f = frame_along(Vec3::x());

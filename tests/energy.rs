@@ -57,7 +57,7 @@ fn vibrating_pair(mode: &Mode, amp: f64, dt: f64) -> (Simulation, f64) {
     let ip = sim.state.particles.inertia(0);
     let b = shatter_suite::euler_bernoulli_beam();
     let (ea, ei, gj) =
-        (b.youngs_modulus * b.area(), b.youngs_modulus * b.second_moment(), b.shear_modulus() * b.polar_moment());
+        (b.material.youngs_modulus * b.area(), b.material.youngs_modulus * b.second_moment(), b.shear_modulus() * b.polar_moment());
     let ps = &mut sim.state.particles;
     let w = match mode {
         Mode::Axial => {

@@ -56,7 +56,7 @@ fn bad_model_parameters_are_errors() {
     let ps = [sphere(Vec3::zeros(), RADIUS)];
     for (name, edit) in [
         ("dt", Box::new(|m: &mut shatter_kernel::Model| m.dt = -1.0) as Box<dyn Fn(&mut shatter_kernel::Model)>),
-        ("beam.youngs_modulus", Box::new(|m| m.beam.youngs_modulus = f64::NAN)),
+        ("beam.youngs_modulus", Box::new(|m| m.beam.material.youngs_modulus = f64::NAN)),
         ("contact.poisson_ratio", Box::new(|m| m.contact.poisson_ratio = 0.7)),
         ("gear_c0", Box::new(|m| m.gear_c0 = 0.0)),
     ] {

@@ -21,7 +21,12 @@ use shatter_kernel::sets::{BeamInit, BeamReference, ParticleInit};
 /// The Euler-Bernoulli beam with E_b = G_b = 6 GPa (nu_b = -0.5), the beam
 /// of the published pair frequencies.
 fn euler_bernoulli() -> BeamParams {
-    BeamParams { law: shatter_kernel::params::BeamLaw::EulerBernoulli, poisson_ratio: -0.5, ..BeamParams::default() }
+    let material = shatter_kernel::params::BeamMaterial {
+        law: shatter_kernel::params::BeamLaw::EulerBernoulli,
+        poisson_ratio: -0.5,
+        ..Default::default()
+    };
+    BeamParams { material, ..BeamParams::default() }
 }
 
 /// Spacing of the lattices = particle diameter = beam diameter \[m\].
@@ -64,7 +69,7 @@ fn lattice(sites: &[[i32; 3]]) -> ImpactSpecimen {
 
 fn axial_stiffness() -> f64 {
     let b = BeamParams::default();
-    b.youngs_modulus * b.area() / A
+    b.material.youngs_modulus * b.area() / A
 }
 
 #[test]
@@ -198,7 +203,7 @@ fn lattice_stiffness_is_symmetric_under_both_beam_laws() {
     for b in [BeamParams::default(), euler_bernoulli()] {
         let k = eigen::mass_scaled_stiffness(&s.particles, &s.beams, BeamStiffness::from_params(&b));
         let asym = (&k - k.transpose()).norm() / k.norm();
-        assert!(asym < 1e-6, "{:?}: |K - K^T|/|K| = {asym:e}", b.law);
+        assert!(asym < 1e-6, "{:?}: |K - K^T|/|K| = {asym:e}", b.material.law);
     }
 }
 
@@ -327,8 +332,11 @@ fn fit_recovers_a_known_material() {
     std::fs::create_dir_all(&dir).unwrap();
     let shs = tiny_bar(&dir);
     let known = shatter_host::material::MaterialFile {
-        beam_modulus_pa: 4.5e9,
-        beam_poisson: 0.05,
+        beam: shatter_kernel::params::BeamMaterial {
+            youngs_modulus: 4.5e9,
+            poisson_ratio: 0.05,
+            ..Default::default()
+        },
         // Weak enough to fail within the tests' 2 % strain.
         eps_0: 0.012,
         theta_0_rad: 0.6 * 3f64.to_radians(),
@@ -373,8 +381,8 @@ fn fit_recovers_a_known_material() {
     assert!((fitted["poisson_ratio"].as_f64().unwrap() - nu).abs() < 0.0051);
     assert!((fitted["compressive_strength_pa"].as_f64().unwrap() / sigma - 1.0).abs() < 0.021);
     let m = shatter_host::material::MaterialFile::load(&fit_dir.join("material.json")).unwrap();
-    assert!((m.beam_modulus_pa / known.beam_modulus_pa - 1.0).abs() < 0.05, "E_b {}", m.beam_modulus_pa);
-    assert!((m.beam_poisson - known.beam_poisson).abs() < 0.05, "nu_b {}", m.beam_poisson);
+    assert!((m.beam.youngs_modulus / known.beam.youngs_modulus - 1.0).abs() < 0.05, "E_b {}", m.beam.youngs_modulus);
+    assert!((m.beam.poisson_ratio - known.beam.poisson_ratio).abs() < 0.05, "nu_b {}", m.beam.poisson_ratio);
     assert!((m.eps_0 / known.eps_0 - 1.0).abs() < 0.1, "eps_0 {}", m.eps_0);
     assert!(fit_dir.join("fit.json").is_file());
     let _ = std::fs::remove_dir_all(&dir);

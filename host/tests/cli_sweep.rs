@@ -10,8 +10,16 @@ use std::time::SystemTime;
 fn tmp(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-sweep").join(name);
     let _ = std::fs::remove_dir_all(&d);
+    let _ = std::fs::remove_dir_all(cache_of(&d));
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// The specimen cache of the sweeps into `out` (beside it: each test its
+/// own, so that the counts of generated specimens do not depend on which
+/// test ran first, nor on the user's cache).
+fn cache_of(out: &Path) -> PathBuf {
+    out.with_extension("cache")
 }
 
 /// Small and short: a 3 mm sphere (a 6^3 lattice) and 30 us.
@@ -22,10 +30,19 @@ fn shatter(args: &[&str]) -> Output {
 }
 
 fn sweep(out: &Path, extra: &[&str]) -> Output {
+    sweep_cached(out, &cache_of(out), extra)
+}
+
+fn sweep_cached(out: &Path, cache: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["sweep", "--out", out.to_str().unwrap(), "--threads", "2"];
     args.extend_from_slice(&COMMON);
     args.extend_from_slice(extra);
-    shatter(&args)
+    Command::new(env!("CARGO_BIN_EXE_shatter"))
+        .args(&args)
+        .env("CI", "1")
+        .env("SHATTER_CACHE_DIR", cache)
+        .output()
+        .expect("the binary runs")
 }
 
 fn ok(o: &Output) -> String {
@@ -67,7 +84,7 @@ fn modified(path: &Path) -> SystemTime {
 fn a_sweep_runs_every_pair_resumes_and_extends() {
     let dir = tmp("resume");
     let text = ok(&sweep(&dir, &["--velocities", "60:150:90", "--realizations", "2", "--seed", "5"]));
-    assert!(text.contains("4 runs: 4 finished now, 0 already done, 0 failed (2 specimens generated)"), "{text}");
+    assert!(text.contains("4 runs: 4 finished now, 0 already done, 0 failed (2 specimens generated, 0 from the cache)"), "{text}");
     let names = runs(&dir);
     assert_eq!(names, ["v0060.000-r0000", "v0060.000-r0001", "v0150.000-r0000", "v0150.000-r0001"]);
     for n in &names {
@@ -96,7 +113,7 @@ fn a_sweep_runs_every_pair_resumes_and_extends() {
 
     // The same command again redoes nothing.
     let text = ok(&sweep(&dir, &["--velocities", "60:150:90", "--realizations", "2", "--seed", "5"]));
-    assert!(text.contains("4 runs: 0 finished now, 4 already done, 0 failed (0 specimens generated)"), "{text}");
+    assert!(text.contains("4 runs: 0 finished now, 4 already done, 0 failed (0 specimens generated, 0 from the cache)"), "{text}");
     assert_eq!(modified(&dir.join("v0060.000-r0000/summary.json")), stamp);
 
     // A run killed in flight left a partial folder and no run folder; a
@@ -108,7 +125,7 @@ fn a_sweep_runs_every_pair_resumes_and_extends() {
     std::fs::write(partial.join("energy.csv"), "half a file").unwrap();
     std::fs::remove_dir_all(dir.join("v0150.000-r0001")).unwrap();
     let text = ok(&sweep(&dir, &["--velocities", "60,150", "--realizations", "3", "--seed", "5"]));
-    assert!(text.contains("6 runs: 3 finished now, 3 already done, 0 failed (1 specimens generated)"), "{text}");
+    assert!(text.contains("6 runs: 3 finished now, 3 already done, 0 failed (1 specimens generated, 0 from the cache)"), "{text}");
     assert_eq!(runs(&dir).len(), 6);
     assert!(!partial.exists());
     assert_eq!(modified(&dir.join("v0060.000-r0000/summary.json")), stamp);
@@ -120,6 +137,29 @@ fn a_sweep_runs_every_pair_resumes_and_extends() {
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("other settings (seed)") && e.trim().lines().count() == 1, "{e}");
+}
+
+/// A sweep takes the specimens a previous run cached, as the Python sweep
+/// and `shatter impact` do: a second sweep into another folder generates
+/// nothing and reads the same bytes.
+#[test]
+fn a_sweep_takes_its_specimens_from_the_shared_cache() {
+    let (first, second) = (tmp("cache-first"), tmp("cache-second"));
+    let cache = cache_of(&first);
+    let args = ["--velocities", "60", "--realizations", "2", "--seed", "3", "--no-analyze"];
+    let text = ok(&sweep_cached(&first, &cache, &args));
+    assert!(text.contains("(2 specimens generated, 0 from the cache)"), "{text}");
+    let cached = std::fs::read_dir(&cache).unwrap().filter_map(|e| e.ok()).filter(|e| {
+        e.path().extension().is_some_and(|x| x == "shs")
+    });
+    assert_eq!(cached.count(), 2, "the cache holds both realizations");
+    let text = ok(&sweep_cached(&second, &cache, &args));
+    assert!(text.contains("(0 specimens generated, 2 from the cache)"), "{text}");
+    for r in ["r0000.shs", "r0001.shs"] {
+        let read = |d: &Path| std::fs::read(d.join("specimens").join(r)).unwrap();
+        assert_eq!(read(&first), read(&second), "{r}");
+    }
+    assert_same_runs(&first, &second);
 }
 
 #[test]

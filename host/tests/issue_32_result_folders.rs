@@ -109,7 +109,7 @@ fn a_failed_rerun_never_touches_a_finished_folder() {
     let staging = output::claim(&out, true).unwrap();
     let mut run = ImpactRun::new(config(staging.clone()), &fcc_sphere(3e-3, 7), &Serial).unwrap();
     // Unstable from here on: the energy drift stops the run.
-    run.sim.model.beam.youngs_modulus = 1e12;
+    run.sim.model.beam.material.youngs_modulus = 1e12;
     let e = finish_into(&mut run, &Serial, &mut NoObserver, &out).unwrap_err().to_string();
     assert!(e.contains("energy drift") && e.contains("was kept"), "{e}");
     assert_eq!(contents(&out), first, "the finished run is byte-identical");

@@ -26,7 +26,7 @@ fn tmp(name: &str) -> PathBuf {
 /// The stand-in 3 mm sphere (87 particles) with beams of modulus `e` \[Pa\].
 fn stiff(e: f64) -> ImpactSpecimen {
     let mut s = fcc_sphere(3e-3, 7);
-    s.material.beam_modulus = e;
+    s.material.beam.youngs_modulus = e;
     s
 }
 
@@ -90,7 +90,7 @@ fn an_energy_drift_stops_the_run_and_leaves_only_its_failure() {
     let staging = output::claim(&out, false).unwrap();
     let c = ImpactConfig { out_dir: staging.clone(), energy_every: 20, ..config(20e-6) };
     let mut run = ImpactRun::new(c, &fcc_sphere(3e-3, 7), &Serial).unwrap();
-    run.sim.model.beam.youngs_modulus = 1e12;
+    run.sim.model.beam.material.youngs_modulus = 1e12;
     let err = finish_into(&mut run, &Serial, &mut NoObserver, &out).expect_err("the drift stops it");
     let m = err.to_string();
     assert!(m.contains("energy drift") && m.contains("no result was written"), "{m}");

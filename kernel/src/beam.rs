@@ -51,8 +51,8 @@ impl BeamStiffness {
     pub fn from_params(p: &BeamParams) -> Self {
         let s = p.stiffness_scale;
         Self {
-            ea: s * p.youngs_modulus * p.area(),
-            ei: s * p.youngs_modulus * p.second_moment(),
+            ea: s * p.material.youngs_modulus * p.area(),
+            ei: s * p.material.youngs_modulus * p.second_moment(),
             gj: s * p.shear_modulus() * p.polar_moment(),
             // A ratio of moduli: the stiffness scale cancels.
             shear_flexibility: p.shear_flexibility(),

@@ -27,10 +27,7 @@ use crate::energy::EnergyLedger;
 use crate::error::KernelError;
 use crate::events::{BreakEvent, BreakMode};
 use crate::math::{Quat, Vec3};
-use crate::params::{
-    AngleRule, Attraction, BeamLaw, BeamParams, BondedContact, BreakingParams, CompressionRule, ContactParams, Damping,
-    FieldParams, GroupMotion, HertzPrefactor, Model, PlateParams, StrainRule, Tangential,
-};
+use crate::params::{AngleRule, Attraction, BeamLaw, BondedContact, CompressionRule, Damping, HertzPrefactor, StrainRule, Tangential};
 
 /// Where encoded bytes go.
 pub trait Sink {
@@ -195,15 +192,48 @@ impl<'a> Source<'a> {
 
 /// A value with a fixed binary encoding.
 pub trait Codec: Sized {
+    /// A fingerprint of the encoding's layout: the type's field names and
+    /// tags and its fields' own fingerprints, so that a file written by a
+    /// build whose parameter structs had other fields is refused by name
+    /// (a checkpoint stores its [`Model`]'s) instead of decoding shifted
+    /// bytes. Computed at compile time ([`layout`]).
+    const LAYOUT: u64;
     /// Writes the value.
     fn encode<W: Sink + ?Sized>(&self, w: &mut W);
     /// Reads a value.
     fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError>;
 }
 
+/// The FNV-1a hash of `name` and then of the little-endian `parts`: a
+/// [`Codec::LAYOUT`] from a type's spelling and its fields' layouts.
+pub const fn layout(name: &str, parts: &[u64]) -> u64 {
+    const fn step(h: u64, byte: u8) -> u64 {
+        (h ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    }
+    let mut h = 0xcbf2_9ce4_8422_2325;
+    let bytes = name.as_bytes();
+    let mut i = 0;
+    while i < bytes.len() {
+        h = step(h, bytes[i]);
+        i += 1;
+    }
+    let mut k = 0;
+    while k < parts.len() {
+        let le = parts[k].to_le_bytes();
+        let mut j = 0;
+        while j < 8 {
+            h = step(h, le[j]);
+            j += 1;
+        }
+        k += 1;
+    }
+    h
+}
+
 macro_rules! codec_le {
     ($($t:ty),*) => {$(
         impl Codec for $t {
+            const LAYOUT: u64 = layout(stringify!($t), &[]);
             fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
                 w.put(&self.to_le_bytes());
             }
@@ -216,6 +246,7 @@ macro_rules! codec_le {
 codec_le!(u8, u32, u64, f64);
 
 impl Codec for bool {
+    const LAYOUT: u64 = layout("bool", &[]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         (*self as u8).encode(w);
     }
@@ -225,6 +256,7 @@ impl Codec for bool {
 }
 
 impl Codec for Vec3 {
+    const LAYOUT: u64 = layout("Vec3 x y z", &[]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         self.iter().for_each(|v| v.encode(w));
     }
@@ -235,6 +267,7 @@ impl Codec for Vec3 {
 
 /// In nalgebra's storage order: i, j, k, w.
 impl Codec for Quat {
+    const LAYOUT: u64 = layout("Quat i j k w", &[]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         self.coords.iter().for_each(|v| v.encode(w));
     }
@@ -245,6 +278,7 @@ impl Codec for Quat {
 }
 
 impl<T: Codec + Copy + Default, const N: usize> Codec for [T; N] {
+    const LAYOUT: u64 = layout("array", &[T::LAYOUT, N as u64]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         self.iter().for_each(|v| v.encode(w));
     }
@@ -260,6 +294,7 @@ impl<T: Codec + Copy + Default, const N: usize> Codec for [T; N] {
 /// A presence flag, then the value (the default when absent), so the
 /// encoding has one length.
 impl<T: Codec + Copy + Default> Codec for Option<T> {
+    const LAYOUT: u64 = layout("option", &[T::LAYOUT]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         self.is_some().encode(w);
         self.unwrap_or_default().encode(w);
@@ -274,11 +309,17 @@ impl<T: Codec + Copy + Default> Codec for Option<T> {
 /// The codec of a plain struct from its field names, in declaration
 /// order (the decoder's struct literal fails to compile if one is left
 /// out). Exported, so that a host declares its own records once too:
-/// `shatter_kernel::codec_struct!(MyRecord { a, b });`.
+/// `shatter_kernel::codec_struct!(MyRecord { a, b });`. Its
+/// [`Codec::LAYOUT`] knows the names only; [`coded_struct!`] also folds in
+/// the fields' types.
 #[macro_export]
 macro_rules! codec_struct {
     ($t:ty { $($f:ident),+ $(,)? }) => {
+        $crate::codec_struct!(@impl $t { $($f),+ } $crate::codec::layout(stringify!($t $($f)+), &[]));
+    };
+    (@impl $t:ty { $($f:ident),+ } $layout:expr) => {
         impl $crate::codec::Codec for $t {
+            const LAYOUT: u64 = $layout;
             fn encode<W: $crate::codec::Sink + ?Sized>(&self, w: &mut W) {
                 $($crate::codec::Codec::encode(&self.$f, w);)+
             }
@@ -289,10 +330,34 @@ macro_rules! codec_struct {
     };
 }
 
+/// A parameter struct and its codec from one declaration: the struct as
+/// written (attributes, doc comments, `pub` fields), then
+/// [`codec_struct!`] over the same fields in the same order, with a
+/// [`Codec::LAYOUT`] of the field names and types. A field added to the
+/// struct is in its encoding and its fingerprint without another list to
+/// keep (`params.rs`).
+macro_rules! coded_struct {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $($(#[$field_meta:meta])* pub $f:ident: $t:ty,)+
+        }
+    ) => {
+        $(#[$meta])*
+        pub struct $name {
+            $($(#[$field_meta])* pub $f: $t,)+
+        }
+        $crate::codec_struct!(@impl $name { $($f),+ }
+            $crate::codec::layout(stringify!($name $($f)+), &[$(<$t as $crate::codec::Codec>::LAYOUT),+]));
+    };
+}
+pub(crate) use coded_struct;
+
 /// The codec of a field-less enum: one tag byte per variant.
 macro_rules! codec_tags {
     ($t:ident $what:literal { $($v:ident = $tag:literal),+ $(,)? }) => {
         impl Codec for $t {
+            const LAYOUT: u64 = layout(stringify!($t $($v $tag)+), &[]);
             fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
                 let tag: u8 = match self { $($t::$v => $tag,)+ };
                 tag.encode(w);
@@ -314,16 +379,10 @@ codec_tags!(HertzPrefactor "Hertz prefactor" { Standard = 0, Literal = 1 });
 codec_tags!(BondedContact "bonded contact" { Hertz = 0, Undamped = 1, Excluded = 2 });
 codec_tags!(BreakMode "break mode" { Stretch = 1, Bend = 2, Both = 3 });
 codec_struct!(BreakEvent { beam, step, time, midpoint, mode, energy });
-codec_struct!(BeamParams { youngs_modulus, poisson_ratio, diameter, law, stiffness_scale });
-codec_struct!(BreakingParams { enabled, strain_rule, angle_rule, compression });
-codec_struct!(ContactParams { youngs_modulus, poisson_ratio, friction, damping, prefactor, tangential, bonded });
-codec_struct!(PlateParams { height, youngs_modulus, poisson_ratio });
-codec_struct!(FieldParams { center, attraction, damping });
-codec_struct!(GroupMotion { velocity, axes, fix_rotation, force, torque });
-codec_struct!(Model { dt, beam, breaking, contact, plate, field, groups, gear_c0, skin });
 
 /// A tag, then the spring's ratio and flag.
 impl Codec for Tangential {
+    const LAYOUT: u64 = layout("Tangential Viscous 0 Spring 1 stiffness_ratio bonded_pairs plate", &[]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         match *self {
             Tangential::Viscous => 0u8.encode(w),
@@ -348,6 +407,7 @@ impl Codec for Tangential {
 
 /// A tag and the bond friction (0 where the rule has none).
 impl Codec for CompressionRule {
+    const LAYOUT: u64 = layout("CompressionRule Unaffected 0 Holds 1 Friction 2 mu", &[]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         let (tag, mu): (u8, f64) = match *self {
             CompressionRule::Unaffected => (0, 0.0),
@@ -368,6 +428,7 @@ impl Codec for CompressionRule {
 
 /// A tag and both parameters.
 impl Codec for Damping {
+    const LAYOUT: u64 = layout("Damping Rate 0 Ratio 1 Viscoelastic 2 a b", &[]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         let (tag, a, b): (u8, f64, f64) = match *self {
             Damping::Rate { gamma_n, gamma_t } => (0, gamma_n, gamma_t),
@@ -389,6 +450,7 @@ impl Codec for Damping {
 
 /// A tag and the strength (0 for none).
 impl Codec for Attraction {
+    const LAYOUT: u64 = layout("Attraction None 0 Constant 1 Harmonic 2", &[]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         let (tag, a): (u8, f64) = match *self {
             Attraction::None => (0, 0.0),
@@ -410,6 +472,7 @@ impl Codec for Attraction {
 macro_rules! codec_tuple {
     ($($n:ident),+) => {
         impl<$($n: Codec),+> Codec for ($($n,)+) {
+            const LAYOUT: u64 = layout("tuple", &[$($n::LAYOUT),+]);
             #[allow(non_snake_case)]
             fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
                 let ($($n,)+) = self;
@@ -425,6 +488,7 @@ codec_tuple!(A, B);
 codec_tuple!(A, B, C);
 
 impl Codec for EnergyLedger {
+    const LAYOUT: u64 = layout("EnergyLedger", &[<[f64; crate::energy::TERM_COUNT]>::LAYOUT]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         self.values().encode(w);
     }

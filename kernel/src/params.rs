@@ -3,27 +3,51 @@
 //! why each default was chosen; the strain term and the Weibull shape were
 //! settled by the calibration against Table 1, `docs/calibration.md`).
 
+use crate::codec::coded_struct;
 use crate::error::KernelError;
 use crate::math::Vec3;
 
-/// Beam (bond) material and cross-section (docs/model.md, "Beam").
+coded_struct! {
+/// The beams' material (docs/model.md, "Beam"): what a material file
+/// carries (`shatter calibrate --fit` writes it) and a run applies to any
+/// specimen, while the diameter follows the specimen and the stiffness
+/// scale the preparation ([`BeamParams`]). The serde names are the
+/// material file's keys; a key a file leaves out is the default, so that
+/// files written before a parameter existed still load.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct BeamParams {
-    /// Young's modulus of the beams E_b \[Pa\].
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct BeamMaterial {
+    /// Young's modulus of the beams E_b \[Pa\] (`beam_modulus_pa`; specimen
+    /// files before the material was one struct spelt it `beam_modulus`).
+    #[cfg_attr(feature = "serde", serde(rename = "beam_modulus_pa", alias = "beam_modulus"))]
     pub youngs_modulus: f64,
     /// Poisson ratio of the beams nu_b \[-\] (-1 < nu_b < 0.5): it sets the
     /// shear modulus G_b = E_b/(2 (1 + nu_b)) (shear and torsion) and the
     /// shear coefficient kappa = 6 (1 + nu_b)/(7 + 6 nu_b) of a circular
     /// section. nu_b = -0.5 is Table 1 read literally (G_b = E_b).
+    #[cfg_attr(feature = "serde", serde(rename = "beam_poisson"))]
     pub poisson_ratio: f64,
-    /// Beam diameter D_b \[m\]: A = pi D^2/4, I = pi D^4/64, J = pi D^4/32.
-    pub diameter: f64,
     /// How bending and shear share a beam's deflection.
+    #[cfg_attr(feature = "serde", serde(rename = "beam_law"))]
     pub law: BeamLaw,
+}
+}
+
+coded_struct! {
+/// Beam (bond) material and cross-section (docs/model.md, "Beam").
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BeamParams {
+    /// The beams' material: moduli and law.
+    pub material: BeamMaterial,
+    /// Beam diameter D_b \[m\]: A = pi D^2/4, I = pi D^4/64, J = pi D^4/32
+    /// (a specimen's: it follows the particle size).
+    pub diameter: f64,
     /// Scale on both moduli \[-\]: 1 in production; ramped from ~0 to 1 while a
     /// specimen is stiffened (specimen recipe, step 4).
     pub stiffness_scale: f64,
+}
 }
 
 /// The beam's bending law (docs/model.md, "Beam").
@@ -54,17 +78,18 @@ pub const DEFAULT_BEAM_MODULUS_PA: f64 = 6.0e9;
 /// The default beam Poisson ratio nu_b \[-\] (with [`DEFAULT_BEAM_MODULUS_PA`]).
 pub const DEFAULT_BEAM_POISSON: f64 = 0.2;
 
-impl Default for BeamParams {
+impl Default for BeamMaterial {
     /// E_b = [`DEFAULT_BEAM_MODULUS_PA`] with nu_b = [`DEFAULT_BEAM_POISSON`]
     /// and the Timoshenko law.
     fn default() -> Self {
-        Self {
-            youngs_modulus: DEFAULT_BEAM_MODULUS_PA,
-            poisson_ratio: DEFAULT_BEAM_POISSON,
-            diameter: 5.0e-4,
-            law: BeamLaw::Timoshenko,
-            stiffness_scale: 1.0,
-        }
+        Self { youngs_modulus: DEFAULT_BEAM_MODULUS_PA, poisson_ratio: DEFAULT_BEAM_POISSON, law: BeamLaw::Timoshenko }
+    }
+}
+
+impl Default for BeamParams {
+    /// The default [`BeamMaterial`], the paper's D_b = 0.5 mm, full stiffness.
+    fn default() -> Self {
+        Self { material: BeamMaterial::default(), diameter: 5.0e-4, stiffness_scale: 1.0 }
     }
 }
 
@@ -83,20 +108,21 @@ impl BeamParams {
     }
     /// Shear modulus G_b = E_b/(2 (1 + nu_b)) \[Pa\].
     pub fn shear_modulus(&self) -> f64 {
-        self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+        self.material.youngs_modulus / (2.0 * (1.0 + self.material.poisson_ratio))
     }
     /// Timoshenko shear coefficient of a circular section,
     /// kappa = 6 (1 + nu_b)/(7 + 6 nu_b) \[-\] (Cowper 1966).
     pub fn shear_coefficient(&self) -> f64 {
-        6.0 * (1.0 + self.poisson_ratio) / (7.0 + 6.0 * self.poisson_ratio)
+        let nu = self.material.poisson_ratio;
+        6.0 * (1.0 + nu) / (7.0 + 6.0 * nu)
     }
     /// Phi l0^2 = 12 E_b I/(kappa G_b A) \[m^2\]: a beam of rest length l0 has
     /// the shear-flexibility ratio Phi = this/l0^2 (0 for Euler-Bernoulli).
     pub fn shear_flexibility(&self) -> f64 {
-        match self.law {
+        match self.material.law {
             BeamLaw::EulerBernoulli => 0.0,
             BeamLaw::Timoshenko => {
-                12.0 * self.youngs_modulus * self.second_moment()
+                12.0 * self.material.youngs_modulus * self.second_moment()
                     / (self.shear_coefficient() * self.shear_modulus() * self.area())
             }
         }
@@ -183,6 +209,7 @@ pub enum CompressionRule {
 /// failure envelope of the bar, never from an impact (docs/envelope.md).
 pub const BOND_FRICTION: f64 = 4.0;
 
+coded_struct! {
 /// Breaking of beams, Eq. 5 and 6.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -195,6 +222,7 @@ pub struct BreakingParams {
     pub angle_rule: AngleRule,
     /// How compression acts on the angle term.
     pub compression: CompressionRule,
+}
 }
 
 impl Default for BreakingParams {
@@ -320,6 +348,7 @@ impl BondedContact {
 /// dimensionless in [`Damping::Ratio`].
 pub const TABLE_DAMPING: (f64, f64) = (0.25, 0.05);
 
+coded_struct! {
 /// Particle-particle contacts (docs/model.md, "Contacts").
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -338,6 +367,7 @@ pub struct ContactParams {
     pub tangential: Tangential,
     /// What acts between overlapping particles joined by an intact beam.
     pub bonded: BondedContact,
+}
 }
 
 impl Default for ContactParams {
@@ -379,6 +409,7 @@ impl ContactParams {
     }
 }
 
+coded_struct! {
 /// The rigid, immovable target plate z = `height` with normal +z (docs/model.md, "Plate").
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -390,6 +421,7 @@ pub struct PlateParams {
     /// Plate Poisson ratio nu_w \[-\] (0.25: not given by \[W08\]).
     pub poisson_ratio: f64,
 }
+}
 
 impl Default for PlateParams {
     fn default() -> Self {
@@ -397,6 +429,7 @@ impl Default for PlateParams {
     }
 }
 
+coded_struct! {
 /// The central field and global damping used to compact and relax a
 /// specimen (docs/model.md, "Field"); off in impacts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -408,6 +441,7 @@ pub struct FieldParams {
     /// Global viscous damping rate gamma_g \[1/s\]: F = -gamma_g m v and
     /// T = -gamma_g I omega.
     pub damping: f64,
+}
 }
 
 /// A central attraction towards [`FieldParams::center`].
@@ -427,6 +461,7 @@ impl Default for FieldParams {
     }
 }
 
+coded_struct! {
 /// How a group of particles moves and what external load it carries.
 /// Group 0 is always free and unloaded; groups 1.. may have a prescribed
 /// velocity along the flagged axes (calibration boundaries) and a constant
@@ -443,6 +478,7 @@ pub struct GroupMotion {
     pub force: Vec3,
     /// External torque on each particle of the group \[N m\].
     pub torque: Vec3,
+}
 }
 
 const ZERO: Vec3 = Vec3::new(0.0, 0.0, 0.0);
@@ -471,6 +507,7 @@ pub const GROUPS: usize = 8;
 /// step"). Every driver that does not choose its own takes this one.
 pub const DEFAULT_DT_S: f64 = 1.0e-8;
 
+coded_struct! {
 /// Everything the step needs besides the state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
@@ -496,6 +533,7 @@ pub struct Model {
     /// the list is rebuilt when a particle has moved half the skin. Larger
     /// skins rebuild less often but filter more candidates every step.
     pub skin: f64,
+}
 }
 
 impl Default for Model {
@@ -534,8 +572,8 @@ impl Model {
     /// Checks every parameter's range.
     pub fn validate(&self) -> Result<(), KernelError> {
         positive("dt", self.dt)?;
-        positive("beam.youngs_modulus", self.beam.youngs_modulus)?;
-        poisson("beam.poisson_ratio", self.beam.poisson_ratio)?;
+        positive("beam.youngs_modulus", self.beam.material.youngs_modulus)?;
+        poisson("beam.poisson_ratio", self.beam.material.poisson_ratio)?;
         positive("beam.diameter", self.beam.diameter)?;
         non_negative("beam.stiffness_scale", self.beam.stiffness_scale)?;
         positive("contact.youngs_modulus", self.contact.youngs_modulus)?;

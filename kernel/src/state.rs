@@ -91,6 +91,7 @@ impl<S: Storage> State<S> {
 }
 
 impl Codec for Clock {
+    const LAYOUT: u64 = crate::codec::layout("Clock step time", &[]);
     fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
         self.step.encode(w);
         self.time.encode(w);

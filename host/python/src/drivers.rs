@@ -35,7 +35,7 @@ use shatter_host::specimen::{self, Preset, Specimen, SpecimenChoice, SpecimenPar
 use shatter_host::sweep::plan::SpecimenSource;
 use shatter_host::sweep::{self, SweepRequest};
 use shatter_host::{analysis, calibration};
-use shatter_kernel::params::{AngleRule, BeamLaw, HertzPrefactor, StrainRule};
+use shatter_kernel::params::{AngleRule, BeamLaw, BeamMaterial, HertzPrefactor, StrainRule};
 use shatter_kernel::{EnergyLedger, Executor};
 
 /// Which Python exception a failure becomes.
@@ -235,10 +235,13 @@ pub fn material_from(
     theta_0_rad: f64,
     weibull_shape: f64,
 ) -> Result<MaterialFile> {
+    let beam = BeamMaterial {
+        youngs_modulus: beam_modulus_pa,
+        poisson_ratio: beam_poisson,
+        law: parse_named::<BeamLaw>("beam_law", beam_law)?,
+    };
     let m = MaterialFile {
-        beam_law: parse_named::<BeamLaw>("beam_law", beam_law)?,
-        beam_modulus_pa,
-        beam_poisson,
+        beam,
         eps_0,
         theta_0_rad,
         weibull_shape,
@@ -265,7 +268,7 @@ pub fn material_json(m: &MaterialFile) -> String {
 
 /// The beam law's CLI name.
 pub fn beam_law_name(m: &MaterialFile) -> String {
-    m.beam_law.name()
+    m.beam.law.name()
 }
 
 /// What `Material.fit` passes on to `shatter calibrate --fit`.
@@ -378,18 +381,11 @@ pub struct ImpactOptions {
     pub energy_every: Option<u64>,
     /// The time step \[s\] (none: the kernel's default).
     pub dt_s: Option<f64>,
-    /// `--breaking-rule`.
-    pub breaking_rule: Option<String>,
-    /// `--angle-rule`.
-    pub angle_rule: Option<String>,
-    /// `--damping` (`rate` or `ratio`; none: the material's, else rate).
-    pub damping: Option<String>,
-    /// `--hertz-prefactor` (`standard` or `literal`; none: the material's,
-    /// else standard).
-    pub hertz_prefactor: Option<String>,
-    /// `--friction` (`viscous` or `spring`; none: the material's, else
-    /// viscous).
-    pub friction: Option<String>,
+    /// The readings named (`--breaking-rule`, ..., `--bonded-contact`),
+    /// each under its key of [`shatter_host::material::Readings`] with its
+    /// file value ([`ReadingChoice::from_keys`]); one left out: the
+    /// material's, else the default.
+    pub readings: serde_json::Map<String, serde_json::Value>,
     /// `--checkpoint-every` \[steps\], into `out/checkpoint/`.
     pub checkpoint_every: Option<u64>,
     /// `--out` (where checkpoints go; `save` takes its own folder).
@@ -472,15 +468,7 @@ fn drop_settings(o: &ImpactOptions) -> Result<DropSettings> {
         resolution_particles: o.resolution.unwrap_or(d.resolution_particles),
         gap_m: o.gap_m.unwrap_or(d.gap_m),
         energy_every: o.energy_every.unwrap_or(d.energy_every),
-        readings: ReadingChoice {
-            breaking_rule: parse_opt_named::<StrainRule>("breaking_rule", &o.breaking_rule)?,
-            angle_rule: parse_opt_named::<AngleRule>("angle_rule", &o.angle_rule)?,
-            damping: parse_opt::<DampingReading>("damping", &o.damping)?,
-            hertz_prefactor: parse_opt_named::<HertzPrefactor>("hertz_prefactor", &o.hertz_prefactor)?,
-            friction: parse_opt::<FrictionReading>("friction", &o.friction)?,
-            // The bond readings reach Python through a material file.
-            ..Default::default()
-        },
+        readings: ReadingChoice::from_keys(&o.readings).map_err(value)?,
     })
 }
 
@@ -824,7 +812,7 @@ pub struct SweepOutcome {
     /// Runs that failed, with the reason.
     pub failed: Vec<(String, String)>,
     /// Specimens generated now (into the specimen cache, then copied into
-    /// the sweep's folder).
+    /// the sweep's folder; the sweep's own, [`sweep::SweepReport`]).
     pub specimens_generated: usize,
     /// Specimens taken from the specimen cache (the CLI's and
     /// `Specimen.generate`'s).
@@ -885,9 +873,6 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
         progress: r.progress,
     };
     let to_failure = |e: String| about_path(&o.out, Kind::Value, e);
-    let (cached, generated) = specimens_from_cache(&request(&velocities).plan().map_err(to_failure)?, o.realizations)?;
-    out.specimens_from_cache = cached;
-    out.specimens_generated = generated;
     for batch in velocities.chunks(per_batch) {
         if watch.stopped() {
             out.interrupted = true;
@@ -899,42 +884,11 @@ pub fn run_sweep(o: &SweepOptions, watch: &Watch) -> Result<SweepOutcome> {
         out.finished.extend(rep.finished);
         out.failed.extend(rep.failed);
         out.specimens_generated += rep.specimens_generated;
+        out.specimens_from_cache += rep.specimens_from_cache;
         watch.step.store((out.skipped + out.finished.len() + out.failed.len()) as u64, Ordering::Relaxed);
     }
     out.wall_seconds = start.elapsed().as_secs_f64();
     Ok(out)
-}
-
-/// The specimens of a generated sweep (`plan`'s realizations, each
-/// with its seed) from the specimen cache that `Specimen.generate` and the
-/// CLI's `impact` use ([`generate_cached`]), generated into it when
-/// missing, then written into the sweep's `specimens/` folder, where the
-/// sweep's runs read them (a file already there is kept). The folder is
-/// bound to the plan's manifest first, so a folder of another sweep is
-/// refused before anything is written. Returns how many came from the
-/// cache and how many were generated.
-fn specimens_from_cache(plan: &sweep::SweepPlan, realizations: u32) -> Result<(usize, usize)> {
-    let SpecimenSource::Generated { params } = &plan.manifest.specimen else { return Ok((0, 0)) };
-    let dir = &plan.out;
-    output::prepare_dir(dir).map_err(impact_failure)?;
-    sweep::plan::bind(dir, &plan.manifest).map_err(|e| about_path(dir, Kind::Value, e))?;
-    let cache_dir = cache::default_dir();
-    let (mut cached, mut generated) = (0, 0);
-    for r in 0..realizations {
-        let path = sweep::task::specimen_path(dir, r);
-        if Specimen::load(&path).is_ok() {
-            continue;
-        }
-        let params = SpecimenParams { seed: plan.manifest.seed(r), ..**params };
-        let in_cache = cache_dir.as_ref().is_some_and(|d| cache::path_for(&params, d).is_file());
-        let s = generate_cached(&params).map_err(specimen_failure)?;
-        let folder = path.parent().unwrap_or(dir);
-        std::fs::create_dir_all(folder).map_err(|e| fail(io_kind(&e), format!("{}: {e}", folder.display())))?;
-        shatter_host::files::write_atomic(&path, &specimen::file::to_bytes(&s))
-            .map_err(|e| fail(io_kind(&e), format!("cannot write {}: {e}", path.display())))?;
-        if in_cache { cached += 1 } else { generated += 1 }
-    }
-    Ok((cached, generated))
 }
 
 /// The settings of an analysis: `config`'s JSON text (the keys of
@@ -1013,6 +967,7 @@ pub fn defaults_json() -> String {
         "youngs_modulus_pa": shatter_host::calibration::paper::YOUNGS_MODULUS_PA,
         "poisson_ratio": shatter_host::calibration::paper::POISSON_RATIO,
         "analysis": analysis::AnalysisConfig::default(),
+        "readings": shatter_host::material::Readings::default(),
     })
     .to_string()
 }

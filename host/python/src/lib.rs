@@ -391,8 +391,8 @@ impl PyMaterial {
         let law = beam_law.unwrap_or_else(|| drivers::beam_law_name(&d));
         let material = guarded(|| {
             drivers::material_from(
-                beam_modulus_pa.unwrap_or(d.beam_modulus_pa),
-                beam_poisson.unwrap_or(d.beam_poisson),
+                beam_modulus_pa.unwrap_or(d.beam.youngs_modulus),
+                beam_poisson.unwrap_or(d.beam.poisson_ratio),
                 &law,
                 eps_0.unwrap_or(d.eps_0),
                 theta_0_rad.unwrap_or(d.theta_0_rad),
@@ -479,7 +479,7 @@ impl PyMaterial {
         if !fit.get_item("converged").and_then(|c| c.is_truthy()).unwrap_or(false) {
             let message = format!(
                 "the fit did not meet its targets (fit[\"converged\"] is False): nu_b = {}, see fit[\"evaluations\"]",
-                material.beam_poisson
+                material.beam.poisson_ratio
             );
             if strict {
                 return Err(PyRuntimeError::new_err(message));
@@ -497,13 +497,13 @@ impl PyMaterial {
     /// Beam Young's modulus E_b [Pa].
     #[getter]
     fn beam_modulus_pa(&self) -> f64 {
-        self.material.beam_modulus_pa
+        self.material.beam.youngs_modulus
     }
 
     /// Beam Poisson ratio nu_b [-].
     #[getter]
     fn beam_poisson(&self) -> f64 {
-        self.material.beam_poisson
+        self.material.beam.poisson_ratio
     }
 
     /// The beam law's name.
@@ -539,8 +539,8 @@ impl PyMaterial {
         let m = &self.material;
         format!(
             "Material(beam_modulus_pa={:e}, beam_poisson={}, beam_law={:?}, eps_0={}, theta_0_rad={}, weibull_shape={})",
-            m.beam_modulus_pa,
-            m.beam_poisson,
+            m.beam.youngs_modulus,
+            m.beam.poisson_ratio,
             self.beam_law(),
             m.eps_0,
             m.theta_0_rad,
@@ -658,6 +658,27 @@ fn running_error(what: &str) -> PyErr {
     ))
 }
 
+/// The readings a dict names (`shatter.READINGS` keys: a name, or the bond
+/// friction's number) as the file values [`drivers::ImpactOptions`] takes;
+/// the host checks the keys and values ([`ReadingChoice::from_keys`]).
+///
+/// [`ReadingChoice::from_keys`]: shatter_host::material::ReadingChoice::from_keys
+fn reading_keys(readings: Option<Bound<'_, PyDict>>) -> PyResult<serde_json::Map<String, serde_json::Value>> {
+    let mut keys = serde_json::Map::new();
+    for (k, v) in readings.iter().flat_map(|d| d.iter()) {
+        let key: String = k.extract()?;
+        let value = if let Ok(name) = v.extract::<String>() {
+            serde_json::Value::String(name)
+        } else if let Some(n) = v.extract::<f64>().ok().and_then(serde_json::Number::from_f64) {
+            serde_json::Value::Number(n)
+        } else {
+            return Err(PyValueError::new_err(format!("{key} must be a name (str) or a finite number, got {v}")));
+        };
+        keys.insert(key, value);
+    }
+    Ok(keys)
+}
+
 /// A callback's view of the run (`shatter.RunView` wraps it).
 fn event_dict<'py>(py: Python<'py>, e: live::Event) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -679,7 +700,7 @@ fn event_dict<'py>(py: Python<'py>, e: live::Event) -> PyResult<Bound<'py, PyDic
 #[pymethods]
 impl PyImpact {
     #[new]
-    #[pyo3(signature = (specimen, velocity=None, *, material=None, seed=None, threads=0, stop_rule="settled".to_string(), max_time=None, quiet_time=None, settle_tolerance=None, resolution=None, gap=None, energy_every=None, dt=None, breaking_rule=None, angle_rule=None, damping=None, hertz_prefactor=None, friction=None, checkpoint_every=None, out=None, pictures=true, progress=true))]
+    #[pyo3(signature = (specimen, velocity=None, *, material=None, seed=None, threads=0, stop_rule="settled".to_string(), max_time=None, quiet_time=None, settle_tolerance=None, resolution=None, gap=None, energy_every=None, dt=None, readings=None, checkpoint_every=None, out=None, pictures=true, progress=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -696,11 +717,7 @@ impl PyImpact {
         gap: Option<f64>,
         energy_every: Option<u64>,
         dt: Option<f64>,
-        breaking_rule: Option<String>,
-        angle_rule: Option<String>,
-        damping: Option<String>,
-        hertz_prefactor: Option<String>,
-        friction: Option<String>,
+        readings: Option<Bound<'_, PyDict>>,
         checkpoint_every: Option<u64>,
         out: Option<PathBuf>,
         pictures: bool,
@@ -719,11 +736,7 @@ impl PyImpact {
             gap_m: gap,
             energy_every,
             dt_s: dt,
-            breaking_rule,
-            angle_rule,
-            damping,
-            hertz_prefactor,
-            friction,
+            readings: reading_keys(readings)?,
             checkpoint_every,
             out,
             pictures,
@@ -929,7 +942,7 @@ enum SweepVelocities {
 
 /// `shatter sweep`: the native part of `shatter.sweep` (see there).
 #[pyfunction]
-#[pyo3(signature = (velocities, realizations, seed, out, specimen, preset, diameter, material, threads, stop_rule, max_time, quiet_time, settle_tolerance, resolution, gap, energy_every, damping, hertz_prefactor, friction, pictures, progress))]
+#[pyo3(signature = (velocities, realizations, seed, out, specimen, preset, diameter, material, threads, stop_rule, max_time, quiet_time, settle_tolerance, resolution, gap, energy_every, readings, pictures, progress))]
 #[allow(clippy::too_many_arguments)]
 fn _sweep<'py>(
     py: Python<'py>,
@@ -949,9 +962,7 @@ fn _sweep<'py>(
     resolution: Option<u64>,
     gap: Option<f64>,
     energy_every: Option<u64>,
-    damping: Option<String>,
-    hertz_prefactor: Option<String>,
-    friction: Option<String>,
+    readings: Option<Bound<'py, PyDict>>,
     pictures: bool,
     progress: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -980,11 +991,7 @@ fn _sweep<'py>(
             gap_m: gap,
             energy_every,
             dt_s: None,
-            breaking_rule: None,
-            angle_rule: None,
-            damping,
-            hertz_prefactor,
-            friction,
+            readings: reading_keys(readings)?,
             checkpoint_every: None,
             out: None,
             pictures,

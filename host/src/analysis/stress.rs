@@ -592,7 +592,7 @@ mod tests {
         let centre = (4 + 1) * 4 + 1; // particle (1, 1, 1): bonded on all six sides
         let s = field[centre];
         let p = &sim.model.beam;
-        let ea = p.stiffness_scale * p.youngs_modulus * p.area();
+        let ea = p.stiffness_scale * p.material.youngs_modulus * p.area();
         // The beam's force at strain eps, E_b A eps, over the face a^2.
         let expected = ea * eps / (a * a);
         assert!((s[(0, 0)] - expected).abs() < 1e-9 * expected, "{} vs {expected}", s[(0, 0)]);

@@ -323,10 +323,11 @@ pub struct Calibration {
     /// Density of the bar's bulk: particles whose centres lie more than 2
     /// D_max inside every face, over that inner box \[kg/m^3\].
     pub bulk_density_kg_m3: Option<f64>,
-    /// Beams per particle of the bar, 2 N_b/N_p \[-\].
+    /// Mean coordination number of the bar, 2 N_b/N_p \[-\] (each beam
+    /// counts at both its particles: twice the beams per particle).
     pub bar_beams_per_particle: Option<f64>,
-    /// Beams per particle of the contact test's sphere, 2 N_b/N_p \[-\]
-    /// (the paper's 16 mm sphere: 12.35).
+    /// Mean coordination number of the contact test's sphere, 2 N_b/N_p
+    /// \[-\] (the paper's 16 mm sphere: 12.35, about 6.2 beams per particle).
     pub sphere_beams_per_particle: Option<f64>,
     /// p-wave speed \[m/s\].
     pub p_wave_speed_m_s: Option<f64>,
@@ -408,7 +409,7 @@ pub fn run(plan: &CalibrationPlan) -> Result<(Calibration, Vec<PathBuf>), Calibr
     if with_material {
         // The material's law and shape, not the flags' defaults.
         readings.weibull_shape = material.weibull_shape;
-        readings.beam_law = material.beam_law;
+        readings.beam_law = material.beam.law;
     }
     let visible = crate::progress::visible(plan.progress);
     let mut session = Session { plan, readings, exec, visible, warnings: Vec::new() };

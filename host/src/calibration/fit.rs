@@ -224,8 +224,8 @@ impl Evaluation {
     fn of(m: &MaterialFile, start: &MaterialFile) -> Self {
         Self {
             stage: "",
-            beam_modulus_pa: m.beam_modulus_pa,
-            beam_poisson: m.beam_poisson,
+            beam_modulus_pa: m.beam.youngs_modulus,
+            beam_poisson: m.beam.poisson_ratio,
             eps_0_scale: m.eps_0 / start.eps_0,
             theta_0_scale: m.theta_0_rad / start.theta_0_rad,
             youngs_modulus_pa: None,
@@ -337,17 +337,17 @@ fn fit_elastic<E: Executor>(
         if e_ok && miss.abs() <= tol.poisson_ratio {
             return Ok((m, true));
         }
-        m.beam_modulus_pa *= targets.youngs_modulus_pa / e;
+        m.beam.youngs_modulus *= targets.youngs_modulus_pa / e;
         let next = match last {
             Some((nb, prev)) if (miss - prev).abs() > 1e-12 => {
-                m.beam_poisson - miss * (m.beam_poisson - nb) / (miss - prev)
+                m.beam.poisson_ratio - miss * (m.beam.poisson_ratio - nb) / (miss - prev)
             }
             // nu rises with nu_b (a softer shear): probe in that direction.
-            _ => m.beam_poisson - miss.signum() * 0.1,
+            _ => m.beam.poisson_ratio - miss.signum() * 0.1,
         };
-        last = Some((m.beam_poisson, miss));
+        last = Some((m.beam.poisson_ratio, miss));
         // Inside nu_b's physical range; at its edge only E_b still moves.
-        m.beam_poisson = next.clamp(-0.9, 0.499);
+        m.beam.poisson_ratio = next.clamp(-0.9, 0.499);
     }
     Ok((m, false))
 }

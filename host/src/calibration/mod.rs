@@ -48,7 +48,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::math::Vec3;
-use shatter_kernel::params::{BeamLaw, BeamParams};
+use shatter_kernel::params::{BeamLaw, BeamMaterial, BeamParams};
 use shatter_kernel::weibull::WeibullParams;
 use shatter_kernel::{KernelError, Model};
 
@@ -121,7 +121,7 @@ impl Default for CalibrationReadings {
     /// The kernel's beam law and Weibull shape, the default readings.
     fn default() -> Self {
         Self {
-            beam_law: BeamParams::default().law,
+            beam_law: BeamParams::default().material.law,
             weibull_shape: WeibullParams::default().shape,
             readings: Readings::default(),
         }
@@ -145,7 +145,8 @@ impl CalibrationReadings {
     /// with this reading's beam law, these readings, no plate, breaking as
     /// `breaking`, time step `dt` \[s\] ([`crate::material::model`]).
     pub fn model(&self, specimen: &ImpactSpecimen, dt: f64, breaking: bool) -> Model {
-        let material = Material { beam_law: self.beam_law, ..specimen.material };
+        let beam = BeamMaterial { law: self.beam_law, ..specimen.material.beam };
+        let material = Material { beam, ..specimen.material };
         material::model(&material, Purpose::CalibrationTest { readings: self.readings, breaking }, dt)
     }
 

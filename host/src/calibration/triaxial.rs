@@ -323,7 +323,7 @@ pub fn run<E: Executor>(
 
     let mut model = readings.model(specimen, cfg.dt_s, cfg.breaking);
     // The servo's impedance: rho c of a bar of the beams' modulus [Pa s/m].
-    let impedance = (model.beam.youngs_modulus * specimen.material.density).sqrt();
+    let impedance = (model.beam.material.youngs_modulus * specimen.material.density).sqrt();
     // The pressure p on every lateral face, inward: a membrane's dead
     // loads, or each face a rigid platen servo-controlled on the measured
     // face stresses `sigma_f` [Pa].

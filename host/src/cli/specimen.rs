@@ -72,7 +72,8 @@ pub struct SpecimenArgs {
     stiffening_steps: Option<u64>,
     /// Longest Delaunay edge kept as a beam: a number in units of D_max
     /// (e.g. `1.36`), a length (e.g. `0.68mm`), or `all` for every edge;
-    /// default 1.345 (the paper's 12.35 beams per particle).
+    /// default 1.345 (the paper's mean coordination number 2 N_b/N_p = 12.35,
+    /// i.e. about 6.2 beams per particle).
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = beam_length)]
     max_beam_length: Option<BeamLength>,
     /// Seed of sizes, velocities and thresholds.

@@ -39,7 +39,17 @@ pub const DIR: &str = "checkpoint";
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"SHATCKPT";
 /// Format version; a file of another version is refused.
-pub const VERSION: u32 = 5;
+pub const VERSION: u32 = 6;
+
+/// The fingerprint of the records' fields ([`Codec::LAYOUT`]: the names and
+/// types of the [`Model`]'s parameter structs and of this driver's
+/// records), written after the version: a parameter added to the kernel's
+/// types changes it, and a checkpoint of before is refused by that reason
+/// instead of decoding shifted bytes, without a version to raise by hand.
+pub const LAYOUT: u64 = shatter_kernel::codec::layout(
+    "checkpoint",
+    &[Model::LAYOUT, SpecimenInfo::LAYOUT, BreakEvent::LAYOUT, EnergySample::LAYOUT, Termination::LAYOUT],
+);
 
 /// The checkpoint file of the run whose output folder is `out_dir`.
 pub fn path_in(out_dir: &Path) -> PathBuf {
@@ -109,6 +119,7 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
     let mut w = Writer::default();
     w.raw(MAGIC);
     w.u32(VERSION);
+    w.u64(LAYOUT);
     w.blob(&serde_json::to_vec(&run.config).expect("the configuration serialises"));
     w.put(&run.sim.model);
     run.sim.state.encode(&mut w);
@@ -134,7 +145,7 @@ pub fn to_bytes(run: &ImpactRun) -> Vec<u8> {
 
 /// The run saved in `bytes`; the error says what is wrong, in one line.
 pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
-    if bytes.len() < MAGIC.len() + 12 || &bytes[..MAGIC.len()] != MAGIC {
+    if bytes.len() < MAGIC.len() + 20 || &bytes[..MAGIC.len()] != MAGIC {
         return Err("not a shatter checkpoint (bad magic)".into());
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
@@ -145,7 +156,14 @@ pub fn from_bytes(bytes: &[u8]) -> Result<ImpactRun, String> {
     if fnv1a64(body) != u64::from_le_bytes(tail.try_into().expect("8 bytes")) {
         return Err("checksum mismatch (truncated or corrupted file)".into());
     }
-    let mut r = Reader(files::Reader::new(body, 12));
+    let layout = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+    if layout != LAYOUT {
+        return Err(format!(
+            "written with other model parameters (layout {layout:016x}, this build's {LAYOUT:016x}: a parameter was \
+             added or removed since)"
+        ));
+    }
+    let mut r = Reader(files::Reader::new(body, 20));
     // Checkpoints of before the readings were one struct nested the bond
     // readings (crate::material::readings::lift_nested_bond).
     let config: ImpactConfig = serde_json::from_slice(r.blob()?)

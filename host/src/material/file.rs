@@ -19,7 +19,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use shatter_kernel::params::{BeamLaw, BeamParams};
+use shatter_kernel::params::BeamMaterial;
 use shatter_kernel::weibull::WeibullParams;
 
 use super::{Material, Readings};
@@ -33,12 +33,13 @@ pub const FORMAT: u32 = 1;
 pub struct MaterialFile {
     /// Format version ([`FORMAT`]).
     pub format: u32,
-    /// Beam Young's modulus E_b \[Pa\].
-    pub beam_modulus_pa: f64,
-    /// Beam Poisson ratio nu_b \[-\] (G_b = E_b/(2 (1 + nu_b))).
-    pub beam_poisson: f64,
-    /// The beam law.
-    pub beam_law: BeamLaw,
+    /// The beams' material, the kernel's own type: each field under its
+    /// key (`beam_modulus_pa`, `beam_poisson`, `beam_law`, ...; the serde
+    /// names in `shatter_kernel::params::BeamMaterial`), a key left out the
+    /// kernel's default. Not the beam diameter nor the stiffness scale: the
+    /// specimen's and the preparation's.
+    #[serde(flatten)]
+    pub beam: BeamMaterial,
     /// Weibull scale of the strain thresholds eps_0 \[-\].
     pub eps_0: f64,
     /// Weibull scale of the angle thresholds theta_0 \[rad\].
@@ -56,12 +57,10 @@ pub struct MaterialFile {
 impl Default for MaterialFile {
     /// The built-in defaults (the fit to Table 1, docs/calibration.md).
     fn default() -> Self {
-        let (b, w) = (BeamParams::default(), WeibullParams::default());
+        let w = WeibullParams::default();
         Self {
             format: FORMAT,
-            beam_modulus_pa: b.youngs_modulus,
-            beam_poisson: b.poisson_ratio,
-            beam_law: b.law,
+            beam: BeamMaterial::default(),
             eps_0: w.eps_0,
             theta_0_rad: w.theta_0,
             weibull_shape: w.shape,
@@ -79,7 +78,7 @@ impl MaterialFile {
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{name} must be positive, got {v}")) }
         };
-        positive("beam_modulus_pa", self.beam_modulus_pa)?;
+        check_beams(&self.beam)?;
         positive("eps_0", self.eps_0)?;
         positive("theta_0_rad", self.theta_0_rad)?;
         positive("weibull_shape", self.weibull_shape)?;
@@ -97,9 +96,6 @@ impl MaterialFile {
                     self.weibull_shape
                 ));
             }
-        }
-        if !(self.beam_poisson > -1.0 && self.beam_poisson < 0.5) {
-            return Err(format!("beam_poisson must be in (-1, 0.5), got {}", self.beam_poisson));
         }
         self.readings.validate()?;
         Ok(())
@@ -142,16 +138,25 @@ impl MaterialFile {
         WeibullParams { eps_0: self.eps_0, theta_0: self.theta_0_rad, shape: self.weibull_shape }
     }
 
-    /// `base` with this file's beams: their modulus, Poisson ratio and law
-    /// (the particles and the beam diameter stay `base`'s).
+    /// `base` with this file's beams (the particles and the beam diameter
+    /// stay `base`'s).
     pub fn beams(&self, base: Material) -> Material {
-        Material {
-            beam_modulus: self.beam_modulus_pa,
-            beam_poisson: self.beam_poisson,
-            beam_law: self.beam_law,
-            ..base
-        }
+        Material { beam: self.beam, ..base }
     }
+}
+
+/// Checks the beams' material; the message names the file's key
+/// (`beam_modulus_pa`, ...), which a specimen's parameters prefix with
+/// `material.`. The one check of a beam material parameter's range.
+pub fn check_beams(b: &BeamMaterial) -> Result<(), String> {
+    let e = b.youngs_modulus;
+    if !(e.is_finite() && e > 0.0) {
+        return Err(format!("beam_modulus_pa must be positive, got {e}"));
+    }
+    if !(b.poisson_ratio > -1.0 && b.poisson_ratio < 0.5) {
+        return Err(format!("beam_poisson must be in (-1, 0.5), got {}", b.poisson_ratio));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -165,10 +170,10 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("shatter-material-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("m.json");
-        let m = MaterialFile { beam_modulus_pa: 7.1e9, ..MaterialFile::default() };
+        let m = MaterialFile { beam: BeamMaterial { youngs_modulus: 7.1e9, ..BeamMaterial::default() }, ..MaterialFile::default() };
         m.save(&path).unwrap();
         assert_eq!(MaterialFile::load(&path).unwrap(), m);
-        std::fs::write(&path, serde_json::to_string(&MaterialFile { beam_poisson: 0.7, ..m }).unwrap()).unwrap();
+        std::fs::write(&path, serde_json::to_string(&MaterialFile { beam: BeamMaterial { poisson_ratio: 0.7, ..m.beam }, ..m }).unwrap()).unwrap();
         let e = MaterialFile::load(&path).unwrap_err();
         assert!(e.contains("beam_poisson must be in (-1, 0.5)") && !e.contains('\n'), "{e}");
         // A misspelt key is named, not the key it leaves missing

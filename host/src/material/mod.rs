@@ -20,7 +20,7 @@ pub use readings::{
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::Model;
-use shatter_kernel::params::{BeamLaw, BeamParams, BreakingParams, ContactParams, PlateParams};
+use shatter_kernel::params::{BeamMaterial, BeamParams, BreakingParams, ContactParams, PlateParams};
 
 /// Particle and beam materials (Table 1 of \[W08\]; docs/model.md, "Parameters").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,14 +31,14 @@ pub struct Material {
     pub particle_modulus: f64,
     /// Particle Poisson ratio nu_p \[-\].
     pub particle_poisson: f64,
-    /// Beam Young's modulus E_b \[Pa\].
-    pub beam_modulus: f64,
-    /// Beam Poisson ratio nu_b \[-\]: G_b = E_b/(2 (1 + nu_b)).
-    pub beam_poisson: f64,
-    /// Beam diameter D_b \[m\].
+    /// Beam diameter D_b \[m\]: the specimen's (it follows D_max,
+    /// `shatter specimen --d-max`), not the material file's.
     pub beam_diameter: f64,
-    /// The beam's bending law.
-    pub beam_law: BeamLaw,
+    /// The beams' material, the kernel's own type under the material file's
+    /// keys (`beam_modulus_pa`, `beam_poisson`, `beam_law`, ...): a material
+    /// file's beams are applied as this one value ([`MaterialFile::beams`]).
+    #[serde(flatten)]
+    pub beam: BeamMaterial,
 }
 
 impl Default for Material {
@@ -48,10 +48,8 @@ impl Default for Material {
             density: 3000.0,
             particle_modulus: c.youngs_modulus,
             particle_poisson: c.poisson_ratio,
-            beam_modulus: b.youngs_modulus,
-            beam_poisson: b.poisson_ratio,
             beam_diameter: b.diameter,
-            beam_law: b.law,
+            beam: b.material,
         }
     }
 }
@@ -83,16 +81,14 @@ pub enum Purpose {
 
 /// The kernel model of `material` for `purpose`, time step `dt` \[s\]: the
 /// particles' modulus and Poisson ratio in the contact law, the beams'
-/// modulus, Poisson ratio, diameter and law, then the plate, the breaking
+/// material and diameter, then the plate, the breaking
 /// and the readings of the purpose; everything else the kernel's default.
 pub fn model(material: &Material, purpose: Purpose, dt: f64) -> Model {
     let mut m = Model { dt, plate: None, ..Model::default() };
     m.contact.youngs_modulus = material.particle_modulus;
     m.contact.poisson_ratio = material.particle_poisson;
-    m.beam.youngs_modulus = material.beam_modulus;
-    m.beam.poisson_ratio = material.beam_poisson;
+    m.beam.material = material.beam;
     m.beam.diameter = material.beam_diameter;
-    m.beam.law = material.beam_law;
     let (readings, breaking) = match purpose {
         Purpose::Preparation => {
             m.breaking.enabled = false;

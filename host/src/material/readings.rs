@@ -152,8 +152,11 @@ pub fn lift_nested_bond(value: &mut serde_json::Value) {
 /// The readings a command names (`--breaking-rule`, `--angle-rule`,
 /// `--damping`, `--hertz-prefactor`, `--friction`, `--compression-rule`,
 /// `--bond-friction`, `--bonded-contact`; the same keywords in Python):
-/// each one named here, else the material file's, else the default.
-#[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
+/// each one named here, else the material file's, else the default. Its
+/// serde form (the keys of [`Readings`], each optional) is how the Python
+/// package names them ([`ReadingChoice::from_keys`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, clap::Args)]
+#[serde(deny_unknown_fields)]
 pub struct ReadingChoice {
     /// The strain term of the breaking rule: `tension-only` or `squared`
     /// (default: the material file's, else tension-only).
@@ -202,6 +205,31 @@ pub struct ReadingChoice {
 }
 
 impl ReadingChoice {
+    /// The readings named by `keys` (each a key of [`Readings`] with its
+    /// file value: a name, `_` taken for `-` as the CLI takes it, or the
+    /// bond friction's number); the message of a bad one names its key, and
+    /// the bond friction is checked as a file's.
+    pub fn from_keys(keys: &serde_json::Map<String, serde_json::Value>) -> Result<Self, String> {
+        let mut named = serde_json::Map::new();
+        for (k, v) in keys {
+            let v = match v {
+                serde_json::Value::String(s) => serde_json::Value::String(s.replace('_', "-")),
+                other => other.clone(),
+            };
+            let one = serde_json::Value::Object([(k.clone(), v.clone())].into_iter().collect());
+            if let Err(e) = serde_json::from_value::<Self>(one) {
+                let e = e.to_string();
+                return Err(if e.starts_with("unknown field") { e } else { format!("invalid value {v} for {k}: {e}") });
+            }
+            named.insert(k.clone(), v);
+        }
+        let choice: Self = serde_json::from_value(serde_json::Value::Object(named)).map_err(|e| e.to_string())?;
+        if let Some(mu) = choice.bond_friction {
+            Readings { bond_friction: mu, ..Readings::default() }.validate()?;
+        }
+        Ok(choice)
+    }
+
     /// `base` with the readings named here.
     pub fn over(&self, base: Readings) -> Readings {
         Readings {
@@ -350,5 +378,33 @@ mod tests {
         assert!(text.contains("\"breaking_rule\":\"squared\"") && text.contains("\"hertz_prefactor\""), "{text}");
         assert_eq!(serde_json::from_str::<Readings>(&text).unwrap(), expected);
         assert_eq!(serde_json::from_str::<Readings>("{}").unwrap(), Readings::default());
+    }
+
+    /// The Python keywords: every key of [`Readings`] names a reading, a bad
+    /// value's message names its key, an unknown key is refused.
+    #[test]
+    fn readings_by_their_keys() {
+        let other = Readings {
+            breaking_rule: StrainRule::Squared,
+            compression_rule: CompressionReading::Holds,
+            bond_friction: 0.5,
+            bonded_contact: BondedContact::Excluded,
+            ..Readings::default()
+        };
+        let serde_json::Value::Object(all) = serde_json::to_value(other).unwrap() else { panic!() };
+        assert_eq!(ReadingChoice::from_keys(&all).unwrap().over(Readings::default()), other);
+        let one = |k: &str, v: serde_json::Value| ReadingChoice::from_keys(&[(k.to_owned(), v)].into_iter().collect());
+        let c = one("compression_rule", "unaffected".into()).unwrap();
+        assert_eq!(c, ReadingChoice { compression_rule: Some(CompressionReading::Unaffected), ..Default::default() });
+        let e = one("bonded_contact", "glued".into()).unwrap_err();
+        assert!(e.starts_with("invalid value \"glued\" for bonded_contact: unknown variant `glued`"), "{e}");
+        let c = one("breaking_rule", "tension_only".into()).unwrap();
+        assert_eq!(c.breaking_rule, Some(StrainRule::TensionOnly));
+        let e = one("bond_friction", (-1.0).into()).unwrap_err();
+        assert!(e.contains("bond_friction must be a finite number >= 0"), "{e}");
+        let e = one("bond_friction", "high".into()).unwrap_err();
+        assert!(e.starts_with("invalid value \"high\" for bond_friction: invalid type"), "{e}");
+        let e = one("bond", 1.0.into()).unwrap_err();
+        assert!(e.contains("unknown field `bond`"), "{e}");
     }
 }

@@ -10,8 +10,8 @@
 //! threshold parameters has them redrawn on load, to the bits a fresh
 //! generation would give, instead of being generated again. The beams'
 //! material is left out of the key for the same reason: the preparation
-//! stiffens the cluster with its own beam (`Stiffening::beam_modulus`), and
-//! the run's beam material is set on load. A cached file
+//! stiffens the cluster with its own beam (`Stiffening::beam`), and the
+//! run's beam material is set on load. A cached file
 //! is used only if it loads and then holds exactly the requested
 //! parameters, else it is generated again and replaced.
 
@@ -20,9 +20,10 @@ use std::path::{Path, PathBuf};
 use shatter_kernel::Executor;
 
 use super::file::{self, fnv1a64};
-use super::{Error, Material, NoProgress, Specimen, SpecimenParams, generate_with};
+use super::{Error, NoProgress, Specimen, SpecimenParams, generate_with};
 use crate::parallel::Rayon;
-use shatter_kernel::weibull::WeibullParams;
+use serde_json::Value;
+use shatter_kernel::params::BeamMaterial;
 
 /// The cache directory (see the module docs), if one can be named.
 pub fn default_dir() -> Option<PathBuf> {
@@ -35,24 +36,61 @@ pub fn default_dir() -> Option<PathBuf> {
 /// The generator's revision: part of the cache key, raised whenever the
 /// generation (the recipe's code or the kernel's numerics under it) changes
 /// what a given set of parameters produces, so that no cache hands out a
-/// specimen an older generator made.
-pub const GENERATOR_REVISION: u32 = 3;
+/// specimen an older generator made. (Revision 4: the key's JSON leaves the
+/// beam material out and is written with sorted keys; a specimen cached
+/// under revision 3 is generated once more.)
+pub const GENERATOR_REVISION: u32 = 4;
 
-/// The file that caches `params` in `dir`.
+/// The file that caches `params` in `dir`: the key is the hash of the
+/// parameters' JSON without the thresholds and without the beam material
+/// (every key of [`BeamMaterial`], whatever fields it has: a parameter
+/// added to the beams' material changes no key), keys sorted.
 pub fn path_for(params: &SpecimenParams, dir: &Path) -> PathBuf {
-    let canonical = Material::default();
-    let material = Material {
-        beam_modulus: canonical.beam_modulus,
-        beam_poisson: canonical.beam_poisson,
-        beam_law: canonical.beam_law,
-        ..params.material
-    };
-    let geometry =
-        SpecimenParams { thresholds: WeibullParams { eps_0: 0.0, theta_0: 0.0, shape: 0.0 }, material, ..*params };
+    let mut geometry = serde_json::to_value(params).expect("parameters serialise");
+    let beam = serde_json::to_value(BeamMaterial::default()).expect("the beam material serialises");
+    if let (Some(g), Some(beam)) = (geometry.as_object_mut(), beam.as_object()) {
+        g.remove("thresholds");
+        if let Some(m) = g.get_mut("material").and_then(Value::as_object_mut) {
+            m.retain(|k, _| !beam.contains_key(k));
+        }
+    }
     let mut key = file::VERSION.to_le_bytes().to_vec();
     key.extend(GENERATOR_REVISION.to_le_bytes());
-    key.extend(serde_json::to_vec(&geometry).expect("parameters serialise"));
+    write_sorted(&geometry, &mut key);
     dir.join(format!("specimen-{:016x}.{}", fnv1a64(&key), file::EXTENSION))
+}
+
+/// `v` as compact JSON with every object's keys in sorted order, whatever
+/// order `serde_json`'s map keeps (its `preserve_order` feature, which any
+/// crate of a build may switch on, would otherwise change the key).
+fn write_sorted(v: &Value, out: &mut Vec<u8>) {
+    match v {
+        Value::Object(map) => {
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort();
+            out.push(b'{');
+            for (n, k) in keys.into_iter().enumerate() {
+                if n > 0 {
+                    out.push(b',');
+                }
+                out.extend(serde_json::to_vec(k).expect("a key serialises"));
+                out.push(b':');
+                write_sorted(&map[k], out);
+            }
+            out.push(b'}');
+        }
+        Value::Array(items) => {
+            out.push(b'[');
+            for (n, x) in items.iter().enumerate() {
+                if n > 0 {
+                    out.push(b',');
+                }
+                write_sorted(x, out);
+            }
+            out.push(b']');
+        }
+        other => out.extend(serde_json::to_vec(other).expect("a value serialises")),
+    }
 }
 
 /// The specimen of `params` from the cache in `dir`, generated (on all
@@ -74,9 +112,7 @@ pub fn load_or_generate_with<E: Executor + Sync>(
             s.redraw_thresholds(params.seed, params.thresholds);
         }
         // The beam material is the run's, not the preparation's.
-        s.params.material.beam_modulus = params.material.beam_modulus;
-        s.params.material.beam_poisson = params.material.beam_poisson;
-        s.params.material.beam_law = params.material.beam_law;
+        s.params.material.beam = params.material.beam;
         if s.params == *params {
             return Ok(s);
         }

@@ -2,7 +2,7 @@
 //! units, with the defaults that make the paper's specimen.
 
 use serde::{Deserialize, Serialize};
-use shatter_kernel::params::{Attraction, DEFAULT_BEAM_MODULUS_PA, DEFAULT_BEAM_POISSON};
+use shatter_kernel::params::{Attraction, BeamLaw, BeamMaterial, DEFAULT_BEAM_MODULUS_PA, DEFAULT_BEAM_POISSON};
 use shatter_kernel::weibull::WeibullParams;
 
 use super::Error;
@@ -156,6 +156,22 @@ pub struct Stiffening {
     pub beam_modulus: f64,
     /// Poisson ratio of the beams while stiffening \[-\].
     pub beam_poisson: f64,
+}
+
+impl Stiffening {
+    /// The preparation beam: [`Self::beam_modulus`], [`Self::beam_poisson`],
+    /// the Timoshenko law and the kernel's default for anything else, so
+    /// that the preparation never depends on the run's beam material (which
+    /// the specimen cache's key leaves out).
+    #[allow(clippy::needless_update, reason = "a parameter added to BeamMaterial takes its default here")]
+    pub fn beam(&self) -> BeamMaterial {
+        BeamMaterial {
+            youngs_modulus: self.beam_modulus,
+            poisson_ratio: self.beam_poisson,
+            law: BeamLaw::Timoshenko,
+            ..BeamMaterial::default()
+        }
+    }
 }
 
 /// The default beam cut-off, in units of D_max \[-\]: the plain Delaunay
@@ -357,13 +373,7 @@ impl SpecimenParams {
                 m.particle_poisson
             )));
         }
-        positive("material.beam_modulus", m.beam_modulus)?;
-        if !(m.beam_poisson > -1.0 && m.beam_poisson < 0.5) {
-            return Err(Error::Parameter(format!(
-                "material.beam_poisson must be in (-1, 0.5), got {}",
-                m.beam_poisson
-            )));
-        }
+        material::file::check_beams(&m.beam).map_err(|e| Error::Parameter(format!("material.{e}")))?;
         positive("material.beam_diameter", m.beam_diameter)?;
         non_negative("randomise.time", self.randomise.time)?;
         let c = &self.compaction;

@@ -63,9 +63,7 @@ pub fn stiffen<E: Executor>(
     let c = &params.compaction;
     let dt_contact = params.contact_time_step();
     let mut model = crate::material::model(&params.material, crate::material::Purpose::Preparation, dt_contact);
-    model.beam.youngs_modulus = s.beam_modulus;
-    model.beam.poisson_ratio = s.beam_poisson;
-    model.beam.law = shatter_kernel::params::BeamLaw::Timoshenko;
+    model.beam.material = s.beam();
     model.field = FieldParams { center: Vec3::zeros(), attraction: c.field.attraction(1.0), damping: c.damping };
     model.beam.stiffness_scale = s.initial_scale;
     let cap = Capacity::for_sets(particles.len(), beams.len());

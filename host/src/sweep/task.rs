@@ -42,7 +42,18 @@ use crate::impact::finish_observed;
 use crate::impact::observe::NoObserver;
 use crate::impact::{ImpactConfig, ImpactRun, ImpactSpecimen, output};
 use crate::parallel::Rayon;
-use crate::specimen::{self, NoProgress, Preset, Specimen, SpecimenParams};
+use crate::specimen::{self, NoProgress, Preset, Specimen, SpecimenParams, cache};
+
+/// Where a generated sweep's specimen came from ([`Runner::generated_specimen`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Origin {
+    /// The sweep's own `specimens/` folder.
+    Folder,
+    /// The shared specimen cache (then copied into the folder).
+    Cache,
+    /// Generated now (into the cache, when there is one, and the folder).
+    Generated,
+}
 
 /// The folder of finished run `key`.
 pub fn run_dir(dir: &Path, key: &RunKey) -> PathBuf {
@@ -128,21 +139,28 @@ impl Runner {
             && Specimen::load(&specimen_path(&self.dir, r)).is_err()
     }
 
-    /// Realization `r`'s specimen of a generated sweep, read, or generated
-    /// when it is not there yet (written to a name of this attempt, then
-    /// renamed into place: see the module doc); `None` for a file-specimen
-    /// sweep. The flag says whether it was generated now.
-    pub fn generated_specimen(&self, r: u32) -> Result<Option<(Specimen, bool)>, String> {
+    /// Realization `r`'s specimen of a generated sweep, read, or, when it
+    /// is not there yet, taken from the shared specimen cache (that of
+    /// `shatter impact` and the Python package, [`cache::default_dir`];
+    /// generated into it when missing) and written to a name of this
+    /// attempt, then renamed into place (see the module doc); `None` for a
+    /// file-specimen sweep, with where it came from.
+    pub fn generated_specimen(&self, r: u32) -> Result<Option<(Specimen, Origin)>, String> {
         let SpecimenSource::Generated { params } = &self.manifest.specimen else {
             return Ok(None);
         };
         let path = specimen_path(&self.dir, r);
         if let Ok(s) = Specimen::load(&path) {
-            return Ok(Some((s, false)));
+            return Ok(Some((s, Origin::Folder)));
         }
         let params = SpecimenParams { seed: self.manifest.seed(r), ..**params };
-        let s = specimen::generate_with(&params, &Serial, &mut NoProgress)
-            .map_err(|e| format!("specimen of realization {r}: {e}"))?;
+        let cache_dir = cache::default_dir();
+        let cached = cache_dir.as_deref().is_some_and(|d| cache::path_for(&params, d).is_file());
+        let s = match &cache_dir {
+            Some(dir) => cache::load_or_generate_with(&params, dir, &Serial),
+            None => specimen::generate_with(&params, &Serial, &mut NoProgress),
+        }
+        .map_err(|e| format!("specimen of realization {r}: {e}"))?;
         let folder = self.dir.join(SPECIMEN_DIR);
         std::fs::create_dir_all(&folder).map_err(|e| format!("{}: {e}", folder.display()))?;
         // The attempt's id in the temporary name: tasks on other hosts may
@@ -150,7 +168,7 @@ impl Runner {
         let tmp = folder.join(format!(".r{r:04}.{}.tmp", Attempt::current().id()));
         crate::files::write_via(&tmp, &path, &specimen::file::to_bytes(&s))
             .map_err(|e| format!("{}: {e}", path.display()))?;
-        Ok(Some((s, true)))
+        Ok(Some((s, if cached { Origin::Cache } else { Origin::Generated })))
     }
 
     /// Runs `key` on `threads` threads (the result does not depend on

@@ -147,7 +147,7 @@ impl ShatterModel {
         let plate = m.plate.unwrap_or_default();
         Self {
             dt: m.dt,
-            beam_youngs_modulus: m.beam.youngs_modulus,
+            beam_youngs_modulus: m.beam.material.youngs_modulus,
             beam_diameter: m.beam.diameter,
             contact_youngs_modulus: m.contact.youngs_modulus,
             contact_poisson_ratio: m.contact.poisson_ratio,
@@ -164,7 +164,7 @@ impl ShatterModel {
     /// kernel parameters keep their defaults here.
     fn model(&self) -> Result<Model, KernelError> {
         let mut m = Model { dt: self.dt, ..Model::default() };
-        m.beam.youngs_modulus = self.beam_youngs_modulus;
+        m.beam.material.youngs_modulus = self.beam_youngs_modulus;
         m.beam.diameter = self.beam_diameter;
         m.contact.youngs_modulus = self.contact_youngs_modulus;
         m.contact.poisson_ratio = self.contact_poisson_ratio;

@@ -31,7 +31,7 @@ import os
 from typing import Any, Dict, Iterable, List, Optional, Union
 
 from . import _shatter, _validate as check
-from ._impact import DEFAULTS, Impact, RunView, run_settings
+from ._impact import DEFAULTS, READINGS, Impact, RunView, readings, run_settings
 from ._plots import (
     plot_angular,
     plot_fragment_classes,
@@ -44,7 +44,7 @@ from ._shatter import Material, Specimen, __version__
 
 __all__ = [
     "Specimen", "Material", "Impact", "RunView", "ImpactResult", "SweepResult", "Analysis",
-    "sweep", "analyze", "analysis", "load_run", "load_sweep", "DEFAULTS",
+    "sweep", "analyze", "analysis", "load_run", "load_sweep", "DEFAULTS", "READINGS",
     "plot_largest_masses", "plot_fragment_classes", "plot_mass_distribution", "plot_size_distribution",
     "plot_angular", "__version__",
 ]  # fmt: skip
@@ -83,9 +83,14 @@ def sweep(
     resolution: Optional[int] = None,
     gap: Optional[float] = None,
     energy_every: Optional[int] = None,
+    breaking_rule: Optional[str] = None,
+    angle_rule: Optional[str] = None,
     damping: Optional[str] = None,
     hertz_prefactor: Optional[str] = None,
     friction: Optional[str] = None,
+    compression_rule: Optional[str] = None,
+    bond_friction: Optional[float] = None,
+    bonded_contact: Optional[str] = None,
     pictures: bool = False,
     analyze: bool = True,
     plots: bool = True,
@@ -106,7 +111,9 @@ def sweep(
     defaults). A ``material`` applies to every run, as the CLI's
     ``--material`` file does (the folder is bound to its content, in
     ``sweep.json``). ``threads`` (default 0: one per core) are shared by
-    the runs. ``pictures`` (default False): each run's pictures.
+    the runs. ``pictures`` (default False): each run's pictures. The
+    readings (``breaking_rule``, ..., ``bonded_contact``) are
+    :class:`Impact`'s.
 
     A finished run is never redone: calling again with the same or more
     velocities or realizations resumes. Runs go in batches of velocities;
@@ -149,9 +156,16 @@ def sweep(
         run["resolution"],
         run["gap"],
         run["energy_every"],
-        check.text("damping", damping),
-        check.text("hertz_prefactor", hertz_prefactor),
-        check.text("friction", friction),
+        readings(
+            breaking_rule=breaking_rule,
+            angle_rule=angle_rule,
+            damping=damping,
+            hertz_prefactor=hertz_prefactor,
+            friction=friction,
+            compression_rule=compression_rule,
+            bond_friction=bond_friction,
+            bonded_contact=bonded_contact,
+        ),
         bool(pictures),
         bool(progress),
     )

@@ -19,6 +19,45 @@ PathLike = Union[str, "os.PathLike[str]"]
 #: The host's named defaults (SI units), as the CLI's help shows them.
 DEFAULTS: Dict[str, Any] = json.loads(_shatter._defaults())
 
+#: The readings of the paper's open points (docs/model.md, "Readings"):
+#: each keyword is a material file's key and a CLI flag
+#: (``compression_rule``: ``--compression-rule``), with its default.
+READINGS: Dict[str, Any] = DEFAULTS["readings"]
+
+
+def readings(**named: Any) -> Dict[str, Any]:
+    """The readings given (None: the material's, else :data:`READINGS`'),
+    checked here for their type (a name; the bond friction a number), by
+    the host for their values (ValueError naming the keyword)."""
+    out: Dict[str, Any] = {}
+    for key, value in named.items():
+        if value is None:
+            continue
+        if isinstance(READINGS[key], float):
+            out[key] = check.number(key, value, "-")
+        else:
+            out[key] = check.text(key, value)
+    return out
+
+
+def _readings_doc() -> str:
+    r = READINGS
+    return f"""breaking_rule, angle_rule: the breaking rule's strain term
+        ("tension-only" or "squared") and angle ("end-bending",
+        "bending-and-twist", "curvature" or "moment");
+        compression_rule: "unaffected", "holds" or "friction" (Mohr-Coulomb,
+        with ``bond_friction`` mu_b [-] >= 0); bonded_contact: "hertz",
+        "undamped" or "excluded"; damping: "rate" or "ratio";
+        hertz_prefactor: "standard" or "literal"; friction: "viscous",
+        "spring" or "spring-particles". Each as the CLI's flag of that
+        name (``--compression-rule``); default the material's, else
+        ``shatter.READINGS`` (breaking_rule "{r['breaking_rule']}", angle_rule
+        "{r['angle_rule']}", compression_rule "{r['compression_rule']}",
+        bond_friction {r['bond_friction']:g}, bonded_contact
+        "{r['bonded_contact']}", damping "{r['damping']}", hertz_prefactor
+        "{r['hertz_prefactor']}", friction "{r['friction']}")."""
+
+
 #: The stop rules, in the CLI's spelling (``--stop-rule``).
 STOP_RULES = ("settled", "quiet", "max-time")
 
@@ -85,11 +124,7 @@ Args:
     energy_every: one row of the energy series every this many steps
         (default {d['energy_every']}).
     dt: time step [s] (default {d['dt_s']:g} s).
-    breaking_rule, angle_rule: the breaking readings (``--breaking-rule``,
-        ``--angle-rule``); default the material's, else the CLI's.
-    damping: "rate" or "ratio"; hertz_prefactor: "standard" or "literal";
-        friction: "viscous", "spring" or "spring-particles" (default the
-        material's, else the first).
+    {_readings_doc()}
     checkpoint_every: a checkpoint every this many steps into
         ``out/checkpoint/`` (by ``run()`` and ``step(n)``); default none.
     out: the folder of the checkpoints (default the CLI's ``impact``).
@@ -130,6 +165,9 @@ class Impact:
         damping: Optional[str] = None,
         hertz_prefactor: Optional[str] = None,
         friction: Optional[str] = None,
+        compression_rule: Optional[str] = None,
+        bond_friction: Optional[float] = None,
+        bonded_contact: Optional[str] = None,
         checkpoint_every: Optional[int] = None,
         out: Optional[PathLike] = None,
         pictures: bool = True,
@@ -157,11 +195,16 @@ class Impact:
             seed=check.optional_whole("seed", seed),
             threads=check.threads("threads", threads),
             dt=check.optional_number("dt", dt, "s"),
-            breaking_rule=check.text("breaking_rule", breaking_rule),
-            angle_rule=check.text("angle_rule", angle_rule),
-            damping=check.text("damping", damping),
-            hertz_prefactor=check.text("hertz_prefactor", hertz_prefactor),
-            friction=check.text("friction", friction),
+            readings=readings(
+                breaking_rule=breaking_rule,
+                angle_rule=angle_rule,
+                damping=damping,
+                hertz_prefactor=hertz_prefactor,
+                friction=friction,
+                compression_rule=compression_rule,
+                bond_friction=bond_friction,
+                bonded_contact=bonded_contact,
+            ),
             checkpoint_every=check.optional_whole("checkpoint_every", checkpoint_every, "steps"),
             out=None if out is None else os.fspath(out),
             pictures=bool(pictures),

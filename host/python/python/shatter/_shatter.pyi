@@ -168,11 +168,7 @@ class Impact:
         gap: Optional[float] = None,
         energy_every: Optional[int] = None,
         dt: Optional[float] = None,
-        breaking_rule: Optional[str] = None,
-        angle_rule: Optional[str] = None,
-        damping: Optional[str] = None,
-        hertz_prefactor: Optional[str] = None,
-        friction: Optional[str] = None,
+        readings: Optional[Dict[str, Union[str, float]]] = None,
         checkpoint_every: Optional[int] = None,
         out: Optional[_Path] = None,
         pictures: bool = True,
@@ -181,7 +177,8 @@ class Impact:
         """``velocity`` [m/s], ``max_time`` [s], ``quiet_time`` [s],
         ``settle_tolerance`` [-], ``resolution`` [particles], ``gap`` [m],
         ``energy_every`` [steps], ``dt`` [s], ``checkpoint_every`` [steps]:
-        see ``help(shatter.Impact)`` for each default."""
+        see ``help(shatter.Impact)`` for each default. ``readings``: the
+        readings named, each under its key of ``shatter.READINGS``."""
     @staticmethod
     def resume(dir: _Path, threads: int = 0) -> Impact:
         """``shatter impact --resume DIR``."""
