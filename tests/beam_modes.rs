@@ -172,7 +172,10 @@ fn cantilever_tip_deflection_and_rotation() {
 #[test]
 fn timoshenko_cantilever_adds_the_shear_deflection() {
     for nu in [0.2, 0.0, -0.5] {
-        let b = BeamParams { material: BeamMaterial { poisson_ratio: nu, ..BeamMaterial::default() }, ..BeamParams::default() };
+        let b = BeamParams {
+            material: BeamMaterial { poisson_ratio: nu, ..BeamMaterial::default() },
+            ..BeamParams::default()
+        };
         let (k, p) = (BeamStiffness::from_params(&b), 0.01);
         let (d, phi, torque) = cantilever(&k, p);
         let bending = p * L0.powi(3) / (3.0 * k.ei);

@@ -56,8 +56,11 @@ fn vibrating_pair(mode: &Mode, amp: f64, dt: f64) -> (Simulation, f64) {
     let m = sim.state.particles.mass(0);
     let ip = sim.state.particles.inertia(0);
     let b = shatter_suite::euler_bernoulli_beam();
-    let (ea, ei, gj) =
-        (b.material.youngs_modulus * b.area(), b.material.youngs_modulus * b.second_moment(), b.shear_modulus() * b.polar_moment());
+    let (ea, ei, gj) = (
+        b.material.youngs_modulus * b.area(),
+        b.material.youngs_modulus * b.second_moment(),
+        b.shear_modulus() * b.polar_moment(),
+    );
     let ps = &mut sim.state.particles;
     let w = match mode {
         Mode::Axial => {

@@ -332,11 +332,7 @@ fn fit_recovers_a_known_material() {
     std::fs::create_dir_all(&dir).unwrap();
     let shs = tiny_bar(&dir);
     let known = shatter_host::material::MaterialFile {
-        beam: shatter_kernel::params::BeamMaterial {
-            youngs_modulus: 4.5e9,
-            poisson_ratio: 0.05,
-            ..Default::default()
-        },
+        beam: shatter_kernel::params::BeamMaterial { youngs_modulus: 4.5e9, poisson_ratio: 0.05, ..Default::default() },
         // Weak enough to fail within the tests' 2 % strain.
         eps_0: 0.012,
         theta_0_rad: 0.6 * 3f64.to_radians(),

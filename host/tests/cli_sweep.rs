@@ -84,7 +84,10 @@ fn modified(path: &Path) -> SystemTime {
 fn a_sweep_runs_every_pair_resumes_and_extends() {
     let dir = tmp("resume");
     let text = ok(&sweep(&dir, &["--velocities", "60:150:90", "--realizations", "2", "--seed", "5"]));
-    assert!(text.contains("4 runs: 4 finished now, 0 already done, 0 failed (2 specimens generated, 0 from the cache)"), "{text}");
+    assert!(
+        text.contains("4 runs: 4 finished now, 0 already done, 0 failed (2 specimens generated, 0 from the cache)"),
+        "{text}"
+    );
     let names = runs(&dir);
     assert_eq!(names, ["v0060.000-r0000", "v0060.000-r0001", "v0150.000-r0000", "v0150.000-r0001"]);
     for n in &names {
@@ -113,7 +116,10 @@ fn a_sweep_runs_every_pair_resumes_and_extends() {
 
     // The same command again redoes nothing.
     let text = ok(&sweep(&dir, &["--velocities", "60:150:90", "--realizations", "2", "--seed", "5"]));
-    assert!(text.contains("4 runs: 0 finished now, 4 already done, 0 failed (0 specimens generated, 0 from the cache)"), "{text}");
+    assert!(
+        text.contains("4 runs: 0 finished now, 4 already done, 0 failed (0 specimens generated, 0 from the cache)"),
+        "{text}"
+    );
     assert_eq!(modified(&dir.join("v0060.000-r0000/summary.json")), stamp);
 
     // A run killed in flight left a partial folder and no run folder; a
@@ -125,7 +131,10 @@ fn a_sweep_runs_every_pair_resumes_and_extends() {
     std::fs::write(partial.join("energy.csv"), "half a file").unwrap();
     std::fs::remove_dir_all(dir.join("v0150.000-r0001")).unwrap();
     let text = ok(&sweep(&dir, &["--velocities", "60,150", "--realizations", "3", "--seed", "5"]));
-    assert!(text.contains("6 runs: 3 finished now, 3 already done, 0 failed (1 specimens generated, 0 from the cache)"), "{text}");
+    assert!(
+        text.contains("6 runs: 3 finished now, 3 already done, 0 failed (1 specimens generated, 0 from the cache)"),
+        "{text}"
+    );
     assert_eq!(runs(&dir).len(), 6);
     assert!(!partial.exists());
     assert_eq!(modified(&dir.join("v0060.000-r0000/summary.json")), stamp);
@@ -149,9 +158,10 @@ fn a_sweep_takes_its_specimens_from_the_shared_cache() {
     let args = ["--velocities", "60", "--realizations", "2", "--seed", "3", "--no-analyze"];
     let text = ok(&sweep_cached(&first, &cache, &args));
     assert!(text.contains("(2 specimens generated, 0 from the cache)"), "{text}");
-    let cached = std::fs::read_dir(&cache).unwrap().filter_map(|e| e.ok()).filter(|e| {
-        e.path().extension().is_some_and(|x| x == "shs")
-    });
+    let cached = std::fs::read_dir(&cache)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "shs"));
     assert_eq!(cached.count(), 2, "the cache holds both realizations");
     let text = ok(&sweep_cached(&second, &cache, &args));
     assert!(text.contains("(0 specimens generated, 2 from the cache)"), "{text}");

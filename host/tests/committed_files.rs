@@ -2,7 +2,8 @@
 //! calibration record committed under `docs/results/` and `tests/` loads
 //! with this version's types, with the values the file holds: each key of
 //! the file (under its current spelling: older files spelled three readings
-//! otherwise and nested the bond readings, `material::readings`) equals the
+//! otherwise and nested the bond readings, `material::readings`, and a
+//! specimen's beam modulus `beam_modulus`) equals the
 //! loaded value's, and a key the file leaves out is the default.
 //! The files are the contract: a renamed field or a changed default breaks
 //! this test, not a user's sweep folder.
@@ -53,6 +54,14 @@ fn current_names(raw: &Value) -> Value {
                 if let Some(x) = object.remove(old) {
                     object.insert(new.to_owned(), x);
                 }
+            }
+            // A specimen's materials spelt the beam modulus `beam_modulus`
+            // before they embedded the kernel's `BeamMaterial` (the
+            // stiffening's own `beam_modulus` keeps its name).
+            if object.contains_key("particle_modulus")
+                && let Some(x) = object.remove("beam_modulus")
+            {
+                object.insert("beam_modulus_pa".to_owned(), x);
             }
             Value::Object(object.iter().map(|(k, x)| (k.clone(), current_names(x))).collect())
         }

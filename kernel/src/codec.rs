@@ -27,7 +27,9 @@ use crate::energy::EnergyLedger;
 use crate::error::KernelError;
 use crate::events::{BreakEvent, BreakMode};
 use crate::math::{Quat, Vec3};
-use crate::params::{AngleRule, Attraction, BeamLaw, BondedContact, CompressionRule, Damping, HertzPrefactor, StrainRule, Tangential};
+use crate::params::{
+    AngleRule, Attraction, BeamLaw, BondedContact, CompressionRule, Damping, HertzPrefactor, StrainRule, Tangential,
+};
 
 /// Where encoded bytes go.
 pub trait Sink {

@@ -27,15 +27,13 @@ use shatter_host::impact::{
     DropSettings, ImpactError, ImpactOutcome, ImpactRequest, ImpactRun, ReadingChoice, StopReason, StopRule,
     checkpoint, pictures,
 };
-use shatter_host::material::names::{Named, names};
-use shatter_host::material::{DampingReading, FrictionReading, MaterialFile};
+use shatter_host::material::MaterialFile;
+use shatter_host::material::names::Named;
 use shatter_host::parallel::Rayon;
 use shatter_host::specimen::preset::generate_cached;
-use shatter_host::specimen::{self, Preset, Specimen, SpecimenChoice, SpecimenParams, cache};
-use shatter_host::sweep::plan::SpecimenSource;
+use shatter_host::specimen::{self, Preset, Specimen, SpecimenChoice};
 use shatter_host::sweep::{self, SweepRequest};
 use shatter_host::{analysis, calibration};
-use shatter_kernel::params::{AngleRule, BeamLaw, BeamMaterial, HertzPrefactor, StrainRule};
 use shatter_kernel::{EnergyLedger, Executor};
 
 /// Which Python exception a failure becomes.
@@ -114,19 +112,6 @@ fn parse_enum<T: ValueEnum>(keyword: &str, text: &str) -> Result<T> {
         T::value_variants().iter().filter_map(|v| v.to_possible_value()).map(|p| p.get_name().to_string()).collect();
     T::from_str(&text.replace('_', "-"), true)
         .map_err(|_| value(format!("invalid value '{text}' for {keyword} [possible values: {}]", names.join(", "))))
-}
-
-/// A kernel switch's name (`tension-only`, `tension_only`) as the switch,
-/// or the message of [`parse_enum`].
-fn parse_named<T: Named>(keyword: &str, text: &str) -> Result<T> {
-    T::from_name(&text.replace('_', "-")).ok_or_else(|| {
-        value(format!("invalid value '{text}' for {keyword} [possible values: {}]", names::<T>().join(", ")))
-    })
-}
-
-/// [`parse_named`] of an optional keyword (none stays none).
-fn parse_opt_named<T: Named>(keyword: &str, text: &Option<String>) -> Result<Option<T>> {
-    text.as_deref().map(|t| parse_named(keyword, t)).transpose()
 }
 
 /// [`parse_enum`] of an optional keyword (none stays none).
@@ -226,29 +211,10 @@ pub fn default_material() -> MaterialFile {
     MaterialFile::default()
 }
 
-/// A material from its values; checked as a material file is.
-pub fn material_from(
-    beam_modulus_pa: f64,
-    beam_poisson: f64,
-    beam_law: &str,
-    eps_0: f64,
-    theta_0_rad: f64,
-    weibull_shape: f64,
-) -> Result<MaterialFile> {
-    let beam = BeamMaterial {
-        youngs_modulus: beam_modulus_pa,
-        poisson_ratio: beam_poisson,
-        law: parse_named::<BeamLaw>("beam_law", beam_law)?,
-    };
-    let m = MaterialFile {
-        beam,
-        eps_0,
-        theta_0_rad,
-        weibull_shape,
-        ..MaterialFile::default()
-    };
-    m.validate().map_err(value)?;
-    Ok(m)
+/// The built-in material with `keys` set (a material file's keys);
+/// checked as a material file is ([`MaterialFile::with_keys`]).
+pub fn material_from(keys: &serde_json::Map<String, serde_json::Value>) -> Result<MaterialFile> {
+    MaterialFile::default().with_keys(keys).map_err(value)
 }
 
 /// Reads and checks a material file.

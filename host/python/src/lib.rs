@@ -377,29 +377,13 @@ struct PyMaterial {
 
 #[pymethods]
 impl PyMaterial {
+    /// Each keyword a material file's key (`beam_modulus_pa`, ...,
+    /// `weibull_shape`, the readings): the built-in material with those set.
     #[new]
-    #[pyo3(signature = (*, beam_modulus_pa=None, beam_poisson=None, beam_law=None, eps_0=None, theta_0_rad=None, weibull_shape=None))]
-    fn new(
-        beam_modulus_pa: Option<f64>,
-        beam_poisson: Option<f64>,
-        beam_law: Option<String>,
-        eps_0: Option<f64>,
-        theta_0_rad: Option<f64>,
-        weibull_shape: Option<f64>,
-    ) -> PyResult<Self> {
-        let d = drivers::default_material();
-        let law = beam_law.unwrap_or_else(|| drivers::beam_law_name(&d));
-        let material = guarded(|| {
-            drivers::material_from(
-                beam_modulus_pa.unwrap_or(d.beam.youngs_modulus),
-                beam_poisson.unwrap_or(d.beam.poisson_ratio),
-                &law,
-                eps_0.unwrap_or(d.eps_0),
-                theta_0_rad.unwrap_or(d.theta_0_rad),
-                weibull_shape.unwrap_or(d.weibull_shape),
-            )
-        })?;
-        Ok(Self { material })
+    #[pyo3(signature = (**keys))]
+    fn new(keys: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
+        let keys = json_keys(keys)?;
+        Ok(Self { material: guarded(|| drivers::material_from(&keys))? })
     }
 
     /// The built-in calibrated material (docs/calibration.md).
@@ -658,18 +642,21 @@ fn running_error(what: &str) -> PyErr {
     ))
 }
 
-/// The readings a dict names (`shatter.READINGS` keys: a name, or the bond
-/// friction's number) as the file values [`drivers::ImpactOptions`] takes;
-/// the host checks the keys and values ([`ReadingChoice::from_keys`]).
+/// A dict of file keys (a material's, the readings of `shatter.READINGS`)
+/// with their values (a name, or a finite number) as the JSON values the
+/// host takes; the host checks the keys and values
+/// ([`MaterialFile::with_keys`], [`ReadingChoice::from_keys`]).
 ///
+/// [`MaterialFile::with_keys`]: shatter_host::material::MaterialFile::with_keys
 /// [`ReadingChoice::from_keys`]: shatter_host::material::ReadingChoice::from_keys
-fn reading_keys(readings: Option<Bound<'_, PyDict>>) -> PyResult<serde_json::Map<String, serde_json::Value>> {
+fn json_keys(dict: Option<Bound<'_, PyDict>>) -> PyResult<serde_json::Map<String, serde_json::Value>> {
     let mut keys = serde_json::Map::new();
-    for (k, v) in readings.iter().flat_map(|d| d.iter()) {
+    for (k, v) in dict.iter().flat_map(|d| d.iter()) {
         let key: String = k.extract()?;
+        let number = || v.extract::<f64>().ok().and_then(serde_json::Number::from_f64);
         let value = if let Ok(name) = v.extract::<String>() {
             serde_json::Value::String(name)
-        } else if let Some(n) = v.extract::<f64>().ok().and_then(serde_json::Number::from_f64) {
+        } else if let (false, Some(n)) = (v.is_instance_of::<pyo3::types::PyBool>(), number()) {
             serde_json::Value::Number(n)
         } else {
             return Err(PyValueError::new_err(format!("{key} must be a name (str) or a finite number, got {v}")));
@@ -736,7 +723,7 @@ impl PyImpact {
             gap_m: gap,
             energy_every,
             dt_s: dt,
-            readings: reading_keys(readings)?,
+            readings: json_keys(readings)?,
             checkpoint_every,
             out,
             pictures,
@@ -991,7 +978,7 @@ fn _sweep<'py>(
             gap_m: gap,
             energy_every,
             dt_s: None,
-            readings: reading_keys(readings)?,
+            readings: json_keys(readings)?,
             checkpoint_every: None,
             out: None,
             pictures,

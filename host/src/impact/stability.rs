@@ -179,7 +179,8 @@ pub fn p_wave_bound_m_s(specimen: &ImpactSpecimen) -> f64 {
     let m = &specimen.material;
     let p_modulus = |e: f64, nu: f64| e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
     let rho = specimen.mass_kg() / specimen.volume_m3;
-    ((p_modulus(m.beam.youngs_modulus, m.beam.poisson_ratio) + p_modulus(m.particle_modulus, m.particle_poisson)) / rho).sqrt()
+    ((p_modulus(m.beam.youngs_modulus, m.beam.poisson_ratio) + p_modulus(m.particle_modulus, m.particle_poisson)) / rho)
+        .sqrt()
 }
 
 /// Refuses an impact speed at or above [`p_wave_bound_m_s`].

@@ -128,6 +128,31 @@ impl MaterialFile {
         crate::files::write_atomic(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))
     }
 
+    /// This material with `keys` set (each a key of the file with its value:
+    /// a number, or a name with `_` read as `-`), checked as a loaded file
+    /// is: how the Python package makes one (`shatter.Material(**keys)`),
+    /// so that a parameter added to the file's types is a keyword without
+    /// a binding to write. The message of a bad key names it.
+    pub fn with_keys(&self, keys: &serde_json::Map<String, serde_json::Value>) -> Result<Self, String> {
+        let serde_json::Value::Object(mut all) = serde_json::to_value(self).map_err(|e| e.to_string())? else {
+            return Err("a material serialises to an object".into());
+        };
+        for (k, v) in keys {
+            if k == "format" || !all.contains_key(k) {
+                return Err(format!("unknown field `{k}` of a material file"));
+            }
+            let v = super::names::spelt(v);
+            let mut one = all.clone();
+            one.insert(k.clone(), v.clone());
+            serde_json::from_value::<Self>(serde_json::Value::Object(one))
+                .map_err(|e| format!("invalid value {v} for {k}: {e}"))?;
+            all.insert(k.clone(), v);
+        }
+        let m: Self = serde_json::from_value(serde_json::Value::Object(all)).map_err(|e| e.to_string())?;
+        m.validate()?;
+        Ok(m)
+    }
+
     /// This file with the readings `r`.
     pub fn with_readings(self, r: &Readings) -> Self {
         Self { readings: *r, ..self }
@@ -170,10 +195,17 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("shatter-material-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("m.json");
-        let m = MaterialFile { beam: BeamMaterial { youngs_modulus: 7.1e9, ..BeamMaterial::default() }, ..MaterialFile::default() };
+        let m = MaterialFile {
+            beam: BeamMaterial { youngs_modulus: 7.1e9, ..BeamMaterial::default() },
+            ..MaterialFile::default()
+        };
         m.save(&path).unwrap();
         assert_eq!(MaterialFile::load(&path).unwrap(), m);
-        std::fs::write(&path, serde_json::to_string(&MaterialFile { beam: BeamMaterial { poisson_ratio: 0.7, ..m.beam }, ..m }).unwrap()).unwrap();
+        std::fs::write(
+            &path,
+            serde_json::to_string(&MaterialFile { beam: BeamMaterial { poisson_ratio: 0.7, ..m.beam }, ..m }).unwrap(),
+        )
+        .unwrap();
         let e = MaterialFile::load(&path).unwrap_err();
         assert!(e.contains("beam_poisson must be in (-1, 0.5)") && !e.contains('\n'), "{e}");
         // A misspelt key is named, not the key it leaves missing

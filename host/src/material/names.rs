@@ -11,6 +11,16 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use shatter_kernel::params::{AngleRule, BeamLaw, BondedContact, HertzPrefactor, StrainRule};
 
+/// `value` with a name's `_` read as `-` (`tension_only` for
+/// `tension-only`), as the command line and Python take a switch's name;
+/// anything but a string unchanged.
+pub fn spelt(value: &serde_json::Value) -> serde_json::Value {
+    match value {
+        serde_json::Value::String(s) => serde_json::Value::String(s.replace('_', "-")),
+        other => other.clone(),
+    }
+}
+
 /// A kernel switch with a name for each of its values (its serde name).
 pub trait Named: Copy + Serialize + DeserializeOwned + Send + Sync + 'static {
     /// Every value, in the kernel's order.

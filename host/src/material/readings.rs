@@ -212,10 +212,7 @@ impl ReadingChoice {
     pub fn from_keys(keys: &serde_json::Map<String, serde_json::Value>) -> Result<Self, String> {
         let mut named = serde_json::Map::new();
         for (k, v) in keys {
-            let v = match v {
-                serde_json::Value::String(s) => serde_json::Value::String(s.replace('_', "-")),
-                other => other.clone(),
-            };
+            let v = super::names::spelt(v);
             let one = serde_json::Value::Object([(k.clone(), v.clone())].into_iter().collect());
             if let Err(e) = serde_json::from_value::<Self>(one) {
                 let e = e.to_string();

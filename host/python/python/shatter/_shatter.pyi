@@ -88,7 +88,10 @@ class Material:
         eps_0: Optional[float] = None,
         theta_0_rad: Optional[float] = None,
         weibull_shape: Optional[float] = None,
-    ) -> None: ...
+        **keys: Union[float, str],
+    ) -> None:
+        """Each keyword a material file's key (the readings too): the
+        built-in material with those set, checked as a loaded file is."""
     @staticmethod
     def default() -> Material:
         """The built-in calibrated material."""
