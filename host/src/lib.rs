@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod bench;
 pub mod calibration;
 pub mod cli;
+pub mod defaults;
 pub mod delaunay;
 pub mod eigen;
 pub mod files;

@@ -1,6 +1,6 @@
 //! The `shatter` command line, the top floor of the house: one file per
 //! command ([`impact`], [`sweep`], [`bench`](mod@bench), [`specimen`],
-//! [`calibrate`], [`analyze`], [`report`]), each turning its flags into the plain
+//! [`calibrate`], [`analyze`], [`report`], [`defaults`](mod@defaults)), each turning its flags into the plain
 //! request or plan of a driver and printing what the driver returns; the
 //! run flags that `impact` and `sweep` share are [`impact::RunArgs`]. No
 //! other wing imports this one.
@@ -12,7 +12,7 @@
 //! `shatter specimen` generates a specimen by the paper's recipe
 //! (docs/model.md, "Specimen"), `shatter calibrate` measures its
 //! macroscopic properties and `shatter bench` times a fixed number of impact
-//! steps. Errors are one line on stderr (`error: ...`) and a non-zero exit
+//! steps; `shatter defaults` prints every default. Errors are one line on stderr (`error: ...`) and a non-zero exit
 //! status; nothing panics on bad input.
 //!
 //! clap shows the doc comments of the argument structs, their fields and
@@ -22,6 +22,7 @@
 pub mod analyze;
 pub mod bench;
 pub mod calibrate;
+pub mod defaults;
 pub mod impact;
 pub mod report;
 pub mod specimen;
@@ -34,6 +35,7 @@ use clap::{Parser, Subcommand};
 use analyze::AnalyzeArgs;
 use bench::BenchArgs;
 use calibrate::CalibrateArgs;
+use defaults::DefaultsArgs;
 use impact::ImpactArgs;
 use report::ReportArgs;
 use specimen::SpecimenArgs;
@@ -72,6 +74,10 @@ enum Command {
     /// density, p-wave speed, contact time, omega_max dt) against the
     /// paper's Table 1 (docs/model.md, "Calibration").
     Calibrate(CalibrateArgs),
+    /// Print every default a user can set (the model's parameters, the
+    /// readings, the specimen recipe's, the calibration targets), read from
+    /// its one definition: the table of docs/model.md, "Parameters".
+    Defaults(DefaultsArgs),
 }
 
 /// The `shatter` command: parses the command line, runs the command and
@@ -142,6 +148,7 @@ pub fn main() -> ExitCode {
                 }
             }),
         },
+        Command::Defaults(args) => defaults::run(args).map(|text| print!("{text}")),
         Command::Calibrate(args) => calibrate::run(args)
             .map(|(c, files)| {
                 if args.json {
