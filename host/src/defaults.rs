@@ -41,9 +41,9 @@ fn name<T: Serialize>(v: &T) -> String {
     }
 }
 
-/// A number in the table's style: four significant digits, trailing zeros
+/// A number in the table's style (and the help texts'): four significant digits, trailing zeros
 /// dropped, in exponent form outside 1e-3..1e4.
-fn num(x: f64) -> String {
+pub fn num(x: f64) -> String {
     let a = x.abs();
     if x == 0.0 || (1e-3..1e4).contains(&a) {
         let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
@@ -81,6 +81,7 @@ pub fn all() -> Vec<Default> {
         d("particle", "rho_p", num(material.density) + " kg/m^3", "-", "Table 1"),
         d("particle", "D_max", num(paper_sphere.d_max) + " m", "`--d-max`", "[W08]'s D_1, read as the larger diameter (\"Specimen\")"),
         d("particle", "D_min/D_max", num(paper_sphere.size_ratio), "-", "two sizes in equal numbers (\"Specimen\")"),
+        d("particle", "lattice spacing", num(crate::specimen::DEFAULT_SPACING) + " D_max", "`--spacing`", "the recipe's initial cubic lattice (\"Specimen\")"),
         d("beam", "E_b", num(beam.youngs_modulus) + " Pa", "material file `beam_modulus_pa`", "Table 1's; with nu_b the fit to Table 1's E and nu (docs/calibration.md)"),
         d("beam", "nu_b", num(beam.poisson_ratio), "material file `beam_poisson`", "sets G_b = E_b/(2 (1 + nu_b)) (\"Beam\")"),
         d("beam", "law", name(&beam.law), "material file `beam_law`, `calibrate --beam-law`", "shear-flexible: the beams are stubby, l0/D_b ~ 1.05 (\"Beam\")"),

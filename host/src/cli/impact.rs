@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use crate::defaults::num;
 use crate::impact::frames::FrameSeries;
 use crate::impact::{
     self, DEFAULT_ENERGY_EVERY, DropSettings, ImpactConfig, ImpactError, ImpactRequest, ImpactStop, ImpactSummary,
@@ -12,8 +13,10 @@ use crate::impact::{
 use crate::material::MaterialFile;
 use crate::parallel::Rayon;
 use crate::specimen::preset::SpecimenChoice;
+use crate::specimen::preset::{DEFAULT_PRESET_VELOCITY, DEFAULT_VELOCITY};
 use crate::units;
 use shatter_kernel::Executor;
+use shatter_kernel::params::DEFAULT_DT_S;
 
 /// `shatter impact`: drop one specimen onto the rigid plate.
 #[derive(Clone, Debug, Default, PartialEq, clap::Args)]
@@ -21,9 +24,11 @@ pub struct ImpactArgs {
     /// The specimen: a file, a preset or a sphere of a diameter.
     #[command(flatten)]
     pub choice: SpecimenChoice,
-    /// Impact speed, e.g. `120m/s` (default: 200 m/s for the default 8 mm
-    /// sphere, 120 m/s otherwise).
-    #[arg(long, value_name = "SPEED", value_parser = units::speed, allow_hyphen_values = true)]
+    /// Impact speed, e.g. `120m/s` (default: `DEFAULT_PRESET_VELOCITY` for
+    /// the default 8 mm sphere, `DEFAULT_VELOCITY` otherwise).
+    #[arg(long, value_name = "SPEED", value_parser = units::speed, allow_hyphen_values = true,
+          help = format!("Impact speed, e.g. `120m/s` (default: {} m/s for the default 8 mm sphere, {} m/s otherwise)",
+                         num(DEFAULT_PRESET_VELOCITY), num(DEFAULT_VELOCITY)))]
     pub velocity: Option<f64>,
     /// Seed of the generated specimen; with `--specimen`, the thresholds are
     /// redrawn with it.
@@ -53,10 +58,14 @@ pub struct ImpactArgs {
     /// over a killed run there that left a checkpoint.
     #[arg(long)]
     pub overwrite: bool,
-    /// Time step, e.g. `5ns`, or `auto`: the default 10 ns where it is
-    /// stable for the specimen and material, else the largest stable step
-    /// (docs/refusals.md); default 10 ns, refused where unstable.
-    #[arg(long, value_name = "TIME|auto", value_parser = time_step, allow_hyphen_values = true)]
+    /// Time step, e.g. `5ns`, or `auto`: the default `DEFAULT_DT_S` where it
+    /// is stable for the specimen and material, else the largest stable
+    /// step (docs/refusals.md); without the flag the default, refused where
+    /// unstable.
+    #[arg(long, value_name = "TIME|auto", value_parser = time_step, allow_hyphen_values = true,
+          help = format!("Time step, e.g. `5ns`, or `auto`: the default {} ns where it is stable for the specimen and \
+                          material, else the largest stable step (docs/refusals.md); without the flag {} ns, refused \
+                          where unstable", num(DEFAULT_DT_S * 1e9), num(DEFAULT_DT_S * 1e9)))]
     pub dt: Option<TimeStep>,
     /// Worker threads (0: one per core).
     #[arg(long, allow_hyphen_values = true, default_value_t = 0)]

@@ -8,9 +8,11 @@ use clap::{Args, ValueEnum};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget};
 use serde::Serialize;
 
+use crate::defaults::num;
 use crate::parallel::Rayon;
 use crate::specimen::{
-    GenerationReport, Metrics, Phase, Preset, Progress, Shape, Specimen, SpecimenParams, shape_name,
+    DEFAULT_BEAM_CUTOFF, DEFAULT_SPACING, GenerationReport, Metrics, Phase, Preset, Progress, Shape, Specimen,
+    SpecimenParams, shape_name,
 };
 use crate::units;
 
@@ -52,8 +54,9 @@ pub struct SpecimenArgs {
     /// D_b/D_max, 1 for Table 1).
     #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = units::positive_length)]
     beam_diameter: Option<f64>,
-    /// Lattice spacing, e.g. `0.6mm` (default 1.2 D_max).
-    #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = units::positive_length)]
+    /// Lattice spacing, e.g. `0.6mm` (default: `DEFAULT_SPACING` D_max).
+    #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = units::positive_length,
+          help = format!("Lattice spacing, e.g. `0.6mm` (default {} D_max)", num(DEFAULT_SPACING)))]
     spacing: Option<f64>,
     /// Speed of the random initial velocities, e.g. `1m/s`.
     #[arg(long, value_name = "SPEED", allow_hyphen_values = true, value_parser = units::non_negative_speed)]
@@ -72,8 +75,11 @@ pub struct SpecimenArgs {
     stiffening_steps: Option<u64>,
     /// Longest Delaunay edge kept as a beam: a number in units of D_max
     /// (e.g. `1.36`), a length (e.g. `0.68mm`), or `all` for every edge;
-    /// default 1.345 (the paper's 12.35 beams per particle).
-    #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = beam_length)]
+    /// default `DEFAULT_BEAM_CUTOFF`.
+    #[arg(long, value_name = "LENGTH", allow_hyphen_values = true, value_parser = beam_length,
+          help = format!("Longest Delaunay edge kept as a beam: a number in units of D_max (e.g. `1.36`), a length \
+                          (e.g. `0.68mm`), or `all` for every edge; default {}: a mean coordination 2 N_b/N_p of \
+                          12.37, the paper's 12.35 (6.19 beams per particle)", num(DEFAULT_BEAM_CUTOFF)))]
     max_beam_length: Option<BeamLength>,
     /// Seed of sizes, velocities and thresholds.
     #[arg(long, allow_hyphen_values = true, default_value_t = 1)]
@@ -141,7 +147,7 @@ impl SpecimenArgs {
             p.material.beam_diameter *= d / p.d_max;
             p.d_max = d;
             if self.spacing.is_none() {
-                p.spacing = 1.2 * d;
+                p.spacing = DEFAULT_SPACING * d;
             }
         }
         if let Some(b) = self.beam_diameter {

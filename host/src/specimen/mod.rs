@@ -41,7 +41,8 @@ pub mod web;
 pub use impact_specimen::ImpactSpecimen;
 pub use metrics::Metrics;
 pub use params::{
-    CentralField, Compaction, DEFAULT_BEAM_CUTOFF, INFALL_TIMES, Randomise, Shape, SpecimenParams, Stiffening,
+    CentralField, Compaction, DEFAULT_BEAM_CUTOFF, DEFAULT_SPACING, INFALL_TIMES, Randomise, Shape, SpecimenParams,
+    Stiffening,
 };
 // The materials are the material wing's; a specimen's recipe holds one.
 pub use crate::material::Material;

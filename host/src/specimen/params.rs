@@ -158,6 +158,12 @@ pub struct Stiffening {
     pub beam_poisson: f64,
 }
 
+/// The lattice spacing of the recipe's initial cubic lattice, in units of
+/// D_max \[-\]: the sites are far enough apart that no two particles touch
+/// before the randomisation, close enough that the compaction is short
+/// (docs/model.md, "Specimen").
+pub const DEFAULT_SPACING: f64 = 1.2;
+
 /// The default beam cut-off, in units of D_max \[-\]: the plain Delaunay
 /// graph of a random packing has about 13.5 edges per particle, the paper
 /// 2 N_b/N_p = 12.35; dropping edges longer than 1.345 D_max leaves 12.37 with
@@ -215,7 +221,7 @@ impl SpecimenParams {
             lattice: [30; 3],
             d_max,
             size_ratio: 0.95,
-            spacing: 1.2 * d_max,
+            spacing: DEFAULT_SPACING * d_max,
             initial_speed: 1.0,
             material: Material::default(),
             randomise: Randomise { time: 3.0e-4 },
