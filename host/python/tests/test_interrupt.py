@@ -16,8 +16,12 @@ import shatter
 
 SCRIPT = textwrap.dedent(
     """
+    import signal
     import sys
     import shatter
+    # A process started with SIGINT ignored (from a background job of a
+    # non-interactive shell) inherits that; Python then installs no handler.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     out = sys.argv[1]
     s = shatter.Specimen.generate(diameter=3e-3, seed=1)
     # max-time 1 s: about 10^8 steps, far longer than the test waits.
@@ -46,7 +50,12 @@ def test_sigint_stops_a_running_impact_without_output(tmp_path):
     time.sleep(1.0)
     started = time.monotonic()
     child.send_signal(signal.SIGINT)
-    stdout, stderr = child.communicate(timeout=60)
+    try:
+        stdout, stderr = child.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.communicate()
+        raise
     assert time.monotonic() - started < 5.0, "the run did not stop promptly"
     assert child.returncode != 0
     assert "KeyboardInterrupt" in stderr, stderr
@@ -60,11 +69,17 @@ def test_interrupted_impact_goes_on_to_the_same_state(small):
     the test; the interrupted impact, stepped on, is in the state of one
     stepped there without interruption."""
     imp = shatter.Impact(small, 150.0, stop_rule="max-time", max_time=1.0, progress=False, threads=1)
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        imp.run()
-    timer.join()
+    # Python's own handler, also where the suite was started with SIGINT
+    # ignored (a background job): without it the run would go on for 10^8 steps.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            imp.run()
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     k = imp.steps
     assert k > 0 and not imp.finished
     assert imp.step(500) == 500
