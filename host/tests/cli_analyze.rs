@@ -61,7 +61,7 @@ fn a_folder_of_runs_is_analysed() {
     assert_eq!(&png[..4], b"\x89PNG");
     assert!(root.join("largest_masses.svg").is_file());
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("realizations       3"), "{stdout}");
+    assert!(stdout.contains("runs               3"), "{stdout}");
 
     // Errors: an empty folder, a corrupt run file.
     let empty = root.join("empty");

@@ -139,7 +139,7 @@ fn a_half_written_sweep_run_is_redone_and_a_copied_run_counted_once() {
     }
     let o = shatter(&["analyze", d, "--no-plots"]);
     let text = ok(&o);
-    assert!(text.contains("realizations       1"), "{text}");
+    assert!(text.contains("runs               1"), "{text}");
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("warning") && e.contains("the same run"), "{e}");
 }

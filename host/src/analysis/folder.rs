@@ -122,7 +122,7 @@ pub fn run(plan: &FolderPlan) -> Result<(Analysis, Vec<PathBuf>), String> {
 pub fn table(a: &Analysis) -> String {
     let mut s = String::new();
     let large = format!("> {}%", a.config.large_fragment_mass_fraction * 100.0);
-    let _ = writeln!(s, "realizations       {}", a.realizations);
+    let _ = writeln!(s, "runs               {}", a.realizations);
     let _ = writeln!(
         s,
         "velocity [m/s]  runs  fragments  M_max/M   M_2nd/M   M2/M1      tau_LS  tau_MLE  singles/M  {large:>6}"

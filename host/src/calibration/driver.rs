@@ -323,10 +323,12 @@ pub struct Calibration {
     /// Density of the bar's bulk: particles whose centres lie more than 2
     /// D_max inside every face, over that inner box \[kg/m^3\].
     pub bulk_density_kg_m3: Option<f64>,
-    /// Beams per particle of the bar, 2 N_b/N_p \[-\].
+    /// The bar's mean coordination 2 N_b/N_p \[-\], each beam counted at
+    /// both ends (the key's name is older than the distinction; beams per
+    /// particle are half of it).
     pub bar_beams_per_particle: Option<f64>,
-    /// Beams per particle of the contact test's sphere, 2 N_b/N_p \[-\]
-    /// (the paper's 16 mm sphere: 12.35).
+    /// The contact test's sphere's mean coordination 2 N_b/N_p \[-\] (the
+    /// paper's 16 mm sphere: 12.35), as [`Self::bar_beams_per_particle`].
     pub sphere_beams_per_particle: Option<f64>,
     /// p-wave speed \[m/s\].
     pub p_wave_speed_m_s: Option<f64>,

@@ -295,8 +295,8 @@ pub fn table(cal: &Calibration) -> String {
         ("Poisson's ratio nu", f(cal.poisson_ratio, 1.0, 3), nu_paper.as_str()),
         ("density [kg/m^3]", f(cal.density_kg_m3, 1.0, 0), rho_paper.as_str()),
         ("bulk density [kg/m^3]", f(cal.bulk_density_kg_m3, 1.0, 0), rho_paper.as_str()),
-        ("beams per particle, bar", f(cal.bar_beams_per_particle, 1.0, 2), "-"),
-        ("beams per particle, sphere", f(cal.sphere_beams_per_particle, 1.0, 2), "12.35"),
+        ("coordination 2 N_b/N_p, bar", f(cal.bar_beams_per_particle, 1.0, 2), "-"),
+        ("coordination 2 N_b/N_p, sphere", f(cal.sphere_beams_per_particle, 1.0, 2), "12.35"),
         ("tensile strength [MPa]", f(cal.tensile_strength_pa, 1e-6, 1), "~140 (C08)"),
         (
             "tensile strain at peak [%]",

@@ -250,7 +250,8 @@ impl SpecimenParams {
     }
 
     /// The built-in small specimen: an 8 mm sphere from a 15 x 15 x 15
-    /// lattice (about 2,000 particles), otherwise as [`Self::paper`].
+    /// lattice (about 2,400 particles: 2,420 for seed 1), otherwise as
+    /// [`Self::paper`].
     pub fn small() -> Self {
         Self { lattice: [15; 3], shape: Shape::Sphere { diameter: 0.008 }, ..Self::paper() }
     }

@@ -25,8 +25,8 @@ pub enum Preset {
     #[default]
     #[value(alias = "small")]
     Default,
-    /// The paper's 16 mm sphere from a 30 x 30 x 30 lattice (about 22,000
-    /// particles).
+    /// The paper's 16 mm sphere from a 30 x 30 x 30 lattice (about 21,000
+    /// particles: 21,111 for seed 1).
     Paper,
 }
 
