@@ -174,6 +174,12 @@ impl Stiffening {
     }
 }
 
+/// The lattice spacing of the recipe's initial cubic lattice, in units of
+/// D_max \[-\]: the sites are far enough apart that no two particles touch
+/// before the randomisation, close enough that the compaction is short
+/// (docs/model.md, "Specimen").
+pub const DEFAULT_SPACING: f64 = 1.2;
+
 /// The default beam cut-off, in units of D_max \[-\]: the plain Delaunay
 /// graph of a random packing has about 13.5 edges per particle, the paper
 /// 2 N_b/N_p = 12.35; dropping edges longer than 1.345 D_max leaves 12.37 with
@@ -231,7 +237,7 @@ impl SpecimenParams {
             lattice: [30; 3],
             d_max,
             size_ratio: 0.95,
-            spacing: 1.2 * d_max,
+            spacing: DEFAULT_SPACING * d_max,
             initial_speed: 1.0,
             material: Material::default(),
             randomise: Randomise { time: 3.0e-4 },
@@ -260,7 +266,8 @@ impl SpecimenParams {
     }
 
     /// The built-in small specimen: an 8 mm sphere from a 15 x 15 x 15
-    /// lattice (about 2,000 particles), otherwise as [`Self::paper`].
+    /// lattice (about 2,400 particles: 2,420 for seed 1), otherwise as
+    /// [`Self::paper`].
     pub fn small() -> Self {
         Self { lattice: [15; 3], shape: Shape::Sphere { diameter: 0.008 }, ..Self::paper() }
     }

@@ -156,16 +156,7 @@ def sweep(
         run["resolution"],
         run["gap"],
         run["energy_every"],
-        readings(
-            breaking_rule=breaking_rule,
-            angle_rule=angle_rule,
-            damping=damping,
-            hertz_prefactor=hertz_prefactor,
-            friction=friction,
-            compression_rule=compression_rule,
-            bond_friction=bond_friction,
-            bonded_contact=bonded_contact,
-        ),
+        readings(locals()),
         bool(pictures),
         bool(progress),
     )

@@ -25,12 +25,16 @@ DEFAULTS: Dict[str, Any] = json.loads(_shatter._defaults())
 READINGS: Dict[str, Any] = DEFAULTS["readings"]
 
 
-def readings(**named: Any) -> Dict[str, Any]:
-    """The readings given (None: the material's, else :data:`READINGS`'),
-    checked here for their type (a name; the bond friction a number), by
-    the host for their values (ValueError naming the keyword)."""
+def readings(arguments: Dict[str, Any]) -> Dict[str, Any]:
+    """The readings among a call's ``arguments`` (its ``locals()``: every
+    key of :data:`READINGS` is a keyword of :class:`Impact` and
+    :func:`shatter.sweep`) that were given (None: the material's, else
+    :data:`READINGS`'), checked here for their type (a name; the bond
+    friction a number), by the host for their values (ValueError naming
+    the keyword)."""
     out: Dict[str, Any] = {}
-    for key, value in named.items():
+    for key in READINGS:
+        value = arguments[key]
         if value is None:
             continue
         if isinstance(READINGS[key], float):
@@ -195,16 +199,7 @@ class Impact:
             seed=check.optional_whole("seed", seed),
             threads=check.threads("threads", threads),
             dt=check.optional_number("dt", dt, "s"),
-            readings=readings(
-                breaking_rule=breaking_rule,
-                angle_rule=angle_rule,
-                damping=damping,
-                hertz_prefactor=hertz_prefactor,
-                friction=friction,
-                compression_rule=compression_rule,
-                bond_friction=bond_friction,
-                bonded_contact=bonded_contact,
-            ),
+            readings=readings(locals()),
             checkpoint_every=check.optional_whole("checkpoint_every", checkpoint_every, "steps"),
             out=None if out is None else os.fspath(out),
             pictures=bool(pictures),
