@@ -43,4 +43,4 @@ def test_the_cli_finds_what_python_cached(cli, tmp_path):
     stamp = made[0].stat().st_mtime_ns
     cli("impact", "--diameter", "3.5mm", "--seed", "4", "--stop-rule", "max-time", "--max-time", "1us",
         "--no-pictures", "--out", tmp_path / "o")  # fmt: skip
-    assert made[0].stat().st_mtime_ns == stamp and _cached() == before + made
+    assert made[0].stat().st_mtime_ns == stamp and _cached() == sorted(before + made)
