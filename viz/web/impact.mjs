@@ -15,7 +15,9 @@ export function loadImpact(sim, specimen, speed, gap = GAP, dt = DT) {
   const m = specimen.material;
   sim.create({
     dt,
-    beam_youngs_modulus: m.beam_modulus,
+    // `beam_modulus_pa`: the key since the beams' material is the kernel's
+    // `BeamMaterial`; exports of before spelt it `beam_modulus`.
+    beam_youngs_modulus: m.beam_modulus_pa ?? m.beam_modulus,
     beam_diameter: m.beam_diameter,
     contact_youngs_modulus: m.particle_modulus,
     contact_poisson_ratio: m.particle_poisson,
