@@ -88,11 +88,19 @@ fn corrupt_checkpoints_are_refused_with_one_line() {
     flipped[k] ^= 1;
     let mut version = good.clone();
     version[8] = 99;
-    let cases: [(&[u8], &str); 4] = [
+    // Written by a build whose parameter structs had other fields: its
+    // layout fingerprint differs (and its checksum holds).
+    let mut layout = good.clone();
+    layout[12] ^= 1;
+    let body = layout.len() - 8;
+    let sum = shatter_host::files::fnv1a64(&layout[..body]);
+    layout[body..].copy_from_slice(&sum.to_le_bytes());
+    let cases: [(&[u8], &str); 5] = [
         (&good[..good.len() - 100], "checksum"),
         (&flipped, "checksum"),
         (b"hello, not a checkpoint at all", "magic"),
         (&version, "version 99"),
+        (&layout, "other model parameters"),
     ];
     for (bytes, expected) in cases {
         let Err(message) = checkpoint::from_bytes(bytes) else { panic!("accepted a bad checkpoint") };
