@@ -143,9 +143,10 @@ fn every_model_variant_round_trips_and_bad_tags_are_named() {
     w.put(&m);
     let bytes = w.as_bytes().to_vec();
     assert_eq!(Model::decode(&mut Source::new(&bytes)), Ok(m));
-    // The beam law's tag follows dt and three beam numbers (byte 32).
+    // The beam law's tag follows dt and the beam material's two numbers,
+    // E_b and nu_b (byte 24).
     let mut bad = bytes.clone();
-    bad[32] = 9;
+    bad[24] = 9;
     assert_eq!(Model::decode(&mut Source::new(&bad)), Err(DecodeError::BadTag { what: "beam law", tag: 9 }));
 }
 

@@ -3,7 +3,7 @@
 //! why each default was chosen; the strain term and the Weibull shape were
 //! settled by the calibration against Table 1, `docs/calibration.md`).
 
-use crate::codec::coded_struct;
+use crate::codec::{Codec, DecodeError, Sink, Source, codec_tags, coded_struct, layout};
 use crate::error::KernelError;
 use crate::math::Vec3;
 
@@ -640,5 +640,102 @@ impl Model {
         let c = &self.contact;
         1.0 / ((1.0 - c.poisson_ratio * c.poisson_ratio) / c.youngs_modulus
             + (1.0 - plate.poisson_ratio * plate.poisson_ratio) / plate.youngs_modulus)
+    }
+}
+
+// The codec of the switches (the structs' codecs come with them, `coded_struct!`): a tag byte
+// per variant, then the variant's numbers.
+codec_tags!(BeamLaw "beam law" { EulerBernoulli = 0, Timoshenko = 1 });
+codec_tags!(StrainRule "strain rule" { TensionOnly = 0, Squared = 1 });
+codec_tags!(AngleRule "angle rule" { EndBending = 0, BendingAndTwist = 1, Curvature = 2, Moment = 3 });
+codec_tags!(HertzPrefactor "Hertz prefactor" { Standard = 0, Literal = 1 });
+codec_tags!(BondedContact "bonded contact" { Hertz = 0, Undamped = 1, Excluded = 2 });
+
+/// A tag, then the spring's ratio and flag.
+impl Codec for Tangential {
+    const LAYOUT: u64 = layout("Tangential Viscous 0 Spring 1 stiffness_ratio bonded_pairs plate", &[]);
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        match *self {
+            Tangential::Viscous => 0u8.encode(w),
+            Tangential::Spring { stiffness_ratio, bonded_pairs, plate } => {
+                (1u8, stiffness_ratio, bonded_pairs).encode(w);
+                plate.encode(w);
+            }
+        }
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        match u8::decode(r)? {
+            0 => Ok(Tangential::Viscous),
+            1 => Ok(Tangential::Spring {
+                stiffness_ratio: Codec::decode(r)?,
+                bonded_pairs: Codec::decode(r)?,
+                plate: Codec::decode(r)?,
+            }),
+            tag => Err(DecodeError::BadTag { what: "tangential law", tag }),
+        }
+    }
+}
+
+/// A tag and the bond friction (0 where the rule has none).
+impl Codec for CompressionRule {
+    const LAYOUT: u64 = layout("CompressionRule Unaffected 0 Holds 1 Friction 2 mu", &[]);
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        let (tag, mu): (u8, f64) = match *self {
+            CompressionRule::Unaffected => (0, 0.0),
+            CompressionRule::Holds => (1, 0.0),
+            CompressionRule::Friction { mu } => (2, mu),
+        };
+        (tag, mu).encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        match <(u8, f64)>::decode(r)? {
+            (0, _) => Ok(CompressionRule::Unaffected),
+            (1, _) => Ok(CompressionRule::Holds),
+            (2, mu) => Ok(CompressionRule::Friction { mu }),
+            (tag, _) => Err(DecodeError::BadTag { what: "compression rule", tag }),
+        }
+    }
+}
+
+/// A tag and both parameters.
+impl Codec for Damping {
+    const LAYOUT: u64 = layout("Damping Rate 0 Ratio 1 Viscoelastic 2 a b", &[]);
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        let (tag, a, b): (u8, f64, f64) = match *self {
+            Damping::Rate { gamma_n, gamma_t } => (0, gamma_n, gamma_t),
+            Damping::Ratio { zeta_n, zeta_t } => (1, zeta_n, zeta_t),
+            Damping::Viscoelastic { a, gamma_t } => (2, a, gamma_t),
+        };
+        (tag, a, b).encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        let (tag, a, b) = <(u8, f64, f64)>::decode(r)?;
+        match tag {
+            0 => Ok(Damping::Rate { gamma_n: a, gamma_t: b }),
+            1 => Ok(Damping::Ratio { zeta_n: a, zeta_t: b }),
+            2 => Ok(Damping::Viscoelastic { a, gamma_t: b }),
+            tag => Err(DecodeError::BadTag { what: "damping", tag }),
+        }
+    }
+}
+
+/// A tag and the strength (0 for none).
+impl Codec for Attraction {
+    const LAYOUT: u64 = layout("Attraction None 0 Constant 1 Harmonic 2", &[]);
+    fn encode<W: Sink + ?Sized>(&self, w: &mut W) {
+        let (tag, a): (u8, f64) = match *self {
+            Attraction::None => (0, 0.0),
+            Attraction::Constant(g) => (1, g),
+            Attraction::Harmonic(k) => (2, k),
+        };
+        (tag, a).encode(w);
+    }
+    fn decode(r: &mut Source<'_>) -> Result<Self, DecodeError> {
+        match <(u8, f64)>::decode(r)? {
+            (0, _) => Ok(Attraction::None),
+            (1, g) => Ok(Attraction::Constant(g)),
+            (2, k) => Ok(Attraction::Harmonic(k)),
+            (tag, _) => Err(DecodeError::BadTag { what: "attraction", tag }),
+        }
     }
 }
