@@ -198,11 +198,12 @@ impl<S: Storage> Stepper<S> {
 /// rows of its particles into its own share of the buffer, then the shares
 /// are moved together in task order, which is the serial list whatever the
 /// number of tasks. When a share overflows, the serial build runs instead
-/// (it reports the size needed if the whole buffer is short).
+/// (it reports the size needed if the whole buffer is short); on one thread
+/// it runs from the start, without the shares' copy.
 fn build_neighbours<E: Executor>(exec: &E, c: &Candidates<'_>, out: &mut [Neighbour]) -> Result<usize, usize> {
     let n = c.positions.len();
     let ranges = split(n, exec.threads(), |r| r);
-    if ranges.len() <= 1 {
+    if ranges.len() <= 1 || exec.threads() <= 1 {
         return c.list(0..n, out);
     }
     let share = out.len() / ranges.len();
@@ -240,15 +241,20 @@ fn build_neighbours<E: Executor>(exec: &E, c: &Candidates<'_>, out: &mut [Neighb
 /// [`contacts::filter`] in two parallel passes: each task marks the hits of
 /// its range of the list and counts them, then copies them to its offset in
 /// the contact list (the prefix of the counts), so the list comes out in the
-/// neighbour list's order whatever the tasks.
+/// neighbour list's order whatever the tasks. On one thread the serial
+/// filter runs instead, in one pass: the same contacts in the same order,
+/// without storing and rereading a mark per entry (issue 29).
 fn filter<E: Executor>(
     exec: &E,
     positions: &[Vec3],
     radii: &[f64],
     list: &[Neighbour],
     hit: &mut [u8],
-    out: ContactList<'_>,
+    mut out: ContactList<'_>,
 ) -> Result<usize, usize> {
+    if exec.threads() <= 1 {
+        return contacts::filter(positions, radii, list, &mut out);
+    }
     struct Mark<'a> {
         start: usize,
         hit: &'a mut [u8],
