@@ -145,9 +145,9 @@ pub fn phase_bytes(particles: usize, beams: usize, contacts: usize, entries: usi
     // Particles that a contact reads: at most two per contact.
     let touched = (2.0 * c).min(n);
     let predict = n * (2 * gear + 1 + v + q + r + 2 * v) as f64; // r, q in and out; group, x_ref; orientation, rotation, omega, velocity out
-    let detect = l * (size_of::<Neighbour>() + 1) as f64 // filter: the list, the hit flags
+    let detect = l * size_of::<Neighbour>() as f64 // filter: the list, read once
         + n * (v + f) as f64 // positions and radii
-        + c * (1 + size_of::<Neighbour>() + 2 * u32s + f) as f64 // place: hits, entries, i, j, xi0
+        + c * (2 * u32s + f) as f64 // the contacts out: i, j, xi0
         + c * (2 * u32s + 2 * u32s) as f64 // incidence: read i, j, write the entries
         + n * (2 * u32s) as f64; // incidence rows, counted and prefixed
     let beam_in = 2 * u32s + 4 * v + size_of::<BeamConstants>() + 2 * f + 1 + f; // ends, axes, constants, thresholds, broken, last energy

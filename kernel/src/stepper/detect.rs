@@ -103,7 +103,6 @@ impl<S: Storage> Stepper<S> {
             positions,
             radii,
             &s.neighbours.as_ref()[..self.neighbours],
-            &mut s.neighbour_hit.as_mut()[..self.neighbours],
             ContactList { i: s.contact_i.as_mut(), j: s.contact_j.as_mut(), xi0: s.contact_xi0.as_mut() },
         )
         .map_err(|_| KernelError::CapacityExceeded { what: "contacts", capacity: self.cap.contacts })?;
@@ -238,79 +237,120 @@ fn build_neighbours<E: Executor>(exec: &E, c: &Candidates<'_>, out: &mut [Neighb
     Ok(total)
 }
 
-/// [`contacts::filter`] in two parallel passes: each task marks the hits of
-/// its range of the list and counts them, then copies them to its offset in
-/// the contact list (the prefix of the counts), so the list comes out in the
-/// neighbour list's order whatever the tasks. On one thread the serial
-/// filter runs instead, in one pass: the same contacts in the same order,
-/// without storing and rereading a mark per entry (issue 29).
+/// [`contacts::filter`] over ranges of the list in one parallel pass: each
+/// task writes the contacts of its range into its own share of the contact
+/// buffers, then the shares are moved together in task order, so the list
+/// comes out in the neighbour list's order whatever the tasks (as the list
+/// build does). When a share overflows, the serial filter runs instead (it
+/// reports the size needed if the whole buffer is short); on one thread it
+/// runs from the start. Each entry is read once (issue 29: the two passes of
+/// before stored a mark per entry and read the list again to copy the hits).
 fn filter<E: Executor>(
     exec: &E,
     positions: &[Vec3],
     radii: &[f64],
     list: &[Neighbour],
-    hit: &mut [u8],
     mut out: ContactList<'_>,
 ) -> Result<usize, usize> {
-    if exec.threads() <= 1 {
+    let ranges = split(list.len(), exec.threads(), |r| r);
+    if ranges.len() <= 1 || exec.threads() <= 1 {
         return contacts::filter(positions, radii, list, &mut out);
     }
-    struct Mark<'a> {
-        start: usize,
-        hit: &'a mut [u8],
-        found: usize,
+    let share = out.i.len() / ranges.len();
+    struct Part<'a> {
+        range: core::ops::Range<usize>,
+        out: ContactList<'a>,
+        found: Result<usize, usize>,
     }
-    let mut hs = Splitter::new(hit);
-    let mut marks = split(list.len(), exec.threads(), |r| Mark { start: r.start, hit: hs.take(r.len()), found: 0 });
-    exec.run(&mut marks, &|t: &mut Mark<'_>| {
-        let mut found = 0;
-        for (o, h) in t.hit.iter_mut().enumerate() {
-            let yes = contacts::touches(positions, radii, &list[t.start + o]);
-            *h = yes as u8;
-            found += yes as usize;
+    let mut counts: heapless::Vec<Result<usize, usize>, MAX_TASKS> = heapless::Vec::new();
+    {
+        let (mut is, mut js, mut xs) =
+            (Splitter::new(&mut *out.i), Splitter::new(&mut *out.j), Splitter::new(&mut *out.xi0));
+        let mut parts: heapless::Vec<Part<'_>, MAX_TASKS> = heapless::Vec::new();
+        for r in &ranges {
+            let out = ContactList { i: is.take(share), j: js.take(share), xi0: xs.take(share) };
+            let _ = parts.push(Part { range: r.clone(), out, found: Ok(0) });
         }
-        t.found = found;
-    });
-    let total: usize = marks.iter().map(|t| t.found).sum();
-    if total > out.i.len() {
-        return Err(total);
-    }
-    struct Place<'a> {
-        start: usize,
-        hit: &'a [u8],
-        i: &'a mut [u32],
-        j: &'a mut [u32],
-        xi0: &'a mut [f64],
-    }
-    let (mut is, mut js, mut xs) = (Splitter::new(out.i), Splitter::new(out.j), Splitter::new(out.xi0));
-    let mut copies: heapless::Vec<Place<'_>, MAX_TASKS> = heapless::Vec::new();
-    for m in &marks {
-        let _ = copies.push(Place {
-            start: m.start,
-            hit: &*m.hit,
-            i: is.take(m.found),
-            j: js.take(m.found),
-            xi0: xs.take(m.found),
+        exec.run(&mut parts, &|t: &mut Part<'_>| {
+            t.found = contacts::filter(positions, radii, &list[t.range.clone()], &mut t.out);
         });
-    }
-    exec.run(&mut copies, &|t: &mut Place<'_>| {
-        let mut w = 0;
-        for (o, &h) in t.hit.iter().enumerate() {
-            if h != 0 {
-                let c = &list[t.start + o];
-                t.i[w] = c.i;
-                t.j[w] = c.j;
-                t.xi0[w] = c.xi0;
-                w += 1;
-            }
+        for t in &parts {
+            let _ = counts.push(t.found);
         }
-    });
+    }
+    if counts.iter().any(Result::is_err) {
+        return contacts::filter(positions, radii, list, &mut out);
+    }
+    let mut total = 0;
+    for (t, c) in counts.iter().enumerate() {
+        let (from, c) = (t * share, c.unwrap_or(0));
+        out.i.copy_within(from..from + c, total);
+        out.j.copy_within(from..from + c, total);
+        out.xi0.copy_within(from..from + c, total);
+        total += c;
+    }
     Ok(total)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{MAX_SKIN, adapted_skin};
+    use super::{MAX_SKIN, adapted_skin, filter};
+    use crate::contacts::{self, ContactList, Neighbour};
+    use crate::exec::Executor;
+    use crate::math::Vec3;
+
+    /// Two "threads" that run the tasks one after the other: the parallel
+    /// filter's split and packing, deterministically.
+    struct TwoInTurn;
+
+    impl Executor for TwoInTurn {
+        fn threads(&self) -> usize {
+            2
+        }
+        fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F) {
+            for t in tasks.iter_mut().rev() {
+                f(t);
+            }
+        }
+    }
+
+    /// 1,025 particles on a line (radius 0.6 m), the gaps alternately 1 m
+    /// (touching) and 2 m up to particle 512, then 2 m: 1,024 listed pairs,
+    /// every other one of the first 512 a contact (256), so the first two
+    /// of the list's four tasks find 128 each and the last two none.
+    fn line() -> ([Vec3; 1025], [f64; 1025], [Neighbour; 1024]) {
+        let mut x = [Vec3::zeros(); 1025];
+        for k in 1..1025 {
+            x[k] = x[k - 1] + Vec3::new(if k <= 512 && k % 2 == 1 { 1.0 } else { 2.0 }, 0.0, 0.0);
+        }
+        let list = core::array::from_fn(|k| Neighbour { i: k as u32, j: k as u32 + 1, xi0: 0.0 });
+        (x, [0.6; 1025], list)
+    }
+
+    fn run(cap: usize, parallel: bool) -> (Result<usize, usize>, [u32; 1024], [u32; 1024]) {
+        let (x, r, list) = line();
+        let (mut i, mut j, mut xi0) = ([0u32; 1024], [0u32; 1024], [0.0; 1024]);
+        let mut out = ContactList { i: &mut i[..cap], j: &mut j[..cap], xi0: &mut xi0[..cap] };
+        let found =
+            if parallel { filter(&TwoInTurn, &x, &r, &list, out) } else { contacts::filter(&x, &r, &list, &mut out) };
+        (found, i, j)
+    }
+
+    #[test]
+    fn the_parallel_filter_gives_the_serial_contacts_in_their_order() {
+        // 1,024 slots: the shares (256 each) hold every task's contacts and
+        // the second task's move down to follow the first's. 400: the first
+        // tasks' shares (100) overflow, so the serial filter runs. 200: too
+        // few for the 256 contacts, reported as needed.
+        for cap in [1024, 400] {
+            let (serial, parallel) = (run(cap, false), run(cap, true));
+            assert_eq!(serial.0, Ok(256), "capacity {cap}");
+            assert_eq!(parallel.0, serial.0, "capacity {cap}");
+            assert_eq!(parallel.1[..256], serial.1[..256], "capacity {cap}: first particles");
+            assert_eq!(parallel.2[..256], serial.2[..256], "capacity {cap}: second particles");
+        }
+        assert_eq!(run(200, true).0, Err(256));
+    }
 
     #[test]
     fn skin_widens_when_builds_dominate_and_returns_to_the_base() {

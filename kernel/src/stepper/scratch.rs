@@ -154,8 +154,6 @@ pub struct Scratch<S: Storage> {
     pub grid_cell: S::Buf<[i64; 3]>,
     /// The contact neighbour list.
     pub neighbours: S::Buf<Neighbour>,
-    /// 1 where the neighbour list's pair is a contact in this step.
-    pub neighbour_hit: S::Buf<u8>,
     /// Positions when the neighbour list was built \[m\].
     pub x_ref: S::Buf<Vec3>,
     /// State saved while priming probes one step ahead.
@@ -200,7 +198,6 @@ impl<S: Allocate> Scratch<S> {
             grid_sorted: S::filled(n, 0),
             grid_cell: S::filled(n, [0; 3]),
             neighbours: S::filled(cap.neighbours, Neighbour::EMPTY),
-            neighbour_hit: S::filled(cap.neighbours, 0),
             x_ref: S::filled(n, z),
             save: S::filled(n, Saved::ZERO),
         }
@@ -245,7 +242,6 @@ impl<S: Storage> Scratch<S> {
             ("scratch.grid_key", n, self.grid_key.as_ref().len()),
             ("scratch.grid_sorted", n, self.grid_sorted.as_ref().len()),
             ("scratch.grid_cell", n, self.grid_cell.as_ref().len()),
-            ("scratch.neighbour_hit", self.neighbours.as_ref().len(), self.neighbour_hit.as_ref().len()),
             ("scratch.x_ref", n, self.x_ref.as_ref().len()),
             ("scratch.save", n, self.save.as_ref().len()),
         ] {
