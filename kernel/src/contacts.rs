@@ -127,16 +127,17 @@ pub fn filter(
 ) -> Result<usize, usize> {
     let cap = out.i.len();
     let mut n = 0;
+    // Every entry is written at the cursor, which only a hit advances: no
+    // branch on the hit, whose outcome a dense list makes unpredictable
+    // (the slots past the count hold whatever was written last).
     for c in list {
-        if !touches(positions, radii, c) {
-            continue;
-        }
+        let hit = touches(positions, radii, c);
         if n < cap {
             out.i[n] = c.i;
             out.j[n] = c.j;
             out.xi0[n] = c.xi0;
         }
-        n += 1;
+        n += hit as usize;
     }
     if n > cap { Err(n) } else { Ok(n) }
 }
