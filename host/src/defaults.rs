@@ -82,9 +82,9 @@ pub fn all() -> Vec<Default> {
         d("particle", "D_max", num(paper_sphere.d_max) + " m", "`--d-max`", "[W08]'s D_1, read as the larger diameter (\"Specimen\")"),
         d("particle", "D_min/D_max", num(paper_sphere.size_ratio), "-", "two sizes in equal numbers (\"Specimen\")"),
         d("particle", "lattice spacing", num(crate::specimen::DEFAULT_SPACING) + " D_max", "`--spacing`", "the recipe's initial cubic lattice (\"Specimen\")"),
-        d("beam", "E_b", num(beam.youngs_modulus) + " Pa", "material file `beam_modulus_pa`", "Table 1's; with nu_b the fit to Table 1's E and nu (docs/calibration.md)"),
-        d("beam", "nu_b", num(beam.poisson_ratio), "material file `beam_poisson`", "sets G_b = E_b/(2 (1 + nu_b)) (\"Beam\")"),
-        d("beam", "law", name(&beam.law), "material file `beam_law`, `calibrate --beam-law`", "shear-flexible: the beams are stubby, l0/D_b ~ 1.05 (\"Beam\")"),
+        d("beam", "E_b", num(beam.material.youngs_modulus) + " Pa", "material file `beam_modulus_pa`", "Table 1's; with nu_b the fit to Table 1's E and nu (docs/calibration.md)"),
+        d("beam", "nu_b", num(beam.material.poisson_ratio), "material file `beam_poisson`", "sets G_b = E_b/(2 (1 + nu_b)) (\"Beam\")"),
+        d("beam", "law", name(&beam.material.law), "material file `beam_law`, `calibrate --beam-law`", "shear-flexible: the beams are stubby, l0/D_b ~ 1.05 (\"Beam\")"),
         d("beam", "D_b", num(material.beam_diameter) + " m", "`--beam-diameter` (follows `--d-max`)", "A = pi D_b^2/4, I = pi D_b^4/64, J = pi D_b^4/32"),
         d("beam", "l0", "per beam".into(), "-", "each beam's rest length from the specimen (\"Specimen\")"),
         d("beam", "longest beam", paper_sphere.beam_cutoff.map_or("every Delaunay edge".into(), |c| num(c) + " D_max"), "`--max-beam-length`", "Delaunay edges up to this length become beams: a mean coordination 2 N_b/N_p of 12.37 against the paper's 12.35 (\"Specimen\")"),
@@ -149,7 +149,7 @@ mod tests {
     fn the_table_reads_the_definitions() {
         let rows = all();
         let value = |s: &str| rows.iter().find(|r| r.symbol == s).map(|r| r.value.clone()).unwrap();
-        assert_eq!(value("E_b"), format!("{} Pa", num(BeamParams::default().youngs_modulus)));
+        assert_eq!(value("E_b"), format!("{} Pa", num(BeamParams::default().material.youngs_modulus)));
         assert_eq!(value("mu_b"), num(shatter_kernel::params::BOND_FRICTION));
         assert_eq!(value("compression"), "friction");
         assert!(markdown().lines().count() == rows.len() + 2);
