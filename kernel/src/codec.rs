@@ -194,7 +194,7 @@ pub trait Codec: Sized {
     /// A fingerprint of the encoding's layout: the type's field names and
     /// tags and its fields' own fingerprints, so that a file written by a
     /// build whose parameter structs had other fields is refused by name
-    /// (a checkpoint stores its [`Model`]'s) instead of decoding shifted
+    /// (a checkpoint stores its [`Model`](crate::Model)'s) instead of decoding shifted
     /// bytes. Computed at compile time ([`layout`]).
     const LAYOUT: u64;
     /// Writes the value.
@@ -309,7 +309,7 @@ impl<T: Codec + Copy + Default> Codec for Option<T> {
 /// order (the decoder's struct literal fails to compile if one is left
 /// out). Exported, so that a host declares its own records once too:
 /// `shatter_kernel::codec_struct!(MyRecord { a, b });`. Its
-/// [`Codec::LAYOUT`] knows the names only; [`coded_struct!`] also folds in
+/// [`Codec::LAYOUT`] knows the names only; `coded_struct!` also folds in
 /// the fields' types.
 #[macro_export]
 macro_rules! codec_struct {
