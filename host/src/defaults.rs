@@ -13,6 +13,7 @@ use shatter_kernel::params::{BeamParams, ContactParams, PlateParams};
 use shatter_kernel::weibull::WeibullParams;
 
 use crate::calibration::paper;
+use crate::material::names::serde_name as name;
 use crate::material::{DampingReading, Readings};
 use crate::specimen::SpecimenParams;
 use crate::specimen::preset::{DEFAULT_PRESET_VELOCITY, DEFAULT_VELOCITY};
@@ -30,15 +31,6 @@ pub struct Default {
     pub set_by: &'static str,
     /// What it is and why this value.
     pub note: &'static str,
-}
-
-/// The kebab-case name a value has in files and on the command line.
-fn name<T: Serialize>(v: &T) -> String {
-    match serde_json::to_value(v) {
-        Ok(serde_json::Value::String(s)) => s,
-        Ok(other) => other.to_string(),
-        Err(e) => format!("({e})"),
-    }
 }
 
 /// A number in the table's style (and the help texts'): four significant digits, trailing zeros
@@ -151,7 +143,8 @@ mod tests {
         let value = |s: &str| rows.iter().find(|r| r.symbol == s).map(|r| r.value.clone()).unwrap();
         assert_eq!(value("E_b"), format!("{} Pa", num(BeamParams::default().material.youngs_modulus)));
         assert_eq!(value("mu_b"), num(shatter_kernel::params::BOND_FRICTION));
-        assert_eq!(value("compression"), "friction");
+        assert_eq!(value("compression"), name(&Readings::default().compression_rule));
+        assert_eq!(value("law"), name(&BeamParams::default().material.law));
         assert!(markdown().lines().count() == rows.len() + 2);
     }
 }

@@ -63,9 +63,9 @@ pub struct ImpactArgs {
     /// step (docs/refusals.md); without the flag the default, refused where
     /// unstable.
     #[arg(long, value_name = "TIME|auto", value_parser = time_step, allow_hyphen_values = true,
-          help = format!("Time step, e.g. `5ns`, or `auto`: the default {} ns where it is stable for the specimen and \
-                          material, else the largest stable step (docs/refusals.md); without the flag {} ns, refused \
-                          where unstable", num(DEFAULT_DT_S * 1e9), num(DEFAULT_DT_S * 1e9)))]
+          help = format!("Time step, e.g. `5ns`, or `auto`: the default {0} ns where it is stable for the specimen and \
+                          material, else the largest stable step (docs/refusals.md); without the flag {0} ns, refused \
+                          where unstable", num(DEFAULT_DT_S * 1e9)))]
     pub dt: Option<TimeStep>,
     /// Worker threads (0: one per core).
     #[arg(long, allow_hyphen_values = true, default_value_t = 0)]

@@ -21,6 +21,16 @@ pub fn spelt(value: &serde_json::Value) -> serde_json::Value {
     }
 }
 
+/// The name a unit value has in files, flags and Python keywords: its serde
+/// name (a value that is not a unit switch prints as its JSON).
+pub fn serde_name<T: Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(e) => format!("({e})"),
+    }
+}
+
 /// A kernel switch with a name for each of its values (its serde name).
 pub trait Named: Copy + Serialize + DeserializeOwned + Send + Sync + 'static {
     /// Every value, in the kernel's order.
@@ -28,10 +38,7 @@ pub trait Named: Copy + Serialize + DeserializeOwned + Send + Sync + 'static {
 
     /// The name of `self`, as files spell it.
     fn name(self) -> String {
-        match serde_json::to_value(self) {
-            Ok(serde_json::Value::String(s)) => s,
-            other => unreachable!("a unit switch serialises to a string, got {other:?}"),
-        }
+        serde_name(&self)
     }
 
     /// The value named `text`, if any.
