@@ -399,8 +399,9 @@ fn print_summary(s: &Specimen, json: bool) {
         converged(report.stiffening_converged)
     );
     for t in &report.phases {
+        let lists = if t.steps > 0 { format!("   {:>6} neighbour lists", t.neighbour_builds) } else { String::new() };
         println!(
-            "  {:<12} {:>8.2} s   {:>7} steps   {:.3e} s simulated",
+            "  {:<12} {:>8.2} s   {:>7} steps   {:.3e} s simulated{lists}",
             t.phase.name(),
             t.seconds,
             t.steps,

@@ -49,15 +49,17 @@ pub use crate::material::Material;
 pub use preset::{Preset, SpecimenChoice};
 use shatter_kernel::weibull::WeibullParams;
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::time::Instant;
 
 use serde::Serialize;
 use shatter_kernel::sets::{BeamInit, ParticleInit};
-use shatter_kernel::{Executor, KernelError, Model};
+use shatter_kernel::{Executor, KernelError, Model, StepReport};
 
 use crate::parallel::Rayon;
 use crate::simulation::Simulation;
+use crate::timing::PhaseTimer;
 
 /// Why a specimen could not be made, saved or loaded. Every message is one
 /// line.
@@ -166,7 +168,7 @@ impl Progress for NoProgress {
 }
 
 /// Wall time of one phase.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PhaseTime {
     /// The phase.
     pub phase: Phase,
@@ -176,6 +178,34 @@ pub struct PhaseTime {
     pub steps: u64,
     /// Simulated time \[s\].
     pub simulated_seconds: f64,
+    /// Neighbour lists the kernel built in the phase (priming included; 0
+    /// for phases without steps): with `steps`, how often the contact
+    /// detection paid for its grid.
+    pub neighbour_builds: u64,
+    /// Wall time of each phase of the kernel's step summed over the phase's
+    /// steps, by [`shatter_kernel::Phase`] name, plus `driver` (the
+    /// generation's own work between steps) \[s\]; empty for phases
+    /// without steps. Where a generation's time goes, without a profiler.
+    pub kernel_seconds: BTreeMap<&'static str, f64>,
+}
+
+/// What a stepping phase's steps cost: the kernel's phase clock and the
+/// stepper's count of neighbour-list builds.
+#[derive(Clone, Debug, Default)]
+pub struct StepCost {
+    /// Wall time per kernel phase and of the driver.
+    pub timer: PhaseTimer,
+    /// Neighbour lists built in the phase (its function sets it at the end).
+    pub neighbour_builds: u64,
+}
+
+impl StepCost {
+    /// A step of `sim`, its phases booked to the timer (the time since the
+    /// last step to the driver).
+    pub(crate) fn step<E: Executor>(&mut self, sim: &mut Simulation, exec: &E) -> Result<StepReport, KernelError> {
+        self.timer.driver_lap();
+        sim.step_timed(exec, &mut self.timer)
+    }
 }
 
 /// What happened during generation, besides the specimen itself; nothing
@@ -288,21 +318,30 @@ fn generate_in_scope<E: Executor>(
 ) -> Result<Specimen, Error> {
     let start = Instant::now();
     let mut phases = Vec::with_capacity(Phase::ALL.len());
-    let mut timed = |phase: Phase, t0: Instant, steps: u64, sim_t: f64, progress: &mut dyn Progress| {
+    let mut timed = |phase: Phase,
+                     t0: Instant,
+                     steps: u64,
+                     sim_t: f64,
+                     cost: Option<StepCost>,
+                     progress: &mut dyn Progress| {
         let seconds = t0.elapsed().as_secs_f64();
         progress.finish(phase, seconds);
-        phases.push(PhaseTime { phase, seconds, steps, simulated_seconds: sim_t });
+        let (neighbour_builds, kernel_seconds) =
+            cost.map_or((0, BTreeMap::new()), |c| (c.neighbour_builds, c.timer.seconds()));
+        phases.push(PhaseTime { phase, seconds, steps, simulated_seconds: sim_t, neighbour_builds, kernel_seconds });
     };
 
     let dt = params.contact_time_step();
     let t0 = Instant::now();
-    let mut sim = packing::randomise(params, dt, exec, progress)?;
+    let mut cost = StepCost::default();
+    let mut sim = packing::randomise(params, dt, exec, progress, &mut cost)?;
     let (steps, sim_t) = (sim.state.clock.step, sim.state.clock.time);
-    timed(Phase::Randomise, t0, steps, sim_t, progress);
+    timed(Phase::Randomise, t0, steps, sim_t, Some(cost), progress);
 
     let t0 = Instant::now();
-    let compaction = packing::compact(params, &mut sim, exec, progress)?;
-    timed(Phase::Compact, t0, compaction.steps, compaction.simulated_time, progress);
+    let mut cost = StepCost::default();
+    let compaction = packing::compact(params, &mut sim, exec, progress, &mut cost)?;
+    timed(Phase::Compact, t0, compaction.steps, compaction.simulated_time, Some(cost), progress);
     let particles = packing::particles_of(&sim);
     drop(sim);
 
@@ -310,11 +349,12 @@ fn generate_in_scope<E: Executor>(
     progress.start(Phase::Triangulate, 1);
     let network = lattice::beams(&particles, params.beam_cutoff.map(|c| c * params.d_max))?;
     progress.advance(1);
-    timed(Phase::Triangulate, t0, 0, 0.0, progress);
+    timed(Phase::Triangulate, t0, 0, 0.0, None, progress);
 
     let t0 = Instant::now();
-    let relaxed = relax::stiffen(params, particles, &network.beams, exec, progress)?;
-    timed(Phase::Stiffen, t0, relaxed.steps, relaxed.simulated_time, progress);
+    let mut cost = StepCost::default();
+    let relaxed = relax::stiffen(params, particles, &network.beams, exec, progress, &mut cost)?;
+    timed(Phase::Stiffen, t0, relaxed.steps, relaxed.simulated_time, Some(cost), progress);
 
     let t0 = Instant::now();
     progress.start(Phase::Reset, 1);
@@ -322,7 +362,7 @@ fn generate_in_scope<E: Executor>(
     let cluster_radius = reset::radius_about(&relaxed.particles, &centre);
     let (particles, beams) = reset::reset(relaxed.particles, &network.beams, &centre);
     progress.advance(1);
-    timed(Phase::Reset, t0, 0, 0.0, progress);
+    timed(Phase::Reset, t0, 0, 0.0, None, progress);
 
     let t0 = Instant::now();
     progress.start(Phase::Trim, 1);
@@ -340,7 +380,7 @@ fn generate_in_scope<E: Executor>(
     let mut beams = beams;
     trim::draw_thresholds(&mut beams, params.seed, &params.thresholds);
     progress.advance(1);
-    timed(Phase::Trim, t0, 0, 0.0, progress);
+    timed(Phase::Trim, t0, 0, 0.0, None, progress);
 
     let report = GenerationReport {
         phases,

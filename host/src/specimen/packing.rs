@@ -46,7 +46,7 @@ use shatter_kernel::sets::ParticleInit;
 use shatter_kernel::weibull::{BeamStream, uniform};
 use shatter_kernel::{Capacity, Executor, KernelError};
 
-use super::{Error, Phase, Progress, SpecimenParams};
+use super::{Error, Phase, Progress, SpecimenParams, StepCost};
 use crate::simulation::Simulation;
 
 /// Stream of the packing's random numbers under the seed: far above every
@@ -110,12 +110,14 @@ fn kernel(phase: Phase) -> impl Fn(KernelError) -> Error {
 }
 
 /// The lattice gas after the randomisation: contacts only (no beams, no
-/// field, no damping) for `params.randomise.time`, at time step `dt` \[s\].
+/// field, no damping) for `params.randomise.time`, at time step `dt` \[s\];
+/// the steps' phases are booked to `cost`.
 pub fn randomise<E: Executor>(
     params: &SpecimenParams,
     dt: f64,
     exec: &E,
     progress: &mut dyn Progress,
+    cost: &mut StepCost,
 ) -> Result<Simulation, Error> {
     let ps = lattice(params);
     let model = crate::material::model(&params.material, crate::material::Purpose::Preparation, dt);
@@ -127,10 +129,14 @@ pub fn randomise<E: Executor>(
     let mut done = 0;
     while done < steps {
         let n = REPORT_EVERY.min(steps - done);
-        sim.run(n, exec).map_err(kernel(Phase::Randomise))?;
+        for _ in 0..n {
+            // No beams, so no break events to clear.
+            cost.step(&mut sim, exec).map_err(kernel(Phase::Randomise))?;
+        }
         done += n;
         progress.advance(done);
     }
+    cost.neighbour_builds = sim.stepper.neighbour_builds();
     Ok(sim)
 }
 
@@ -152,16 +158,19 @@ pub struct CompactionStats {
 /// Runs the compaction on the randomised gas: the central field towards the
 /// origin and global damping, until the kinetic energy has fallen to
 /// `kinetic_energy_ratio` of its peak (checked every 64 steps) or
-/// [`SpecimenParams::compaction_time_limit`] has passed.
+/// [`SpecimenParams::compaction_time_limit`] has passed; the steps' phases
+/// are booked to `cost`.
 pub fn compact<E: Executor>(
     params: &SpecimenParams,
     sim: &mut Simulation,
     exec: &E,
     progress: &mut dyn Progress,
+    cost: &mut StepCost,
 ) -> Result<CompactionStats, Error> {
     let c = &params.compaction;
     sim.model.field = FieldParams { center: Vec3::zeros(), attraction: c.field.attraction(1.0), damping: c.damping };
     let (step0, time0) = (sim.state.clock.step, sim.state.clock.time);
+    let builds0 = sim.stepper.neighbour_builds();
     progress.start(Phase::Compact, 1000);
     let mut peak = sim.run(0, exec).map_err(kernel(Phase::Compact))?.energy.kinetic();
     let target = c.kinetic_energy_ratio;
@@ -170,7 +179,7 @@ pub fn compact<E: Executor>(
     let limit = params.compaction_time_limit();
     while sim.state.clock.time - time0 < limit {
         for _ in 0..REPORT_EVERY {
-            let r = sim.step(exec).map_err(kernel(Phase::Compact))?;
+            let r = cost.step(sim, exec).map_err(kernel(Phase::Compact))?;
             ke = r.energy.kinetic();
             peak = peak.max(ke);
         }
@@ -184,6 +193,7 @@ pub fn compact<E: Executor>(
         }
     }
     sim.model.field = FieldParams { attraction: Attraction::None, damping: 0.0, ..sim.model.field };
+    cost.neighbour_builds = sim.stepper.neighbour_builds() - builds0;
     Ok(CompactionStats {
         steps: sim.state.clock.step - step0,
         simulated_time: sim.state.clock.time - time0,
@@ -268,8 +278,20 @@ mod tests {
         let limit = p.compaction_time_limit();
         assert!(limit > 10.0 * p.compaction.max_time);
         let dt = p.contact_time_step();
-        let mut sim = randomise(&p, dt, &shatter_kernel::Serial, &mut crate::specimen::NoProgress).unwrap();
-        let stats = compact(&p, &mut sim, &shatter_kernel::Serial, &mut crate::specimen::NoProgress).unwrap();
+        let exec = &shatter_kernel::Serial;
+        let t0 = std::time::Instant::now();
+        let mut cost = StepCost::default();
+        let mut sim = randomise(&p, dt, exec, &mut crate::specimen::NoProgress, &mut cost).unwrap();
+        let randomised = sim.stepper.neighbour_builds();
+        assert_eq!(cost.neighbour_builds, randomised);
+        let stats = compact(&p, &mut sim, exec, &mut crate::specimen::NoProgress, &mut cost).unwrap();
+        // The cost names the compaction's own lists and books every step's
+        // phases, within the wall time of both phases.
+        assert_eq!(cost.neighbour_builds, sim.stepper.neighbour_builds() - randomised);
+        assert!(cost.neighbour_builds >= 1);
+        let booked = cost.timer.seconds();
+        assert!(booked["predict"] > 0.0 && booked["correct"] > 0.0, "{booked:?}");
+        assert!(booked.values().sum::<f64>() <= t0.elapsed().as_secs_f64());
         assert!(!stats.converged);
         assert!(stats.simulated_time >= limit, "{} < {limit}", stats.simulated_time);
         assert!(stats.simulated_time < limit + 65.0 * dt, "{} s for a limit of {limit} s", stats.simulated_time);

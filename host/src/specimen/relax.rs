@@ -25,7 +25,7 @@ use shatter_kernel::sets::{BeamInit, ParticleInit};
 use shatter_kernel::{Capacity, Executor, KernelError};
 
 use super::packing::particles_of;
-use super::{Error, Phase, Progress, SpecimenParams};
+use super::{Error, Phase, Progress, SpecimenParams, StepCost};
 use crate::simulation::Simulation;
 
 /// Steps between progress updates and convergence checks.
@@ -51,13 +51,15 @@ fn kernel(error: KernelError) -> Error {
 }
 
 /// Ramps `beams` in on the compacted `particles` and lets the cluster
-/// settle; see the module docs.
+/// settle; see the module docs. The steps' phases and neighbour-list builds
+/// are booked to `cost`.
 pub fn stiffen<E: Executor>(
     params: &SpecimenParams,
     particles: Vec<ParticleInit>,
     beams: &[BeamInit],
     exec: &E,
     progress: &mut dyn Progress,
+    cost: &mut StepCost,
 ) -> Result<Relaxed, Error> {
     let s = &params.stiffening;
     let c = &params.compaction;
@@ -84,7 +86,7 @@ pub fn stiffen<E: Executor>(
     for k in 0..s.ramp_steps {
         let u = (k + 1) as f64 / s.ramp_steps as f64;
         stage(&mut sim, (ln_s0 * (1.0 - u)).exp(), 1.0 - u);
-        ke = sim.step(exec).map_err(kernel)?.energy.kinetic();
+        ke = cost.step(&mut sim, exec).map_err(kernel)?.energy.kinetic();
         peak = peak.max(ke);
         if (k + 1) % REPORT_EVERY == 0 {
             progress.advance(k + 1);
@@ -97,7 +99,7 @@ pub fn stiffen<E: Executor>(
     while !converged && settled < s.max_settle_steps {
         let n = REPORT_EVERY.min(s.max_settle_steps - settled);
         for _ in 0..n {
-            ke = sim.step(exec).map_err(kernel)?.energy.kinetic();
+            ke = cost.step(&mut sim, exec).map_err(kernel)?.energy.kinetic();
             peak = peak.max(ke);
         }
         settled += n;
@@ -105,6 +107,7 @@ pub fn stiffen<E: Executor>(
         converged = ke <= s.kinetic_energy_ratio * peak;
     }
     progress.advance(s.ramp_steps + s.max_settle_steps);
+    cost.neighbour_builds = sim.stepper.neighbour_builds();
     Ok(Relaxed {
         particles: particles_of(&sim),
         steps: sim.state.clock.step,
