@@ -327,7 +327,7 @@ proptest::proptest! {
 }
 
 #[test]
-#[ignore = "specimen-sized: 27,000 points, ~6 s in the test profile: cargo test --test delaunay -- --ignored"]
+#[ignore = "specimen-sized: 27,000 points, ~6 s in the test profile: cargo test -p shatter-suite --test suite delaunay:: -- --ignored"]
 fn edges_match_tetgen_at_specimen_size() {
     for points in [ball(27_000, 9), lattice(30, 1e-9, 10)] {
         let d = tetrahedralize(&points).unwrap();

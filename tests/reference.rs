@@ -21,7 +21,7 @@
 //! plain relative bound (a stored 0 must stay exactly 0).
 //!
 //! After an intended change of the physics, regenerate and review the diff:
-//! `UPDATE_REFERENCE=1 cargo test --test reference`.
+//! `UPDATE_REFERENCE=1 cargo test -p shatter-suite --test suite reference::`.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -136,7 +136,7 @@ fn render(records: &[Record]) -> String {
     s.push_str("# evaluation), with positions [m] and orientations after 10 steps.\n");
     s.push_str("# Values are exact (shortest round-trip decimal of the f64).\n");
     s.push_str("# Regenerate after an intended change, then review the diff:\n");
-    s.push_str("#   UPDATE_REFERENCE=1 cargo test --test reference\n");
+    s.push_str("#   UPDATE_REFERENCE=1 cargo test -p shatter-suite --test suite reference::\n");
     for r in records {
         if r.count {
             s.push_str(&format!("{} = {}\n", r.label, r.value as u64));
@@ -236,13 +236,13 @@ fn lattice_matches_stored_reference() {
         return;
     }
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!("cannot read {}: {e}; create it with UPDATE_REFERENCE=1 cargo test --test reference", path.display())
+        panic!("cannot read {}: {e}; create it with UPDATE_REFERENCE=1 cargo test -p shatter-suite --test suite reference::", path.display())
     });
     let reference = parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     if let Err(e) = compare(&got, &reference) {
         panic!(
             "{} no longer matches the simulation.\n{e}\nIf the change is intended, regenerate with \
-             UPDATE_REFERENCE=1 cargo test --test reference and review the diff.",
+             UPDATE_REFERENCE=1 cargo test -p shatter-suite --test suite reference:: and review the diff.",
             path.display()
         );
     }

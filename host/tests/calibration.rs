@@ -390,7 +390,7 @@ fn fit_recovers_a_known_material() {
 /// both, must find its eps_0 and theta_0 again (one common scale could not:
 /// the ratio sets the mix of strain and angle failures).
 #[test]
-#[ignore = "open (2026-12-24): under Eq. 5 as printed on this tree the two-scale fit stops 2-4 % from its targets after 6 evaluations (it converged on e50975f); under the default bond it converges to a theta_0 32 % off. `cargo test -p shatter-host --test calibration -- --ignored` runs it"]
+#[ignore = "open (2026-12-24): under Eq. 5 as printed on this tree the two-scale fit stops 2-4 % from its targets after 6 evaluations (it converged on e50975f); under the default bond it converges to a theta_0 32 % off. `cargo test -p shatter-host --test integration calibration:: -- --ignored` runs it"]
 fn two_strength_targets_recover_both_threshold_scales() {
     let dir = std::env::temp_dir().join(format!("shatter-fit2-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);

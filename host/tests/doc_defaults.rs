@@ -24,7 +24,7 @@ fn the_parameter_table_of_the_model_page_is_the_code_s() {
     }
     panic!(
         "docs/model.md, \"Parameters\", differs from `shatter defaults`; run \
-         `UPDATE_DOCS=1 cargo test -p shatter-host --test doc_defaults`.\nin the doc:\n{}\ngenerated:\n{want}",
+         `UPDATE_DOCS=1 cargo test -p shatter-host --test integration doc_defaults::`.\nin the doc:\n{}\ngenerated:\n{want}",
         &text[start..end]
     );
 }
