@@ -112,6 +112,13 @@ fn a_tiny_specimen_prints_json_and_writes_its_files() {
     }
     assert_eq!(v["fabric_eigenvalues"].as_array().map(Vec::len), Some(3));
     assert_eq!(v["seed"], 5);
+    // The stepping phases say how often they built the neighbour list and
+    // where their steps' time went.
+    let compact = &v["report"]["phases"][1];
+    assert_eq!(compact["phase"], "compact", "{stdout}");
+    assert!(compact["neighbour_builds"].as_u64().is_some_and(|n| n >= 1), "{compact}");
+    assert!(compact["kernel_seconds"]["correct"].as_f64().is_some_and(|s| s > 0.0), "{compact}");
+    assert_eq!(v["report"]["phases"][2]["kernel_seconds"], serde_json::json!({}), "triangulate has no steps");
     let loaded = shatter_host::specimen::file::load(&shs).unwrap();
     assert_eq!(loaded.particles.len() as u64, v["particles"].as_u64().unwrap());
     assert_eq!(loaded.beams.len() as u64, v["beams"].as_u64().unwrap());
