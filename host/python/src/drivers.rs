@@ -28,7 +28,6 @@ use shatter_host::impact::{
     checkpoint, pictures,
 };
 use shatter_host::material::MaterialFile;
-use shatter_host::material::names::Named;
 use shatter_host::parallel::Rayon;
 use shatter_host::specimen::preset::generate_cached;
 use shatter_host::specimen::{self, Preset, Specimen, SpecimenChoice};
@@ -232,9 +231,15 @@ pub fn material_json(m: &MaterialFile) -> String {
     serde_json::to_string(m).unwrap_or_default()
 }
 
-/// The beam law's CLI name.
-pub fn beam_law_name(m: &MaterialFile) -> String {
-    m.beam.law.name()
+/// `Material(key=value, ...)` over every key of the material file but its
+/// format, sorted by key.
+pub fn material_repr(m: &MaterialFile) -> String {
+    let keys = match serde_json::to_value(m) {
+        Ok(serde_json::Value::Object(keys)) => keys,
+        _ => return "Material(?)".into(),
+    };
+    let fields: Vec<String> = keys.iter().filter(|(k, _)| *k != "format").map(|(k, v)| format!("{k}={v}")).collect();
+    format!("Material({})", fields.join(", "))
 }
 
 /// What `Material.fit` passes on to `shatter calibrate --fit`.

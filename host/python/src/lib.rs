@@ -478,40 +478,19 @@ impl PyMaterial {
         Ok((Self { material }, fit))
     }
 
-    /// Beam Young's modulus E_b [Pa].
-    #[getter]
-    fn beam_modulus_pa(&self) -> f64 {
-        self.material.beam.youngs_modulus
-    }
-
-    /// Beam Poisson ratio nu_b [-].
-    #[getter]
-    fn beam_poisson(&self) -> f64 {
-        self.material.beam.poisson_ratio
-    }
-
-    /// The beam law's name.
-    #[getter]
-    fn beam_law(&self) -> String {
-        drivers::beam_law_name(&self.material)
-    }
-
-    /// Weibull scale of the strain thresholds eps_0 [-].
-    #[getter]
-    fn eps_0(&self) -> f64 {
-        self.material.eps_0
-    }
-
-    /// Weibull scale of the angle thresholds theta_0 [rad].
-    #[getter]
-    fn theta_0_rad(&self) -> f64 {
-        self.material.theta_0_rad
-    }
-
-    /// Weibull shape k [-].
-    #[getter]
-    fn weibull_shape(&self) -> f64 {
-        self.material.weibull_shape
+    /// Every key of the material file as an attribute (`beam_modulus_pa`
+    /// [Pa], `beam_poisson`, `beam_law`, `eps_0`, `theta_0_rad` [rad],
+    /// `weibull_shape`, the readings: docs/calibration.md names them), read
+    /// from the file's own serialisation, so a key the file gains is an
+    /// attribute without a getter of its own.
+    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        let keys = json(py, &drivers::material_json(&self.material))?;
+        match keys.get_item(name) {
+            Ok(value) => Ok(value),
+            Err(_) => Err(pyo3::exceptions::PyAttributeError::new_err(format!(
+                "'Material' has no attribute '{name}' (its keys: those of a material file, Material.default().to_dict())"
+            ))),
+        }
     }
 
     /// The material file's content as a dict.
@@ -520,16 +499,7 @@ impl PyMaterial {
     }
 
     fn __repr__(&self) -> String {
-        let m = &self.material;
-        format!(
-            "Material(beam_modulus_pa={:e}, beam_poisson={}, beam_law={:?}, eps_0={}, theta_0_rad={}, weibull_shape={})",
-            m.beam.youngs_modulus,
-            m.beam.poisson_ratio,
-            self.beam_law(),
-            m.eps_0,
-            m.theta_0_rad,
-            m.weibull_shape
-        )
+        drivers::material_repr(&self.material)
     }
 }
 

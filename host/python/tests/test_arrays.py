@@ -94,3 +94,17 @@ def test_material_round_trip(tmp_path):
     m.save(tmp_path / "m.json")
     assert shatter.Material.load(tmp_path / "m.json") == m
     assert m.to_dict()["beam_modulus_pa"] == 7.1e9
+
+
+def test_every_material_key_is_an_attribute():
+    """The attributes are the material file's keys, read from its own
+    serialisation: a key the file gains needs no getter of its own."""
+    m = shatter.Material(bond_friction=2.5)
+    keys = m.to_dict()
+    assert set(keys) >= {"beam_modulus_pa", "eps_0", "compression_rule", "bond_friction"}
+    for key, value in keys.items():
+        assert getattr(m, key) == value, key
+    assert m.bond_friction == 2.5
+    with pytest.raises(AttributeError, match="no attribute 'no_such_key'"):
+        m.no_such_key
+    assert repr(m).startswith("Material(") and "bond_friction=2.5" in repr(m) and "format" not in repr(m)

@@ -39,6 +39,7 @@
 
 use serde::{Deserialize, Serialize};
 use shatter_kernel::Executor;
+use shatter_kernel::params::BeamMaterial;
 
 use super::paper;
 use super::uniaxial::{self, Loading, UniaxialConfig};
@@ -183,10 +184,10 @@ impl Default for Tolerances {
 pub struct Evaluation {
     /// `elastic` or `strength`.
     pub stage: &'static str,
-    /// E_b tried \[Pa\].
-    pub beam_modulus_pa: f64,
-    /// nu_b tried \[-\].
-    pub beam_poisson: f64,
+    /// The beam material tried (E_b \[Pa\], nu_b, the law), under the
+    /// material file's keys.
+    #[serde(flatten)]
+    pub beam: BeamMaterial,
     /// eps_0 tried over the starting one \[-\].
     pub eps_0_scale: f64,
     /// theta_0 tried over the starting one \[-\].
@@ -224,8 +225,7 @@ impl Evaluation {
     fn of(m: &MaterialFile, start: &MaterialFile) -> Self {
         Self {
             stage: "",
-            beam_modulus_pa: m.beam.youngs_modulus,
-            beam_poisson: m.beam.poisson_ratio,
+            beam: m.beam,
             eps_0_scale: m.eps_0 / start.eps_0,
             theta_0_scale: m.theta_0_rad / start.theta_0_rad,
             youngs_modulus_pa: None,

@@ -149,6 +149,8 @@ class Material:
     @property
     def weibull_shape(self) -> float:
         """Weibull shape k [-]."""
+    def __getattr__(self, name: str) -> Union[float, str]:
+        """Every other key of the material file (the readings among them)."""
     def to_dict(self) -> Dict[str, Any]: ...
 
 class Impact:
