@@ -1,10 +1,11 @@
 //! The host's integration tests, one test binary: each file beside this one
 //! is a module (`cargo test -p shatter-host --test integration envelope::`
 //! runs one file's tests). One binary instead of one per file: every test
-//! binary links the host and its dependencies, and the suite's build spent
-//! most of its time compiling and linking those copies. `readers.rs` keeps
-//! its own binary: its counting global allocator must not watch the other
-//! tests.
+//! binary links the host and its dependencies, and compiling and linking
+//! those copies was about half of the suite's build. `readers.rs` keeps its
+//! own binary: its counting global allocator must not watch the other
+//! tests. A file added here must be declared below (`mod NAME;`), or it is
+//! never compiled: `tests/suite.rs` fails when one is missing.
 
 mod analysis_angular;
 mod analysis_fits;
