@@ -29,7 +29,7 @@
 //! `every_beam_path_gives_identical_bits_for_every_executor` fail until it is).
 
 use crate::breaking::Deformation;
-use crate::math::{Quat, Rotation, Vec3, signed_angle};
+use crate::math::{self, Quat, Rotation, Vec3, signed_angle};
 use crate::params::BeamParams;
 
 /// Section stiffnesses of a beam.
@@ -167,7 +167,7 @@ pub fn respond_rotated(
     k: &BeamConstants,
 ) -> BeamResponse {
     let d = x_j - x_i;
-    let len = d.norm();
+    let len = math::norm(&d);
     let inv_len = 1.0 / len;
     let n = d * inv_len;
 
@@ -230,7 +230,7 @@ impl EndBending {
     #[inline(always)]
     fn new(n: &Vec3, m: &Vec3) -> Self {
         let w = n.cross(m);
-        let s = w.norm();
+        let s = math::norm(&w);
         let c = n.dot(m);
         if c > 0.0 && s < 0.03 * c {
             let r = 1.0 / (c * (1.0 + c));

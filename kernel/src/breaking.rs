@@ -5,7 +5,7 @@
 //! angle are options ([`AngleRule`]).
 
 use crate::events::BreakMode;
-use crate::math::Vec3;
+use crate::math::{self, Vec3};
 use crate::params::{AngleRule, BreakingParams, CompressionRule, StrainRule};
 
 /// The deformation measures of one beam that the rule can read.
@@ -50,14 +50,14 @@ impl Deformation {
             AngleRule::EndBending => self.angle_i.max(self.angle_j),
             AngleRule::BendingAndTwist => {
                 let bend = self.angle_i.max(self.angle_j);
-                libm::sqrt(bend * bend + 0.25 * self.twist * self.twist)
+                math::sqrt(bend * bend + 0.25 * self.twist * self.twist)
             }
-            AngleRule::Curvature => 0.5 * (self.theta_i - self.theta_j).norm(),
+            AngleRule::Curvature => 0.5 * math::norm(&(self.theta_i - self.theta_j)),
             AngleRule::Moment => {
                 let r = self.coupling;
                 let m_i = (self.theta_i + r * self.theta_j).norm_squared();
                 let m_j = (self.theta_j + r * self.theta_i).norm_squared();
-                libm::sqrt(m_i.max(m_j))
+                math::sqrt(m_i.max(m_j))
             }
         }
     }

@@ -17,7 +17,7 @@
 
 use crate::grid::Grid;
 use crate::hertz::{self, ContactKinematics};
-use crate::math::Vec3;
+use crate::math::{self, Vec3};
 use crate::params::Damping;
 
 /// The bonded pairs with a positive initial overlap, as a per-particle
@@ -148,7 +148,7 @@ pub fn touches(positions: &[Vec3], radii: &[f64], c: &Neighbour) -> bool {
     let (i, j) = (c.i as usize, c.j as usize);
     let reach = radii[i] + radii[j];
     let d2 = (positions[j] - positions[i]).norm_squared();
-    !(d2 >= reach * reach || (c.xi0 > 0.0 && reach - libm::sqrt(d2) <= c.xi0))
+    !(d2 >= reach * reach || (c.xi0 > 0.0 && reach - math::sqrt(d2) <= c.xi0))
 }
 
 /// The state of one particle as a contact sees it.
@@ -187,7 +187,7 @@ pub struct PairResponse {
 #[inline(always)]
 fn kinematics(a: &Body, b: &Body, xi0: f64, e_star: f64) -> Option<(Vec3, ContactKinematics)> {
     let d = b.x - a.x;
-    let dist = d.norm();
+    let dist = math::norm(&d);
     let overlap = a.r + b.r - dist - xi0;
     if overlap <= 0.0 || dist <= 0.0 {
         return None;

@@ -1,7 +1,7 @@
 //! The central attraction and global viscous damping used while compacting
 //! and relaxing a specimen (docs/model.md, "Field" and "Specimen"). Off in impacts.
 
-use crate::math::Vec3;
+use crate::math::{self, Vec3};
 use crate::params::{Attraction, FieldParams};
 
 /// The field's action on one particle.
@@ -25,7 +25,7 @@ pub fn respond(p: &FieldParams, x: &Vec3, v: &Vec3, omega: &Vec3, m: f64, inerti
     let (force, potential) = match p.attraction {
         Attraction::None => (Vec3::zeros(), 0.0),
         Attraction::Constant(g) => {
-            let d = r.norm();
+            let d = math::norm(&r);
             if d > 0.0 { (r * (-m * g / d), m * g * d) } else { (Vec3::zeros(), 0.0) }
         }
         Attraction::Harmonic(k) => (r * (-m * k), 0.5 * m * k * r.norm_squared()),

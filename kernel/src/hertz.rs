@@ -9,7 +9,7 @@
 //! no history): F_t = -min(gamma_t' |v_t|, mu F_n) v_t/|v_t|; or the
 //! Cundall-Strack spring of [`respond_spring`].
 
-use crate::math::Vec3;
+use crate::math::{self, Vec3};
 use crate::params::Damping;
 
 /// The kinematics of one contact.
@@ -47,14 +47,14 @@ pub struct ContactResponse {
 /// the normal stiffness k_n = dF_el/dxi = 2 E* sqrt(R_eff xi) \[N/m\].
 #[inline(always)]
 fn normal(c: &ContactKinematics, damping: &Damping) -> (f64, f64, f64, f64) {
-    let k_h = 4.0 / 3.0 * c.e_star * libm::sqrt(c.r_eff);
-    let sq = libm::sqrt(c.overlap);
+    let k_h = 4.0 / 3.0 * c.e_star * math::sqrt(c.r_eff);
+    let sq = math::sqrt(c.overlap);
     let f_el = k_h * c.overlap * sq;
     let (f_d, gamma_t) = match *damping {
         Damping::Rate { gamma_n, gamma_t } => (gamma_n * c.m_eff * c.overlap_rate, gamma_t * c.m_eff),
         Damping::Ratio { zeta_n, zeta_t } => {
             // k_n = dF_el/dxi = 2 E* sqrt(R_eff xi) = 1.5 k_H sqrt(xi).
-            let crit = 2.0 * libm::sqrt(c.m_eff * 1.5 * k_h * sq);
+            let crit = 2.0 * math::sqrt(c.m_eff * 1.5 * k_h * sq);
             (zeta_n * crit * c.overlap_rate, zeta_t * crit)
         }
         Damping::Viscoelastic { a, gamma_t } => (1.5 * a * k_h * sq * c.overlap_rate, gamma_t * c.m_eff),
@@ -66,7 +66,7 @@ fn normal(c: &ContactKinematics, damping: &Damping) -> (f64, f64, f64, f64) {
 #[inline(always)]
 pub fn respond(c: &ContactKinematics, mu: f64, damping: &Damping) -> ContactResponse {
     let (normal, f_el, gamma_t, _) = normal(c, damping);
-    let vt = c.tangential_velocity.norm();
+    let vt = math::norm(&c.tangential_velocity);
     let tangential = if vt > 0.0 {
         let mag = (gamma_t * vt).min(mu * normal);
         c.tangential_velocity * (-mag / vt)
@@ -116,7 +116,7 @@ pub fn respond_spring(
     let limit = mu * normal;
     let f2 = f_trial.norm_squared();
     let (tangential, s) = if f2 > limit * limit {
-        let f = f_trial * (limit / libm::sqrt(f2));
+        let f = f_trial * (limit / math::sqrt(f2));
         (f, if k_t > 0.0 { (f + vt * gamma_t) * (-1.0 / k_t) } else { Vec3::zeros() })
     } else {
         (f_trial, trial)
@@ -142,5 +142,5 @@ pub fn onto_plane(s: &Vec3, n: &Vec3) -> Vec3 {
     }
     let p = s - n * n.dot(s);
     let p2 = p.norm_squared();
-    if p2 > 0.0 { p * libm::sqrt(len2 / p2) } else { Vec3::zeros() }
+    if p2 > 0.0 { p * math::sqrt(len2 / p2) } else { Vec3::zeros() }
 }

@@ -89,7 +89,7 @@ pub fn signed_angle(s: f64, c: f64) -> f64 {
 #[inline(always)]
 pub fn rotvec(a: &Vec3, b: &Vec3) -> Vec3 {
     let w = a.cross(b);
-    let s = w.norm();
+    let s = norm(&w);
     if s < 1e-14 {
         return Vec3::zeros();
     }
@@ -122,7 +122,7 @@ pub fn perpendicular(n: &Vec3) -> Vec3 {
         Vec3::z()
     };
     let t = n.cross(&e);
-    t / t.norm()
+    t / norm(&t)
 }
 
 /// A value made of `f64` components only, laid out as `[f64; N]`.
@@ -167,9 +167,110 @@ pub fn flat<T: Components>(v: &[T]) -> &[f64] {
     unsafe { core::slice::from_raw_parts(v.as_ptr().cast::<f64>(), v.len() * T::COMPONENTS) }
 }
 
+/// The correctly rounded square root (IEEE 754, as `f64::sqrt`, which
+/// `core` lacks).
+///
+/// Why not `libm::sqrt`: on x86 it is an inline-assembly `sqrtsd`, the
+/// legacy SSE encoding. Inside the kernel's AVX2 functions that instruction
+/// is opaque to the compiler (no scheduling across it, no VEX form) and
+/// each one waits on the upper halves of the vector registers: in the
+/// predictor's quaternion normalisation the square root and the division
+/// after it took 70 % of the phase's samples (BENCHMARKS.md, "Square roots").
+/// The SSE2 intrinsic is the same instruction, so the same bits, but the
+/// compiler emits `vsqrtsd` where AVX is enabled.
+#[inline(always)]
+pub fn sqrt(x: f64) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_cvtsd_f64, _mm_set_sd, _mm_sqrt_sd};
+        // SAFETY: SSE2 is part of the x86_64 baseline; registers only.
+        unsafe {
+            let v = _mm_set_sd(x);
+            _mm_cvtsd_f64(_mm_sqrt_sd(v, v))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        libm::sqrt(x)
+    }
+}
+
+/// |v| as nalgebra's `norm` forms it, the square root of `norm_squared`,
+/// through [`sqrt`].
+#[inline(always)]
+pub fn norm(v: &Vec3) -> f64 {
+    sqrt(v.norm_squared())
+}
+
 /// `q` divided by its norm (identity for a zero quaternion).
 #[inline(always)]
 pub fn normalized(q: &Quat) -> Quat {
     let n2 = q.coords.norm_squared();
-    if n2 > 0.0 { *q * (1.0 / libm::sqrt(n2)) } else { Quat::identity() }
+    if n2 > 0.0 { *q * (1.0 / sqrt(n2)) } else { Quat::identity() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Vec3, norm, sqrt};
+
+    /// Zeros of both signs, subnormals, the extremes, infinities, negative
+    /// numbers and NaNs, and ordinary values.
+    const V: [f64; 16] = [
+        0.0,
+        -0.0,
+        5e-324,
+        2.2e-308,
+        f64::MIN_POSITIVE,
+        1e-300,
+        0.25,
+        1.0,
+        2.0,
+        1.0 + f64::EPSILON,
+        1e300,
+        f64::MAX,
+        f64::INFINITY,
+        -1.0,
+        f64::NEG_INFINITY,
+        f64::NAN,
+    ];
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn sqrt_gives_the_correctly_rounded_root_of_libm() {
+        let mut x = 0.5f64;
+        let values = V.iter().copied().chain(core::iter::from_fn(|| {
+            x = x * 1.37 + 0.011;
+            (x < 1e12).then_some(x)
+        }));
+        for v in values {
+            assert!(same(sqrt(v), libm::sqrt(v)), "sqrt({v:e}): {} against libm's {}", sqrt(v), libm::sqrt(v));
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn sqrt_in_avx2_code_gives_the_same_bits() {
+        extern crate std;
+        #[target_feature(enable = "avx2")]
+        fn roots(v: &[f64; 16]) -> [f64; 16] {
+            v.map(sqrt)
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (just detected).
+            let r = unsafe { roots(&V) };
+            for (v, r) in V.iter().zip(r) {
+                assert!(same(r, libm::sqrt(*v)), "sqrt({v:e}) under AVX2: {r}");
+            }
+        }
+    }
+
+    #[test]
+    fn norm_is_nalgebras_norm_bit_for_bit() {
+        for v in [Vec3::new(3.0, 4.0, 12.0), Vec3::new(1e-200, -2e-200, 0.0), Vec3::new(0.1, 0.2, 0.3), Vec3::zeros()] {
+            assert_eq!(norm(&v).to_bits(), v.norm().to_bits(), "{v:?}");
+        }
+    }
 }

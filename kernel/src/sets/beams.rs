@@ -1,5 +1,5 @@
 use crate::error::KernelError;
-use crate::math::{Quat, Vec3, perpendicular, rotate_inv};
+use crate::math::{self, Quat, Vec3, perpendicular, rotate_inv};
 use crate::storage::{Allocate, Storage};
 
 arena! {
@@ -60,7 +60,7 @@ impl BeamReference {
     /// Positions \[m\], unit orientations, radii \[m\].
     pub fn from_state(x_i: Vec3, x_j: Vec3, q_i: Quat, q_j: Quat, r_i: f64, r_j: f64) -> Self {
         let d = x_j - x_i;
-        let l0 = d.norm();
+        let l0 = math::norm(&d);
         let n0 = d / l0;
         let t0 = perpendicular(&n0);
         Self {
@@ -191,7 +191,7 @@ impl<S: Storage> BeamSet<S> {
             return Err(KernelError::BadParameter { name: "beam.xi0", value: r.xi0 });
         }
         for (name, v) in [("beam.b_i", r.b_i), ("beam.b_j", r.b_j), ("beam.c_i", r.c_i), ("beam.c_j", r.c_j)] {
-            let n = v.norm();
+            let n = math::norm(&v);
             if !(n.is_finite() && (n - 1.0).abs() < 1e-6) {
                 return Err(KernelError::BadParameter { name, value: n });
             }

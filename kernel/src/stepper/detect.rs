@@ -6,7 +6,7 @@ use crate::contacts::{self, Candidates, ContactList, Neighbour, OverlapTable};
 use crate::error::KernelError;
 use crate::exec::{Executor, MAX_TASKS};
 use crate::grid::{self, Grid};
-use crate::math::Vec3;
+use crate::math::{self, Vec3};
 use crate::params::Model;
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
@@ -150,7 +150,7 @@ fn adapted_skin(old: f64, base: f64, r_max: f64, particles: usize, entries: usiz
     }
     let build = BUILD_PER_ENTRY * particles as f64 / interval.max(1) as f64;
     let filter = entries.max(1) as f64;
-    let factor = libm::sqrt(build / filter).clamp(0.5, 2.0);
+    let factor = math::sqrt(build / filter).clamp(0.5, 2.0);
     (old * factor).clamp(base, high)
 }
 
