@@ -16,13 +16,28 @@
 //! is the stored xi0 and a Hertz contact at zero overlap has zero
 //! stiffness. Both beam laws derive from an energy, so K is symmetric
 //! ([`mass_scaled_stiffness`] lets a test check it).
+//!
+//! The search is the start-up check of every impact and bench (47 % of the
+//! samples of a 300-step bench process of the paper sphere on one thread:
+//! BENCHMARKS.md, "The start-up check"). Half of its time is the products' beam responses:
+//! they run in parallel tasks over fixed ranges of beams on the caller's
+//! [`Executor`] and are summed into the particles serially in beam order,
+//! as one loop would, so the bits are those of a serial search on any
+//! number of threads. The other half, the reorthogonalisation, streams the
+//! whole basis (120 vectors of 6 N values) from memory twice per
+//! iteration and stays serial.
 
 use nalgebra::{DMatrix, SymmetricEigen};
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
+use shatter_kernel::Executor;
 use shatter_kernel::beam::{self, BeamFrame, BeamStiffness};
 use shatter_kernel::math::{Quat, Vec3};
 use shatter_kernel::sets::{BeamInit, ParticleInit};
+
+/// Beams per task of a product's parallel beam responses: fixed, so the
+/// tasks (and the bits) do not depend on the thread count.
+const BEAMS_PER_TASK: usize = 4096;
 
 /// Why the highest frequency could not be computed (a specimen without
 /// beams, a particle without mass, a degenerate spectrum): one line.
@@ -59,18 +74,38 @@ pub struct EigenResult {
 }
 
 /// The generalised forces (force, torque per particle) of the beams at
-/// positions `x` \[m\] and unit orientations `q`.
-fn beam_loads(x: &[Vec3], q: &[Quat], beams: &[BeamInit], k: &BeamStiffness, out: &mut [[Vec3; 2]]) {
+/// positions `x` \[m\] and unit orientations `q`: the responses in parallel
+/// tasks into `resp` (force on j, torque on i, torque on j per beam), then
+/// summed into `out` in beam order, as one serial loop would.
+#[allow(clippy::too_many_arguments)]
+fn beam_loads<E: Executor>(
+    x: &[Vec3],
+    q: &[Quat],
+    beams: &[BeamInit],
+    k: &BeamStiffness,
+    resp: &mut [[Vec3; 3]],
+    out: &mut [[Vec3; 2]],
+    exec: &E,
+) {
+    let mut tasks: Vec<(usize, &mut [[Vec3; 3]])> =
+        resp.chunks_mut(BEAMS_PER_TASK).enumerate().map(|(t, c)| (t * BEAMS_PER_TASK, c)).collect();
+    exec.run(&mut tasks, &|task: &mut (usize, &mut [[Vec3; 3]])| {
+        let start = task.0;
+        for (b, o) in beams[start..].iter().zip(task.1.iter_mut()) {
+            let (i, j) = (b.i as usize, b.j as usize);
+            let r = &b.reference;
+            let frame = BeamFrame { l0: r.l0, b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j };
+            let f = beam::respond(&x[i], &x[j], &q[i], &q[j], &frame, k);
+            *o = [f.f_j, f.t_i, f.t_j];
+        }
+    });
     out.iter_mut().for_each(|o| *o = [Vec3::zeros(); 2]);
-    for b in beams {
+    for (b, r) in beams.iter().zip(resp.iter()) {
         let (i, j) = (b.i as usize, b.j as usize);
-        let r = &b.reference;
-        let frame = BeamFrame { l0: r.l0, b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j };
-        let resp = beam::respond(&x[i], &x[j], &q[i], &q[j], &frame, k);
-        out[j][0] += resp.f_j;
-        out[i][0] -= resp.f_j;
-        out[i][1] += resp.t_i;
-        out[j][1] += resp.t_j;
+        out[j][0] += r[0];
+        out[i][0] -= r[0];
+        out[i][1] += r[1];
+        out[j][1] += r[2];
     }
 }
 
@@ -97,10 +132,12 @@ struct Operator<'a> {
     q: Vec<Quat>,
     plus: Vec<[Vec3; 2]>,
     minus: Vec<[Vec3; 2]>,
+    /// The beam responses of one evaluation (see [`beam_loads`]).
+    resp: Vec<[Vec3; 3]>,
 }
 
 impl Operator<'_> {
-    fn apply(&mut self, w: &[f64], out: &mut [f64]) {
+    fn apply<E: Executor>(&mut self, w: &[f64], out: &mut [f64], exec: &E) {
         let n = self.particles.len();
         // u = M^-1/2 w, scaled so that its largest translation is 1e-7 of the
         // length scale and its largest rotation 1e-7 rad.
@@ -124,7 +161,7 @@ impl Operator<'_> {
                 self.q[i] = rotated(&p.orientation, &(u(i, 1) * (sign * h)));
             }
             let target = if buf == 0 { &mut self.plus } else { &mut self.minus };
-            beam_loads(&self.x, &self.q, self.beams, &self.stiffness, target);
+            beam_loads(&self.x, &self.q, self.beams, &self.stiffness, &mut self.resp, target, exec);
         }
         for i in 0..n {
             for s in 0..2 {
@@ -154,6 +191,7 @@ fn operator<'a>(particles: &'a [ParticleInit], beams: &'a [BeamInit], stiffness:
         q: vec![Quat::identity(); n],
         plus: vec![[Vec3::zeros(); 2]; n],
         minus: vec![[Vec3::zeros(); 2]; n],
+        resp: vec![[Vec3::zeros(); 3]; beams.len()],
     }
 }
 
@@ -161,13 +199,14 @@ fn operator<'a>(particles: &'a [ParticleInit], beams: &'a [BeamInit], stiffness:
 /// particle: translation, then rotation), column by column through the same
 /// finite differences as [`highest_frequency`]; for tests of its symmetry.
 pub fn mass_scaled_stiffness(particles: &[ParticleInit], beams: &[BeamInit], stiffness: BeamStiffness) -> DMatrix<f64> {
+    let exec = shatter_kernel::Serial;
     let dim = 6 * particles.len();
     let mut op = operator(particles, beams, stiffness);
     let mut k = DMatrix::zeros(dim, dim);
     let (mut e, mut col) = (vec![0.0; dim], vec![0.0; dim]);
     for c in 0..dim {
         e[c] = 1.0;
-        op.apply(&e, &mut col);
+        op.apply(&e, &mut col, &exec);
         e[c] = 0.0;
         k.column_mut(c).copy_from_slice(&col);
     }
@@ -176,13 +215,15 @@ pub fn mass_scaled_stiffness(particles: &[ParticleInit], beams: &[BeamInit], sti
 
 /// omega_max of `particles` joined by `beams` with section stiffness
 /// `stiffness`, by at most `iterations` Lanczos steps; omega_max dt for
-/// `dt` \[s\].
-pub fn highest_frequency(
+/// `dt` \[s\]; the products' beam responses run on `exec` (the result
+/// does not depend on its thread count).
+pub fn highest_frequency<E: Executor>(
     particles: &[ParticleInit],
     beams: &[BeamInit],
     stiffness: BeamStiffness,
     dt: f64,
     iterations: usize,
+    exec: &E,
 ) -> Result<EigenResult, EigenError> {
     let n = particles.len();
     if n < 2 || beams.is_empty() {
@@ -203,7 +244,7 @@ pub fn highest_frequency(
     let mut w = vec![0.0; dim];
     let mut ritz = Vec::new();
     for k in 0..steps {
-        op.apply(&basis[k], &mut w);
+        op.apply(&basis[k], &mut w, exec);
         let a = dot(&w, &basis[k]);
         alpha.push(a);
         // Full reorthogonalisation (twice is enough): the Ritz values then

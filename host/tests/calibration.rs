@@ -163,13 +163,13 @@ fn beam_pair_highest_frequency_is_the_coupled_bending_mode() {
     // is sqrt(2 EA/(l0 m)) = 4.90e6 rad/s.
     let pair = lattice(&[[0, 0, 0], [1, 0, 0]]);
     let k = BeamStiffness::from_params(&euler_bernoulli());
-    let r = eigen::highest_frequency(&pair.particles, &pair.beams, k, 1e-8, 50).expect("it converges");
+    let r = eigen::highest_frequency(&pair.particles, &pair.beams, k, 1e-8, 50, &Serial).expect("it converges");
     assert!((r.omega_max_rad_s / 7.94e6 - 1.0).abs() < 2e-3, "omega_max = {:e} rad/s", r.omega_max_rad_s);
     assert!((r.omega_max_dt - r.omega_max_rad_s * 1e-8).abs() < 1e-15);
     assert!(!r.warning);
     let axial = (2.0 * k.ea / (A * pair.particles[0].mass)).sqrt();
     assert!(r.omega_max_rad_s > axial);
-    let slow = eigen::highest_frequency(&pair.particles, &pair.beams, k, 4e-8, 50).expect("it converges");
+    let slow = eigen::highest_frequency(&pair.particles, &pair.beams, k, 4e-8, 50, &Serial).expect("it converges");
     assert!(slow.warning, "omega_max dt = {}", slow.omega_max_dt);
 }
 
@@ -215,10 +215,26 @@ fn chain_highest_frequency_is_above_the_axial_cutoff() {
     let sites: Vec<[i32; 3]> = (0..20).map(|x| [x, 0, 0]).collect();
     let chain = lattice(&sites);
     let k = BeamStiffness::from_params(&euler_bernoulli());
-    let r = eigen::highest_frequency(&chain.particles, &chain.beams, k, 1e-8, 120).expect("it converges");
+    let r = eigen::highest_frequency(&chain.particles, &chain.beams, k, 1e-8, 120, &Serial).expect("it converges");
     let cutoff = 2.0 * (k.ea / A / chain.particles[0].mass).sqrt();
     assert!(r.omega_max_rad_s > cutoff && r.omega_max_rad_s > 7.94e6, "{:e}", r.omega_max_rad_s);
     assert!(r.last_change < 1e-6, "not converged: {}", r.last_change);
+}
+
+/// The frequency search gives the same bits on one thread and on two: its
+/// products' beam responses run in tasks over fixed ranges of beams and are
+/// summed in beam order (a lattice of more beams than one task holds).
+#[test]
+fn highest_frequency_is_the_same_on_one_and_two_threads() {
+    let sites: Vec<[i32; 3]> = (0..16 * 16 * 16).map(|n| [n % 16, (n / 16) % 16, n / 256]).collect();
+    let block = lattice(&sites);
+    assert!(block.beams.len() > 2 * 4096, "{} beams", block.beams.len());
+    let k = BeamStiffness::from_params(&BeamParams::default());
+    let one = eigen::highest_frequency(&block.particles, &block.beams, k, 1e-8, 40, &Serial).expect("one thread");
+    let pool = shatter_host::parallel::Rayon::new(2).expect("a pool");
+    let two = eigen::highest_frequency(&block.particles, &block.beams, k, 1e-8, 40, &pool).expect("two threads");
+    assert_eq!(one.omega_max_rad_s.to_bits(), two.omega_max_rad_s.to_bits(), "{one:?} against {two:?}");
+    assert_eq!(one.iterations, two.iterations);
 }
 
 /// A tiny generated 3 x 2 x 2 mm bar in `dir`, its file path.

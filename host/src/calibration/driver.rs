@@ -681,6 +681,7 @@ impl Session<'_> {
                     BeamStiffness::from_params(&model.beam),
                     plan.dt_s,
                     120,
+                    &self.exec,
                 )
                 .map_err(CalibrationError::from)
             })?;

@@ -108,7 +108,7 @@ impl ImpactRun {
         let model = material::model(&specimen.material, Purpose::Impact { readings: config.readings }, config.dt_s);
         // The guard every run passes before its first step.
         stability::check_speed(specimen, config.velocity_m_s)?;
-        stability::check_step(specimen, &model, config.velocity_m_s)?;
+        stability::check_step(specimen, &model, config.velocity_m_s, exec)?;
         let mut sim = Simulation::new(model, &particles, &specimen.beams)?;
         let primed = sim.run(0, exec)?;
         let info =

@@ -204,7 +204,7 @@ impl ImpactRequest {
         let started = (|| {
             let specimen = self.specimen(choice)?;
             if self.dt_auto {
-                config.dt_s = self.stable_dt(&specimen, &config)?;
+                config.dt_s = self.stable_dt(&specimen, &config, exec)?;
             }
             config.out_dir = staging.clone();
             ImpactRun::new(config, &specimen, exec)
@@ -218,14 +218,19 @@ impl ImpactRequest {
     /// The step of `--dt auto` for `specimen` under `config`: the kernel's
     /// default where it is stable, else the largest stable step rounded
     /// down to two digits \[s\].
-    fn stable_dt(&self, specimen: &ImpactSpecimen, config: &ImpactConfig) -> Result<f64, ImpactError> {
+    fn stable_dt<E: Executor>(
+        &self,
+        specimen: &ImpactSpecimen,
+        config: &ImpactConfig,
+        exec: &E,
+    ) -> Result<f64, ImpactError> {
         let dt = shatter_kernel::params::DEFAULT_DT_S;
         let model = crate::material::model(
             &specimen.material,
             crate::material::Purpose::Impact { readings: config.readings },
             dt,
         );
-        let check = stability::frequencies(specimen, &model, config.velocity_m_s)?;
+        let check = stability::frequencies(specimen, &model, config.velocity_m_s, exec)?;
         Ok(if check.is_stable() { dt } else { stability::round_down(check.largest_stable_dt_s()) })
     }
 }

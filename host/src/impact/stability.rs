@@ -23,9 +23,9 @@
 //! must stay below an upper estimate of the specimen's p-wave speed
 //! ([`p_wave_bound_m_s`]).
 
-use shatter_kernel::Model;
 use shatter_kernel::beam::BeamStiffness;
 use shatter_kernel::sets::ParticleInit;
+use shatter_kernel::{Executor, Model};
 
 use super::{ImpactError, ImpactSpecimen};
 use crate::eigen;
@@ -99,11 +99,16 @@ pub fn round_down(x: f64) -> f64 {
 
 /// The frequencies of `specimen` under `model` (its `dt` the step checked)
 /// at impact speed `speed_m_s` \[m/s\]. The beams' search runs on the
-/// specimen at rest, as calibrate's does.
-pub fn frequencies(specimen: &ImpactSpecimen, model: &Model, speed_m_s: f64) -> Result<StepCheck, ImpactError> {
+/// specimen at rest, as calibrate's does, its products on `exec`.
+pub fn frequencies<E: Executor>(
+    specimen: &ImpactSpecimen,
+    model: &Model,
+    speed_m_s: f64,
+    exec: &E,
+) -> Result<StepCheck, ImpactError> {
     let beam_rad_s = if specimen.particles.len() >= 2 && !specimen.beams.is_empty() {
         let k = BeamStiffness::from_params(&model.beam);
-        eigen::highest_frequency(&specimen.particles, &specimen.beams, k, model.dt, LANCZOS_STEPS)
+        eigen::highest_frequency(&specimen.particles, &specimen.beams, k, model.dt, LANCZOS_STEPS, exec)
             .map_err(|e| ImpactError::Config(format!("stability check: {e}")))?
             .omega_max_rad_s
     } else {
@@ -115,8 +120,13 @@ pub fn frequencies(specimen: &ImpactSpecimen, model: &Model, speed_m_s: f64) -> 
 
 /// Refuses a step with omega_max dt above [`OMEGA_DT_MAX`]
 /// ([`StepCheck::refusal`]); returns what it found otherwise.
-pub fn check_step(specimen: &ImpactSpecimen, model: &Model, speed_m_s: f64) -> Result<StepCheck, ImpactError> {
-    let c = frequencies(specimen, model, speed_m_s)?;
+pub fn check_step<E: Executor>(
+    specimen: &ImpactSpecimen,
+    model: &Model,
+    speed_m_s: f64,
+    exec: &E,
+) -> Result<StepCheck, ImpactError> {
+    let c = frequencies(specimen, model, speed_m_s, exec)?;
     if !c.omega_max_rad_s().is_finite() {
         return Err(ImpactError::Config(format!(
             "stability check: the highest frequency is {} rad/s (a material modulus or a particle mass out of range)",
