@@ -77,7 +77,6 @@ pub struct EigenResult {
 /// positions `x` \[m\] and unit orientations `q`: the responses in parallel
 /// tasks into `resp` (force on j, torque on i, torque on j per beam), then
 /// summed into `out` in beam order, as one serial loop would.
-#[allow(clippy::too_many_arguments)]
 fn beam_loads<E: Executor>(
     x: &[Vec3],
     q: &[Quat],

@@ -65,7 +65,7 @@ fn a_stiff_material_runs_stably_at_the_largest_stable_step() {
         let s = stiff(e);
         let model =
             material::model(&s.material, Purpose::Impact { readings: ImpactConfig::default().readings }, DEFAULT_DT_S);
-        let check = stability::frequencies(&s, &model, 150.0, &shatter_kernel::Serial).unwrap();
+        let check = stability::frequencies(&s, &model, 150.0, &Serial).unwrap();
         assert!(!check.is_stable(), "{e} Pa: {check:?}");
         let dt = stability::round_down(check.largest_stable_dt_s());
         let mut run = ImpactRun::new(ImpactConfig { dt_s: dt, ..config(5e-6) }, &s, &Serial).expect("stable");

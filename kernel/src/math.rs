@@ -171,13 +171,13 @@ pub fn flat<T: Components>(v: &[T]) -> &[f64] {
 /// `core` lacks).
 ///
 /// Why not `libm::sqrt`: on x86 it is an inline-assembly `sqrtsd`, the
-/// legacy SSE encoding. Inside the kernel's AVX2 functions that instruction
-/// is opaque to the compiler (no scheduling across it, no VEX form) and
-/// each one waits on the upper halves of the vector registers: in the
-/// predictor's quaternion normalisation the square root and the division
-/// after it took 70 % of the phase's samples (BENCHMARKS.md, "Square roots").
-/// The SSE2 intrinsic is the same instruction, so the same bits, but the
-/// compiler emits `vsqrtsd` where AVX is enabled.
+/// legacy SSE encoding, which the compiler can neither schedule across nor
+/// re-encode inside the kernel's AVX2 functions. In the predictor's
+/// quaternion normalisation the instructions right after it took 70 % of
+/// the phase's samples (BENCHMARKS.md, "Square roots"; which property of
+/// the assembly costs the time was not isolated). The SSE2 intrinsic is the
+/// same operation, so the same bits, and the compiler emits `vsqrtsd` where
+/// AVX is enabled.
 #[inline(always)]
 pub fn sqrt(x: f64) -> f64 {
     #[cfg(target_arch = "x86_64")]
