@@ -123,3 +123,130 @@ fn friction_is_capped_by_coulomb() {
     let t = sim.stepper.torques()[0];
     assert!((t.y - (-RADIUS * f.x)).abs() < 1e-12 * t.y.abs(), "torque from the contact point");
 }
+
+/// The bits of a pair response, field by field.
+fn pair_bits(r: &shatter_kernel::contacts::PairResponse) -> [u64; 11] {
+    let v = |v: &Vec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+    let (f, a, b) = (v(&r.f_j), v(&r.t_i), v(&r.t_j));
+    [f[0], f[1], f[2], a[0], a[1], a[2], b[0], b[1], b[2], r.energy.to_bits(), r.power.to_bits()]
+}
+
+/// A contact of two particles of radii about `RADIUS` whose centres are
+/// `gap` radii nearer than touching (negative: apart), along a random
+/// direction, with random velocities and spins (all zero when `still`),
+/// and an initial overlap `xi0` in radii.
+#[allow(clippy::too_many_arguments)]
+fn contact_input(
+    dir: [f64; 3],
+    radii: [f64; 2],
+    masses: [f64; 2],
+    gap: f64,
+    xi0: f64,
+    vel: [[f64; 3]; 2],
+    spin: [[f64; 3]; 2],
+    still: bool,
+) -> shatter_kernel::contact_lanes::ContactInput {
+    use shatter_kernel::contacts::Body;
+    let v3 = |a: [f64; 3]| Vec3::new(a[0], a[1], a[2]);
+    let (ra, rb) = (RADIUS * radii[0], RADIUS * radii[1]);
+    let d = v3(dir);
+    let n = if d.norm() > 1e-3 { d / d.norm() } else { Vec3::x() };
+    let x0 = Vec3::new(1e-3, -2e-3, 5e-4);
+    let moving = if still { 0.0 } else { 1.0 };
+    let body = |x: Vec3, r: f64, m: f64, k: usize| Body {
+        x,
+        v: v3(vel[k]) * (10.0 * moving),
+        omega: v3(spin[k]) * (1e4 * moving),
+        r,
+        m: 1e-7 * m,
+    };
+    let a = body(x0, ra, masses[0], 0);
+    let b = body(x0 + n * (ra + rb - gap * RADIUS), rb, masses[1], 1);
+    shatter_kernel::contact_lanes::ContactInput { a, b, xi0: xi0 * RADIUS }
+}
+
+fn contact_strategy() -> impl proptest::strategy::Strategy<Value = shatter_kernel::contact_lanes::ContactInput> {
+    use proptest::prelude::*;
+    let gap = prop_oneof![Just(0.0), 1e-9f64..1e-5, 1e-5f64..0.1, -0.1f64..0.0];
+    let xi0 = prop_oneof![Just(0.0), Just(0.0), 0.0f64..0.05];
+    (
+        (prop::array::uniform3(-1.0f64..1.0), prop::array::uniform2(0.5f64..1.5), prop::array::uniform2(0.2f64..5.0)),
+        (gap, xi0, prop::bool::weighted(0.2)),
+        (
+            prop::array::uniform2(prop::array::uniform3(-1.0f64..1.0)),
+            prop::array::uniform2(prop::array::uniform3(-1.0f64..1.0)),
+        ),
+    )
+        .prop_map(|((dir, radii, masses), (gap, xi0, still), (vel, spin))| {
+            contact_input(dir, radii, masses, gap, xi0, vel, spin, still)
+        })
+}
+
+fn damping_strategy() -> impl proptest::strategy::Strategy<Value = Damping> {
+    use proptest::prelude::*;
+    prop_oneof![
+        (0.0f64..1e6, 0.0f64..1e6).prop_map(|(gamma_n, gamma_t)| Damping::Rate { gamma_n, gamma_t }),
+        Just(Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 }),
+        (0.0f64..1.0, 0.0f64..1.0).prop_map(|(zeta_n, zeta_t)| Damping::Ratio { zeta_n, zeta_t }),
+        (0.0f64..1e-6, 0.0f64..1e6).prop_map(|(a, gamma_t)| Damping::Viscoelastic { a, gamma_t }),
+    ]
+}
+
+/// The lane paths of the history-free contact law.
+fn contact_lane_paths() -> Vec<shatter_kernel::BeamPath> {
+    let mut paths = vec![shatter_kernel::BeamPath::Lanes];
+    paths.extend(shatter_host::parallel::avx2().map(shatter_kernel::BeamPath::Avx2));
+    paths
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+    /// The lanes give the scalar contact law's bits for every contact, on
+    /// every lane path: overlapping and apart, bonded (an initial overlap)
+    /// or not, sliding, sticking and at rest (no slip: the zero tangential
+    /// force), under every damping reading.
+    #[test]
+    fn contact_lane_paths_give_the_scalar_bits(
+        c in proptest::array::uniform4(contact_strategy()),
+        damping in damping_strategy(),
+        mu in proptest::prop_oneof![proptest::strategy::Just(1.0), 0.0f64..2.0],
+    ) {
+        use shatter_kernel::contact_lanes::{ContactLaw, respond_block};
+        let law = ContactLaw { e_star: 3.6e10, mu, damping };
+        let (scalar, _) = respond_block(shatter_kernel::BeamPath::Scalar, &c, &law);
+        for path in contact_lane_paths() {
+            let (r, _) = respond_block(path, &c, &law);
+            for k in 0..4 {
+                proptest::prop_assert_eq!(pair_bits(&r[k]), pair_bits(&scalar[k]), "{:?}, lane {}", path, k);
+            }
+        }
+    }
+}
+
+/// The lanes take the contacts that overlap, at rest or moving, and leave
+/// those apart to the scalar law (so the comparison above compares lane
+/// results).
+#[test]
+fn contact_lanes_take_overlapping_pairs() {
+    use shatter_kernel::contact_lanes::{ContactLaw, respond_block};
+    let (v, w) = ([[0.3, -0.2, 0.5], [-0.1, 0.4, 0.2]], [[0.2, 0.1, -0.3], [0.5, -0.4, 0.1]]);
+    let c = |gap: f64, xi0: f64, still: bool| {
+        contact_input([0.3, 1.0, -0.2], [1.0, 0.8], [1.0, 2.0], gap, xi0, v, w, still)
+    };
+    let law = ContactLaw { e_star: 3.6e10, mu: 1.0, damping: Damping::Rate { gamma_n: 0.25, gamma_t: 0.05 } };
+    let touching = [c(1e-3, 0.0, false), c(1e-3, 0.0, true), c(2e-2, 1e-2, false), c(1e-6, 0.0, false)];
+    let mixed = [c(-1e-3, 0.0, false), c(1e-3, 0.0, false), c(1e-2, 2e-2, false), c(-1e-6, 0.0, true)];
+    for path in contact_lane_paths() {
+        assert_eq!(respond_block(path, &touching, &law).1, [true; 4], "{path:?}");
+        assert_eq!(respond_block(path, &mixed, &law).1, [false, true, false, false], "{path:?}");
+    }
+    assert_eq!(respond_block(shatter_kernel::BeamPath::Scalar, &touching, &law).1, [false; 4]);
+    // At rest the lanes' tangential force is the scalar law's zero.
+    let (r, _) = respond_block(contact_lane_paths()[0], &touching, &law);
+    assert_eq!(
+        pair_bits(&r[1])[..],
+        pair_bits(&respond_block(shatter_kernel::BeamPath::Scalar, &touching, &law).0[1])[..]
+    );
+    assert!(r[1].f_j.norm() > 0.0);
+}

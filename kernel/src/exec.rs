@@ -30,20 +30,23 @@ pub trait Executor {
     }
 }
 
-/// Which code evaluates the beam phase and the integrator's element-wise
-/// loops (the Gear predictor and corrector over blocks of particles). The
-/// kernel is `no_std` and cannot detect CPU features, so the host chooses
-/// (through [`Executor::beam_path`]). Every path gives bit for bit the same
-/// results (see [`crate::beam_lanes`] and [`crate::gear::correct_many`]).
+/// Which code evaluates the beam phase, the contact phase (under the
+/// history-free friction law with Hertz contacts between bonded pairs) and
+/// the integrator's element-wise loops (the Gear predictor and corrector
+/// over blocks of particles). The kernel is `no_std` and cannot detect CPU
+/// features, so the host chooses (through [`Executor::beam_path`]). Every
+/// path gives bit for bit the same results (see [`crate::beam_lanes`],
+/// [`crate::contact_lanes`] and [`crate::gear::correct_many`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BeamPath {
-    /// One beam at a time, the scalar law, and the corrector one particle
-    /// at a time: the reference the other paths are tested against.
+    /// One beam and one contact at a time, the scalar laws, and the
+    /// corrector one particle at a time: the reference the other paths are
+    /// tested against.
     Scalar,
-    /// Blocks of four beams in lanes, compiled for the target's baseline
+    /// Blocks of four beams and of four contacts in lanes, compiled for the target's baseline
     /// (SSE2 on x86_64; simd128 on wasm32 where the build enables it).
     Lanes,
-    /// Blocks of four beams in lanes compiled for AVX2 (one 256-bit
+    /// Blocks of four beams and contacts in lanes compiled for AVX2 (one 256-bit
     /// register per four `f64`), and the integrator's loops compiled for
     /// AVX2, on x86_64; elsewhere the same as [`BeamPath::Lanes`]. Only
     /// code that knows the CPU has AVX2 can make the token.

@@ -5,7 +5,7 @@
 //! lane computes exactly what the scalar code computes for the same inputs
 //! in the same order; never a fused multiply-add (Rust does not contract
 //! `a * b + c`, and no fused intrinsic is used). The operations that are
-//! not arithmetic (`abs`, `neg_where`, `max`, the comparisons) are defined
+//! not arithmetic (`abs`, `neg_where`, `max`, `min`, `select`, the comparisons) are defined
 //! bit for bit by the plain-array type [`A4`], and every other type
 //! reproduces them exactly, NaNs and signed zeros included.
 //!
@@ -67,6 +67,12 @@ pub(crate) trait Lane:
     /// equal values (two zeros of either sign) `o`, of two NaNs `self`
     /// (`m = if self > o { self } else { o }`, then `self` where `m` is NaN).
     fn max(self, o: Self) -> Self;
+    /// Lane-wise `f64::min`: the smaller, or the one that is not NaN; where
+    /// `f64::min` leaves the choice open, as [`Lane::max`]: of two equal
+    /// values `o`, of two NaNs `self`.
+    fn min(self, o: Self) -> Self;
+    /// `a` in the lanes where `m` holds, `b` elsewhere (bit for bit).
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
 }
 
 /// The target's baseline lane type, that of
@@ -175,6 +181,19 @@ impl Lane for A4 {
         };
         let (a, b) = (self.0, o.0);
         A4([m(a[0], b[0]), m(a[1], b[1]), m(a[2], b[2]), m(a[3], b[3])])
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        let m = |x: f64, y: f64| {
+            let m = if x < y { x } else { y };
+            if m.is_nan() { x } else { m }
+        };
+        let (a, b) = (self.0, o.0);
+        A4([m(a[0], b[0]), m(a[1], b[1]), m(a[2], b[2]), m(a[3], b[3])])
+    }
+    #[inline(always)]
+    fn select(m: M4, a: Self, b: Self) -> Self {
+        A4(core::array::from_fn(|k| if m.0[k] { a.0[k] } else { b.0[k] }))
     }
 }
 
@@ -309,6 +328,17 @@ mod sse {
                 select(unsafe { _mm_cmpunord_pd(m, m) }, x, m)
             })
         }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            self.map(o, |x, y| {
+                let m = select(unsafe { _mm_cmplt_pd(x, y) }, x, y);
+                select(unsafe { _mm_cmpunord_pd(m, m) }, x, m)
+            })
+        }
+        #[inline(always)]
+        fn select(m: [__m128d; 2], a: Self, b: Self) -> Self {
+            S4([select(m[0], a.0[0], b.0[0]), select(m[1], a.0[1], b.0[1])])
+        }
     }
 }
 
@@ -426,6 +456,17 @@ mod wasm {
                 let m = v128_bitselect(x, y, f64x2_gt(x, y));
                 v128_bitselect(x, m, f64x2_ne(m, m))
             })
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            self.map(o, |x, y| {
+                let m = v128_bitselect(x, y, f64x2_lt(x, y));
+                v128_bitselect(x, m, f64x2_ne(m, m))
+            })
+        }
+        #[inline(always)]
+        fn select(m: [v128; 2], a: Self, b: Self) -> Self {
+            W4([v128_bitselect(a.0[0], b.0[0], m[0]), v128_bitselect(a.0[1], b.0[1], m[1])])
         }
     }
 }
@@ -621,6 +662,17 @@ mod avx {
                 Y4(_mm256_blendv_pd(m, self.0, _mm256_cmp_pd::<_CMP_UNORD_Q>(m, m)))
             }
         }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            unsafe {
+                let m = _mm256_blendv_pd(o.0, self.0, _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0));
+                Y4(_mm256_blendv_pd(m, self.0, _mm256_cmp_pd::<_CMP_UNORD_Q>(m, m)))
+            }
+        }
+        #[inline(always)]
+        fn select(m: __m256d, a: Self, b: Self) -> Self {
+            Y4(unsafe { _mm256_blendv_pd(b.0, a.0, m) })
+        }
     }
 }
 
@@ -679,6 +731,9 @@ mod tests {
             assert_eq!(bits(l.abs().to_array()), bits(a.abs().0), "abs {x:?}");
             assert_eq!(value_bits(l.sqrt().to_array()), value_bits(a.sqrt().0), "sqrt {x:?}");
             assert_eq!(bits(l.max(m).to_array()), bits(a.max(b).0), "max {x:?} {y:?}");
+            assert_eq!(bits(l.min(m).to_array()), bits(a.min(b).0), "min {x:?} {y:?}");
+            assert_eq!(bits(L::select(l.lt(m), l, m).to_array()), bits(A4::select(a.lt(b), a, b).0));
+            assert_eq!(bits(L::select(l.gt(m), m, l).to_array()), bits(A4::select(a.gt(b), b, a).0));
             assert_eq!(L::bools(l.lt(m)), A4::bools(a.lt(b)), "{x:?} < {y:?}");
             assert_eq!(L::bools(l.gt(m)), A4::bools(a.gt(b)), "{x:?} > {y:?}");
             let (lm, am) = (L::and(l.lt(L::splat(1.0)), l.gt(m)), A4::and(a.lt(A4::splat(1.0)), a.gt(b)));
@@ -712,6 +767,16 @@ mod tests {
                     x.max(y)
                 };
                 assert_eq!(m.to_bits(), expected.to_bits(), "max {x} {y}");
+                let m = a.min(b).0[0];
+                let expected = if zeros {
+                    y
+                } else if nans {
+                    x
+                } else {
+                    x.min(y)
+                };
+                assert_eq!(m.to_bits(), expected.to_bits(), "min {x} {y}");
+                assert_eq!(A4::select(a.lt(b), a, b).0[1].to_bits(), if x < y { x } else { y }.to_bits());
             }
         }
     }

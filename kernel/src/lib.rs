@@ -29,6 +29,7 @@ pub mod beam;
 pub mod beam_lanes;
 pub mod breaking;
 pub mod codec;
+pub mod contact_lanes;
 pub mod contacts;
 pub mod energy;
 pub mod error;

@@ -4,6 +4,7 @@
 use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse};
 use crate::beam_lanes::{self, Constants4, Rot4};
 use crate::breaking;
+use crate::contact_lanes::{self, Body4};
 use crate::contacts::{self, Body};
 use crate::error::KernelError;
 use crate::events::{BreakEvent, BreakMode};
@@ -221,6 +222,93 @@ fn beam_task_avx2(t: &mut BeamTask<'_>, p: &BeamInputs<'_>) {
     t.run::<crate::lanes::Y4>(p);
 }
 
+/// What every task of the contact phase reads under the history-free law
+/// with Hertz contacts between bonded pairs too (the default): the contact
+/// list, the particles and the law.
+struct ContactInputs<'a> {
+    ci: &'a [u32],
+    cj: &'a [u32],
+    xi0: &'a [f64],
+    x: &'a [Vec3],
+    v: &'a [Vec3],
+    omega: &'a [Vec3],
+    r: &'a [f64],
+    m: &'a [f64],
+    e_star: f64,
+    mu: f64,
+    damping: Damping,
+}
+
+impl ContactInputs<'_> {
+    /// Contact `c` by the scalar law.
+    #[inline(always)]
+    fn scalar(&self, c: usize) -> contacts::PairResponse {
+        let body = |i: usize| Body { x: self.x[i], v: self.v[i], omega: self.omega[i], r: self.r[i], m: self.m[i] };
+        contacts::respond(
+            &body(self.ci[c] as usize),
+            &body(self.cj[c] as usize),
+            self.xi0[c],
+            self.e_star,
+            self.mu,
+            &self.damping,
+        )
+    }
+}
+
+/// The contacts `start..start + load.len()` in blocks of four lanes `L`
+/// ([`contact_lanes::respond4`]), the lanes it does not take and the
+/// remainder by the scalar law: the loads, energies \[J\] and powers \[W\].
+#[inline(always)]
+fn contact_task<L: Lane>(start: usize, load: &mut [EndLoads], u: &mut [f64], p: &mut [f64], c: &ContactInputs<'_>) {
+    let n = load.len();
+    let mut o = 0;
+    while o + 4 <= n {
+        let k = start + o;
+        let (Some(ci), Some(cj), Some(xi0), Some(load), Some(u), Some(p)) =
+            (chunk(c.ci, k), chunk(c.cj, k), chunk(c.xi0, k), chunk_mut(load, o), chunk_mut(u, o), chunk_mut(p, o))
+        else {
+            break;
+        };
+        let a = Body4::<L>::gather(c.x, c.v, c.omega, c.r, c.m, ci.map(|i| i as usize));
+        let b = Body4::<L>::gather(c.x, c.v, c.omega, c.r, c.m, cj.map(|j| j as usize));
+        let l = contact_lanes::respond4(&a, &b, L::from_array(*xi0), c.e_star, c.mu, &c.damping);
+        let ok = L::bools(l.ok);
+        if ok == [true; 4] {
+            // The force on i as `end_loads` forms it: f_j * -1.
+            let f_i = l.f_j.scale(L::splat(-1.0)).lanes();
+            let (f_j, t_i, t_j) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes());
+            *load = core::array::from_fn(|q| [[f_i[q], t_i[q]], [f_j[q], t_j[q]]]);
+            *u = l.energy.to_array();
+            *p = l.power.to_array();
+        } else {
+            let r = l.responses();
+            for q in 0..4 {
+                let r = if ok[q] { r[q] } else { c.scalar(k + q) };
+                load[q] = end_loads(r.f_j, r.t_i, r.t_j);
+                (u[q], p[q]) = (r.energy, r.power);
+            }
+        }
+        o += 4;
+    }
+    for o in o..n {
+        let r = c.scalar(start + o);
+        load[o] = end_loads(r.f_j, r.t_i, r.t_j);
+        (u[o], p[o]) = (r.energy, r.power);
+    }
+}
+
+/// [`contact_task`] in lanes, compiled for the target's baseline.
+fn contact_task_lanes(start: usize, load: &mut [EndLoads], u: &mut [f64], p: &mut [f64], c: &ContactInputs<'_>) {
+    contact_task::<F4>(start, load, u, p, c);
+}
+
+/// [`contact_task`] in lanes, compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn contact_task_avx2(start: usize, load: &mut [EndLoads], u: &mut [f64], p: &mut [f64], c: &ContactInputs<'_>) {
+    contact_task::<crate::lanes::Y4>(start, load, u, p, c);
+}
+
 impl<S: Storage> Stepper<S> {
     /// Phase 3; returns the number of beams that broke. Runs on the
     /// executor's [`BeamPath`]; every path gives the same bits.
@@ -344,6 +432,20 @@ impl<S: Storage> Stepper<S> {
             })
         };
         let Some((history, ratio, bonded_pairs)) = spring else {
+            if bonded_law == BondedContact::Hertz && exec.beam_path() != BeamPath::Scalar {
+                let c = ContactInputs { ci, cj, xi0: cxi0, x, v: vel, omega, r, m, e_star, mu, damping };
+                let c = &c;
+                match exec.beam_path() {
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: the token says the CPU has AVX2 (its
+                    // constructor's contract).
+                    BeamPath::Avx2(_) => exec.run(&mut tasks, &|t: &mut Task<'_>| unsafe {
+                        contact_task_avx2(t.start, t.load, t.u, t.p, c)
+                    }),
+                    _ => exec.run(&mut tasks, &|t: &mut Task<'_>| contact_task_lanes(t.start, t.load, t.u, t.p, c)),
+                }
+                return Ok(());
+            }
             exec.run(&mut tasks, &|t: &mut Task<'_>| {
                 for o in 0..t.load.len() {
                     let c = t.start + o;
