@@ -17,15 +17,17 @@
 //! stiffness. Both beam laws derive from an energy, so K is symmetric
 //! ([`mass_scaled_stiffness`] lets a test check it).
 //!
-//! The search is the start-up check of every impact and bench (47 % of the
-//! samples of a 300-step bench process of the paper sphere on one thread:
-//! BENCHMARKS.md, "The start-up check"). Half of its time is the products' beam responses:
-//! they run in parallel tasks over fixed ranges of beams on the caller's
+//! The search is the start-up check of every impact and bench (BENCHMARKS.md,
+//! "The start-up check"). It stops as soon as its largest Ritz value has
+//! settled ([`SETTLE_TOLERANCE`]; about 62 of the at most 120 steps on the
+//! paper sphere), which saves half of the products and three quarters of
+//! the reorthogonalisation. The products' beam responses
+//! run in parallel tasks over fixed ranges of beams on the caller's
 //! [`Executor`] and are summed into the particles serially in beam order,
 //! as one loop would, so the bits are those of a serial search on any
-//! number of threads. The other half, the reorthogonalisation, streams the
-//! whole basis (120 vectors of 6 N values) from memory twice per
-//! iteration and stays serial.
+//! number of threads. The reorthogonalisation streams the whole basis (one
+//! vector of 6 N values per step so far) from memory twice per iteration
+//! and stays serial.
 
 use nalgebra::{DMatrix, SymmetricEigen};
 use rand::{RngExt, SeedableRng};
@@ -213,7 +215,8 @@ pub fn mass_scaled_stiffness(particles: &[ParticleInit], beams: &[BeamInit], sti
 }
 
 /// omega_max of `particles` joined by `beams` with section stiffness
-/// `stiffness`, by at most `iterations` Lanczos steps; omega_max dt for
+/// `stiffness`, by at most `iterations` Lanczos steps (fewer when the
+/// largest Ritz value has settled: [`SETTLE_TOLERANCE`]); omega_max dt for
 /// `dt` \[s\]; the products' beam responses run on `exec` (the result
 /// does not depend on its thread count).
 pub fn highest_frequency<E: Executor>(
@@ -257,7 +260,7 @@ pub fn highest_frequency<E: Executor>(
         ritz.push(largest_ritz(&alpha, &beta));
         let b = dot(&w, &w).sqrt();
         let scale = alpha.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-        if k + 1 == steps || b <= 1e-9 * scale {
+        if k + 1 == steps || b <= 1e-9 * scale || converged(&ritz) {
             break;
         }
         beta.push(b);
@@ -278,6 +281,33 @@ pub fn highest_frequency<E: Executor>(
         last_change,
         warning: omega * dt > OMEGA_DT_LIMIT,
     })
+}
+
+/// Iterations over which the largest Ritz value must have settled for
+/// the search to stop before its maximum.
+const SETTLE_WINDOW: usize = 10;
+
+/// Largest relative change of the largest Ritz value over
+/// [`SETTLE_WINDOW`] iterations that counts as converged \[-\]. The value
+/// rises monotonically towards lambda_max (each is a Rayleigh quotient of
+/// a growing space); on the paper sphere it changes by 6e-11 between
+/// iterations 45 and 50 and settles at the rounding noise (1e-15) by 60,
+/// on the 8 mm sphere by 70 (BENCHMARKS.md, "The start-up check"). A stop
+/// at 1e-12 is three orders of magnitude above that noise and nine below
+/// the three figures anything reports of omega_max dt: the search stops
+/// after 62 steps on the paper sphere and 73 on the 8 mm one, within 2e-15
+/// of the value after all 120.
+const SETTLE_TOLERANCE: f64 = 1e-12;
+
+/// Whether the largest Ritz values `ritz` (one per iteration so far) have
+/// settled: changed by at most [`SETTLE_TOLERANCE`] of the last over the
+/// last [`SETTLE_WINDOW`] iterations.
+fn converged(ritz: &[f64]) -> bool {
+    let k = ritz.len();
+    k > SETTLE_WINDOW && {
+        let (now, then) = (ritz[k - 1], ritz[k - 1 - SETTLE_WINDOW]);
+        (now - then).abs() <= SETTLE_TOLERANCE * now.abs()
+    }
 }
 
 /// The largest eigenvalue of the tridiagonal matrix with diagonal `alpha`

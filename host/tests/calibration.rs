@@ -237,6 +237,30 @@ fn highest_frequency_is_the_same_on_one_and_two_threads() {
     assert_eq!(one.iterations, two.iterations);
 }
 
+/// The search stops once its largest Ritz value has settled, long before
+/// its maximum, at the largest eigenvalue of the assembled stiffness: a
+/// disordered 6 x 6 x 6 lattice (1,296 degrees of freedom) against the
+/// dense symmetric eigensolver on the same operator.
+#[test]
+fn the_frequency_search_stops_when_its_ritz_value_settles() {
+    let sites: Vec<[i32; 3]> = (0..216).map(|n| [n % 6, (n / 6) % 6, n / 36]).collect();
+    let mut block = lattice(&sites);
+    for (k, p) in block.particles.iter_mut().enumerate() {
+        let f = k as f64;
+        p.radius *= 1.0 + 0.05 * (0.9 * f).sin();
+        p.mass *= 1.0 + 0.2 * (1.7 * f).cos();
+        p.inertia *= 1.0 + 0.2 * (2.3 * f).sin();
+    }
+    let k = BeamStiffness::from_params(&BeamParams::default());
+    let max = 600;
+    let r = eigen::highest_frequency(&block.particles, &block.beams, k, 1e-8, max, &Serial).expect("it converges");
+    assert!(r.iterations < max / 2, "{} iterations: no early stop", r.iterations);
+    let dense = eigen::mass_scaled_stiffness(&block.particles, &block.beams, k);
+    let top = nalgebra::SymmetricEigen::new(dense).eigenvalues.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let lambda = r.omega_max_rad_s * r.omega_max_rad_s;
+    assert!((lambda / top - 1.0).abs() < 1e-9, "Lanczos {lambda:e} after {} steps, dense {top:e}", r.iterations);
+}
+
 /// A tiny generated 3 x 2 x 2 mm bar in `dir`, its file path.
 /// The tiny bar's material for the fit and scaling tests: the built-in
 /// beams with the previous calibration's thresholds (2.7 times weaker than

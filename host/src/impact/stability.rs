@@ -40,7 +40,8 @@ pub const OMEGA_DT_MAX: f64 = eigen::OMEGA_DT_LIMIT;
 /// at most 2.7e-4 at their end).
 pub const DRIFT_BOUND: f64 = 0.01;
 
-/// Lanczos steps of the beams' frequency search (as `shatter calibrate`).
+/// Most Lanczos steps of the beams' frequency search (as `shatter calibrate`;
+/// it stops earlier once the value has settled).
 pub const LANCZOS_STEPS: usize = 120;
 
 /// What the check before the first step found.
