@@ -250,3 +250,47 @@ fn contact_lanes_take_overlapping_pairs() {
     );
     assert!(r[1].f_j.norm() > 0.0);
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(500))]
+
+    /// The contact filter in lanes keeps the scalar filter's contacts in
+    /// its order on every path: 24 particles scattered so that some of
+    /// their 276 pairs touch and some do not, bonded pairs (an initial overlap, some larger
+    /// than the overlap) among them, some centres coinciding, and buffers
+    /// too short (the size needed reported).
+    #[test]
+    fn the_contact_filter_gives_the_scalar_contacts_on_every_path(
+        x in proptest::collection::vec(proptest::array::uniform3(0.0f64..3.0), 24),
+        r in proptest::collection::vec(0.5f64..1.0, 24),
+        xi0 in proptest::collection::vec(proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0f64..0.6], 276),
+        same in 0usize..24,
+        cap in proptest::prop_oneof![proptest::strategy::Just(276usize), 0usize..276],
+    ) {
+        use shatter_kernel::contacts::{self, ContactList, Neighbour};
+        let mut x: Vec<Vec3> = x.iter().map(|a| Vec3::new(a[0], a[1], a[2])).collect();
+        x[same] = x[0];
+        let mut list = Vec::new();
+        for i in 0..24u32 {
+            for j in i + 1..24 {
+                list.push(Neighbour { i, j, xi0: xi0[list.len()] });
+            }
+        }
+        let run = |path: Option<shatter_kernel::BeamPath>| {
+            let (mut ci, mut cj, mut cx) = (vec![0u32; cap], vec![0u32; cap], vec![0.0f64; cap]);
+            let mut out = ContactList { i: &mut ci, j: &mut cj, xi0: &mut cx };
+            let found = match path {
+                None => contacts::filter(&x, &r, &list, &mut out),
+                Some(p) => shatter_kernel::contact_lanes::filter(p, &x, &r, &list, &mut out),
+            };
+            let n = found.unwrap_or(0).min(cap);
+            (found, ci[..n].to_vec(), cj[..n].to_vec(), cx[..n].iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+        };
+        let scalar = run(None);
+        let touching = scalar.0.unwrap_or_else(|n| n);
+        proptest::prop_assert!(touching > 0 && touching < list.len());
+        for path in [shatter_kernel::BeamPath::Scalar].into_iter().chain(contact_lane_paths()) {
+            proptest::prop_assert_eq!(&run(Some(path)), &scalar, "{:?}", path);
+        }
+    }
+}

@@ -24,7 +24,7 @@
 //! chosen [`BeamPath`], each either from the lanes (bit for bit the scalar
 //! law) or from the scalar law.
 
-use crate::contacts::{self, Body, PairResponse};
+use crate::contacts::{self, Body, ContactList, Neighbour, PairResponse};
 use crate::exec::BeamPath;
 use crate::lanes::{F4, Lane, V3};
 use crate::math::Vec3;
@@ -224,5 +224,83 @@ pub fn respond_block(path: BeamPath, c: &[ContactInput; 4], law: &ContactLaw) ->
         BeamPath::Avx2(_) => unsafe { block_avx2(c, law) },
         #[cfg(not(target_arch = "x86_64"))]
         BeamPath::Avx2(_) => block::<F4>(c, law),
+    }
+}
+
+/// [`contacts::filter`] with the touch test of [`contacts::touches`] on
+/// four list entries at a time in lanes: the same comparisons of the same
+/// values (the squared distance in nalgebra's order, its square root
+/// correctly rounded), so the same contacts in the same order; the entries
+/// are written at the cursor as there, the remainder by the scalar test.
+#[inline(always)]
+fn filter_in<L: Lane>(
+    positions: &[Vec3],
+    radii: &[f64],
+    list: &[Neighbour],
+    out: &mut ContactList<'_>,
+) -> Result<usize, usize> {
+    let cap = out.i.len();
+    let mut n = 0;
+    let zero = L::splat(0.0);
+    let mut put = |c: &Neighbour, hit: bool, n: &mut usize| {
+        if *n < cap {
+            out.i[*n] = c.i;
+            out.j[*n] = c.j;
+            out.xi0[*n] = c.xi0;
+        }
+        *n += hit as usize;
+    };
+    let blocks = list.chunks_exact(4);
+    let rest = blocks.remainder();
+    for c in blocks {
+        let i = [c[0].i as usize, c[1].i as usize, c[2].i as usize, c[3].i as usize];
+        let j = [c[0].j as usize, c[1].j as usize, c[2].j as usize, c[3].j as usize];
+        let x_i = V3::<L>::gather(i.map(|i| &positions[i]));
+        let x_j = V3::<L>::gather(j.map(|j| &positions[j]));
+        let reach = L::from_array(i.map(|i| radii[i])) + L::from_array(j.map(|j| radii[j]));
+        let xi0 = L::from_array([c[0].xi0, c[1].xi0, c[2].xi0, c[3].xi0]);
+        let d2 = (x_j - x_i).norm_squared();
+        // touches: !(d2 >= reach^2 || (xi0 > 0 && reach - sqrt(d2) <= xi0)).
+        let apart = L::bools((reach * reach).le(d2));
+        let held = L::bools(L::and(xi0.gt(zero), (reach - d2.sqrt()).le(xi0)));
+        for k in 0..4 {
+            put(&c[k], !(apart[k] || held[k]), &mut n);
+        }
+    }
+    for c in rest {
+        put(c, contacts::touches(positions, radii, c), &mut n);
+    }
+    if n > cap { Err(n) } else { Ok(n) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn filter_avx2(
+    positions: &[Vec3],
+    radii: &[f64],
+    list: &[Neighbour],
+    out: &mut ContactList<'_>,
+) -> Result<usize, usize> {
+    filter_in::<crate::lanes::Y4>(positions, radii, list, out)
+}
+
+/// [`contacts::filter`] on `path`: the same contacts in the same order on
+/// every path (the count, or `Err(needed)` when the buffers are short).
+pub fn filter(
+    path: BeamPath,
+    positions: &[Vec3],
+    radii: &[f64],
+    list: &[Neighbour],
+    out: &mut ContactList<'_>,
+) -> Result<usize, usize> {
+    match path {
+        BeamPath::Scalar => contacts::filter(positions, radii, list, out),
+        BeamPath::Lanes => filter_in::<F4>(positions, radii, list, out),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: an `Avx2` token exists only where the CPU has AVX2
+        // (`Avx2::new_unchecked`'s contract).
+        BeamPath::Avx2(_) => unsafe { filter_avx2(positions, radii, list, out) },
+        #[cfg(not(target_arch = "x86_64"))]
+        BeamPath::Avx2(_) => filter_in::<F4>(positions, radii, list, out),
     }
 }

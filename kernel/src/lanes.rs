@@ -51,6 +51,8 @@ pub(crate) trait Lane:
     fn lt(self, o: Self) -> Self::Mask;
     /// Lane-wise `self > o` (false where either is NaN).
     fn gt(self, o: Self) -> Self::Mask;
+    /// Lane-wise `self <= o` (false where either is NaN).
+    fn le(self, o: Self) -> Self::Mask;
     /// Lane-wise `a && b`.
     fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
     /// The conditions as booleans.
@@ -149,6 +151,11 @@ impl Lane for A4 {
     #[inline(always)]
     fn gt(self, o: Self) -> M4 {
         o.lt(self)
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> M4 {
+        let (a, b) = (self.0, o.0);
+        M4([a[0] <= b[0], a[1] <= b[1], a[2] <= b[2], a[3] <= b[3]])
     }
     #[inline(always)]
     fn and(a: M4, b: M4) -> M4 {
@@ -298,6 +305,11 @@ mod sse {
             both(self.0, o.0, |a, b| unsafe { _mm_cmpgt_pd(a, b) })
         }
         #[inline(always)]
+        fn le(self, o: Self) -> [__m128d; 2] {
+            // cmplepd: false where either is NaN, as `<=`.
+            both(self.0, o.0, |a, b| unsafe { _mm_cmple_pd(a, b) })
+        }
+        #[inline(always)]
         fn and(a: [__m128d; 2], b: [__m128d; 2]) -> [__m128d; 2] {
             both(a, b, |a, b| unsafe { _mm_and_pd(a, b) })
         }
@@ -422,6 +434,10 @@ mod wasm {
         #[inline(always)]
         fn gt(self, o: Self) -> [v128; 2] {
             [f64x2_gt(self.0[0], o.0[0]), f64x2_gt(self.0[1], o.0[1])]
+        }
+        #[inline(always)]
+        fn le(self, o: Self) -> [v128; 2] {
+            [f64x2_le(self.0[0], o.0[0]), f64x2_le(self.0[1], o.0[1])]
         }
         #[inline(always)]
         fn and(a: [v128; 2], b: [v128; 2]) -> [v128; 2] {
@@ -635,6 +651,10 @@ mod avx {
             unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0) }
         }
         #[inline(always)]
+        fn le(self, o: Self) -> __m256d {
+            unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0) }
+        }
+        #[inline(always)]
         fn and(a: __m256d, b: __m256d) -> __m256d {
             unsafe { _mm256_and_pd(a, b) }
         }
@@ -736,6 +756,7 @@ mod tests {
             assert_eq!(bits(L::select(l.gt(m), m, l).to_array()), bits(A4::select(a.gt(b), b, a).0));
             assert_eq!(L::bools(l.lt(m)), A4::bools(a.lt(b)), "{x:?} < {y:?}");
             assert_eq!(L::bools(l.gt(m)), A4::bools(a.gt(b)), "{x:?} > {y:?}");
+            assert_eq!(L::bools(l.le(m)), A4::bools(a.le(b)), "{x:?} <= {y:?}");
             let (lm, am) = (L::and(l.lt(L::splat(1.0)), l.gt(m)), A4::and(a.lt(A4::splat(1.0)), a.gt(b)));
             assert_eq!(L::bools(lm), A4::bools(am));
             assert_eq!(bits(l.neg_where(l.lt(m)).to_array()), bits(a.neg_where(a.lt(b)).0));
@@ -755,6 +776,7 @@ mod tests {
                 assert_eq!(a.abs().0[3].to_bits(), x.abs().to_bits());
                 assert_eq!(A4::bools(a.lt(b))[0], x < y);
                 assert_eq!(A4::bools(a.gt(b))[0], x > y);
+                assert_eq!(A4::bools(a.le(b))[0], x <= y);
                 let m = a.max(b).0[0];
                 // f64::max where it is determinate; where it is not (two
                 // zeros, two NaNs), the documented choice.

@@ -2,9 +2,10 @@
 //! rebuilds whenever the beams change.
 
 use crate::beam::{BeamConstants, BeamStiffness};
-use crate::contacts::{self, Candidates, ContactList, Neighbour, OverlapTable};
+use crate::contact_lanes;
+use crate::contacts::{Candidates, ContactList, Neighbour, OverlapTable};
 use crate::error::KernelError;
-use crate::exec::{Executor, MAX_TASKS};
+use crate::exec::{BeamPath, Executor, MAX_TASKS};
 use crate::grid::{self, Grid};
 use crate::math::{self, Vec3};
 use crate::params::Model;
@@ -100,6 +101,7 @@ impl<S: Storage> Stepper<S> {
         let s = &mut self.s;
         let found = filter(
             exec,
+            exec.beam_path(),
             positions,
             radii,
             &s.neighbours.as_ref()[..self.neighbours],
@@ -247,6 +249,7 @@ fn build_neighbours<E: Executor>(exec: &E, c: &Candidates<'_>, out: &mut [Neighb
 /// before stored a mark per entry and read the list again to copy the hits).
 fn filter<E: Executor>(
     exec: &E,
+    path: BeamPath,
     positions: &[Vec3],
     radii: &[f64],
     list: &[Neighbour],
@@ -254,7 +257,7 @@ fn filter<E: Executor>(
 ) -> Result<usize, usize> {
     let ranges = split(list.len(), exec.threads(), |r| r);
     if ranges.len() <= 1 || exec.threads() <= 1 {
-        return contacts::filter(positions, radii, list, &mut out);
+        return contact_lanes::filter(path, positions, radii, list, &mut out);
     }
     let share = out.i.len() / ranges.len();
     struct Part<'a> {
@@ -272,14 +275,14 @@ fn filter<E: Executor>(
             let _ = parts.push(Part { range: r.clone(), out, found: Ok(0) });
         }
         exec.run(&mut parts, &|t: &mut Part<'_>| {
-            t.found = contacts::filter(positions, radii, &list[t.range.clone()], &mut t.out);
+            t.found = contact_lanes::filter(path, positions, radii, &list[t.range.clone()], &mut t.out);
         });
         for t in &parts {
             let _ = counts.push(t.found);
         }
     }
     if counts.iter().any(Result::is_err) {
-        return contacts::filter(positions, radii, list, &mut out);
+        return contact_lanes::filter(path, positions, radii, list, &mut out);
     }
     let mut total = 0;
     for (t, c) in counts.iter().enumerate() {
@@ -296,6 +299,7 @@ fn filter<E: Executor>(
 mod tests {
     use super::{MAX_SKIN, adapted_skin, filter};
     use crate::contacts::{self, ContactList, Neighbour};
+    use crate::exec::BeamPath;
     use crate::exec::Executor;
     use crate::math::Vec3;
 
@@ -331,8 +335,11 @@ mod tests {
         let (x, r, list) = line();
         let (mut i, mut j, mut xi0) = ([0u32; 1024], [0u32; 1024], [0.0; 1024]);
         let mut out = ContactList { i: &mut i[..cap], j: &mut j[..cap], xi0: &mut xi0[..cap] };
-        let found =
-            if parallel { filter(&TwoInTurn, &x, &r, &list, out) } else { contacts::filter(&x, &r, &list, &mut out) };
+        let found = if parallel {
+            filter(&TwoInTurn, BeamPath::Lanes, &x, &r, &list, out)
+        } else {
+            contacts::filter(&x, &r, &list, &mut out)
+        };
         (found, i, j)
     }
 
