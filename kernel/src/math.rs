@@ -209,6 +209,31 @@ pub fn normalized(q: &Quat) -> Quat {
     if n2 > 0.0 { *q * (1.0 / sqrt(n2)) } else { Quat::identity() }
 }
 
+/// A hint that `*p` will be read soon: on x86_64 a `prefetcht0` of its
+/// first cache line (and of the line of its last byte, when it spans two),
+/// elsewhere nothing. It changes no value, only when the line arrives: the
+/// force gather reads the beams' loads in particle order, scattered over
+/// 12.5 MB for the paper sphere, and each miss past L2 stalls the particle's
+/// sum (BENCHMARKS.md, "Prefetching the gather").
+#[inline(always)]
+pub fn prefetch<T>(p: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let first = p as *const T as *const i8;
+        let last = first.wrapping_add(core::mem::size_of::<T>().saturating_sub(1));
+        // SAFETY: SSE is part of the x86_64 baseline; a prefetch reads
+        // nothing architecturally and cannot fault (and both addresses lie
+        // inside `*p`).
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(first);
+            _mm_prefetch::<_MM_HINT_T0>(last);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
 #[cfg(test)]
 mod tests {
     use super::{Vec3, norm, sqrt};

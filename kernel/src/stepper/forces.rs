@@ -10,7 +10,7 @@ use crate::error::KernelError;
 use crate::events::{BreakEvent, BreakMode};
 use crate::exec::{BeamPath, Executor};
 use crate::lanes::{F4, Lane, V3};
-use crate::math::{Rotation, Vec3};
+use crate::math::{self, Rotation, Vec3};
 use crate::params::{BondedContact, BreakingParams, Damping, Model, Tangential};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
@@ -18,6 +18,10 @@ use crate::storage::{Splitter, Storage};
 use super::scratch::{EndLoads, end_loads};
 use super::tasks::split;
 use super::{Mode, Stepper};
+
+/// How many beams ahead of its block the beam phase asks for the j ends'
+/// positions and orientations ([`math::prefetch`]).
+const BEAM_PREFETCH_AHEAD: usize = 16;
 
 /// The loads of a beam that carries none.
 const NO_LOAD: EndLoads = [[Vec3::new(0.0, 0.0, 0.0); 2]; 2];
@@ -180,6 +184,16 @@ impl BeamTask<'_> {
         let mut o = 0;
         while o + 4 <= n {
             let m = self.start + o;
+            // The j ends' particles BEAM_PREFETCH_AHEAD beams on (the i
+            // ends come in order, the hardware's prefetcher finds them).
+            if let Some(ahead) = p.bj.get(m + BEAM_PREFETCH_AHEAD..m + BEAM_PREFETCH_AHEAD + 4) {
+                for &j in ahead {
+                    if let (Some(x), Some(r)) = (p.x.get(j as usize), p.rot.get(j as usize)) {
+                        math::prefetch(x);
+                        math::prefetch(r);
+                    }
+                }
+            }
             if p.broken[m..m + 4].iter().all(|&b| b != 0) {
                 (o..o + 4).for_each(|o| self.zero(o));
             } else {
@@ -264,6 +278,18 @@ fn contact_task<L: Lane>(start: usize, load: &mut [EndLoads], u: &mut [f64], p: 
     let mut o = 0;
     while o + 4 <= n {
         let k = start + o;
+        // The j sides' particles BEAM_PREFETCH_AHEAD contacts on, as the
+        // beam phase's.
+        if let Some(ahead) = c.cj.get(k + BEAM_PREFETCH_AHEAD..k + BEAM_PREFETCH_AHEAD + 4) {
+            for &j in ahead {
+                let j = j as usize;
+                if let (Some(x), Some(v), Some(w)) = (c.x.get(j), c.v.get(j), c.omega.get(j)) {
+                    math::prefetch(x);
+                    math::prefetch(v);
+                    math::prefetch(w);
+                }
+            }
+        }
         let (Some(ci), Some(cj), Some(xi0), Some(load), Some(u), Some(p)) =
             (chunk(c.ci, k), chunk(c.cj, k), chunk(c.xi0, k), chunk_mut(load, o), chunk_mut(u, o), chunk_mut(p, o))
         else {

@@ -8,7 +8,7 @@ use crate::contacts::Body;
 use crate::exec::{BeamPath, Executor};
 use crate::field;
 use crate::gear;
-use crate::math::{Quat, Vec3, flat, flat_mut, normalized};
+use crate::math::{self, Quat, Vec3, flat, flat_mut, normalized};
 use crate::params::{Attraction, GroupMotion, Model, Tangential};
 use crate::plate::{self, PlateSpring};
 use crate::state::State;
@@ -280,6 +280,10 @@ fn step_task(t: &mut Task<'_>, c: &Inputs<'_>) {
     }
 }
 
+/// How many particles ahead of its sum the gather asks for a particle's
+/// beam loads ([`math::prefetch`]).
+const PREFETCH_AHEAD: usize = 4;
+
 /// The beam and contact results of the step, routed to their particles.
 struct Routed<'a> {
     b_rows: &'a [u32],
@@ -293,11 +297,29 @@ struct Routed<'a> {
     c_load: &'a [[Vec3; 2]],
 }
 
-impl Routed<'_> {
+impl<'a> Routed<'a> {
     /// Particle `i`'s beam forces and torques, then its contacts', in
     /// incidence order (the fixed order of the sum) \[N\], \[N m\].
     #[inline(always)]
     fn sum(&self, i: usize) -> (Vec3, Vec3) {
+        // The loads of the particle PREFETCH_AHEAD on, so that they have
+        // arrived when its sum comes (`get`: past the last particle the
+        // rows hold no list).
+        let ahead = i + PREFETCH_AHEAD;
+        let entries = |rows: &[u32], inc: &'a [u32]| {
+            let r = rows.get(ahead..ahead + 2).unwrap_or(&[0, 0]);
+            inc.get(r[0] as usize..r[1] as usize).unwrap_or(&[])
+        };
+        for &e in entries(self.b_rows, self.b_inc) {
+            if let Some(l) = self.b_load.get(e as usize) {
+                math::prefetch(l);
+            }
+        }
+        for &e in entries(self.c_rows, self.c_inc) {
+            if let Some(l) = self.c_load.get(e as usize) {
+                math::prefetch(l);
+            }
+        }
         let mut f = Vec3::zeros();
         let mut tq = Vec3::zeros();
         for &e in &self.b_inc[self.b_rows[i] as usize..self.b_rows[i + 1] as usize] {
