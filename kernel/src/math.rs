@@ -214,7 +214,7 @@ pub fn normalized(q: &Quat) -> Quat {
 /// elsewhere nothing. It changes no value, only when the line arrives: the
 /// force gather reads the beams' loads in particle order, scattered over
 /// 12.5 MB for the paper sphere, and each miss past L2 stalls the particle's
-/// sum (BENCHMARKS.md, "Prefetching the gather").
+/// sum (BENCHMARKS.md, "Prefetching").
 #[inline(always)]
 pub fn prefetch<T>(p: &T) {
     #[cfg(target_arch = "x86_64")]

@@ -16,7 +16,7 @@ use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
 use super::scratch::{EndLoads, end_loads};
-use super::tasks::split;
+use super::tasks::{PREFETCH_FROM, split};
 use super::{Mode, Stepper};
 
 /// How many beams ahead of its block the beam phase asks for the j ends'
@@ -53,6 +53,8 @@ struct BeamInputs<'a> {
     breaking: BreakingParams,
     can_break: bool,
     record: bool,
+    /// Whether to prefetch the j ends ([`PREFETCH_FROM`]).
+    prefetch: bool,
 }
 
 impl BeamTask<'_> {
@@ -186,7 +188,9 @@ impl BeamTask<'_> {
             let m = self.start + o;
             // The j ends' particles BEAM_PREFETCH_AHEAD beams on (the i
             // ends come in order, the hardware's prefetcher finds them).
-            if let Some(ahead) = p.bj.get(m + BEAM_PREFETCH_AHEAD..m + BEAM_PREFETCH_AHEAD + 4) {
+            if p.prefetch
+                && let Some(ahead) = p.bj.get(m + BEAM_PREFETCH_AHEAD..m + BEAM_PREFETCH_AHEAD + 4)
+            {
                 for &j in ahead {
                     if let (Some(x), Some(r)) = (p.x.get(j as usize), p.rot.get(j as usize)) {
                         math::prefetch(x);
@@ -251,6 +255,8 @@ struct ContactInputs<'a> {
     e_star: f64,
     mu: f64,
     damping: Damping,
+    /// Whether to prefetch the j sides ([`PREFETCH_FROM`]).
+    prefetch: bool,
 }
 
 impl ContactInputs<'_> {
@@ -280,7 +286,9 @@ fn contact_task<L: Lane>(start: usize, load: &mut [EndLoads], u: &mut [f64], p: 
         let k = start + o;
         // The j sides' particles BEAM_PREFETCH_AHEAD contacts on, as the
         // beam phase's.
-        if let Some(ahead) = c.cj.get(k + BEAM_PREFETCH_AHEAD..k + BEAM_PREFETCH_AHEAD + 4) {
+        if c.prefetch
+            && let Some(ahead) = c.cj.get(k + BEAM_PREFETCH_AHEAD..k + BEAM_PREFETCH_AHEAD + 4)
+        {
             for &j in ahead {
                 let j = j as usize;
                 if let (Some(x), Some(v), Some(w)) = (c.x.get(j), c.v.get(j), c.omega.get(j)) {
@@ -376,6 +384,7 @@ impl<S: Storage> Stepper<S> {
             breaking: model.breaking,
             can_break: model.breaking.enabled && mode == Mode::Step,
             record: mode != Mode::Probe,
+            prefetch: state.particles.len() >= PREFETCH_FROM,
         };
         let p = &inputs;
         match exec.beam_path() {
@@ -459,7 +468,8 @@ impl<S: Storage> Stepper<S> {
         };
         let Some((history, ratio, bonded_pairs)) = spring else {
             if bonded_law == BondedContact::Hertz && exec.beam_path() != BeamPath::Scalar {
-                let c = ContactInputs { ci, cj, xi0: cxi0, x, v: vel, omega, r, m, e_star, mu, damping };
+                let prefetch = state.particles.len() >= PREFETCH_FROM;
+                let c = ContactInputs { ci, cj, xi0: cxi0, x, v: vel, omega, r, m, e_star, mu, damping, prefetch };
                 let c = &c;
                 match exec.beam_path() {
                     #[cfg(target_arch = "x86_64")]

@@ -15,7 +15,7 @@ use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
 use super::integrate::{BLOCK, QZERO, correct_rotation, correct_translation, prescribe_axes, renormalize, rotation_r2};
-use super::tasks::split;
+use super::tasks::{PREFETCH_FROM, split};
 use super::{Mode, ParticleTerms, Saved, Scratch, Stepper};
 
 impl<S: Storage> Stepper<S> {
@@ -77,6 +77,7 @@ impl<S: Storage> Stepper<S> {
                 b_rows: beam_rows.as_ref(),
                 b_inc: beam_incidence.as_ref(),
                 b_load: beam_load.as_ref().as_flattened(),
+                prefetch: n >= PREFETCH_FROM,
                 c_rows: contact_rows.as_ref(),
                 c_inc: contact_incidence.as_ref(),
                 c_load: contact_load.as_ref().as_flattened(),
@@ -295,6 +296,8 @@ struct Routed<'a> {
     c_inc: &'a [u32],
     /// The contacts' loads, as `b_load`.
     c_load: &'a [[Vec3; 2]],
+    /// Whether to prefetch the loads ahead ([`PREFETCH_FROM`]).
+    prefetch: bool,
 }
 
 impl<'a> Routed<'a> {
@@ -305,19 +308,21 @@ impl<'a> Routed<'a> {
         // The loads of the particle PREFETCH_AHEAD on, so that they have
         // arrived when its sum comes (`get`: past the last particle the
         // rows hold no list).
-        let ahead = i + PREFETCH_AHEAD;
-        let entries = |rows: &[u32], inc: &'a [u32]| {
-            let r = rows.get(ahead..ahead + 2).unwrap_or(&[0, 0]);
-            inc.get(r[0] as usize..r[1] as usize).unwrap_or(&[])
-        };
-        for &e in entries(self.b_rows, self.b_inc) {
-            if let Some(l) = self.b_load.get(e as usize) {
-                math::prefetch(l);
+        if self.prefetch {
+            let ahead = i + PREFETCH_AHEAD;
+            let entries = |rows: &[u32], inc: &'a [u32]| {
+                let r = rows.get(ahead..ahead + 2).unwrap_or(&[0, 0]);
+                inc.get(r[0] as usize..r[1] as usize).unwrap_or(&[])
+            };
+            for &e in entries(self.b_rows, self.b_inc) {
+                if let Some(l) = self.b_load.get(e as usize) {
+                    math::prefetch(l);
+                }
             }
-        }
-        for &e in entries(self.c_rows, self.c_inc) {
-            if let Some(l) = self.c_load.get(e as usize) {
-                math::prefetch(l);
+            for &e in entries(self.c_rows, self.c_inc) {
+                if let Some(l) = self.c_load.get(e as usize) {
+                    math::prefetch(l);
+                }
             }
         }
         let mut f = Vec3::zeros();

@@ -6,6 +6,15 @@ use core::ops::Range;
 
 use crate::exec::{MAX_TASKS, chunking};
 
+/// The fewest particles for which the phases prefetch what they read
+/// scattered ([`crate::math::prefetch`]). A step moves about 5.3 KB per
+/// particle; below some 6,000 particles that fits a 32 MiB L3 from one
+/// step to the next, and the prefetches only cost their instructions: on
+/// the 8 mm sphere (2,420 particles) they made the impact's correct phase
+/// 25 % slower, on the paper sphere (21,111) 12 % faster (BENCHMARKS.md,
+/// "Prefetching").
+pub(crate) const PREFETCH_FROM: usize = 10_000;
+
 /// The tasks of a phase over `0..n`: `make` is called once per task, in
 /// order, with the task's index range (so it can take consecutive chunks of
 /// its output buffers).
