@@ -18,8 +18,8 @@
 //! ([`mass_scaled_stiffness`] lets a test check it).
 //!
 //! The search is the start-up check of every impact and bench (BENCHMARKS.md,
-//! "The start-up check"). It stops as soon as its largest Ritz value has
-//! settled ([`SETTLE_TOLERANCE`]; about 62 of the at most 120 steps on the
+//! "The start-up check", "The Lanczos stop"). It stops as soon as its largest Ritz value has
+//! settled ([`SETTLE_TOLERANCE`]; 62 of the at most 120 steps on the
 //! paper sphere), which saves half of the products and three quarters of
 //! the reorthogonalisation. The products' beam responses
 //! run in parallel tasks over fixed ranges of beams on the caller's
@@ -292,7 +292,7 @@ const SETTLE_WINDOW: usize = 10;
 /// rises monotonically towards lambda_max (each is a Rayleigh quotient of
 /// a growing space); on the paper sphere it changes by 6e-11 between
 /// iterations 45 and 50 and settles at the rounding noise (1e-15) by 60,
-/// on the 8 mm sphere by 70 (BENCHMARKS.md, "The start-up check"). A stop
+/// on the 8 mm sphere by 70 (BENCHMARKS.md, "The Lanczos stop"). A stop
 /// at 1e-12 is three orders of magnitude above that noise and nine below
 /// the three figures anything reports of omega_max dt: the search stops
 /// after 62 steps on the paper sphere and 73 on the 8 mm one, within 2e-15

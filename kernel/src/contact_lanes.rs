@@ -2,12 +2,13 @@
 //! contacts at once, one per lane of a four-lane vector (`lanes.rs`), as
 //! [`crate::beam_lanes`] does for the beams.
 //!
-//! Why: a contact's law is short, but it is a chain of three square roots
-//! and six divisions (the normal, the two reduced quantities, the Hertz
-//! force, the slip speed and the friction's direction). One at a time they
-//! queue on the one divider of a core; four in the lanes of a register
-//! share each of its operations (BENCHMARKS.md, "The contact law in
-//! lanes").
+//! Why: a contact's law is short, but it holds four square roots (the
+//! distance, the Hertz prefactor's sqrt(R_eff), the force's sqrt(xi), the
+//! slip speed; a fifth under damping ratios) and six divisions (the unit
+//! normal's three, the reduced radius and mass, the friction's direction).
+//! One contact at a time they queue on the one divider of a core; four in
+//! the lanes of a register share each of its operations (BENCHMARKS.md,
+//! "The contact law in lanes").
 //!
 //! Why it gives the same bits: every lane performs the IEEE 754 operations
 //! of the scalar law in the scalar law's order, each rounded once
