@@ -19,7 +19,7 @@
 //!
 //! The search is the start-up check of every impact and bench (BENCHMARKS.md,
 //! "The start-up check", "The Lanczos stop"). It stops as soon as its largest Ritz value has
-//! settled ([`SETTLE_TOLERANCE`]; 62 of the at most 120 steps on the
+//! settled (`SETTLE_TOLERANCE`; 62 of the at most 120 steps on the
 //! paper sphere), which saves half of the products and three quarters of
 //! the reorthogonalisation. The products' beam responses
 //! run in parallel tasks over fixed ranges of beams on the caller's
@@ -216,7 +216,7 @@ pub fn mass_scaled_stiffness(particles: &[ParticleInit], beams: &[BeamInit], sti
 
 /// omega_max of `particles` joined by `beams` with section stiffness
 /// `stiffness`, by at most `iterations` Lanczos steps (fewer when the
-/// largest Ritz value has settled: [`SETTLE_TOLERANCE`]); omega_max dt for
+/// largest Ritz value has settled: `SETTLE_TOLERANCE`); omega_max dt for
 /// `dt` \[s\]; the products' beam responses run on `exec` (the result
 /// does not depend on its thread count).
 pub fn highest_frequency<E: Executor>(

@@ -15,11 +15,11 @@
 //! (nalgebra's orders as `lanes.rs` states them; `Vec3 / f64` divides each
 //! component), and the law's two branches become lane selections: where
 //! the slip speed is zero the tangential force is the scalar law's zero
-//! vector, and the friction cap is `f64::min`'s ([`Lane::min`]; of its two
+//! vector, and the friction cap is `f64::min`'s (`Lane::min`; of its two
 //! operands neither is ever negative or a negative zero, so the choice it
 //! leaves open never arises). A lane whose pair does not overlap beyond its
 //! initial overlap, or whose centres coincide, is flagged in
-//! [`Pair4::ok`]: its contact is evaluated by the scalar law instead.
+//! `Pair4::ok`: its contact is evaluated by the scalar law instead.
 //!
 //! [`respond_block`] is the public entry for tests: four contacts on a
 //! chosen [`BeamPath`], each either from the lanes (bit for bit the scalar
