@@ -6,9 +6,10 @@
 //! distance, the Hertz prefactor's sqrt(R_eff), the force's sqrt(xi), the
 //! slip speed; a fifth under damping ratios) and six divisions (the unit
 //! normal's three, the reduced radius and mass, the friction's direction).
-//! One contact at a time they queue on the one divider of a core; four in
-//! the lanes of a register share each of its operations (BENCHMARKS.md,
-//! "The contact law in lanes").
+//! One contact at a time they queue on the one divider of a core (31 % of
+//! the scalar phase's samples sat right after them); four in the lanes of
+//! a register share each of its operations (BENCHMARKS.md, "The contact
+//! law in lanes").
 //!
 //! Why it gives the same bits: every lane performs the IEEE 754 operations
 //! of the scalar law in the scalar law's order, each rounded once
@@ -243,14 +244,6 @@ fn filter_in<L: Lane>(
     let cap = out.i.len();
     let mut n = 0;
     let zero = L::splat(0.0);
-    let mut put = |c: &Neighbour, hit: bool, n: &mut usize| {
-        if *n < cap {
-            out.i[*n] = c.i;
-            out.j[*n] = c.j;
-            out.xi0[*n] = c.xi0;
-        }
-        *n += hit as usize;
-    };
     let blocks = list.chunks_exact(4);
     let rest = blocks.remainder();
     for c in blocks {
@@ -265,11 +258,11 @@ fn filter_in<L: Lane>(
         let apart = L::bools((reach * reach).le(d2));
         let held = L::bools(L::and(xi0.gt(zero), (reach - d2.sqrt()).le(xi0)));
         for k in 0..4 {
-            put(&c[k], !(apart[k] || held[k]), &mut n);
+            out.put(&mut n, &c[k], !(apart[k] || held[k]));
         }
     }
     for c in rest {
-        put(c, contacts::touches(positions, radii, c), &mut n);
+        out.put(&mut n, c, contacts::touches(positions, radii, c));
     }
     if n > cap { Err(n) } else { Ok(n) }
 }

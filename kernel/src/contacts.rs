@@ -116,6 +116,22 @@ pub struct ContactList<'a> {
     pub xi0: &'a mut [f64],
 }
 
+impl ContactList<'_> {
+    /// Writes `c` at the cursor `n` (if there is room) and advances the
+    /// cursor when `hit`: no branch on the hit, whose outcome a dense list
+    /// makes unpredictable (the slots past the count hold whatever was
+    /// written last).
+    #[inline(always)]
+    pub(crate) fn put(&mut self, n: &mut usize, c: &Neighbour, hit: bool) {
+        if *n < self.i.len() {
+            self.i[*n] = c.i;
+            self.j[*n] = c.j;
+            self.xi0[*n] = c.xi0;
+        }
+        *n += hit as usize;
+    }
+}
+
 /// The neighbours whose overlap exceeds their initial overlap, in the
 /// list's order. Returns the number found, or `Err(needed)` if it exceeds
 /// the buffers.
@@ -127,17 +143,8 @@ pub fn filter(
 ) -> Result<usize, usize> {
     let cap = out.i.len();
     let mut n = 0;
-    // Every entry is written at the cursor, which only a hit advances: no
-    // branch on the hit, whose outcome a dense list makes unpredictable
-    // (the slots past the count hold whatever was written last).
     for c in list {
-        let hit = touches(positions, radii, c);
-        if n < cap {
-            out.i[n] = c.i;
-            out.j[n] = c.j;
-            out.xi0[n] = c.xi0;
-        }
-        n += hit as usize;
+        out.put(&mut n, c, touches(positions, radii, c));
     }
     if n > cap { Err(n) } else { Ok(n) }
 }
