@@ -33,8 +33,9 @@ use nalgebra::{DMatrix, SymmetricEigen};
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 use shatter_kernel::Executor;
-use shatter_kernel::beam::{self, BeamFrame, BeamStiffness};
-use shatter_kernel::math::{Quat, Vec3};
+use shatter_kernel::beam::{self, BeamAxes, BeamConstants, BeamStiffness};
+use shatter_kernel::beam_lanes::{BeamInput, respond_block};
+use shatter_kernel::math::{Quat, Rotation, Vec3};
 use shatter_kernel::sets::{BeamInit, ParticleInit};
 
 /// Beams per task of a product's parallel beam responses: fixed, so the
@@ -76,27 +77,39 @@ pub struct EigenResult {
 }
 
 /// The generalised forces (force, torque per particle) of the beams at
-/// positions `x` \[m\] and unit orientations `q`: the responses in parallel
-/// tasks into `resp` (force on j, torque on i, torque on j per beam), then
-/// summed into `out` in beam order, as one serial loop would.
+/// positions `x` \[m\] and orientations `r`: the responses in parallel
+/// tasks into `resp` (force on j, torque on i, torque on j per beam), four
+/// beams at a time on the executor's beam path (bit for bit the scalar law
+/// on every path), then summed into `out` in beam order, as one serial loop
+/// would.
 fn beam_loads<E: Executor>(
     x: &[Vec3],
-    q: &[Quat],
-    beams: &[BeamInit],
-    k: &BeamStiffness,
+    r: &[Rotation],
+    beams: &[Beam],
     resp: &mut [[Vec3; 3]],
     out: &mut [[Vec3; 2]],
     exec: &E,
 ) {
+    let path = exec.beam_path();
+    let input = |b: &Beam| {
+        let (i, j) = (b.i as usize, b.j as usize);
+        BeamInput { x_i: x[i], x_j: x[j], r_i: r[i], r_j: r[j], axes: b.axes, constants: b.constants }
+    };
     let mut tasks: Vec<(usize, &mut [[Vec3; 3]])> =
         resp.chunks_mut(BEAMS_PER_TASK).enumerate().map(|(t, c)| (t * BEAMS_PER_TASK, c)).collect();
     exec.run(&mut tasks, &|task: &mut (usize, &mut [[Vec3; 3]])| {
-        let start = task.0;
-        for (b, o) in beams[start..].iter().zip(task.1.iter_mut()) {
-            let (i, j) = (b.i as usize, b.j as usize);
-            let r = &b.reference;
-            let frame = BeamFrame { l0: r.l0, b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j };
-            let f = beam::respond(&x[i], &x[j], &q[i], &q[j], &frame, k);
+        let mine = &beams[task.0..task.0 + task.1.len()];
+        let mut blocks = mine.chunks_exact(4).zip(task.1.chunks_exact_mut(4));
+        for (b, o) in &mut blocks {
+            let (f, _) = respond_block(path, &[input(&b[0]), input(&b[1]), input(&b[2]), input(&b[3])]);
+            for (o, f) in o.iter_mut().zip(f) {
+                *o = [f.f_j, f.t_i, f.t_j];
+            }
+        }
+        let done = mine.len() / 4 * 4;
+        for (b, o) in mine[done..].iter().zip(task.1[done..].iter_mut()) {
+            let f = input(b);
+            let f = beam::respond_rotated(&f.x_i, &f.x_j, &f.r_i, &f.r_j, &f.axes, &f.constants);
             *o = [f.f_j, f.t_i, f.t_j];
         }
     });
@@ -108,6 +121,15 @@ fn beam_loads<E: Executor>(
         out[i][1] += r[1];
         out[j][1] += r[2];
     }
+}
+
+/// A beam as the products read it: its ends, its reference axes and the
+/// constants of its law, formed once for the whole search.
+struct Beam {
+    i: u32,
+    j: u32,
+    axes: BeamAxes,
+    constants: BeamConstants,
 }
 
 fn rotated(q: &Quat, theta: &Vec3) -> Quat {
@@ -123,14 +145,14 @@ fn rotated(q: &Quat, theta: &Vec3) -> Quat {
 /// Matrix-free products with A = M^-1/2 K M^-1/2.
 struct Operator<'a> {
     particles: &'a [ParticleInit],
-    beams: &'a [BeamInit],
-    stiffness: BeamStiffness,
+    beams: Vec<Beam>,
     /// 1/sqrt(m), 1/sqrt(I) per particle.
     scale: Vec<[f64; 2]>,
     /// Length that sets the finite-difference step \[m\].
     length: f64,
     x: Vec<Vec3>,
-    q: Vec<Quat>,
+    /// The orientations of one evaluation as rotation matrices.
+    r: Vec<Rotation>,
     plus: Vec<[Vec3; 2]>,
     minus: Vec<[Vec3; 2]>,
     /// The beam responses of one evaluation (see [`beam_loads`]).
@@ -159,10 +181,10 @@ impl Operator<'_> {
             for i in 0..n {
                 let p = &self.particles[i];
                 self.x[i] = p.position + u(i, 0) * (sign * h);
-                self.q[i] = rotated(&p.orientation, &(u(i, 1) * (sign * h)));
+                self.r[i] = Rotation::from_unit(&rotated(&p.orientation, &(u(i, 1) * (sign * h))));
             }
             let target = if buf == 0 { &mut self.plus } else { &mut self.minus };
-            beam_loads(&self.x, &self.q, self.beams, &self.stiffness, &mut self.resp, target, exec);
+            beam_loads(&self.x, &self.r, &self.beams, &mut self.resp, target, exec);
         }
         for i in 0..n {
             for s in 0..2 {
@@ -175,24 +197,70 @@ impl Operator<'_> {
     }
 }
 
+/// The dot product in four interleaved partial sums (entries k, k + 4,
+/// k + 8, ... in sum k), added as (s0 + s1) + (s2 + s3), then the tail: a
+/// fixed order that the compiler can keep in one vector register, where a
+/// single running sum waits on each addition's latency.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0f64; 4];
+    for (x, y) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        for k in 0..4 {
+            s[k] += x[k] * y[k];
+        }
+    }
+    let tail = n / 4 * 4;
+    a[tail..].iter().zip(&b[tail..]).fold((s[0] + s[1]) + (s[2] + s[3]), |t, (x, y)| t + x * y)
+}
+
+/// Entries per task of the reorthogonalisation's update: fixed, so the
+/// tasks (and the bits) do not depend on the thread count.
+const ROWS_PER_TASK: usize = 8192;
+
+/// One classical Gram-Schmidt pass of `w` against the orthonormal `basis`:
+/// every coefficient from the same `w` (in parallel, one task per basis
+/// vector), then `w -= c_b b` for the vectors in order, entry by entry (in
+/// parallel over fixed ranges of entries). Run twice, it orthogonalises as
+/// well as the modified form ("twice is enough") but streams the basis in
+/// two parallel sweeps instead of one serial pair per vector.
+fn orthogonalise<E: Executor>(w: &mut [f64], basis: &[Vec<f64>], exec: &E) {
+    let mut coefficients: Vec<(usize, f64)> = (0..basis.len()).map(|b| (b, 0.0)).collect();
+    {
+        let w = &*w;
+        exec.run(&mut coefficients, &|c: &mut (usize, f64)| c.1 = dot(w, &basis[c.0]));
+    }
+    let mut rows: Vec<(usize, &mut [f64])> =
+        w.chunks_mut(ROWS_PER_TASK).enumerate().map(|(t, r)| (t * ROWS_PER_TASK, r)).collect();
+    exec.run(&mut rows, &|t: &mut (usize, &mut [f64])| {
+        let start = t.0;
+        for (b, &(_, c)) in basis.iter().zip(&coefficients) {
+            t.1.iter_mut().zip(&b[start..]).for_each(|(x, y)| *x -= c * y);
+        }
+    });
 }
 
 fn operator<'a>(particles: &'a [ParticleInit], beams: &'a [BeamInit], stiffness: BeamStiffness) -> Operator<'a> {
     let n = particles.len();
     let length = beams.iter().map(|b| b.reference.l0).sum::<f64>() / beams.len().max(1) as f64;
+    let beams = beams
+        .iter()
+        .map(|b| {
+            let r = &b.reference;
+            let axes = BeamAxes { b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j };
+            Beam { i: b.i, j: b.j, axes, constants: BeamConstants::new(r.l0, &stiffness) }
+        })
+        .collect::<Vec<_>>();
     Operator {
         particles,
-        beams,
-        stiffness,
         scale: particles.iter().map(|p| [1.0 / p.mass.sqrt(), 1.0 / p.inertia.sqrt()]).collect(),
         length,
         x: vec![Vec3::zeros(); n],
-        q: vec![Quat::identity(); n],
+        r: vec![Rotation::from_unit(&Quat::identity()); n],
         plus: vec![[Vec3::zeros(); 2]; n],
         minus: vec![[Vec3::zeros(); 2]; n],
         resp: vec![[Vec3::zeros(); 3]; beams.len()],
+        beams,
     }
 }
 
@@ -252,10 +320,7 @@ pub fn highest_frequency<E: Executor>(
         // Full reorthogonalisation (twice is enough): the Ritz values then
         // need no ghost filtering.
         for _ in 0..2 {
-            for b in &basis {
-                let c = dot(&w, b);
-                w.iter_mut().zip(b).for_each(|(x, y)| *x -= c * y);
-            }
+            orthogonalise(&mut w, &basis, exec);
         }
         ritz.push(largest_ritz(&alpha, &beta));
         let b = dot(&w, &w).sqrt();
