@@ -138,6 +138,79 @@ impl<L: Lane> Constants4<L> {
     }
 }
 
+impl<L: Lane> Constants4<L> {
+    /// The lanes of a [`BeamBlock`]: seven straight loads.
+    #[inline(always)]
+    pub fn load(k: &[[f64; 4]; 7]) -> Self {
+        let f = |c: usize| L::from_array(k[c]);
+        Self { l0: f(0), inv_l0: f(1), ka: f(2), k_own: f(3), k_cross: f(4), kt: f(5), coupling: f(6) }
+    }
+}
+
+/// What the law reads of four consecutive beams that does not change
+/// while they stand (their reference axes and the constants of their
+/// law), lane by lane, so that the lane paths load each quantity of the
+/// four beams with one vector load instead of gathering it entry by entry
+/// from per-beam records (issue 29, "beam data in blocks of the lane
+/// width"). The stepper forms these blocks from the beam set whenever the
+/// beams or their material change; the beam set's own per-beam arrays
+/// stay the record that files and checkpoints hold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub struct BeamBlock {
+    /// [`BeamAxes`]' b_i, b_j, c_i and c_j, each as its x, y and z lanes \[-\].
+    pub axes: [[[f64; 4]; 3]; 4],
+    /// [`BeamConstants`]' l0, inv_l0, ka, k_own, k_cross, kt and coupling,
+    /// each as its four lanes (units as there).
+    pub constants: [[f64; 4]; 7],
+}
+
+impl BeamBlock {
+    /// A block of four beams that carry nothing.
+    pub const ZERO: Self = Self { axes: [[[0.0; 4]; 3]; 4], constants: [[0.0; 4]; 7] };
+
+    /// Sets lane `k` to a beam's axes.
+    #[inline(always)]
+    pub fn set_axes(&mut self, k: usize, a: &BeamAxes) {
+        for (v, lanes) in [a.b_i, a.b_j, a.c_i, a.c_j].iter().zip(self.axes.iter_mut()) {
+            for (d, lane) in lanes.iter_mut().enumerate() {
+                lane[k] = v[d];
+            }
+        }
+    }
+
+    /// Sets lane `k` to a beam's constants.
+    #[inline(always)]
+    pub fn set_constants(&mut self, k: usize, c: &BeamConstants) {
+        let cs = [c.l0, c.inv_l0, c.ka, c.k_own, c.k_cross, c.kt, c.coupling];
+        for (lane, v) in self.constants.iter_mut().zip(cs) {
+            lane[k] = v;
+        }
+    }
+
+    /// The axes of lane `k`.
+    #[inline(always)]
+    pub fn axes(&self, k: usize) -> BeamAxes {
+        let v = |a: &[[f64; 4]; 3]| Vec3::new(a[0][k], a[1][k], a[2][k]);
+        BeamAxes { b_i: v(&self.axes[0]), b_j: v(&self.axes[1]), c_i: v(&self.axes[2]), c_j: v(&self.axes[3]) }
+    }
+
+    /// The constants of lane `k`.
+    #[inline(always)]
+    pub fn constants(&self, k: usize) -> BeamConstants {
+        let c = |q: usize| self.constants[q][k];
+        BeamConstants { l0: c(0), inv_l0: c(1), ka: c(2), k_own: c(3), k_cross: c(4), kt: c(5), coupling: c(6) }
+    }
+
+    /// The lanes of one of the axes (0 b_i, 1 b_j, 2 c_i, 3 c_j): three
+    /// straight loads.
+    #[inline(always)]
+    pub(crate) fn axis<L: Lane>(&self, a: usize) -> V3<L> {
+        let v = &self.axes[a];
+        V3 { x: L::from_array(v[0]), y: L::from_array(v[1]), z: L::from_array(v[2]) }
+    }
+}
+
 /// The small-angle branch of the scalar `EndBending` (crate::beam), with
 /// the lanes that took it.
 struct End4<L: Lane> {
@@ -344,5 +417,55 @@ pub fn respond_block(path: BeamPath, b: &[BeamInput; 4]) -> ([BeamResponse; 4], 
         BeamPath::Avx2(_) => unsafe { block_avx2(b) },
         #[cfg(not(target_arch = "x86_64"))]
         BeamPath::Avx2(_) => block::<F4>(b),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{BeamBlock, Constants4, F4, V3};
+    use crate::beam::{BeamAxes, BeamConstants};
+    use crate::lanes::Lane;
+    use crate::math::Vec3;
+
+    fn beam(k: usize) -> (BeamAxes, BeamConstants) {
+        let f = |c: usize| (10 * k + c) as f64 + 0.25;
+        let v = |c: usize| Vec3::new(f(c), -f(c + 1), 0.5 * f(c + 2));
+        let axes = BeamAxes { b_i: v(0), b_j: v(3), c_i: v(6), c_j: v(9) };
+        let constants =
+            BeamConstants { l0: f(1), inv_l0: f(2), ka: f(3), k_own: f(4), k_cross: f(5), kt: f(6), coupling: f(7) };
+        (axes, constants)
+    }
+
+    #[test]
+    fn a_block_gives_back_each_beam_and_loads_the_gathered_lanes() {
+        let mut block = BeamBlock::ZERO;
+        for k in 0..4 {
+            let (a, c) = beam(k);
+            block.set_axes(k, &a);
+            block.set_constants(k, &c);
+        }
+        let beams: [_; 4] = core::array::from_fn(beam);
+        for (k, (a, c)) in beams.iter().enumerate() {
+            assert_eq!(block.axes(k), *a);
+            assert_eq!(block.constants(k), *c);
+        }
+        let gathered = |g: fn(&BeamAxes) -> &Vec3| V3::<F4>::gather(core::array::from_fn(|k| g(&beams[k].0)));
+        assert_eq!(block.axis::<F4>(0).lanes(), gathered(|a| &a.b_i).lanes());
+        assert_eq!(block.axis::<F4>(1).lanes(), gathered(|a| &a.b_j).lanes());
+        assert_eq!(block.axis::<F4>(2).lanes(), gathered(|a| &a.c_i).lanes());
+        assert_eq!(block.axis::<F4>(3).lanes(), gathered(|a| &a.c_j).lanes());
+        let loaded = Constants4::<F4>::load(&block.constants);
+        let gathered = Constants4::<F4>::gather(core::array::from_fn(|k| &beams[k].1));
+        for (l, g) in [
+            (loaded.l0, gathered.l0),
+            (loaded.inv_l0, gathered.inv_l0),
+            (loaded.ka, gathered.ka),
+            (loaded.k_own, gathered.k_own),
+            (loaded.k_cross, gathered.k_cross),
+            (loaded.kt, gathered.kt),
+            (loaded.coupling, gathered.coupling),
+        ] {
+            assert_eq!(l.to_array(), g.to_array());
+        }
     }
 }

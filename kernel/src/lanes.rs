@@ -509,12 +509,6 @@ impl<L: Lane> V3<L> {
         }
     }
 
-    /// The lanes of four consecutive vectors.
-    #[inline(always)]
-    pub fn load(v: &[Vec3; 4]) -> Self {
-        Self::gather([&v[0], &v[1], &v[2], &v[3]])
-    }
-
     /// The four lanes as vectors.
     #[inline(always)]
     pub fn lanes(&self) -> [Vec3; 4] {

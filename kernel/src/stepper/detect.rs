@@ -1,7 +1,8 @@
 //! Phase 2 (contact detection) and the beam tables that the stepper
 //! rebuilds whenever the beams change.
 
-use crate::beam::{BeamConstants, BeamStiffness};
+use crate::beam::{BeamAxes, BeamConstants, BeamStiffness};
+use crate::beam_lanes::BeamBlock;
 use crate::contact_lanes;
 use crate::contacts::{Candidates, ContactList, Neighbour, OverlapTable};
 use crate::error::KernelError;
@@ -36,6 +37,20 @@ impl<S: Storage> Stepper<S> {
             |k| [Some(bi[k]), Some(bj[k])],
             |slot, k, end| entries[slot] = (k as u32) << 1 | end as u32,
         );
+        // The axes of the live beams into their blocks, zeros past the
+        // last; the constants follow at the next step.
+        let (b_i, b_j, c_i, c_j) =
+            (beams.arena.b_i.as_ref(), beams.arena.b_j.as_ref(), beams.arena.c_i.as_ref(), beams.arena.c_j.as_ref());
+        let live = beams.live();
+        for (q, block) in s.beam_blocks.as_mut()[..live.div_ceil(4)].iter_mut().enumerate() {
+            *block = BeamBlock::ZERO;
+            for lane in 0..4 {
+                let m = 4 * q + lane;
+                if m < live {
+                    block.set_axes(lane, &BeamAxes { b_i: b_i[m], b_j: b_j[m], c_i: c_i[m], c_j: c_j[m] });
+                }
+            }
+        }
         self.constants_for = None;
         let xi0 = beams.arena.xi0.as_ref();
         let (partner, ov_xi0) = (s.overlap_partner.as_mut(), s.overlap_xi0.as_mut());
@@ -51,12 +66,17 @@ impl<S: Storage> Stepper<S> {
         Ok(())
     }
 
-    /// The per-beam constants of the force law, in the live order.
+    /// The constants of the live beams' law into their blocks (the axes
+    /// are [`Stepper::rebuild_beam_tables`]'): again whenever the beam
+    /// parameters change (the stiffening ramps them every step).
     pub(super) fn rebuild_beam_constants(&mut self, model: &Model, state: &State<S>) {
         let k = BeamStiffness::from_params(&model.beam);
-        let l0 = state.beams.arena.l0.as_ref();
-        for (c, &l) in self.s.beam_constants.as_mut()[..state.beams.live()].iter_mut().zip(l0) {
-            *c = BeamConstants::new(l, &k);
+        let live = state.beams.live();
+        let l0 = &state.beams.arena.l0.as_ref()[..live];
+        for (block, l0) in self.s.beam_blocks.as_mut().iter_mut().zip(l0.chunks(4)) {
+            for (lane, &l) in l0.iter().enumerate() {
+                block.set_constants(lane, &BeamConstants::new(l, &k));
+            }
         }
         self.constants_for = Some(model.beam);
     }

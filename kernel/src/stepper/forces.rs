@@ -1,8 +1,8 @@
 //! Phases 3 to 5: beam forces with the breaking rule, contact forces, and
 //! the marking of the beams that broke.
 
-use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse};
-use crate::beam_lanes::{self, Constants4, Rot4};
+use crate::beam::{self, BeamResponse};
+use crate::beam_lanes::{self, BeamBlock, Constants4, Rot4};
 use crate::breaking;
 use crate::contact_lanes::{self, Body4};
 use crate::contacts::{self, Body};
@@ -16,7 +16,7 @@ use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
 use super::scratch::{EndLoads, end_loads};
-use super::tasks::{PREFETCH_FROM, split};
+use super::tasks::{PREFETCH_FROM, split, split_in_blocks};
 use super::{Mode, Stepper};
 
 /// How many beams ahead of its block the beam phase asks for the j ends'
@@ -40,14 +40,11 @@ struct BeamTask<'a> {
 struct BeamInputs<'a> {
     bi: &'a [u32],
     bj: &'a [u32],
-    b_i: &'a [Vec3],
-    b_j: &'a [Vec3],
-    c_i: &'a [Vec3],
-    c_j: &'a [Vec3],
+    /// The axes and constants, four beams a block.
+    blocks: &'a [BeamBlock],
     eps_th: &'a [f64],
     theta_th: &'a [f64],
     broken: &'a [u8],
-    constants: &'a [BeamConstants],
     x: &'a [Vec3],
     rot: &'a [Rotation],
     breaking: BreakingParams,
@@ -103,8 +100,9 @@ impl BeamTask<'_> {
             return;
         }
         let (i, j) = (p.bi[m] as usize, p.bj[m] as usize);
-        let axes = BeamAxes { b_i: p.b_i[m], b_j: p.b_j[m], c_i: p.c_i[m], c_j: p.c_j[m] };
-        let r = beam::respond_rotated(&p.x[i], &p.x[j], &p.rot[i], &p.rot[j], &axes, &p.constants[m]);
+        let block = &p.blocks[m / 4];
+        let (axes, k) = (block.axes(m % 4), block.constants(m % 4));
+        let r = beam::respond_rotated(&p.x[i], &p.x[j], &p.rot[i], &p.rot[j], &axes, &k);
         self.finish(o, &r, p);
     }
 
@@ -116,16 +114,9 @@ impl BeamTask<'_> {
     #[inline(always)]
     fn block<L: Lane>(&mut self, o: usize, p: &BeamInputs<'_>) {
         let m = self.start + o;
-        let (Some(bi), Some(bj), Some(b_i), Some(b_j), Some(c_i), Some(c_j), Some(k4), Some(broken)) = (
-            chunk(p.bi, m),
-            chunk(p.bj, m),
-            chunk(p.b_i, m),
-            chunk(p.b_j, m),
-            chunk(p.c_i, m),
-            chunk(p.c_j, m),
-            chunk(p.constants, m),
-            chunk(p.broken, m),
-        ) else {
+        let (Some(bi), Some(bj), Some(block), Some(broken), 0) =
+            (chunk(p.bi, m), chunk(p.bj, m), p.blocks.get(m / 4), chunk(p.broken, m), m % 4)
+        else {
             (o..o + 4).for_each(|o| self.scalar(o, p));
             return;
         };
@@ -135,11 +126,11 @@ impl BeamTask<'_> {
             &V3::gather([&p.x[j[0]], &p.x[j[1]], &p.x[j[2]], &p.x[j[3]]]),
             &Rot4::gather([&p.rot[i[0]], &p.rot[i[1]], &p.rot[i[2]], &p.rot[i[3]]]),
             &Rot4::gather([&p.rot[j[0]], &p.rot[j[1]], &p.rot[j[2]], &p.rot[j[3]]]),
-            &V3::load(b_i),
-            &V3::load(b_j),
-            &V3::load(c_i),
-            &V3::load(c_j),
-            &Constants4::gather([&k4[0], &k4[1], &k4[2], &k4[3]]),
+            &block.axis(0),
+            &block.axis(1),
+            &block.axis(2),
+            &block.axis(3),
+            &Constants4::load(&block.constants),
         );
         let intact = broken.map(|b| b == 0);
         let ok = L::bools(l.ok);
@@ -360,7 +351,8 @@ impl<S: Storage> Stepper<S> {
         let mut ss = Splitter::new(&mut s.beam_break.as_mut()[..live]);
         let b = &mut state.beams.arena;
         let mut ls = Splitter::new(&mut b.energy.as_mut()[..live]);
-        let mut tasks = split(live, exec.threads(), |r| BeamTask {
+        // Tasks start on a block boundary, so each block is one load.
+        let mut tasks = split_in_blocks(live, exec.threads(), |r| BeamTask {
             start: r.start,
             load: loads.take(r.len()),
             u: us.take(r.len()),
@@ -371,14 +363,10 @@ impl<S: Storage> Stepper<S> {
         let inputs = BeamInputs {
             bi: b.i.as_ref(),
             bj: b.j.as_ref(),
-            b_i: b.b_i.as_ref(),
-            b_j: b.b_j.as_ref(),
-            c_i: b.c_i.as_ref(),
-            c_j: b.c_j.as_ref(),
+            blocks: s.beam_blocks.as_ref(),
             eps_th: b.eps_th.as_ref(),
             theta_th: b.theta_th.as_ref(),
             broken: b.broken.as_ref(),
-            constants: s.beam_constants.as_ref(),
             x: state.particles.arena.x[0].as_ref(),
             rot: s.rotation.as_ref(),
             breaking: model.breaking,

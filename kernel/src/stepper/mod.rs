@@ -121,7 +121,7 @@ pub struct Stepper<S: Storage> {
     skin_carry: f64,
     /// Neighbour lists built so far (a diagnostic).
     neighbour_builds: u64,
-    /// The beam parameters `Scratch::beam_constants` were formed with
+    /// The beam parameters `Scratch::beam_blocks` were formed with
     /// (`None`: to be rebuilt).
     constants_for: Option<crate::params::BeamParams>,
 }

@@ -1,7 +1,7 @@
 //! The stepper's scratch: per-particle, per-beam and per-contact results of
 //! the current step and the incidence tables that route them to particles.
 
-use crate::beam::BeamConstants;
+use crate::beam_lanes::BeamBlock;
 use crate::contacts::Neighbour;
 use crate::error::KernelError;
 use crate::math::{Quat, Rotation, Vec3};
@@ -107,8 +107,9 @@ pub struct Scratch<S: Storage> {
     pub beam_rows: S::Buf<u32>,
     /// Beam incidence entries: beam position * 2 + end (0 = i, 1 = j).
     pub beam_incidence: S::Buf<u32>,
-    /// Per-beam constants of the force law, in the live order.
-    pub beam_constants: S::Buf<BeamConstants>,
+    /// The live beams' axes and law constants in blocks of four beams, in
+    /// the live order (beam k in lane k % 4 of block k / 4).
+    pub beam_blocks: S::Buf<BeamBlock>,
     /// Contact incidence: `contact_rows\[p\]..contact_rows\[p + 1\]` in
     /// `contact_incidence`.
     pub contact_rows: S::Buf<u32>,
@@ -176,7 +177,7 @@ impl<S: Allocate> Scratch<S> {
             terms: S::filled(n, ParticleTerms::ZERO),
             beam_rows: S::filled(n + 1, 0),
             beam_incidence: S::filled(2 * b, 0),
-            beam_constants: S::filled(b, BeamConstants::ZERO),
+            beam_blocks: S::filled(b.div_ceil(4), BeamBlock::ZERO),
             contact_rows: S::filled(n + 1, 0),
             contact_incidence: S::filled(2 * c, 0),
             overlap_rows: S::filled(n + 1, 0),
@@ -224,7 +225,7 @@ impl<S: Storage> Scratch<S> {
             ("scratch.terms", n, self.terms.as_ref().len()),
             ("scratch.beam_rows", n + 1, self.beam_rows.as_ref().len()),
             ("scratch.beam_incidence", 2 * b, self.beam_incidence.as_ref().len()),
-            ("scratch.beam_constants", b, self.beam_constants.as_ref().len()),
+            ("scratch.beam_blocks", b.div_ceil(4), self.beam_blocks.as_ref().len()),
             ("scratch.contact_rows", n + 1, self.contact_rows.as_ref().len()),
             ("scratch.contact_incidence", 2 * c, self.contact_incidence.as_ref().len()),
             ("scratch.overlap_rows", n + 1, self.overlap_rows.as_ref().len()),
