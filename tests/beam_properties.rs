@@ -219,6 +219,37 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    /// The loads of a block of beams (`loads_blocked`, the start-up
+    /// check's form: positions and orientations by particle, axes and
+    /// constants in a `BeamBlock`) are the scalar law's bits on every
+    /// path, and an end past the particles is refused, not indexed.
+    #[test]
+    fn blocked_loads_give_the_scalar_bits(b in prop::array::uniform4(beam_strategy())) {
+        let x: Vec<Vec3> = b.iter().flat_map(|b| [b.x_i, b.x_j]).collect();
+        let r: Vec<Rotation> = b.iter().flat_map(|b| [b.r_i, b.r_j]).collect();
+        let mut block = beam_lanes::BeamBlock::ZERO;
+        for (k, b) in b.iter().enumerate() {
+            block.set_axes(k, &b.axes);
+            block.set_constants(k, &b.constants);
+        }
+        let (i, j) = ([0, 2, 4, 6], [1, 3, 5, 7]);
+        for path in [BeamPath::Scalar].into_iter().chain(lane_paths()) {
+            let loads = beam_lanes::loads_blocked(path, &x, &r, i, j, &block);
+            prop_assert!(loads.is_some());
+            let loads = loads.unwrap_or_default();
+            for (k, b) in b.iter().enumerate() {
+                let s = beam::respond_rotated(&b.x_i, &b.x_j, &b.r_i, &b.r_j, &b.axes, &b.constants);
+                let bits = |v: &[Vec3]| v.iter().flat_map(|v| v.iter().map(|c| c.to_bits())).collect::<Vec<_>>();
+                prop_assert_eq!(bits(&loads[k]), bits(&[s.f_j, s.t_i, s.t_j]), "{:?}, lane {}", path, k);
+            }
+            prop_assert!(beam_lanes::loads_blocked(path, &x, &r, i, [1, 3, 5, 8], &block).is_none());
+        }
+    }
+}
+
 /// The lanes take the beams of ordinary deformations (so the comparison
 /// above compares lane results), and leave those needing atan2.
 #[test]

@@ -1,8 +1,7 @@
 //! The highest natural frequency of a specimen (docs/model.md, "Time step"): the largest
 //! eigenvalue of M^-1 K over all 6 degrees of freedom per particle
 //! (translations with the mass m, rotations with the inertia I_p), found
-//! by Lanczos iteration on the symmetric M^-1/2 K M^-1/2 with full
-//! reorthogonalisation.
+//! by Lanczos iteration on the symmetric M^-1/2 K M^-1/2.
 //!
 //! K is never assembled: each product K u is a central difference of the
 //! kernel's own beam force law ([`shatter_kernel::beam::respond`]),
@@ -18,23 +17,42 @@
 //! ([`mass_scaled_stiffness`] lets a test check it).
 //!
 //! The search is the start-up check of every impact and bench (BENCHMARKS.md,
-//! "The start-up check", "The Lanczos stop"). It stops as soon as its largest Ritz value has
-//! settled (`SETTLE_TOLERANCE`; 62 of the at most 120 steps on the
-//! paper sphere), which saves half of the products and three quarters of
-//! the reorthogonalisation. The products' beam responses
-//! run in parallel tasks over fixed ranges of beams on the caller's
-//! [`Executor`] and are summed into the particles serially in beam order,
-//! as one loop would, so the bits are those of a serial search on any
-//! number of threads. The reorthogonalisation streams the whole basis (one
-//! vector of 6 N values per step so far) from memory twice per iteration
-//! and stays serial.
+//! "The start-up check", "The Lanczos stop", "The start-up check without
+//! its basis"). It stops as soon as its largest Ritz value has settled
+//! (`SETTLE_TOLERANCE`; 62 of the at most 120 steps on the paper sphere).
+//!
+//! # Why no reorthogonalisation
+//! Only the largest eigenvalue is wanted, and the Lanczos recurrence finds
+//! the extremes of the spectrum first. In floating point its vectors lose
+//! orthogonality once a Ritz value has converged, and the tridiagonal
+//! matrix then grows copies ("ghosts") of converged values; but every Ritz
+//! value stays inside the spectrum's interval up to rounding (Paige's
+//! analysis of the finite-precision recurrence), so no ghost lies above
+//! lambda_max and the largest Ritz value converges to it as it would with
+//! an orthogonal basis. Each step therefore orthogonalises against the last
+//! two vectors only (the recurrence's alpha and beta) and keeps no basis.
+//! A full reorthogonalisation would take the same 62 steps on the paper
+//! sphere and give omega_max within 1.6e-10 (relative) of this search's,
+//! in 2.5 s instead of 1.0 s on two threads and with 62 MB more memory
+//! for its basis (BENCHMARKS.md, "The start-up check without its basis").
+//! A test compares the search with a dense eigensolver.
+//!
+//! # Products
+//! The beams' axes and constants are formed once, in the step's blocks of
+//! four ([`shatter_kernel::beam_lanes::BeamBlock`]), and each product's
+//! responses run four beams at a time on the caller's [`Executor`]'s beam
+//! path in parallel tasks over fixed ranges of beams; each particle then
+//! sums its beams' loads in beam order, in parallel tasks over fixed
+//! ranges of particles. The tasks do not depend on the thread count and
+//! every sum runs in a fixed order, so the bits are those of a serial
+//! search on any number of threads.
 
 use nalgebra::{DMatrix, SymmetricEigen};
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 use shatter_kernel::Executor;
 use shatter_kernel::beam::{self, BeamAxes, BeamConstants, BeamStiffness};
-use shatter_kernel::beam_lanes::{BeamInput, respond_block};
+use shatter_kernel::beam_lanes::{BeamBlock, loads_blocked};
 use shatter_kernel::math::{Quat, Rotation, Vec3};
 use shatter_kernel::sets::{BeamInit, ParticleInit};
 
@@ -76,61 +94,110 @@ pub struct EigenResult {
     pub warning: bool,
 }
 
-/// The generalised forces (force, torque per particle) of the beams at
-/// positions `x` \[m\] and orientations `r`: the responses in parallel
-/// tasks into `resp` (force on j, torque on i, torque on j per beam), four
-/// beams at a time on the executor's beam path (bit for bit the scalar law
-/// on every path), then summed into `out` in beam order, as one serial loop
-/// would.
-fn beam_loads<E: Executor>(
-    x: &[Vec3],
-    r: &[Rotation],
-    beams: &[Beam],
-    resp: &mut [[Vec3; 3]],
-    out: &mut [[Vec3; 2]],
-    exec: &E,
-) {
-    let path = exec.beam_path();
-    let input = |b: &Beam| {
-        let (i, j) = (b.i as usize, b.j as usize);
-        BeamInput { x_i: x[i], x_j: x[j], r_i: r[i], r_j: r[j], axes: b.axes, constants: b.constants }
-    };
-    let mut tasks: Vec<(usize, &mut [[Vec3; 3]])> =
-        resp.chunks_mut(BEAMS_PER_TASK).enumerate().map(|(t, c)| (t * BEAMS_PER_TASK, c)).collect();
-    exec.run(&mut tasks, &|task: &mut (usize, &mut [[Vec3; 3]])| {
-        let mine = &beams[task.0..task.0 + task.1.len()];
-        let mut blocks = mine.chunks_exact(4).zip(task.1.chunks_exact_mut(4));
-        for (b, o) in &mut blocks {
-            let (f, _) = respond_block(path, &[input(&b[0]), input(&b[1]), input(&b[2]), input(&b[3])]);
-            for (o, f) in o.iter_mut().zip(f) {
-                *o = [f.f_j, f.t_i, f.t_j];
+/// The beams as the products read them, formed once for the whole search:
+/// their ends, their axes and law constants in the step's blocks of four,
+/// and each particle's beams in beam order.
+struct Beams {
+    ends: Vec<[usize; 2]>,
+    blocks: Vec<BeamBlock>,
+    /// `entries[rows[p]..rows[p + 1]]`: particle p's beams, beam * 2 + end
+    /// (0 = i, 1 = j), in beam order.
+    rows: Vec<usize>,
+    entries: Vec<usize>,
+}
+
+impl Beams {
+    /// The beams of `beams` over `n` particles (every end below `n`).
+    fn new(n: usize, beams: &[BeamInit], stiffness: &BeamStiffness) -> Self {
+        let ends: Vec<[usize; 2]> = beams.iter().map(|b| [b.i as usize, b.j as usize]).collect();
+        let mut blocks = vec![BeamBlock::ZERO; beams.len().div_ceil(4)];
+        for (k, b) in beams.iter().enumerate() {
+            let r = &b.reference;
+            let axes = BeamAxes { b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j };
+            blocks[k / 4].set_axes(k % 4, &axes);
+            blocks[k / 4].set_constants(k % 4, &BeamConstants::new(r.l0, stiffness));
+        }
+        let mut rows = vec![0; n + 1];
+        for e in ends.iter().flatten() {
+            rows[e + 1] += 1;
+        }
+        for p in 0..n {
+            rows[p + 1] += rows[p];
+        }
+        let mut next = rows.clone();
+        let mut entries = vec![0; 2 * ends.len()];
+        for (k, e) in ends.iter().enumerate() {
+            for (end, &p) in e.iter().enumerate() {
+                entries[next[p]] = 2 * k + end;
+                next[p] += 1;
             }
         }
-        let done = mine.len() / 4 * 4;
-        for (b, o) in mine[done..].iter().zip(task.1[done..].iter_mut()) {
-            let f = input(b);
-            let f = beam::respond_rotated(&f.x_i, &f.x_j, &f.r_i, &f.r_j, &f.axes, &f.constants);
-            *o = [f.f_j, f.t_i, f.t_j];
-        }
-    });
-    out.iter_mut().for_each(|o| *o = [Vec3::zeros(); 2]);
-    for (b, r) in beams.iter().zip(resp.iter()) {
-        let (i, j) = (b.i as usize, b.j as usize);
-        out[j][0] += r[0];
-        out[i][0] -= r[0];
-        out[i][1] += r[1];
-        out[j][1] += r[2];
+        Self { ends, blocks, rows, entries }
+    }
+
+    /// Beam `m`'s loads by the scalar law: the force on j, the torques on
+    /// i and on j.
+    fn scalar(&self, m: usize, x: &[Vec3], r: &[Rotation]) -> [Vec3; 3] {
+        let ([i, j], block) = (self.ends[m], &self.blocks[m / 4]);
+        let s = beam::respond_rotated(&x[i], &x[j], &r[i], &r[j], &block.axes(m % 4), &block.constants(m % 4));
+        [s.f_j, s.t_i, s.t_j]
+    }
+
+    /// The generalised forces (force, torque per particle) of the beams at
+    /// positions `x` \[m\] and orientations `r`: the responses in parallel
+    /// tasks into `resp` (force on j, torque on i, torque on j per beam),
+    /// four beams at a time on the executor's beam path (bit for bit the
+    /// scalar law on every path), then each particle's sum over its beams in
+    /// beam order, in parallel over particles: the bits of one serial loop
+    /// over the beams that adds each response to its two ends.
+    fn loads<E: Executor>(&self, x: &[Vec3], r: &[Rotation], resp: &mut [[Vec3; 3]], out: &mut [[Vec3; 2]], exec: &E) {
+        let path = exec.beam_path();
+        let mut tasks: Vec<(usize, &mut [[Vec3; 3]])> =
+            resp.chunks_mut(BEAMS_PER_TASK).enumerate().map(|(t, c)| (t * BEAMS_PER_TASK, c)).collect();
+        exec.run(&mut tasks, &|task: &mut (usize, &mut [[Vec3; 3]])| {
+            let start = task.0;
+            for (q, o) in task.1.chunks_mut(4).enumerate() {
+                let m = start + 4 * q;
+                let (i, j) = (self.ends.get(m..m + 4), self.blocks.get(m / 4));
+                let four = match (i, j) {
+                    (Some(e), Some(block)) => {
+                        loads_blocked(path, x, r, [0, 1, 2, 3].map(|k| e[k][0]), [0, 1, 2, 3].map(|k| e[k][1]), block)
+                    }
+                    _ => None,
+                };
+                for (k, o) in o.iter_mut().enumerate() {
+                    *o = match &four {
+                        Some(f) => f[k],
+                        None => self.scalar(m + k, x, r),
+                    };
+                }
+            }
+        });
+        let resp = &*resp;
+        let mut parts: Vec<(usize, &mut [[Vec3; 2]])> =
+            out.chunks_mut(PARTICLES_PER_TASK).enumerate().map(|(t, c)| (t * PARTICLES_PER_TASK, c)).collect();
+        exec.run(&mut parts, &|part: &mut (usize, &mut [[Vec3; 2]])| {
+            for (o, sum) in part.1.iter_mut().enumerate() {
+                let p = part.0 + o;
+                let (mut f, mut t) = (Vec3::zeros(), Vec3::zeros());
+                for &e in &self.entries[self.rows[p]..self.rows[p + 1]] {
+                    let r = &resp[e / 2];
+                    if e % 2 == 0 {
+                        f -= r[0];
+                        t += r[1];
+                    } else {
+                        f += r[0];
+                        t += r[2];
+                    }
+                }
+                *sum = [f, t];
+            }
+        });
     }
 }
 
-/// A beam as the products read it: its ends, its reference axes and the
-/// constants of its law, formed once for the whole search.
-struct Beam {
-    i: u32,
-    j: u32,
-    axes: BeamAxes,
-    constants: BeamConstants,
-}
+/// Particles per task of a product's sums: fixed, as [`BEAMS_PER_TASK`].
+const PARTICLES_PER_TASK: usize = 2048;
 
 fn rotated(q: &Quat, theta: &Vec3) -> Quat {
     let angle = theta.norm();
@@ -145,7 +212,7 @@ fn rotated(q: &Quat, theta: &Vec3) -> Quat {
 /// Matrix-free products with A = M^-1/2 K M^-1/2.
 struct Operator<'a> {
     particles: &'a [ParticleInit],
-    beams: Vec<Beam>,
+    beams: Beams,
     /// 1/sqrt(m), 1/sqrt(I) per particle.
     scale: Vec<[f64; 2]>,
     /// Length that sets the finite-difference step \[m\].
@@ -155,7 +222,7 @@ struct Operator<'a> {
     r: Vec<Rotation>,
     plus: Vec<[Vec3; 2]>,
     minus: Vec<[Vec3; 2]>,
-    /// The beam responses of one evaluation (see [`beam_loads`]).
+    /// The beam responses of one evaluation (see [`Beams::loads`]).
     resp: Vec<[Vec3; 3]>,
 }
 
@@ -184,7 +251,7 @@ impl Operator<'_> {
                 self.r[i] = Rotation::from_unit(&rotated(&p.orientation, &(u(i, 1) * (sign * h))));
             }
             let target = if buf == 0 { &mut self.plus } else { &mut self.minus };
-            beam_loads(&self.x, &self.r, &self.beams, &mut self.resp, target, exec);
+            self.beams.loads(&self.x, &self.r, &mut self.resp, target, exec);
         }
         for i in 0..n {
             for s in 0..2 {
@@ -214,16 +281,15 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a[tail..].iter().zip(&b[tail..]).fold((s[0] + s[1]) + (s[2] + s[3]), |t, (x, y)| t + x * y)
 }
 
-/// Entries per task of the reorthogonalisation's update: fixed, so the
+/// Entries per task of the orthogonalisation's update: fixed, so the
 /// tasks (and the bits) do not depend on the thread count.
 const ROWS_PER_TASK: usize = 8192;
 
-/// One classical Gram-Schmidt pass of `w` against the orthonormal `basis`:
-/// every coefficient from the same `w` (in parallel, one task per basis
-/// vector), then `w -= c_b b` for the vectors in order, entry by entry (in
-/// parallel over fixed ranges of entries). Run twice, it orthogonalises as
-/// well as the modified form ("twice is enough") but streams the basis in
-/// two parallel sweeps instead of one serial pair per vector.
+/// `w` minus its parts along the orthonormal `basis` (the last Lanczos
+/// vectors), in one classical Gram-Schmidt pass: every coefficient from
+/// the same `w` (in parallel, one task per vector), then `w -= c_b b` for
+/// the vectors in order, entry by entry (in parallel over fixed ranges of
+/// entries).
 fn orthogonalise<E: Executor>(w: &mut [f64], basis: &[Vec<f64>], exec: &E) {
     let mut coefficients: Vec<(usize, f64)> = (0..basis.len()).map(|b| (b, 0.0)).collect();
     {
@@ -243,14 +309,6 @@ fn orthogonalise<E: Executor>(w: &mut [f64], basis: &[Vec<f64>], exec: &E) {
 fn operator<'a>(particles: &'a [ParticleInit], beams: &'a [BeamInit], stiffness: BeamStiffness) -> Operator<'a> {
     let n = particles.len();
     let length = beams.iter().map(|b| b.reference.l0).sum::<f64>() / beams.len().max(1) as f64;
-    let beams = beams
-        .iter()
-        .map(|b| {
-            let r = &b.reference;
-            let axes = BeamAxes { b_i: r.b_i, b_j: r.b_j, c_i: r.c_i, c_j: r.c_j };
-            Beam { i: b.i, j: b.j, axes, constants: BeamConstants::new(r.l0, &stiffness) }
-        })
-        .collect::<Vec<_>>();
     Operator {
         particles,
         scale: particles.iter().map(|p| [1.0 / p.mass.sqrt(), 1.0 / p.inertia.sqrt()]).collect(),
@@ -260,7 +318,7 @@ fn operator<'a>(particles: &'a [ParticleInit], beams: &'a [BeamInit], stiffness:
         plus: vec![[Vec3::zeros(); 2]; n],
         minus: vec![[Vec3::zeros(); 2]; n],
         resp: vec![[Vec3::zeros(); 3]; beams.len()],
-        beams,
+        beams: Beams::new(n, beams, &stiffness),
     }
 }
 
@@ -302,6 +360,9 @@ pub fn highest_frequency<E: Executor>(
     if particles.iter().any(|p| !(p.mass > 0.0 && p.inertia > 0.0)) {
         return Err(EigenError("eigenvalues: every particle needs a positive mass and inertia".into()));
     }
+    if beams.iter().any(|b| b.i as usize >= n || b.j as usize >= n) {
+        return Err(EigenError(format!("eigenvalues: a beam names a particle past the {n} there are")));
+    }
     let mut op = operator(particles, beams, stiffness);
     let dim = 6 * n;
     let steps = iterations.clamp(1, dim);
@@ -309,19 +370,19 @@ pub fn highest_frequency<E: Executor>(
     let mut v: Vec<f64> = (0..dim).map(|_| rng.random::<f64>() - 0.5).collect();
     let norm = dot(&v, &v).sqrt();
     v.iter_mut().for_each(|x| *x /= norm);
-    let mut basis: Vec<Vec<f64>> = vec![v];
+    // The last two Lanczos vectors: the three-term recurrence needs no more.
+    let mut last: Vec<Vec<f64>> = vec![v];
     let (mut alpha, mut beta) = (Vec::new(), Vec::new());
     let mut w = vec![0.0; dim];
     let mut ritz = Vec::new();
     for k in 0..steps {
-        op.apply(&basis[k], &mut w, exec);
-        let a = dot(&w, &basis[k]);
+        let now = last.len() - 1;
+        op.apply(&last[now], &mut w, exec);
+        let a = dot(&w, &last[now]);
         alpha.push(a);
-        // Full reorthogonalisation (twice is enough): the Ritz values then
-        // need no ghost filtering.
-        for _ in 0..2 {
-            orthogonalise(&mut w, &basis, exec);
-        }
+        // w minus its parts along the last two vectors (alpha and beta of
+        // the recurrence, as dot products of this w).
+        orthogonalise(&mut w, &last, exec);
         ritz.push(largest_ritz(&alpha, &beta));
         let b = dot(&w, &w).sqrt();
         let scale = alpha.iter().fold(0.0f64, |m, a| m.max(a.abs()));
@@ -329,7 +390,11 @@ pub fn highest_frequency<E: Executor>(
             break;
         }
         beta.push(b);
-        basis.push(w.iter().map(|x| x / b).collect());
+        let next = w.iter().map(|x| x / b).collect();
+        if last.len() == 2 {
+            last.remove(0);
+        }
+        last.push(next);
     }
     let lambda = *ritz.last().expect("one iteration at least");
     if !(lambda.is_finite() && lambda > 0.0) {

@@ -420,6 +420,71 @@ pub fn respond_block(path: BeamPath, b: &[BeamInput; 4]) -> ([BeamResponse; 4], 
     }
 }
 
+#[inline(always)]
+fn blocked<L: Lane>(x: &[Vec3], r: &[Rotation], i: [usize; 4], j: [usize; 4], block: &BeamBlock) -> [[Vec3; 3]; 4] {
+    let l = respond4::<L>(
+        &V3::gather(i.map(|k| &x[k])),
+        &V3::gather(j.map(|k| &x[k])),
+        &Rot4::gather(i.map(|k| &r[k])),
+        &Rot4::gather(j.map(|k| &r[k])),
+        &block.axis(0),
+        &block.axis(1),
+        &block.axis(2),
+        &block.axis(3),
+        &Constants4::load(&block.constants),
+    );
+    let ok = L::bools(l.ok);
+    let (f_j, t_i, t_j) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes());
+    core::array::from_fn(|k| {
+        if ok[k] {
+            [f_j[k], t_i[k], t_j[k]]
+        } else {
+            let s = beam::respond_rotated(&x[i[k]], &x[j[k]], &r[i[k]], &r[j[k]], &block.axes(k), &block.constants(k));
+            [s.f_j, s.t_i, s.t_j]
+        }
+    })
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn blocked_avx2(x: &[Vec3], r: &[Rotation], i: [usize; 4], j: [usize; 4], block: &BeamBlock) -> [[Vec3; 3]; 4] {
+    blocked::<crate::lanes::Y4>(x, r, i, j, block)
+}
+
+/// The loads of the four beams of `block` (the force on j \[N\], the
+/// torques on i and on j \[N m\]), lane k joining particles `i[k]` and
+/// `j[k]` of the positions `x` \[m\] and orientations `r`, on `path`: bit
+/// for bit those of [`beam::respond_rotated`]; `None` when an end is past
+/// `x` or `r`. For hosts that evaluate the law outside a step (the
+/// start-up check's stiffness products), on the blocks the step itself
+/// reads.
+pub fn loads_blocked(
+    path: BeamPath,
+    x: &[Vec3],
+    r: &[Rotation],
+    i: [usize; 4],
+    j: [usize; 4],
+    block: &BeamBlock,
+) -> Option<[[Vec3; 3]; 4]> {
+    let n = x.len().min(r.len());
+    if i.iter().chain(&j).any(|&p| p >= n) {
+        return None;
+    }
+    Some(match path {
+        BeamPath::Scalar => core::array::from_fn(|k| {
+            let s = beam::respond_rotated(&x[i[k]], &x[j[k]], &r[i[k]], &r[j[k]], &block.axes(k), &block.constants(k));
+            [s.f_j, s.t_i, s.t_j]
+        }),
+        BeamPath::Lanes => blocked::<F4>(x, r, i, j, block),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: an `Avx2` token exists only where the CPU has AVX2
+        // (`Avx2::new_unchecked`'s contract).
+        BeamPath::Avx2(_) => unsafe { blocked_avx2(x, r, i, j, block) },
+        #[cfg(not(target_arch = "x86_64"))]
+        BeamPath::Avx2(_) => blocked::<F4>(x, r, i, j, block),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::{BeamBlock, Constants4, F4, V3};
