@@ -23,7 +23,7 @@
 //! [`BeamPath`], each either from the lanes (bit for bit the scalar law) or
 //! from the scalar law.
 
-use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse};
+use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse, BeamStiffness};
 use crate::breaking::Deformation;
 use crate::exec::BeamPath;
 use crate::lanes::{F4, Lane, V3};
@@ -185,6 +185,31 @@ impl BeamBlock {
         let cs = [c.l0, c.inv_l0, c.ka, c.k_own, c.k_cross, c.kt, c.coupling];
         for (lane, v) in self.constants.iter_mut().zip(cs) {
             lane[k] = v;
+        }
+    }
+
+    /// Sets all four lanes' constants to those of beams of rest lengths
+    /// `l0` \[m\] with stiffnesses `k`: [`BeamConstants::new`]'s operations
+    /// in its order, in lanes, so its bits, four beams at a time (the
+    /// stiffening ramp forms them again at every step).
+    #[inline(always)]
+    pub fn set_constants_of(&mut self, l0: [f64; 4], k: &BeamStiffness) {
+        let s = F4::splat;
+        let l = F4::from_array(l0);
+        let inv_l0 = s(1.0) / l;
+        let phi = s(k.shear_flexibility) * inv_l0 * inv_l0;
+        let kb = s(k.ei) * inv_l0 / (s(1.0) + phi);
+        let rows = [
+            l,
+            inv_l0,
+            s(k.ea) * inv_l0,
+            (s(4.0) + phi) * kb,
+            (s(2.0) - phi) * kb,
+            s(k.gj) * inv_l0,
+            (s(2.0) - phi) / (s(4.0) + phi),
+        ];
+        for (lane, row) in self.constants.iter_mut().zip(rows) {
+            *lane = row.to_array();
         }
     }
 
@@ -488,7 +513,7 @@ pub fn loads_blocked(
 #[cfg(test)]
 mod tests {
     use super::{BeamBlock, Constants4, F4, V3};
-    use crate::beam::{BeamAxes, BeamConstants};
+    use crate::beam::{BeamAxes, BeamConstants, BeamStiffness};
     use crate::lanes::Lane;
     use crate::math::Vec3;
 
@@ -519,6 +544,17 @@ mod tests {
         assert_eq!(block.axis::<F4>(1).lanes(), gathered(|a| &a.b_j).lanes());
         assert_eq!(block.axis::<F4>(2).lanes(), gathered(|a| &a.c_i).lanes());
         assert_eq!(block.axis::<F4>(3).lanes(), gathered(|a| &a.c_j).lanes());
+        // The four lanes at once give BeamConstants::new's bits.
+        let k = BeamStiffness { ea: 3.1e3, ei: 2.7e-4, gj: 1.9e-4, shear_flexibility: 4.4e-8 };
+        let l0 = [1.3e-4, 5.2e-4, 4.7e-4, 9.9e-4];
+        let mut all = BeamBlock::ZERO;
+        all.set_constants_of(l0, &k);
+        for (lane, &l) in l0.iter().enumerate() {
+            let (a, b) = (all.constants(lane), BeamConstants::new(l, &k));
+            let bits =
+                |c: &BeamConstants| [c.l0, c.inv_l0, c.ka, c.k_own, c.k_cross, c.kt, c.coupling].map(f64::to_bits);
+            assert_eq!(bits(&a), bits(&b), "lane {lane}");
+        }
         let loaded = Constants4::<F4>::load(&block.constants);
         let gathered = Constants4::<F4>::gather(core::array::from_fn(|k| &beams[k].1));
         for (l, g) in [

@@ -74,8 +74,13 @@ impl<S: Storage> Stepper<S> {
         let live = state.beams.live();
         let l0 = &state.beams.arena.l0.as_ref()[..live];
         for (block, l0) in self.s.beam_blocks.as_mut().iter_mut().zip(l0.chunks(4)) {
-            for (lane, &l) in l0.iter().enumerate() {
-                block.set_constants(lane, &BeamConstants::new(l, &k));
+            match l0.first_chunk() {
+                Some(&four) => block.set_constants_of(four, &k),
+                None => {
+                    for (lane, &l) in l0.iter().enumerate() {
+                        block.set_constants(lane, &BeamConstants::new(l, &k));
+                    }
+                }
             }
         }
         self.constants_for = Some(model.beam);
