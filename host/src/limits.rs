@@ -7,15 +7,14 @@ use std::path::Path;
 
 /// Memory a generated specimen's run needs per lattice site at its peak
 /// \[bytes\]: the packing's and the run's arenas (positions, orientations
-/// and their Gear-6 derivatives, beams, contacts, neighbour list), the
-/// Delaunay tetrahedralisation of the beams and the Lanczos basis of the
-/// stability check (120 vectors of 6 values per particle). Measured peak
-/// resident sizes (`/usr/bin/time -v`, release build): 25.9 MB generating
-/// the 8 mm sphere (3,375 sites, 7.7 kB per site), 27.6 MB for its impact
-/// (8.2 kB), 153 MB for an impact of the paper's 16 mm sphere (27,000
-/// sites, 5.7 kB, 121 MB of it the Lanczos basis); 1.5 times the largest
-/// per-site figure.
-pub const BYTES_PER_SITE: u64 = 12_000;
+/// and their Gear-6 derivatives, beams and their blocks, contacts,
+/// neighbour list) and the Delaunay tetrahedralisation of the beams.
+/// Measured peak resident sizes (`/usr/bin/time -v`, release build of
+/// 377eb0a, 2026-12-24): 28.1 MiB for an impact of the 8 mm sphere
+/// (3,375 sites, 8.7 kB per site), 146.3 MiB for an impact of the paper's
+/// 16 mm sphere (27,000 sites, 5.7 kB), 179.7 MiB generating the paper's
+/// sphere (7.0 kB); 1.5 times the largest per-site figure.
+pub const BYTES_PER_SITE: u64 = 13_000;
 
 /// The machine's memory from `/proc/meminfo` \[bytes\]: `MemTotal`, and
 /// `MemAvailable` (free plus reclaimable); `None` where it cannot be read
