@@ -32,9 +32,9 @@
 //! an orthogonal basis. Each step therefore orthogonalises against the last
 //! two vectors only (the recurrence's alpha and beta) and keeps no basis.
 //! A full reorthogonalisation would take the same 62 steps on the paper
-//! sphere and give omega_max within 1.6e-10 (relative) of this search's,
-//! in 2.5 s instead of 1.0 s on two threads and with 62 MB more memory
-//! for its basis (BENCHMARKS.md, "The start-up check without its basis").
+//! sphere and give omega_max within 2e-10 (relative) of this search's
+//! (BENCHMARKS.md, "The start-up check without its basis"), and it would
+//! stream a basis of up to 62 vectors of 126,666 values (61 MB) twice a step.
 //! A test compares the search with a dense eigensolver.
 //!
 //! # Products
