@@ -242,7 +242,13 @@ proptest! {
             let loads = loads.unwrap_or_default();
             for (k, b) in b.iter().enumerate() {
                 let s = beam::respond_rotated(&b.x_i, &b.x_j, &b.r_i, &b.r_j, &b.axes, &b.constants);
-                let bits = |v: &[Vec3]| v.iter().flat_map(|v| v.iter().map(|c| c.to_bits())).collect::<Vec<_>>();
+                // Any NaN as one (its sign and payload depend on operand
+                // order, as in `response_bits`).
+                let bits = |v: &[Vec3]| {
+                    v.iter()
+                        .flat_map(|v| v.iter().map(|c| if c.is_nan() { f64::NAN.to_bits() } else { c.to_bits() }))
+                        .collect::<Vec<_>>()
+                };
                 prop_assert_eq!(bits(&loads[k]), bits(&[s.f_j, s.t_i, s.t_j]), "{:?}, lane {}", path, k);
             }
             prop_assert!(beam_lanes::loads_blocked(path, &x, &r, i, [1, 3, 5, 8], &block).is_none());

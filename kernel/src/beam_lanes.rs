@@ -151,8 +151,7 @@ impl<L: Lane> Constants4<L> {
 /// while they stand (their reference axes and the constants of their
 /// law), lane by lane, so that the lane paths load each quantity of the
 /// four beams with one vector load instead of gathering it entry by entry
-/// from per-beam records (issue 29, "beam data in blocks of the lane
-/// width"). The stepper forms these blocks from the beam set whenever the
+/// from per-beam records. The stepper forms these blocks from the beam set whenever the
 /// beams or their material change; the beam set's own per-beam arrays
 /// stay the record that files and checkpoints hold.
 #[derive(Clone, Copy, Debug, PartialEq)]
