@@ -4,7 +4,8 @@
 //! by Lanczos iteration on the symmetric M^-1/2 K M^-1/2.
 //!
 //! K is never assembled: each product K u is a central difference of the
-//! kernel's own beam force law ([`shatter_kernel::beam::respond`]),
+//! kernel's own beam force law ([`shatter_kernel::beam::respond_rotated`],
+//! through [`shatter_kernel::beam_lanes::loads_blocked`]),
 //! K u = -(F(x + h u) - F(x - h u))/(2 h), with translations added to the
 //! positions and rotations applied as small lab-frame rotation vectors to
 //! the orientations (torque is the force conjugate to them). That is the
@@ -51,7 +52,7 @@ use nalgebra::{DMatrix, SymmetricEigen};
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 use shatter_kernel::Executor;
-use shatter_kernel::beam::{self, BeamAxes, BeamConstants, BeamStiffness};
+use shatter_kernel::beam::{BeamAxes, BeamConstants, BeamStiffness};
 use shatter_kernel::beam_lanes::{BeamBlock, loads_blocked};
 use shatter_kernel::math::{Quat, Rotation, Vec3};
 use shatter_kernel::sets::{BeamInit, ParticleInit};
@@ -138,9 +139,8 @@ impl Beams {
     /// Beam `m`'s loads by the scalar law: the force on j, the torques on
     /// i and on j.
     fn scalar(&self, m: usize, x: &[Vec3], r: &[Rotation]) -> [Vec3; 3] {
-        let ([i, j], block) = (self.ends[m], &self.blocks[m / 4]);
-        let s = beam::respond_rotated(&x[i], &x[j], &r[i], &r[j], &block.axes(m % 4), &block.constants(m % 4));
-        [s.f_j, s.t_i, s.t_j]
+        let [i, j] = self.ends[m];
+        self.blocks[m / 4].scalar_loads(m % 4, &x[i], &x[j], &r[i], &r[j])
     }
 
     /// The generalised forces (force, torque per particle) of the beams at

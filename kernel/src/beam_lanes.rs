@@ -226,6 +226,15 @@ impl BeamBlock {
         BeamConstants { l0: c(0), inv_l0: c(1), ka: c(2), k_own: c(3), k_cross: c(4), kt: c(5), coupling: c(6) }
     }
 
+    /// Lane `k`'s loads by the scalar law ([`beam::respond_rotated`]) for
+    /// ends at `x_i`, `x_j` \[m\] with orientations `r_i`, `r_j`: the force
+    /// on j \[N\], the torques on i and on j \[N m\].
+    #[inline(always)]
+    pub fn scalar_loads(&self, k: usize, x_i: &Vec3, x_j: &Vec3, r_i: &Rotation, r_j: &Rotation) -> [Vec3; 3] {
+        let s = beam::respond_rotated(x_i, x_j, r_i, r_j, &self.axes(k), &self.constants(k));
+        [s.f_j, s.t_i, s.t_j]
+    }
+
     /// The lanes of one of the axes (0 b_i, 1 b_j, 2 c_i, 3 c_j): three
     /// straight loads.
     #[inline(always)]
@@ -460,12 +469,7 @@ fn blocked<L: Lane>(x: &[Vec3], r: &[Rotation], i: [usize; 4], j: [usize; 4], bl
     let ok = L::bools(l.ok);
     let (f_j, t_i, t_j) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes());
     core::array::from_fn(|k| {
-        if ok[k] {
-            [f_j[k], t_i[k], t_j[k]]
-        } else {
-            let s = beam::respond_rotated(&x[i[k]], &x[j[k]], &r[i[k]], &r[j[k]], &block.axes(k), &block.constants(k));
-            [s.f_j, s.t_i, s.t_j]
-        }
+        if ok[k] { [f_j[k], t_i[k], t_j[k]] } else { block.scalar_loads(k, &x[i[k]], &x[j[k]], &r[i[k]], &r[j[k]]) }
     })
 }
 
@@ -495,10 +499,7 @@ pub fn loads_blocked(
         return None;
     }
     Some(match path {
-        BeamPath::Scalar => core::array::from_fn(|k| {
-            let s = beam::respond_rotated(&x[i[k]], &x[j[k]], &r[i[k]], &r[j[k]], &block.axes(k), &block.constants(k));
-            [s.f_j, s.t_i, s.t_j]
-        }),
+        BeamPath::Scalar => core::array::from_fn(|k| block.scalar_loads(k, &x[i[k]], &x[j[k]], &r[i[k]], &r[j[k]])),
         BeamPath::Lanes => blocked::<F4>(x, r, i, j, block),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: an `Avx2` token exists only where the CPU has AVX2
