@@ -256,8 +256,10 @@ proptest! {
     }
 }
 
-/// The lanes take the beams of ordinary deformations (so the comparison
-/// above compares lane results), and leave those needing atan2.
+/// The lanes take the beams of ordinary deformations and those bent or
+/// twisted past the small-angle branches up to atan's first range (so the
+/// comparison above compares lane results on both), and leave larger
+/// angles to the scalar law.
 #[test]
 fn lanes_take_small_angles_and_leave_large_ones() {
     let beam = |bend: f64, s: f64| {
@@ -273,9 +275,18 @@ fn lanes_take_small_angles_and_leave_large_ones() {
         )
     };
     let small = [beam(1e-3, 1e-3), beam(2e-4, -5e-4), beam(0.0, 0.0), beam(5e-3, 0.01)];
+    let medium = [beam(0.05, 0.0), beam(0.1, 1e-3), beam(0.2, 0.0), beam(0.3, -1e-3)];
     let large = [beam(1.0, 0.0), beam(3.0, 0.0), beam(1e-3, -1.0), beam(1e-3, 0.0)];
+    for b in &medium {
+        // Past the small-angle branch (s/c >= 0.03) at an end or in the
+        // twist, inside atan's first range (tan 23.6 degrees = 0.4375).
+        let d = beam::respond_rotated(&b.x_i, &b.x_j, &b.r_i, &b.r_j, &b.axes, &b.constants).deformation;
+        let largest = d.angle_i.max(d.angle_j).max(d.twist.abs());
+        assert!(largest.tan() > 0.031 && largest.tan() < 0.43, "{d:?}");
+    }
     for path in lane_paths() {
         assert_eq!(beam_lanes::respond_block(path, &small).1, [true; 4], "{path:?}");
+        assert_eq!(beam_lanes::respond_block(path, &medium).1, [true; 4], "{path:?}");
         assert_eq!(beam_lanes::respond_block(path, &large).1, [false, false, false, true], "{path:?}");
     }
     assert_eq!(beam_lanes::respond_block(BeamPath::Scalar, &small).1, [false; 4]);

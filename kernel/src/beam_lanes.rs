@@ -14,10 +14,19 @@
 //! `y z' - z y'`, ..., a vector times a scalar is `component * scalar`).
 //! Element-wise vector add, multiply, divide and square root round exactly
 //! as their scalar forms, and no multiply-add is fused. The lanes take
-//! only the small-angle branches of the scalar law (both end bendings and
-//! the twist: `c > 0 && s < 0.03 c`); a lane outside them is flagged in
-//! the block's `ok` mask and its beam is evaluated by the scalar law instead, so
-//! `atan2` and the degenerate cases stay scalar.
+//! the small-angle branches of the scalar law (both end bendings and the
+//! twist: `c > 0 && s < 0.03 c`) and, beyond them, the part of its `atan2`
+//! branch where libm's `atan2(s, c)` is its `atan(s/c)` on atan's first
+//! range, `2^-27 <= s/c < 0.4375` (angles up to 23.6 degrees): there libm
+//! evaluates one polynomial with no table and no branch, which
+//! [`atan_first_range`] repeats operation for operation. A lane outside
+//! both is flagged in the block's `ok` mask and its beam is evaluated by
+//! the scalar law instead, so the larger angles and the degenerate cases
+//! stay scalar. Why the second branch: in a fragmenting run the beams
+//! about to break bend past 0.03 rad, and on the 8 mm sphere at 200 m/s
+//! the scalar law's `atan2` was called 3,650 times a step (14,273 beams),
+//! and the scalar law and its `atan2` were 17 % of the beam phase's
+//! instructions (BENCHMARKS.md).
 //!
 //! [`respond_block`] is the public entry for tests: four beams on a chosen
 //! [`BeamPath`], each either from the lanes (bit for bit the scalar law) or
@@ -55,8 +64,9 @@ pub(crate) struct Lanes4<L: Lane> {
     pub theta_j: V3<L>,
     /// (2 - Phi)/(4 + Phi) \[-\].
     pub coupling: L,
-    /// The lanes whose beams took the small-angle branches everywhere:
-    /// only these lanes hold the scalar law's results.
+    /// The lanes whose beams took the branches the lanes have everywhere
+    /// (the small angles and atan's first range): only these lanes hold the
+    /// scalar law's results.
     pub ok: L::Mask,
 }
 
@@ -244,8 +254,9 @@ impl BeamBlock {
     }
 }
 
-/// The small-angle branch of the scalar `EndBending` (crate::beam), with
-/// the lanes that took it.
+/// The scalar `EndBending` (crate::beam) on its small-angle branch and on
+/// the part of its `atan2` branch that is atan's first range, with the
+/// lanes that took either.
 struct End4<L: Lane> {
     theta: V3<L>,
     angle: L,
@@ -255,13 +266,15 @@ struct End4<L: Lane> {
 }
 
 impl<L: Lane> End4<L> {
+    /// `WIDE`: atan's first range too (else the small angles only).
     #[inline(always)]
-    fn new(n: &V3<L>, m: &V3<L>) -> Self {
+    fn new<const WIDE: bool>(n: &V3<L>, m: &V3<L>) -> Self {
         let one = L::splat(1.0);
         let w = n.cross(m);
         let s = w.norm();
         let c = n.dot(m);
-        let ok = L::and(c.gt(L::splat(0.0)), s.lt(L::splat(0.03) * c));
+        let positive = c.gt(L::splat(0.0));
+        let small = L::and(positive, s.lt(L::splat(0.03) * c));
         let r = one / (c * (one + c));
         let inv_c = (one + c) * r;
         let t = s * inv_c;
@@ -269,7 +282,23 @@ impl<L: Lane> End4<L> {
         let p = one
             - t2 * (L::splat(1.0 / 3.0)
                 - t2 * (L::splat(1.0 / 5.0) - t2 * (L::splat(1.0 / 7.0) - t2 * L::splat(1.0 / 9.0))));
-        Self { theta: w.scale(inv_c * p), angle: t * p, back: -w, inv_one_plus_cos: c * r, ok }
+        let end = Self { theta: w.scale(inv_c * p), angle: t * p, back: -w, inv_one_plus_cos: c * r, ok: small };
+        if !WIDE {
+            return end;
+        }
+        // The scalar's other branch: angle = atan2(s, c), which for c > 0
+        // and s/c on atan's first range is atan(s/c); theta = w (angle/s)
+        // (s >= 1e-14 there, or the scalar takes zero); not degenerate
+        // (1 + c > 1), so back = -w and 1/(1 + c).
+        let (angle, in_range) = atan_first_range(s / c);
+        let wide = L::and(L::and(positive, in_range), L::splat(1e-14).le(s));
+        Self {
+            theta: V3::select(small, end.theta, w.scale(angle / s)),
+            angle: L::select(small, end.angle, angle),
+            back: end.back,
+            inv_one_plus_cos: L::select(small, end.inv_one_plus_cos, one / (one + c)),
+            ok: L::or(small, wide),
+        }
     }
 
     #[inline(always)]
@@ -279,27 +308,77 @@ impl<L: Lane> End4<L> {
     }
 }
 
-/// The small-angle branch of [`crate::math::signed_angle`], with the lanes
-/// that took it.
+/// [`crate::math::signed_angle`] on its small-angle branch and on the
+/// part of its `atan2` branch that is atan's first range, with the lanes
+/// that took either.
 #[inline(always)]
-fn signed_angle4<L: Lane>(s: L, c: L) -> (L, L::Mask) {
+fn signed_angle4<L: Lane, const WIDE: bool>(s: L, c: L) -> (L, L::Mask) {
     let one = L::splat(1.0);
     let a = s.abs();
-    let ok = L::and(c.gt(L::splat(0.0)), a.lt(L::splat(0.03) * c));
+    let positive = c.gt(L::splat(0.0));
+    let small = L::and(positive, a.lt(L::splat(0.03) * c));
     let t = a / c;
     let t2 = t * t;
-    let angle = t
+    let series = t
         * (one
             - t2 * (L::splat(1.0 / 3.0)
                 - t2 * (L::splat(1.0 / 5.0) - t2 * (L::splat(1.0 / 7.0) - t2 * L::splat(1.0 / 9.0)))));
+    let (angle, ok) = if !WIDE {
+        (series, small)
+    } else {
+        // atan2(a, c) = atan(a/c) for c > 0: the same quotient t.
+        let (atan, in_range) = atan_first_range(t);
+        (L::select(small, series, atan), L::or(small, L::and(positive, in_range)))
+    };
     (angle.neg_where(s.lt(L::splat(0.0))), ok)
 }
 
+/// The coefficients of libm's `atan` (fdlibm's `s_atan.c`, by way of
+/// FreeBSD and musl), by their bits: the lanes must use the very same
+/// doubles.
+const ATAN: [f64; 11] = [
+    f64::from_bits(0x3FD5_5555_5555_550D),
+    f64::from_bits(0xBFC9_9999_9998_EBC4),
+    f64::from_bits(0x3FC2_4924_9200_83FF),
+    f64::from_bits(0xBFBC_71C6_FE23_1671),
+    f64::from_bits(0x3FB7_45CD_C54C_206E),
+    f64::from_bits(0xBFB3_B0F2_AF74_9A6D),
+    f64::from_bits(0x3FB1_0D66_A0D0_3D51),
+    f64::from_bits(0xBFAD_DE2D_52DE_FD9A),
+    f64::from_bits(0x3FA9_7B4B_2476_0DEB),
+    f64::from_bits(0xBFA2_B444_2C6A_6C2F),
+    f64::from_bits(0x3F90_AD3A_E322_DA11),
+];
+
+/// The ends of atan's first range: libm returns `t` itself below 2^-27 and
+/// reduces the argument with a table from 0.4375 (its high-word tests
+/// `ix < 0x3e400000` and `ix < 0x3fdc0000`, which for a positive double are
+/// these comparisons of its value).
+const ATAN_FIRST_RANGE: (f64, f64) = (f64::from_bits(0x3E40_0000_0000_0000), f64::from_bits(0x3FDC_0000_0000_0000));
+
+/// libm's `atan(t)` for `2^-27 <= t < 0.4375`, bit for bit: there it is
+/// `t - t (s1 + s2)` with the odd and even halves of its polynomial in
+/// `t^2`, in libm's order. The mask gives the lanes in that range (false
+/// for NaN); the others hold meaningless values.
+#[inline(always)]
+pub(crate) fn atan_first_range<L: Lane>(t: L) -> (L, L::Mask) {
+    let k = |i: usize| L::splat(ATAN[i]);
+    let (low, high) = ATAN_FIRST_RANGE;
+    let in_range = L::and(L::splat(low).le(t), t.lt(L::splat(high)));
+    let z = t * t;
+    let w = z * z;
+    let s1 = z * (k(0) + w * (k(2) + w * (k(4) + w * (k(6) + w * (k(8) + w * k(10))))));
+    let s2 = w * (k(1) + w * (k(3) + w * (k(5) + w * (k(7) + w * k(9)))));
+    (t - t * (s1 + s2), in_range)
+}
+
 /// [`beam::respond_rotated`] for four beams, one per lane: the same
-/// operations in the same order in every lane that [`Lanes4::ok`] marks.
+/// operations in the same order in every lane that [`Lanes4::ok`] marks;
+/// on the small-angle branches, and with `WIDE` on atan's first range as
+/// well ([`respond4_gathered`] chooses).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(crate) fn respond4<L: Lane>(
+pub(crate) fn respond4<L: Lane, const WIDE: bool>(
     x_i: &V3<L>,
     x_j: &V3<L>,
     r_i: &Rot4<L>,
@@ -315,13 +394,13 @@ pub(crate) fn respond4<L: Lane>(
     let inv_len = L::splat(1.0) / len;
     let n = d.scale(inv_len);
 
-    let end_i = End4::new(&n, &r_i.apply(b_i));
-    let end_j = End4::new(&n, &r_j.apply(b_j));
+    let end_i = End4::new::<WIDE>(&n, &r_i.apply(b_i));
+    let end_j = End4::new::<WIDE>(&n, &r_j.apply(b_j));
     let (theta_i, theta_j) = (end_i.theta, end_j.theta);
 
     let u_i = end_i.unbend(&r_i.apply(c_i));
     let u_j = end_j.unbend(&r_j.apply(c_j));
-    let (twist, ok_twist) = signed_angle4(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
+    let (twist, ok_twist) = signed_angle4::<L, WIDE>(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
 
     let (k_own, k_cross) = (k.k_own, k.k_cross);
     let half = L::splat(0.5);
@@ -350,6 +429,53 @@ pub(crate) fn respond4<L: Lane>(
         coupling: k.coupling,
         ok: L::and(L::and(end_i.ok, end_j.ok), ok_twist),
     }
+}
+
+/// The four beams of `block`, lane k joining particles `i[k]` and `j[k]` of
+/// the positions `x` \[m\] and orientations `r`, in lanes: on the
+/// small-angle branches first, and where a lane is outside them, once more
+/// with atan's first range as well, from a second gather. Why twice, and
+/// why gathered again: the second branch costs its divisions and selects
+/// in every lane, and the paper bench's blocks all have small angles
+/// only. Taken inside the first evaluation it made that bench's beam phase
+/// 6.7 % dearer in instructions (callgrind), with the gathered inputs kept
+/// for a second evaluation 4.7 %. The step's beam task
+/// (`stepper/forces.rs`) also stores each evaluation by its own code, so
+/// that no result is copied: 1.2 % there. The indices must be in `x` and
+/// `r`.
+#[inline(always)]
+pub(crate) fn respond4_gathered<L: Lane>(
+    x: &[Vec3],
+    r: &[Rotation],
+    i: [usize; 4],
+    j: [usize; 4],
+    block: &BeamBlock,
+) -> Lanes4<L> {
+    let l = gathered::<L, false>(x, r, i, j, block);
+    if L::bools(l.ok) == [true; 4] { l } else { gathered::<L, true>(x, r, i, j, block) }
+}
+
+/// [`respond4`] on the gathered inputs of `block`'s beams (as
+/// [`respond4_gathered`], one evaluation: `WIDE` or not).
+#[inline(always)]
+pub(crate) fn gathered<L: Lane, const WIDE: bool>(
+    x: &[Vec3],
+    r: &[Rotation],
+    i: [usize; 4],
+    j: [usize; 4],
+    block: &BeamBlock,
+) -> Lanes4<L> {
+    respond4::<L, WIDE>(
+        &V3::gather(i.map(|k| &x[k])),
+        &V3::gather(j.map(|k| &x[k])),
+        &Rot4::gather(i.map(|k| &r[k])),
+        &Rot4::gather(j.map(|k| &r[k])),
+        &block.axis(0),
+        &block.axis(1),
+        &block.axis(2),
+        &block.axis(3),
+        &Constants4::load(&block.constants),
+    )
 }
 
 /// The lanes whose beams hold under the breaking rule `p` with
@@ -409,18 +535,24 @@ pub struct BeamInput {
 
 #[inline(always)]
 fn block<L: Lane>(b: &[BeamInput; 4]) -> ([BeamResponse; 4], [bool; 4]) {
-    let v = |g: fn(&BeamInput) -> &Vec3| V3::<L>::gather([g(&b[0]), g(&b[1]), g(&b[2]), g(&b[3])]);
-    let l = respond4::<L>(
-        &v(|b| &b.x_i),
-        &v(|b| &b.x_j),
-        &Rot4::gather([&b[0].r_i, &b[1].r_i, &b[2].r_i, &b[3].r_i]),
-        &Rot4::gather([&b[0].r_j, &b[1].r_j, &b[2].r_j, &b[3].r_j]),
-        &v(|b| &b.axes.b_i),
-        &v(|b| &b.axes.b_j),
-        &v(|b| &b.axes.c_i),
-        &v(|b| &b.axes.c_j),
-        &Constants4::gather([&b[0].constants, &b[1].constants, &b[2].constants, &b[3].constants]),
-    );
+    /// The lanes' law on the gathered inputs, as [`respond4_gathered`] runs it.
+    #[inline(always)]
+    fn eval<L: Lane, const WIDE: bool>(b: &[BeamInput; 4]) -> Lanes4<L> {
+        let v = |g: fn(&BeamInput) -> &Vec3| V3::<L>::gather([g(&b[0]), g(&b[1]), g(&b[2]), g(&b[3])]);
+        respond4::<L, WIDE>(
+            &v(|b| &b.x_i),
+            &v(|b| &b.x_j),
+            &Rot4::gather([&b[0].r_i, &b[1].r_i, &b[2].r_i, &b[3].r_i]),
+            &Rot4::gather([&b[0].r_j, &b[1].r_j, &b[2].r_j, &b[3].r_j]),
+            &v(|b| &b.axes.b_i),
+            &v(|b| &b.axes.b_j),
+            &v(|b| &b.axes.c_i),
+            &v(|b| &b.axes.c_j),
+            &Constants4::gather([&b[0].constants, &b[1].constants, &b[2].constants, &b[3].constants]),
+        )
+    }
+    let l = eval::<L, false>(b);
+    let l = if L::bools(l.ok) == [true; 4] { l } else { eval::<L, true>(b) };
     let scalar = |b: &BeamInput| beam::respond_rotated(&b.x_i, &b.x_j, &b.r_i, &b.r_j, &b.axes, &b.constants);
     let (ok, lanes) = (L::bools(l.ok), l.responses());
     (core::array::from_fn(|k| if ok[k] { lanes[k] } else { scalar(&b[k]) }), ok)
@@ -455,17 +587,7 @@ pub fn respond_block(path: BeamPath, b: &[BeamInput; 4]) -> ([BeamResponse; 4], 
 
 #[inline(always)]
 fn blocked<L: Lane>(x: &[Vec3], r: &[Rotation], i: [usize; 4], j: [usize; 4], block: &BeamBlock) -> [[Vec3; 3]; 4] {
-    let l = respond4::<L>(
-        &V3::gather(i.map(|k| &x[k])),
-        &V3::gather(j.map(|k| &x[k])),
-        &Rot4::gather(i.map(|k| &r[k])),
-        &Rot4::gather(j.map(|k| &r[k])),
-        &block.axis(0),
-        &block.axis(1),
-        &block.axis(2),
-        &block.axis(3),
-        &Constants4::load(&block.constants),
-    );
+    let l = respond4_gathered::<L>(x, r, i, j, block);
     let ok = L::bools(l.ok);
     let (f_j, t_i, t_j) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes());
     core::array::from_fn(|k| {
@@ -512,10 +634,51 @@ pub fn loads_blocked(
 
 #[cfg(test)]
 mod tests {
-    use super::{BeamBlock, Constants4, F4, V3};
+    use super::{ATAN_FIRST_RANGE, BeamBlock, Constants4, F4, V3, atan_first_range};
     use crate::beam::{BeamAxes, BeamConstants, BeamStiffness};
-    use crate::lanes::Lane;
+    use crate::lanes::{A4, Lane};
     use crate::math::Vec3;
+
+    /// The lanes' atan is libm's, bit for bit, over its first range, and
+    /// the mask holds exactly there: at both ends, next to them, across
+    /// the range (a geometric sweep), and not for NaN, zero, negatives or
+    /// the values libm reduces by its table.
+    #[test]
+    fn the_lanes_atan_is_libms_on_its_first_range() {
+        let (low, high) = ATAN_FIRST_RANGE;
+        assert_eq!((low, high), (2f64.powi(-27), 0.4375));
+        let below = |x: f64| f64::from_bits(x.to_bits() - 1);
+        let mut inside: heapless::Vec<f64, 2048> = heapless::Vec::new();
+        for t in [low, f64::from_bits(low.to_bits() + 1), below(high), 0.03, 0.1, 1.0 / 3.0] {
+            inside.push(t).unwrap();
+        }
+        let mut t = low;
+        while t < high {
+            inside.push(t).unwrap();
+            t *= 1.013;
+        }
+        let outside = [below(low), high, 0.5, 1.0, 0.0, -0.1, f64::NAN, f64::INFINITY];
+        let check = |values: &[f64], expect: bool| {
+            for four in values.chunks(4) {
+                let mut a = [0.25; 4];
+                a[..four.len()].copy_from_slice(four);
+                for (l, ok) in [lanes::<F4>(a), lanes::<A4>(a)] {
+                    for k in 0..four.len() {
+                        assert_eq!(ok[k], expect, "mask at {}", a[k]);
+                        if expect {
+                            assert_eq!(l[k].to_bits(), libm::atan(a[k]).to_bits(), "atan({})", a[k]);
+                        }
+                    }
+                }
+            }
+        };
+        fn lanes<L: Lane>(a: [f64; 4]) -> ([f64; 4], [bool; 4]) {
+            let (v, m) = atan_first_range(L::from_array(a));
+            (v.to_array(), L::bools(m))
+        }
+        check(&inside, true);
+        check(&outside, false);
+    }
 
     fn beam(k: usize) -> (BeamAxes, BeamConstants) {
         let f = |c: usize| (10 * k + c) as f64 + 0.25;

@@ -55,6 +55,8 @@ pub(crate) trait Lane:
     fn le(self, o: Self) -> Self::Mask;
     /// Lane-wise `a && b`.
     fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Lane-wise `a || b`.
+    fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask;
     /// The conditions as booleans.
     fn bools(m: Self::Mask) -> [bool; 4];
     /// Lane-wise absolute value (the sign bit cleared, as `f64::abs`).
@@ -161,6 +163,11 @@ impl Lane for A4 {
     fn and(a: M4, b: M4) -> M4 {
         let (a, b) = (a.0, b.0);
         M4([a[0] & b[0], a[1] & b[1], a[2] & b[2], a[3] & b[3]])
+    }
+    #[inline(always)]
+    fn or(a: M4, b: M4) -> M4 {
+        let (a, b) = (a.0, b.0);
+        M4([a[0] | b[0], a[1] | b[1], a[2] | b[2], a[3] | b[3]])
     }
     #[inline(always)]
     fn bools(m: M4) -> [bool; 4] {
@@ -314,6 +321,10 @@ mod sse {
             both(a, b, |a, b| unsafe { _mm_and_pd(a, b) })
         }
         #[inline(always)]
+        fn or(a: [__m128d; 2], b: [__m128d; 2]) -> [__m128d; 2] {
+            both(a, b, |a, b| unsafe { _mm_or_pd(a, b) })
+        }
+        #[inline(always)]
         fn bools(m: [__m128d; 2]) -> [bool; 4] {
             let (lo, hi) = unsafe { (_mm_movemask_pd(m[0]), _mm_movemask_pd(m[1])) };
             [lo & 1 != 0, lo & 2 != 0, hi & 1 != 0, hi & 2 != 0]
@@ -444,6 +455,10 @@ mod wasm {
             [v128_and(a[0], b[0]), v128_and(a[1], b[1])]
         }
         #[inline(always)]
+        fn or(a: [v128; 2], b: [v128; 2]) -> [v128; 2] {
+            [v128_or(a[0], b[0]), v128_or(a[1], b[1])]
+        }
+        #[inline(always)]
         fn bools(m: [v128; 2]) -> [bool; 4] {
             let (lo, hi) = (i64x2_bitmask(m[0]), i64x2_bitmask(m[1]));
             [lo & 1 != 0, lo & 2 != 0, hi & 1 != 0, hi & 2 != 0]
@@ -545,6 +560,12 @@ impl<L: Lane> V3<L> {
     #[inline(always)]
     pub fn cross(&self, b: &Self) -> Self {
         Self { x: self.y * b.z - self.z * b.y, y: self.z * b.x - self.x * b.z, z: self.x * b.y - self.y * b.x }
+    }
+
+    /// `a` in the lanes where `m` holds, `b` elsewhere (bit for bit).
+    #[inline(always)]
+    pub fn select(m: L::Mask, a: Self, b: Self) -> Self {
+        Self { x: L::select(m, a.x, b.x), y: L::select(m, a.y, b.y), z: L::select(m, a.z, b.z) }
     }
 }
 
@@ -653,6 +674,10 @@ mod avx {
             unsafe { _mm256_and_pd(a, b) }
         }
         #[inline(always)]
+        fn or(a: __m256d, b: __m256d) -> __m256d {
+            unsafe { _mm256_or_pd(a, b) }
+        }
+        #[inline(always)]
         fn bools(m: __m256d) -> [bool; 4] {
             let b = unsafe { _mm256_movemask_pd(m) };
             [b & 1 != 0, b & 2 != 0, b & 4 != 0, b & 8 != 0]
@@ -753,6 +778,8 @@ mod tests {
             assert_eq!(L::bools(l.le(m)), A4::bools(a.le(b)), "{x:?} <= {y:?}");
             let (lm, am) = (L::and(l.lt(L::splat(1.0)), l.gt(m)), A4::and(a.lt(A4::splat(1.0)), a.gt(b)));
             assert_eq!(L::bools(lm), A4::bools(am));
+            let (lo, ao) = (L::or(l.lt(L::splat(1.0)), l.gt(m)), A4::or(a.lt(A4::splat(1.0)), a.gt(b)));
+            assert_eq!(L::bools(lo), A4::bools(ao));
             assert_eq!(bits(l.neg_where(l.lt(m)).to_array()), bits(a.neg_where(a.lt(b)).0));
             assert_eq!(bits(m.neg_where(lm).to_array()), bits(b.neg_where(am).0));
         }

@@ -2,14 +2,14 @@
 //! the marking of the beams that broke.
 
 use crate::beam::{self, BeamResponse};
-use crate::beam_lanes::{self, BeamBlock, Constants4, Rot4};
+use crate::beam_lanes::{self, BeamBlock, Lanes4};
 use crate::breaking;
 use crate::contact_lanes::{self, Body4};
 use crate::contacts::{self, Body};
 use crate::error::KernelError;
 use crate::events::{BreakEvent, BreakMode};
 use crate::exec::{BeamPath, Executor};
-use crate::lanes::{F4, Lane, V3};
+use crate::lanes::{F4, Lane};
 use crate::math::{self, Rotation, Vec3};
 use crate::params::{BondedContact, BreakingParams, Damping, Model, Tangential};
 use crate::state::State;
@@ -107,10 +107,10 @@ impl BeamTask<'_> {
     }
 
     /// Beams `o..o + 4` of the task in lanes. A lane whose beam is intact,
-    /// took the small-angle branches and does not break is stored straight
+    /// took the lanes' branches and does not break is stored straight
     /// from the lanes; a broken beam is zeroed, a breaking one goes through
     /// [`BeamTask::finish`] (the scalar rule decides its mode), and a lane
-    /// outside the small-angle branches is redone by the scalar law.
+    /// outside those branches is redone by the scalar law.
     #[inline(always)]
     fn block<L: Lane>(&mut self, o: usize, p: &BeamInputs<'_>) {
         let m = self.start + o;
@@ -121,23 +121,30 @@ impl BeamTask<'_> {
             return;
         };
         let (i, j) = (bi.map(|i| i as usize), bj.map(|j| j as usize));
-        let l = beam_lanes::respond4::<L>(
-            &V3::gather([&p.x[i[0]], &p.x[i[1]], &p.x[i[2]], &p.x[i[3]]]),
-            &V3::gather([&p.x[j[0]], &p.x[j[1]], &p.x[j[2]], &p.x[j[3]]]),
-            &Rot4::gather([&p.rot[i[0]], &p.rot[i[1]], &p.rot[i[2]], &p.rot[i[3]]]),
-            &Rot4::gather([&p.rot[j[0]], &p.rot[j[1]], &p.rot[j[2]], &p.rot[j[3]]]),
-            &block.axis(0),
-            &block.axis(1),
-            &block.axis(2),
-            &block.axis(3),
-            &Constants4::load(&block.constants),
-        );
+        // The small-angle branches first; a block with a lane outside them
+        // again with atan's first range (beam_lanes::respond4_gathered's
+        // reasons), each evaluation stored by its own copy of `store` so
+        // that the common one keeps its results in registers.
+        let l = beam_lanes::gathered::<L, false>(p.x, p.rot, i, j, block);
+        if L::bools(l.ok) == [true; 4] {
+            self.store(o, &l, broken, p);
+        } else {
+            self.store(o, &beam_lanes::gathered::<L, true>(p.x, p.rot, i, j, block), broken, p);
+        }
+    }
+
+    /// The beams `o..o + 4` of the task from their lanes `l` (`broken`
+    /// their flags): straight from the lanes where all four are intact,
+    /// taken by the lanes and hold; else lane by lane.
+    #[inline(always)]
+    fn store<L: Lane>(&mut self, o: usize, l: &Lanes4<L>, broken: &[u8; 4], p: &BeamInputs<'_>) {
+        let m = self.start + o;
         let intact = broken.map(|b| b == 0);
         let ok = L::bools(l.ok);
         let keep = match (p.can_break, chunk(p.eps_th, m), chunk(p.theta_th, m)) {
             (false, ..) => [true; 4],
             (true, Some(eps_th), Some(theta_th)) => {
-                beam_lanes::holds(&l, L::from_array(*eps_th), L::from_array(*theta_th), &p.breaking)
+                beam_lanes::holds(l, L::from_array(*eps_th), L::from_array(*theta_th), &p.breaking)
                     .unwrap_or([false; 4])
             }
             _ => [false; 4],
