@@ -244,8 +244,11 @@ fn filter_in<L: Lane>(
     let cap = out.i.len();
     let mut n = 0;
     let zero = L::splat(0.0);
-    let blocks = list.chunks_exact(4);
-    let rest = blocks.remainder();
+    // One length for both, so that a radius is read where its position was
+    // (one bounds check for the two).
+    let len = positions.len().min(radii.len());
+    let (positions, radii) = (&positions[..len], &radii[..len]);
+    let (blocks, rest) = list.as_chunks::<4>();
     for c in blocks {
         let i = [c[0].i as usize, c[1].i as usize, c[2].i as usize, c[3].i as usize];
         let j = [c[0].j as usize, c[1].j as usize, c[2].j as usize, c[3].j as usize];
@@ -257,9 +260,7 @@ fn filter_in<L: Lane>(
         // touches: !(d2 >= reach^2 || (xi0 > 0 && reach - sqrt(d2) <= xi0)).
         let apart = L::bools((reach * reach).le(d2));
         let held = L::bools(L::and(xi0.gt(zero), (reach - d2.sqrt()).le(xi0)));
-        for k in 0..4 {
-            out.put(&mut n, &c[k], !(apart[k] || held[k]));
-        }
+        out.put4(&mut n, c, core::array::from_fn(|k| !(apart[k] || held[k])));
     }
     for c in rest {
         out.put(&mut n, c, contacts::touches(positions, radii, c));

@@ -130,6 +130,33 @@ impl ContactList<'_> {
         }
         *n += hit as usize;
     }
+
+    /// Four [`ContactList::put`]s, the same writes and the same cursor, with
+    /// one check of the room for all four: a hit moves the write position
+    /// on within the block (it is at most 3 before the last write).
+    #[inline(always)]
+    pub(crate) fn put4(&mut self, n: &mut usize, c: &[Neighbour; 4], hit: [bool; 4]) {
+        let at = *n;
+        let window = (
+            self.i.get_mut(at..).and_then(|s| s.first_chunk_mut::<4>()),
+            self.j.get_mut(at..).and_then(|s| s.first_chunk_mut::<4>()),
+            self.xi0.get_mut(at..).and_then(|s| s.first_chunk_mut::<4>()),
+        );
+        if let (Some(i), Some(j), Some(xi0)) = window {
+            let mut o = 0;
+            for k in 0..4 {
+                i[o & 3] = c[k].i;
+                j[o & 3] = c[k].j;
+                xi0[o & 3] = c[k].xi0;
+                o += hit[k] as usize;
+            }
+            *n = at + o;
+        } else {
+            for k in 0..4 {
+                self.put(n, &c[k], hit[k]);
+            }
+        }
+    }
 }
 
 /// The neighbours whose overlap exceeds their initial overlap, in the
