@@ -19,7 +19,7 @@
 //! branch where libm's `atan2(s, c)` is its `atan(s/c)` on atan's first
 //! range, `2^-27 <= s/c < 0.4375` (angles up to 23.6 degrees): there libm
 //! evaluates one polynomial with no table and no branch, which
-//! [`atan_first_range`] repeats operation for operation. A lane outside
+//! `atan_first_range` repeats operation for operation. A lane outside
 //! both is flagged in the block's `ok` mask and its beam is evaluated by
 //! the scalar law instead, so the larger angles and the degenerate cases
 //! stay scalar. Why the second branch: in a fragmenting run the beams

@@ -100,3 +100,21 @@ pub(crate) fn chunking(n: usize, threads: usize) -> (usize, usize) {
     let size = n.div_ceil(want);
     (n.div_ceil(size), size)
 }
+
+/// Two "threads" that run the tasks one after the other, the last first:
+/// the kernel's unit tests' executor for a phase split as for two threads
+/// and its tasks in another order than the serial one, deterministically.
+#[cfg(test)]
+pub(crate) struct TwoInTurn;
+
+#[cfg(test)]
+impl Executor for TwoInTurn {
+    fn threads(&self) -> usize {
+        2
+    }
+    fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F) {
+        for t in tasks.iter_mut().rev() {
+            f(t);
+        }
+    }
+}

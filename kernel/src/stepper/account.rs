@@ -19,7 +19,6 @@ impl<S: Storage> Stepper<S> {
         ended: f64,
     ) -> StepReport {
         let n = state.particles.len();
-        let live = state.beams.live();
         let mut e = state.energy;
         let mut sums = super::ParticleTerms::default();
         let mut plate_contacts = 0;
@@ -34,20 +33,10 @@ impl<S: Storage> Stepper<S> {
             sums.plate_force += t.plate_force;
             plate_contacts += (t.plate_force != 0.0) as usize;
         }
-        let mut beam_u = 0.0;
-        for (u, st) in self.s.beam_energy.as_ref()[..live].iter().zip(&self.s.beam_break.as_ref()[..live]) {
-            if *st == 0 {
-                beam_u += u;
-            }
-        }
-        let (mut contact_u, mut contact_p) = (0.0, 0.0);
-        let mut contacts = 0;
-        let nc = self.contacts;
-        for (u, p) in self.s.contact_energy.as_ref()[..nc].iter().zip(&self.s.contact_power.as_ref()[..nc]) {
-            contact_u += u;
-            contact_p += p;
-            contacts += (*u > 0.0) as usize;
-        }
+        // The beams' and contacts' sums came with the corrector
+        // (`ForceSums`, over the same `live` beams and contacts).
+        let ForceSums { beam_elastic: beam_u, contact_elastic: contact_u, contact_power: contact_p, contacts } =
+            self.force_sums;
         e.kinetic_translational = sums.kinetic_translational;
         e.kinetic_rotational = sums.kinetic_rotational;
         e.beam_elastic = beam_u;
@@ -81,5 +70,50 @@ impl<S: Storage> Stepper<S> {
             events_lost: 0,
             energy: e,
         }
+    }
+}
+
+/// The sums over the beams and contacts that the account reports: each in
+/// index order, so the same bits whoever sums them. The corrector's phase
+/// forms them beside its own tasks ([`super::tasks::run_beside`]): they read
+/// only what the force phases wrote.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct ForceSums {
+    /// The intact beams' elastic energy \[J\].
+    pub beam_elastic: f64,
+    /// The contacts' elastic energy \[J\].
+    pub contact_elastic: f64,
+    /// The contacts' dissipated power \[W\].
+    pub contact_power: f64,
+    /// The contacts with a positive energy.
+    pub contacts: usize,
+}
+
+/// The job that forms [`ForceSums`]: the beams' energies and break codes of
+/// this step (0: intact), the contacts' energies and powers.
+pub(super) struct SumJob<'a> {
+    pub beam_energy: &'a [f64],
+    pub beam_break: &'a [u8],
+    pub contact_energy: &'a [f64],
+    pub contact_power: &'a [f64],
+    pub sums: ForceSums,
+}
+
+impl SumJob<'_> {
+    pub(super) fn sum(&mut self) {
+        let mut beam_u = 0.0;
+        for (u, st) in self.beam_energy.iter().zip(self.beam_break) {
+            if *st == 0 {
+                beam_u += u;
+            }
+        }
+        let (mut contact_u, mut contact_p) = (0.0, 0.0);
+        let mut contacts = 0;
+        for (u, p) in self.contact_energy.iter().zip(self.contact_power) {
+            contact_u += u;
+            contact_p += p;
+            contacts += (*u > 0.0) as usize;
+        }
+        self.sums = ForceSums { beam_elastic: beam_u, contact_elastic: contact_u, contact_power: contact_p, contacts };
     }
 }

@@ -134,16 +134,33 @@ impl<S: Storage> Stepper<S> {
         )
         .map_err(|_| KernelError::CapacityExceeded { what: "contacts", capacity: self.cap.contacts })?;
         self.contacts = found;
+        Ok(())
+    }
+}
 
-        let (ci, cj) = (&s.contact_i.as_ref()[..found], &s.contact_j.as_ref()[..found]);
-        let entries = s.contact_incidence.as_mut();
+/// The contacts' incidence table (`contact_rows`, `contact_incidence`: each
+/// particle's contacts, in contact order) by one serial counting sort. Only
+/// the corrector reads it, so the beam phase runs it beside its own tasks
+/// ([`super::tasks::run_beside`]) rather than detect after its filter.
+pub(super) struct ContactIncidence<'a> {
+    /// The contacts' first and second particles.
+    pub ci: &'a [u32],
+    pub cj: &'a [u32],
+    /// The table's `n + 1` row starts.
+    pub rows: &'a mut [u32],
+    /// Its entries, `contact << 1 | side`.
+    pub entries: &'a mut [u32],
+}
+
+impl ContactIncidence<'_> {
+    pub(super) fn build(&mut self) {
+        let (ci, cj, entries) = (self.ci, self.cj, &mut *self.entries);
         incidence(
-            &mut s.contact_rows.as_mut()[..n + 1],
-            found,
+            self.rows,
+            ci.len().min(cj.len()),
             |c| [Some(ci[c]), Some(cj[c])],
             |slot, c, side| entries[slot] = (c as u32) << 1 | side as u32,
         );
-        Ok(())
     }
 }
 
@@ -325,23 +342,8 @@ mod tests {
     use super::{MAX_SKIN, adapted_skin, filter};
     use crate::contacts::{self, ContactList, Neighbour};
     use crate::exec::BeamPath;
-    use crate::exec::Executor;
+    use crate::exec::TwoInTurn;
     use crate::math::Vec3;
-
-    /// Two "threads" that run the tasks one after the other: the parallel
-    /// filter's split and packing, deterministically.
-    struct TwoInTurn;
-
-    impl Executor for TwoInTurn {
-        fn threads(&self) -> usize {
-            2
-        }
-        fn run<T: Send, F: Fn(&mut T) + Sync>(&self, tasks: &mut [T], f: &F) {
-            for t in tasks.iter_mut().rev() {
-                f(t);
-            }
-        }
-    }
 
     /// 1,025 particles on a line (radius 0.6 m), the gaps alternately 1 m
     /// (touching) and 2 m up to particle 512, then 2 m: 1,024 listed pairs,

@@ -15,8 +15,9 @@ use crate::params::{BondedContact, BreakingParams, Damping, Model, Tangential};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
+use super::detect::ContactIncidence;
 use super::scratch::{EndLoads, end_loads};
-use super::tasks::{PREFETCH_FROM, split, split_in_blocks};
+use super::tasks::{PREFETCH_FROM, run_beside, split, split_in_blocks};
 use super::{Mode, Stepper};
 
 /// How many beams ahead of its block the beam phase asks for the j ends'
@@ -352,7 +353,14 @@ impl<S: Storage> Stepper<S> {
         mode: Mode,
     ) -> usize {
         let live = state.beams.live();
+        let (n, found) = (state.particles.len(), self.contacts);
         let s = &mut self.s;
+        let mut incidence = ContactIncidence {
+            ci: &s.contact_i.as_ref()[..found],
+            cj: &s.contact_j.as_ref()[..found],
+            rows: &mut s.contact_rows.as_mut()[..n + 1],
+            entries: s.contact_incidence.as_mut(),
+        };
         let mut loads = Splitter::new(&mut s.beam_load.as_mut()[..live]);
         let mut us = Splitter::new(&mut s.beam_energy.as_mut()[..live]);
         let mut ss = Splitter::new(&mut s.beam_break.as_mut()[..live]);
@@ -382,15 +390,29 @@ impl<S: Storage> Stepper<S> {
             prefetch: state.particles.len() >= PREFETCH_FROM,
         };
         let p = &inputs;
+        // The contacts' incidence beside the beams: nothing here reads it.
+        let job = &|j: &mut ContactIncidence<'_>| j.build();
         match exec.beam_path() {
-            BeamPath::Scalar => exec.run(&mut tasks, &|t: &mut BeamTask<'_>| beam_task_scalar(t, p)),
-            BeamPath::Lanes => exec.run(&mut tasks, &|t: &mut BeamTask<'_>| beam_task_lanes(t, p)),
+            BeamPath::Scalar => {
+                run_beside(exec, &mut tasks, &mut incidence, &|t: &mut BeamTask<'_>| beam_task_scalar(t, p), job)
+            }
+            BeamPath::Lanes => {
+                run_beside(exec, &mut tasks, &mut incidence, &|t: &mut BeamTask<'_>| beam_task_lanes(t, p), job)
+            }
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the token says the CPU has AVX2 (its constructor's
             // contract).
-            BeamPath::Avx2(_) => exec.run(&mut tasks, &|t: &mut BeamTask<'_>| unsafe { beam_task_avx2(t, p) }),
+            BeamPath::Avx2(_) => run_beside(
+                exec,
+                &mut tasks,
+                &mut incidence,
+                &|t: &mut BeamTask<'_>| unsafe { beam_task_avx2(t, p) },
+                job,
+            ),
             #[cfg(not(target_arch = "x86_64"))]
-            BeamPath::Avx2(_) => exec.run(&mut tasks, &|t: &mut BeamTask<'_>| beam_task_lanes(t, p)),
+            BeamPath::Avx2(_) => {
+                run_beside(exec, &mut tasks, &mut incidence, &|t: &mut BeamTask<'_>| beam_task_lanes(t, p), job)
+            }
         }
         tasks.iter().map(|t| t.breaks).sum()
     }

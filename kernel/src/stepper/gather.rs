@@ -14,8 +14,9 @@ use crate::plate::{self, PlateSpring};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
+use super::account::{ForceSums, SumJob};
 use super::integrate::{BLOCK, QZERO, correct_rotation, correct_translation, prescribe_axes, renormalize, rotation_r2};
-use super::tasks::{PREFETCH_FROM, split};
+use super::tasks::{PREFETCH_FROM, run_beside, split};
 use super::{Mode, ParticleTerms, Saved, Scratch, Stepper};
 
 impl<S: Storage> Stepper<S> {
@@ -28,7 +29,12 @@ impl<S: Storage> Stepper<S> {
         mode: Mode,
     ) -> Option<usize> {
         let n = state.particles.len();
+        let (live, found) = (state.beams.live(), self.contacts);
         let Scratch {
+            beam_energy,
+            beam_break,
+            contact_energy,
+            contact_power,
             orientation,
             omega,
             velocity,
@@ -53,6 +59,13 @@ impl<S: Storage> Stepper<S> {
         let mut ss = Splitter::new(&mut save.as_mut()[..n]);
         let mut ps = Splitter::new(&mut a.plate_spring.as_mut()[..n]);
         let mut pe = Splitter::new(&mut a.plate_spring_energy.as_mut()[..n]);
+        let mut sums = SumJob {
+            beam_energy: &beam_energy.as_ref()[..live],
+            beam_break: &beam_break.as_ref()[..live],
+            contact_energy: &contact_energy.as_ref()[..found],
+            contact_power: &contact_power.as_ref()[..found],
+            sums: ForceSums::default(),
+        };
         let mut tasks = split(n, exec.threads(), |r| Task {
             start: r.start,
             x: xs.each_mut().map(|s| s.take(r.len())),
@@ -95,18 +108,21 @@ impl<S: Storage> Stepper<S> {
             c0: model.gear_c0,
             mode,
         };
+        // The account's sums over beams and contacts beside the particles.
+        let job = &|j: &mut SumJob<'_>| j.sum();
         match (mode, exec.beam_path()) {
             // The scalar path, priming and the probe: one particle at a time.
             (Mode::Prime | Mode::Probe, _) | (Mode::Step, BeamPath::Scalar) => {
-                exec.run(&mut tasks, &|t: &mut Task<'_>| particle_task(t, &c))
+                run_beside(exec, &mut tasks, &mut sums, &|t: &mut Task<'_>| particle_task(t, &c), job)
             }
             #[cfg(target_arch = "x86_64")]
             (Mode::Step, BeamPath::Avx2(_)) => {
                 // SAFETY: an `Avx2` token exists only where the CPU has AVX2.
-                exec.run(&mut tasks, &|t: &mut Task<'_>| unsafe { step_task_avx2(t, &c) })
+                run_beside(exec, &mut tasks, &mut sums, &|t: &mut Task<'_>| unsafe { step_task_avx2(t, &c) }, job)
             }
-            (Mode::Step, _) => exec.run(&mut tasks, &|t: &mut Task<'_>| step_task(t, &c)),
+            (Mode::Step, _) => run_beside(exec, &mut tasks, &mut sums, &|t: &mut Task<'_>| step_task(t, &c), job),
         }
+        self.force_sums = sums.sums;
         tasks.iter().filter_map(|t| t.bad).min()
     }
 }

@@ -7,7 +7,9 @@
 //! 2. **detect** (O(N)): spatial-hash grid and the contact list.
 //! 3. **beams** (per beam): the beam force law of [`crate::beam`] and the
 //!    breaking rule of [`crate::breaking`] on the predicted state; a beam
-//!    that breaks contributes nothing from this step on.
+//!    that breaks contributes nothing from this step on. Beside the beams'
+//!    tasks, one serial job builds the contacts' incidence (each particle's
+//!    contacts in contact order, a counting sort), which only phase 6 reads.
 //! 4. **contacts** (per contact): Hertz forces of [`crate::contacts`]; under
 //!    the Cundall-Strack law the new tangential springs then replace the
 //!    state's contact history (serial, contact order).
@@ -16,9 +18,16 @@
 //!    reported.
 //! 6. **gather and correct** (per particle): each particle sums its beam and
 //!    contact forces in a fixed order, adds the plate and the field, and the
-//!    Gear corrector advances it.
-//! 7. **account** (serial): energy sums in index order, the clock, and the
-//!    compaction of broken beams out of the force loop.
+//!    Gear corrector advances it. Beside the particles' tasks, one serial job
+//!    sums the beams' and contacts' energies and powers in index order for
+//!    phase 7.
+//! 7. **account** (serial): the particles' energy sums in index order, the
+//!    clock, and the compaction of broken beams out of the force loop.
+//!
+//! The two serial jobs run in the parallel region of their phase
+//! (`tasks::run_beside`) instead of alone with the other threads idle: on
+//! the 8 mm sphere at 200 m/s they were about a tenth of a two-thread
+//! step's instructions on its critical path (BENCHMARKS.md).
 //!
 //! The per-particle and per-item phases are split into tasks over disjoint
 //! index ranges and run through the caller's [`Executor`]; since each task
@@ -124,6 +133,9 @@ pub struct Stepper<S: Storage> {
     /// The beam parameters `Scratch::beam_blocks` were formed with
     /// (`None`: to be rebuilt).
     constants_for: Option<crate::params::BeamParams>,
+    /// The account's sums over beams and contacts, formed in the corrector's
+    /// phase of the same step.
+    force_sums: account::ForceSums,
 }
 
 impl<S: Allocate> Stepper<S> {
@@ -166,6 +178,7 @@ impl<S: Storage> Stepper<S> {
             skin_carry: 0.0,
             neighbour_builds: 0,
             constants_for: None,
+            force_sums: account::ForceSums::default(),
         }
     }
 

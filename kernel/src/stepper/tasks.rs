@@ -4,7 +4,7 @@
 
 use core::ops::Range;
 
-use crate::exec::{MAX_TASKS, chunking};
+use crate::exec::{Executor, MAX_TASKS, chunking};
 
 /// The fewest particles for which the phases prefetch what they read
 /// scattered ([`crate::math::prefetch`]). A step moves about 5.3 KB per
@@ -43,6 +43,49 @@ pub(crate) fn split_in_blocks<T>(
     make: impl FnMut(Range<usize>) -> T,
 ) -> heapless::Vec<T, MAX_TASKS> {
     tasks_of(n, chunking(n, threads).1.next_multiple_of(4), make)
+}
+
+/// A phase's task or the one serial job that runs beside its tasks
+/// ([`run_beside`]).
+pub(crate) enum Beside<T, J> {
+    /// One of the phase's tasks.
+    Task(T),
+    /// The serial job.
+    Job(J),
+}
+
+/// Runs the phase's `tasks` through `f` and the serial `job` through `g` in
+/// one parallel region, the job first in the list. Why: some work must stay
+/// in one order (a counting sort, a sum in index order) and so runs on one
+/// thread; where it needs nothing the phase writes, it runs while the other
+/// threads do the phase's tasks, instead of after them with the others
+/// idle. Each task and the job do what they would do alone, so the bits do
+/// not depend on where or when each runs. The region holds references, so
+/// no task is moved.
+pub(crate) fn run_beside<E: Executor, T: Send, J: Send>(
+    exec: &E,
+    tasks: &mut [T],
+    job: &mut J,
+    f: &(impl Fn(&mut T) + Sync),
+    g: &(impl Fn(&mut J) + Sync),
+) {
+    if tasks.len() > MAX_TASKS {
+        // More than the region holds (no phase makes so many): one after
+        // the other.
+        exec.run(tasks, f);
+        g(job);
+        return;
+    }
+    let mut all: heapless::Vec<Beside<&mut T, &mut J>, { MAX_TASKS + 1 }> = heapless::Vec::new();
+    // At most MAX_TASKS tasks and the job: no push can fail.
+    let _ = all.push(Beside::Job(job));
+    for t in tasks.iter_mut() {
+        let _ = all.push(Beside::Task(t));
+    }
+    exec.run(&mut all, &|w: &mut Beside<&mut T, &mut J>| match w {
+        Beside::Task(t) => f(t),
+        Beside::Job(j) => g(j),
+    });
 }
 
 /// Builds the table `start\[p\]..start\[p + 1\]` of `rows` rows over `items`
@@ -85,7 +128,30 @@ pub(crate) fn incidence(
 
 #[cfg(test)]
 mod tests {
-    use super::{split, split_in_blocks};
+    use super::{run_beside, split, split_in_blocks};
+    use crate::exec::{MAX_TASKS, TwoInTurn};
+
+    #[test]
+    fn the_job_beside_the_tasks_runs_once_and_every_task_once() {
+        let mut tasks: heapless::Vec<(usize, usize), 64> = split(10_000, 2, |r| (r.start, 0));
+        assert!(tasks.len() > 1);
+        let mut job = (0u32, 0u64);
+        let each = |t: &mut (usize, usize)| t.1 += t.0 + 1;
+        run_beside(&TwoInTurn, &mut tasks, &mut job, &each, &|j: &mut (u32, u64)| {
+            j.0 += 1;
+            j.1 = (1..=100u64).sum();
+        });
+        assert_eq!(job, (1, 5050));
+        for (t, start) in tasks.iter().zip(split(10_000, 2, |r| r.start)) {
+            assert_eq!(*t, (start, start + 1));
+        }
+        // More tasks than the region holds: still each once, and the job.
+        let mut many = [(7usize, 0usize); MAX_TASKS + 3];
+        let mut job = (0u32, 0u64);
+        run_beside(&TwoInTurn, &mut many, &mut job, &each, &|j: &mut (u32, u64)| j.0 += 1);
+        assert_eq!(job.0, 1);
+        assert!(many.iter().all(|t| *t == (7, 8)));
+    }
 
     #[test]
     fn block_tasks_start_on_blocks_and_cover_the_range_once() {
