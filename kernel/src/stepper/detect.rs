@@ -1,5 +1,6 @@
-//! Phase 2 (contact detection) and the beam tables that the stepper
-//! rebuilds whenever the beams change.
+//! Phase 2 (contact detection), the contacts' incidence that phase 3 builds
+//! beside its beams, and the beam tables that the stepper rebuilds whenever
+//! the beams change.
 
 use crate::beam::{BeamAxes, BeamConstants, BeamStiffness};
 use crate::beam_lanes::BeamBlock;
@@ -86,8 +87,8 @@ impl<S: Storage> Stepper<S> {
         self.constants_for = Some(model.beam);
     }
 
-    /// Phase 2: the neighbour list when it is stale, then the contacts and
-    /// their incidence.
+    /// Phase 2: the neighbour list when it is stale, then the contacts (their
+    /// incidence is built in phase 3, [`ContactIncidence`]).
     pub(super) fn detect<E: Executor>(
         &mut self,
         model: &Model,
