@@ -375,7 +375,7 @@ pub(crate) fn atan_first_range<L: Lane>(t: L) -> (L, L::Mask) {
 /// [`beam::respond_rotated`] for four beams, one per lane: the same
 /// operations in the same order in every lane that [`Lanes4::ok`] marks;
 /// on the small-angle branches, and with `WIDE` on atan's first range as
-/// well ([`respond4_gathered`] chooses).
+/// well ([`gathered`]'s callers choose).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn respond4<L: Lane, const WIDE: bool>(
@@ -431,32 +431,18 @@ pub(crate) fn respond4<L: Lane, const WIDE: bool>(
     }
 }
 
-/// The four beams of `block`, lane k joining particles `i[k]` and `j[k]` of
-/// the positions `x` \[m\] and orientations `r`, in lanes: on the
-/// small-angle branches first, and where a lane is outside them, once more
-/// with atan's first range as well, from a second gather. Why twice, and
-/// why gathered again: the second branch costs its divisions and selects
-/// in every lane, and the paper bench's blocks all have small angles
-/// only. Taken inside the first evaluation it made that bench's beam phase
-/// 6.7 % dearer in instructions (callgrind), with the gathered inputs kept
-/// for a second evaluation 4.7 %. The step's beam task
-/// (`stepper/forces.rs`) also stores each evaluation by its own code, so
-/// that no result is copied: 1.2 % there. The indices must be in `x` and
-/// `r`.
-#[inline(always)]
-pub(crate) fn respond4_gathered<L: Lane>(
-    x: &[Vec3],
-    r: &[Rotation],
-    i: [usize; 4],
-    j: [usize; 4],
-    block: &BeamBlock,
-) -> Lanes4<L> {
-    let l = gathered::<L, false>(x, r, i, j, block);
-    if L::bools(l.ok) == [true; 4] { l } else { gathered::<L, true>(x, r, i, j, block) }
-}
-
-/// [`respond4`] on the gathered inputs of `block`'s beams (as
-/// [`respond4_gathered`], one evaluation: `WIDE` or not).
+/// [`respond4`] on the gathered inputs of `block`'s beams, lane k joining
+/// particles `i[k]` and `j[k]` of the positions `x` \[m\] and orientations
+/// `r` (the indices must be in both). Its callers evaluate a block on the
+/// small-angle branches first and, where a lane is outside them, once more
+/// with `WIDE`, from a second gather. Why twice, and why gathered again:
+/// the second branch costs its divisions and selects in every lane, and
+/// the paper bench's blocks all have small angles only. Taken inside the
+/// first evaluation it made that bench's beam phase 6.7 % dearer in
+/// instructions (callgrind), with the gathered inputs kept for a second
+/// evaluation 4.7 %. The step's beam task (`stepper/forces.rs`) also stores
+/// each evaluation by its own code, so that no result is copied: 1.2 %
+/// there.
 #[inline(always)]
 pub(crate) fn gathered<L: Lane, const WIDE: bool>(
     x: &[Vec3],
@@ -535,7 +521,7 @@ pub struct BeamInput {
 
 #[inline(always)]
 fn block<L: Lane>(b: &[BeamInput; 4]) -> ([BeamResponse; 4], [bool; 4]) {
-    /// The lanes' law on the gathered inputs, as [`respond4_gathered`] runs it.
+    /// The lanes' law on the gathered inputs, as [`gathered`] runs it.
     #[inline(always)]
     fn eval<L: Lane, const WIDE: bool>(b: &[BeamInput; 4]) -> Lanes4<L> {
         let v = |g: fn(&BeamInput) -> &Vec3| V3::<L>::gather([g(&b[0]), g(&b[1]), g(&b[2]), g(&b[3])]);
@@ -587,7 +573,8 @@ pub fn respond_block(path: BeamPath, b: &[BeamInput; 4]) -> ([BeamResponse; 4], 
 
 #[inline(always)]
 fn blocked<L: Lane>(x: &[Vec3], r: &[Rotation], i: [usize; 4], j: [usize; 4], block: &BeamBlock) -> [[Vec3; 3]; 4] {
-    let l = respond4_gathered::<L>(x, r, i, j, block);
+    let l = gathered::<L, false>(x, r, i, j, block);
+    let l = if L::bools(l.ok) == [true; 4] { l } else { gathered::<L, true>(x, r, i, j, block) };
     let ok = L::bools(l.ok);
     let (f_j, t_i, t_j) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes());
     core::array::from_fn(|k| {

@@ -123,9 +123,9 @@ impl BeamTask<'_> {
         };
         let (i, j) = (bi.map(|i| i as usize), bj.map(|j| j as usize));
         // The small-angle branches first; a block with a lane outside them
-        // again with atan's first range (beam_lanes::respond4_gathered's
-        // reasons), each evaluation stored by its own copy of `store` so
-        // that the common one keeps its results in registers.
+        // again with atan's first range (beam_lanes::gathered's reasons),
+        // each evaluation stored by its own copy of `store` so that the
+        // common one keeps its results in registers.
         let l = beam_lanes::gathered::<L, false>(p.x, p.rot, i, j, block);
         if L::bools(l.ok) == [true; 4] {
             self.store(o, &l, broken, p);
