@@ -24,8 +24,16 @@ const CHECK_EVERY: u64 = 20;
 /// The seeded impact under `model`: a block 1 µm above the plate falling
 /// at 150 m/s.
 fn impact_under(model: Model) -> Simulation {
+    block_under(model, true)
+}
+
+/// [`impact_under`], with its beams or, like a compaction's gas, without.
+fn block_under(model: Model, beams: bool) -> Simulation {
     let a = std::f64::consts::SQRT_2 * L0 * 1.03;
-    let (mut ps, bs) = fcc_block([6, 6, 6], a, 1.0e-5, 1.2 * L0, Some(&WeibullParams::default()), 0xD5, 1.0e-6);
+    let (mut ps, mut bs) = fcc_block([6, 6, 6], a, 1.0e-5, 1.2 * L0, Some(&WeibullParams::default()), 0xD5, 1.0e-6);
+    if !beams {
+        bs.clear();
+    }
     for (i, p) in ps.iter_mut().enumerate() {
         // A little spin and sideways motion so that friction, rotation and
         // the tangential paths are not all zero.
@@ -98,7 +106,11 @@ fn run_under<E: Executor>(exec: &E, model: Model) -> Outcome {
 
 /// [`run_under`] with particle i in motion group `group(i)`.
 fn run_grouped<E: Executor>(exec: &E, model: Model, group: fn(usize) -> u8) -> Outcome {
-    let mut sim = impact_under(model);
+    run_block(exec, impact_under(model), group)
+}
+
+/// The run of `sim` with particle i in motion group `group(i)`.
+fn run_block<E: Executor>(exec: &E, mut sim: Simulation, group: fn(usize) -> u8) -> Outcome {
     for i in 0..sim.state.particles.len() {
         sim.state.particles.set_group(i, group(i)).expect("a valid group");
         if group(i) != 0 && i % 2 == 0 {
@@ -332,5 +344,34 @@ fn prescribed_motions_give_identical_bits_on_every_path() {
             &reference,
             &run_grouped(&pool, grouped_model(), group),
         );
+    }
+}
+
+/// The block without its beams: a step with contacts and no beams (a
+/// compaction's) builds the contacts' incidence beside the contact phase's
+/// tasks and forms no rotation matrices; the same bits on every executor
+/// and path.
+#[test]
+fn a_block_without_beams_gives_identical_bits_on_every_path() {
+    let loose = || block_under(printed_model(), false);
+    let reference = run_block(&OnPath(&Serial, BeamPath::Scalar), loose(), |_| 0);
+    assert!(reference.max_contacts >= 500, "only {} contacts: the contact phase would be idle", reference.max_contacts);
+    assert_eq!(reference.broken, 0);
+    let mut paths = vec![BeamPath::Scalar, BeamPath::Lanes];
+    paths.extend(shatter_host::parallel::avx2().map(BeamPath::Avx2));
+    for &path in &paths {
+        assert_same(
+            &format!("no beams, reversed on {path:?}"),
+            &reference,
+            &run_block(&OnPath(&Reversed, path), loose(), |_| 0),
+        );
+        for threads in [1, 2, 3] {
+            let pool = Rayon::new(threads).expect("rayon pool").with_beam_path(path);
+            assert_same(
+                &format!("no beams, rayon {threads} threads on {path:?}"),
+                &reference,
+                &run_block(&pool, loose(), |_| 0),
+            );
+        }
     }
 }

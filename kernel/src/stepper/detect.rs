@@ -1,6 +1,7 @@
-//! Phase 2 (contact detection), the contacts' incidence that phase 3 builds
-//! beside its beams, and the beam tables that the stepper rebuilds whenever
-//! the beams change.
+//! Phase 2 (contact detection), the contacts' incidence that phase 3 or 4
+//! builds beside its tasks, and the beam tables that the stepper rebuilds
+//! whenever the beams change (their constants again whenever the beam
+//! parameters change).
 
 use crate::beam::{BeamAxes, BeamConstants, BeamStiffness};
 use crate::beam_lanes::BeamBlock;
@@ -68,22 +69,36 @@ impl<S: Storage> Stepper<S> {
     }
 
     /// The constants of the live beams' law into their blocks (the axes
-    /// are [`Stepper::rebuild_beam_tables`]'): again whenever the beam
-    /// parameters change (the stiffening ramps them every step).
-    pub(super) fn rebuild_beam_constants(&mut self, model: &Model, state: &State<S>) {
+    /// are [`Stepper::rebuild_beam_constants`]'): again whenever the beam
+    /// parameters change (the stiffening ramps them every step, over its
+    /// hundreds of thousands of beams, hence the tasks). Each block is
+    /// formed alone, so the bits do not depend on the split.
+    pub(super) fn rebuild_beam_constants<E: Executor>(&mut self, model: &Model, state: &State<S>, exec: &E) {
+        struct Task<'a> {
+            blocks: &'a mut [BeamBlock],
+            l0: &'a [f64],
+        }
         let k = BeamStiffness::from_params(&model.beam);
         let live = state.beams.live();
         let l0 = &state.beams.arena.l0.as_ref()[..live];
-        for (block, l0) in self.s.beam_blocks.as_mut().iter_mut().zip(l0.chunks(4)) {
-            match l0.first_chunk() {
-                Some(&four) => block.set_constants_of(four, &k),
-                None => {
-                    for (lane, &l) in l0.iter().enumerate() {
-                        block.set_constants(lane, &BeamConstants::new(l, &k));
+        let nb = live.div_ceil(4);
+        let mut blocks = Splitter::new(&mut self.s.beam_blocks.as_mut()[..nb]);
+        let mut tasks = split(nb, exec.threads(), |r| Task {
+            blocks: blocks.take(r.len()),
+            l0: &l0[4 * r.start..(4 * r.end).min(live)],
+        });
+        exec.run(&mut tasks, &|t: &mut Task<'_>| {
+            for (block, l0) in t.blocks.iter_mut().zip(t.l0.chunks(4)) {
+                match l0.first_chunk() {
+                    Some(&four) => block.set_constants_of(four, &k),
+                    None => {
+                        for (lane, &l) in l0.iter().enumerate() {
+                            block.set_constants(lane, &BeamConstants::new(l, &k));
+                        }
                     }
                 }
             }
-        }
+        });
         self.constants_for = Some(model.beam);
     }
 
@@ -141,8 +156,9 @@ impl<S: Storage> Stepper<S> {
 
 /// The contacts' incidence table (`contact_rows`, `contact_incidence`: each
 /// particle's contacts, in contact order) by one serial counting sort. Only
-/// the corrector reads it, so the beam phase runs it beside its own tasks
-/// ([`super::tasks::run_beside`]) rather than detect after its filter.
+/// the corrector reads it, so it runs beside the tasks of the larger force
+/// phase ([`super::tasks::run_beside`]; the beams' in an impact, the
+/// contacts' in a compaction) rather than in detect after its filter.
 pub(super) struct ContactIncidence<'a> {
     /// The contacts' first and second particles.
     pub ci: &'a [u32],

@@ -342,6 +342,19 @@ fn contact_task_avx2(start: usize, load: &mut [EndLoads], u: &mut [f64], p: &mut
     contact_task::<crate::lanes::Y4>(start, load, u, p, c);
 }
 
+/// How many contacts cost about what one beam costs in its phase (callgrind
+/// on the 8 mm sphere at 200 m/s: some 255 instructions per beam on the
+/// AVX2 path, about half that per contact).
+const CONTACTS_PER_BEAM: usize = 2;
+
+/// Whether the contacts' incidence of a step with `live` beams and
+/// `contacts` contacts runs beside the beams' tasks (the larger phase: an
+/// impact's) rather than beside the contacts' (a compaction's, which has
+/// no beams). Either way it is the same serial job, so the same bits.
+fn incidence_beside_beams(live: usize, contacts: usize) -> bool {
+    live.saturating_mul(CONTACTS_PER_BEAM) >= contacts
+}
+
 impl<S: Storage> Stepper<S> {
     /// Phase 3; returns the number of beams that broke. Runs on the
     /// executor's [`BeamPath`]; every path gives the same bits.
@@ -391,7 +404,13 @@ impl<S: Storage> Stepper<S> {
         };
         let p = &inputs;
         // The contacts' incidence beside the beams: nothing here reads it.
-        let job = &|j: &mut ContactIncidence<'_>| j.build();
+        // Where the contacts are the larger phase (a compaction has no
+        // beams), it runs beside theirs instead.
+        let job = &|j: &mut ContactIncidence<'_>| {
+            if incidence_beside_beams(live, found) {
+                j.build()
+            }
+        };
         match exec.beam_path() {
             BeamPath::Scalar => {
                 run_beside(exec, &mut tasks, &mut incidence, &|t: &mut BeamTask<'_>| beam_task_scalar(t, p), job)
@@ -446,7 +465,20 @@ impl<S: Storage> Stepper<S> {
                 history.map(|h| (h, stiffness_ratio, bonded_pairs))
             }
         };
+        let n = state.particles.len();
+        let beside = !incidence_beside_beams(state.beams.live(), nc);
         let s = &mut self.s;
+        let mut incidence = ContactIncidence {
+            ci: &s.contact_i.as_ref()[..nc],
+            cj: &s.contact_j.as_ref()[..nc],
+            rows: &mut s.contact_rows.as_mut()[..n + 1],
+            entries: s.contact_incidence.as_mut(),
+        };
+        let job = &|j: &mut ContactIncidence<'_>| {
+            if beside {
+                j.build()
+            }
+        };
         let mut loads = Splitter::new(&mut s.contact_load.as_mut()[..nc]);
         let mut us = Splitter::new(&mut s.contact_energy.as_mut()[..nc]);
         let mut ps = Splitter::new(&mut s.contact_power.as_mut()[..nc]);
@@ -492,14 +524,24 @@ impl<S: Storage> Stepper<S> {
                     #[cfg(target_arch = "x86_64")]
                     // SAFETY: the token says the CPU has AVX2 (its
                     // constructor's contract).
-                    BeamPath::Avx2(_) => exec.run(&mut tasks, &|t: &mut Task<'_>| unsafe {
-                        contact_task_avx2(t.start, t.load, t.u, t.p, c)
-                    }),
-                    _ => exec.run(&mut tasks, &|t: &mut Task<'_>| contact_task_lanes(t.start, t.load, t.u, t.p, c)),
+                    BeamPath::Avx2(_) => run_beside(
+                        exec,
+                        &mut tasks,
+                        &mut incidence,
+                        &|t: &mut Task<'_>| unsafe { contact_task_avx2(t.start, t.load, t.u, t.p, c) },
+                        job,
+                    ),
+                    _ => run_beside(
+                        exec,
+                        &mut tasks,
+                        &mut incidence,
+                        &|t: &mut Task<'_>| contact_task_lanes(t.start, t.load, t.u, t.p, c),
+                        job,
+                    ),
                 }
                 return Ok(());
             }
-            exec.run(&mut tasks, &|t: &mut Task<'_>| {
+            let each = &|t: &mut Task<'_>| {
                 for o in 0..t.load.len() {
                     let c = t.start + o;
                     let (i, j) = (ci[c] as usize, cj[c]);
@@ -518,7 +560,8 @@ impl<S: Storage> Stepper<S> {
                     t.u[o] = resp.energy;
                     t.p[o] = resp.power;
                 }
-            });
+            };
+            run_beside(exec, &mut tasks, &mut incidence, each, job);
             return Ok(());
         };
         let (advance, dt) = (if mode == Mode::Prime { 0.0 } else { model.dt }, model.dt);
@@ -526,7 +569,7 @@ impl<S: Storage> Stepper<S> {
         let n_h = history.len();
         let (hi, hj, hs, he) =
             (&ha.i.as_ref()[..n_h], &ha.j.as_ref()[..n_h], &ha.spring.as_ref()[..n_h], &ha.energy.as_ref()[..n_h]);
-        exec.run(&mut tasks, &|t: &mut Task<'_>| {
+        let each = &|t: &mut Task<'_>| {
             let mut h = match t.load.len() {
                 0 => 0,
                 _ => crate::sets::lower_bound(hi, hj, ci[t.start], cj[t.start]),
@@ -564,7 +607,8 @@ impl<S: Storage> Stepper<S> {
                 t.s[o] = new;
                 t.e[o] = u;
             }
-        });
+        };
+        run_beside(exec, &mut tasks, &mut incidence, each, job);
         Ok(())
     }
 

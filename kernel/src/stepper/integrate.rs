@@ -237,7 +237,10 @@ impl<S: Storage> Stepper<S> {
             low: Vec3::repeat(f64::INFINITY),
             high: Vec3::repeat(f64::NEG_INFINITY),
         });
-        let c = PredictInputs { dt: model.dt, groups: &model.groups, drift, mode };
+        // Only the beam law reads the rotations: a step without beams (a
+        // compaction's) does not form them.
+        let rotations = state.beams.live() > 0;
+        let c = PredictInputs { dt: model.dt, groups: &model.groups, drift, mode, rotations };
         match exec.beam_path() {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: an `Avx2` token exists only where the CPU has AVX2.
@@ -281,6 +284,8 @@ struct PredictInputs<'a> {
     /// Particle 0's displacement since the list was built \[m\].
     drift: Vec3,
     mode: Mode,
+    /// Whether to form the rotation matrices (there are live beams).
+    rotations: bool,
 }
 
 /// [`predict_task`] compiled for AVX2 (the element-wise predictor in
@@ -329,7 +334,9 @@ fn predict_task(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
             let qu = normalized(&t.q[0][k]);
             let qd = t.q[1][k] * (1.0 / dt);
             t.qn[k] = qu;
-            t.rot[k] = Rotation::from_unit(&qu);
+            if c.rotations {
+                t.rot[k] = Rotation::from_unit(&qu);
+            }
             t.omega[k] = 2.0 * (qd * qu.conjugate()).imag();
             t.vel[k] = t.x[1][k] * (1.0 / dt);
             let d = t.x[0][k] - t.x_ref[k];

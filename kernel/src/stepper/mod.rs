@@ -12,7 +12,9 @@
 //!    contacts in contact order, a counting sort), which only phase 6 reads.
 //! 4. **contacts** (per contact): Hertz forces of [`crate::contacts`]; under
 //!    the Cundall-Strack law the new tangential springs then replace the
-//!    state's contact history (serial, contact order).
+//!    state's contact history (serial, contact order). Where the contacts
+//!    are the larger of the two force phases (a compaction has no beams),
+//!    the contacts' incidence is built beside their tasks instead.
 //! 5. **break** (serial, beam order): broken beams are marked, their energy
 //!    booked as released and one [`BreakEvent`](crate::BreakEvent) each is
 //!    reported.
@@ -247,7 +249,7 @@ impl<S: Storage> Stepper<S> {
         state: &mut State<S>,
         exec: &E,
     ) -> Result<StepReport, KernelError> {
-        self.prepare(model, state)?;
+        self.prepare(model, state, exec)?;
         self.prime_prepared(model, state, exec)
     }
 
@@ -270,7 +272,7 @@ impl<S: Storage> Stepper<S> {
         exec: &E,
         clock: &mut C,
     ) -> Result<StepReport, KernelError> {
-        self.prepare(model, state)?;
+        self.prepare(model, state, exec)?;
         if !state.particles.primed {
             self.prime_prepared(model, state, exec)?;
         }
@@ -280,7 +282,7 @@ impl<S: Storage> Stepper<S> {
 
     /// Checks capacities and parameters, adopts the model's dt, and rebuilds
     /// the beam tables when the beams changed.
-    fn prepare(&mut self, model: &Model, state: &mut State<S>) -> Result<(), KernelError> {
+    fn prepare<E: Executor>(&mut self, model: &Model, state: &mut State<S>, exec: &E) -> Result<(), KernelError> {
         model.validate()?;
         let n = state.particles.len();
         if n > self.cap.particles {
@@ -299,7 +301,7 @@ impl<S: Storage> Stepper<S> {
         }
         // The stiffness scale ramps while a specimen is stiffened.
         if self.constants_for != Some(model.beam) {
-            self.rebuild_beam_constants(model, state);
+            self.rebuild_beam_constants(model, state, exec);
         }
         Ok(())
     }

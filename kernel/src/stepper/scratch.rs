@@ -91,7 +91,8 @@ impl Saved {
 pub struct Scratch<S: Storage> {
     /// Unit orientation of the predicted state.
     pub orientation: S::Buf<Quat>,
-    /// Its rotation matrix.
+    /// Its rotation matrix, formed only in a step with live beams (the
+    /// beam law is its one reader; a compaction has none).
     pub rotation: S::Buf<Rotation>,
     /// Lab angular velocity of the predicted state \[rad/s\].
     pub omega: S::Buf<Vec3>,
