@@ -77,6 +77,16 @@ pub(crate) trait Lane:
     fn min(self, o: Self) -> Self;
     /// `a` in the lanes where `m` holds, `b` elsewhere (bit for bit).
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// The 4 x 4 transpose of `rows`: lane k of row i becomes lane i of
+    /// row k. Only data moves, so no bit changes; why: four beams' loads
+    /// leave the lanes as four records of consecutive `f64`s, which a
+    /// transpose in registers writes with whole-vector stores.
+    #[inline(always)]
+    fn transpose(rows: [Self; 4]) -> [Self; 4] {
+        let a = [rows[0].to_array(), rows[1].to_array(), rows[2].to_array(), rows[3].to_array()];
+        let col = |k: usize| Self::from_array([a[0][k], a[1][k], a[2][k], a[3][k]]);
+        [col(0), col(1), col(2), col(3)]
+    }
 }
 
 /// The target's baseline lane type, that of
@@ -712,6 +722,21 @@ mod avx {
         fn select(m: __m256d, a: Self, b: Self) -> Self {
             Y4(unsafe { _mm256_blendv_pd(b.0, a.0, m) })
         }
+        #[inline(always)]
+        fn transpose(rows: [Self; 4]) -> [Self; 4] {
+            let [Y4(r0), Y4(r1), Y4(r2), Y4(r3)] = rows;
+            unsafe {
+                // Pairs within each 128-bit half, then the halves.
+                let (t0, t1) = (_mm256_unpacklo_pd(r0, r1), _mm256_unpackhi_pd(r0, r1));
+                let (t2, t3) = (_mm256_unpacklo_pd(r2, r3), _mm256_unpackhi_pd(r2, r3));
+                [
+                    Y4(_mm256_permute2f128_pd::<0x20>(t0, t2)),
+                    Y4(_mm256_permute2f128_pd::<0x20>(t1, t3)),
+                    Y4(_mm256_permute2f128_pd::<0x31>(t0, t2)),
+                    Y4(_mm256_permute2f128_pd::<0x31>(t1, t3)),
+                ]
+            }
+        }
     }
 }
 
@@ -782,7 +807,22 @@ mod tests {
             assert_eq!(L::bools(lo), A4::bools(ao));
             assert_eq!(bits(l.neg_where(l.lt(m)).to_array()), bits(a.neg_where(a.lt(b)).0));
             assert_eq!(bits(m.neg_where(lm).to_array()), bits(b.neg_where(am).0));
+            let rows = [l, m, l * m, L::splat(x[2])];
+            let want = A4::transpose([a, b, a * b, A4::splat(x[2])]);
+            for (r, w) in L::transpose(rows).iter().zip(want) {
+                assert_eq!(value_bits(r.to_array()), value_bits(w.0), "transpose of {x:?}, {y:?}");
+            }
         }
+    }
+
+    #[test]
+    fn the_transpose_moves_lane_k_of_row_i_to_lane_i_of_row_k() {
+        let rows: [A4; 4] = core::array::from_fn(|i| A4(core::array::from_fn(|k| (10 * i + k) as f64)));
+        let t = A4::transpose(rows);
+        for (k, row) in t.iter().enumerate() {
+            assert_eq!(row.0, core::array::from_fn(|i| (10 * i + k) as f64));
+        }
+        assert_eq!(A4::transpose(t).map(|r| r.0), rows.map(|r| r.0));
     }
 
     #[test]

@@ -9,7 +9,7 @@ use crate::contacts::{self, Body};
 use crate::error::KernelError;
 use crate::events::{BreakEvent, BreakMode};
 use crate::exec::{BeamPath, Executor};
-use crate::lanes::{F4, Lane};
+use crate::lanes::{F4, Lane, V3};
 use crate::math::{self, Rotation, Vec3};
 use crate::params::{BondedContact, BreakingParams, Damping, Model, Tangential};
 use crate::state::State;
@@ -154,10 +154,8 @@ impl BeamTask<'_> {
             && let (Some(load), Some(u), Some(state), Some(last_u)) =
                 (chunk_mut(self.load, o), chunk_mut(self.u, o), chunk_mut(self.state, o), chunk_mut(self.last_u, o))
         {
-            // The force on i as `end_loads` forms it: f_j * -1.
-            let f_i = l.f_j.scale(L::splat(-1.0)).lanes();
-            let (f_j, t_i, t_j, energy) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes(), l.energy.to_array());
-            *load = core::array::from_fn(|k| [[f_i[k], t_i[k]], [f_j[k], t_j[k]]]);
+            end_loads4(load, &l.f_j, &l.t_i, &l.t_j);
+            let energy = l.energy.to_array();
             *u = energy;
             *state = [0; 4];
             if p.record {
@@ -206,6 +204,31 @@ impl BeamTask<'_> {
         }
         for o in o..n {
             self.scalar(o, p);
+        }
+    }
+}
+
+/// The [`EndLoads`] of four beams or contacts from their lanes: force
+/// `f_j` \[N\] on j (`f_j * -1` on i, as [`end_loads`] forms it) and
+/// torques `t_i`, `t_j` \[N m\]. Each item's loads are 12 consecutive
+/// `f64`s, so three transposes of four component rows ([`Lane::transpose`])
+/// give them as three whole vectors an item, stored straight: on the paper
+/// bench 3.7 % fewer instructions in the beam phase than the lanes taken
+/// apart into vectors (BENCHMARKS.md). Only data moves, so the bits are
+/// [`end_loads`]'.
+#[inline(always)]
+fn end_loads4<L: Lane>(load: &mut [EndLoads; 4], f_j: &V3<L>, t_i: &V3<L>, t_j: &V3<L>) {
+    let f_i = f_j.scale(L::splat(-1.0));
+    let out: &mut [f64] = math::flat_mut(load.as_flattened_mut().as_flattened_mut());
+    let Some(out) = out.first_chunk_mut::<48>() else { return };
+    let groups = [
+        L::transpose([f_i.x, f_i.y, f_i.z, t_i.x]),
+        L::transpose([t_i.y, t_i.z, f_j.x, f_j.y]),
+        L::transpose([f_j.z, t_j.x, t_j.y, t_j.z]),
+    ];
+    for (g, rows) in groups.iter().enumerate() {
+        for (k, v) in rows.iter().enumerate() {
+            out[12 * k + 4 * g..12 * k + 4 * g + 4].copy_from_slice(&v.to_array());
         }
     }
 }
@@ -307,10 +330,7 @@ fn contact_task<L: Lane>(start: usize, load: &mut [EndLoads], u: &mut [f64], p: 
         let l = contact_lanes::respond4(&a, &b, L::from_array(*xi0), c.e_star, c.mu, &c.damping);
         let ok = L::bools(l.ok);
         if ok == [true; 4] {
-            // The force on i as `end_loads` forms it: f_j * -1.
-            let f_i = l.f_j.scale(L::splat(-1.0)).lanes();
-            let (f_j, t_i, t_j) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes());
-            *load = core::array::from_fn(|q| [[f_i[q], t_i[q]], [f_j[q], t_j[q]]]);
+            end_loads4(load, &l.f_j, &l.t_i, &l.t_j);
             *u = l.energy.to_array();
             *p = l.power.to_array();
         } else {
