@@ -5,9 +5,10 @@
 //! lane computes exactly what the scalar code computes for the same inputs
 //! in the same order; never a fused multiply-add (Rust does not contract
 //! `a * b + c`, and no fused intrinsic is used). The operations that are
-//! not arithmetic (`abs`, `neg_where`, `max`, `min`, `select`, the comparisons) are defined
-//! bit for bit by the plain-array type [`A4`], and every other type
-//! reproduces them exactly, NaNs and signed zeros included.
+//! not arithmetic (`abs`, `neg_where`, `max`, `min`, `select`, `transpose`,
+//! the comparisons) are defined bit for bit by the plain-array type [`A4`],
+//! and every other type reproduces them exactly, NaNs and signed zeros
+//! included.
 //!
 //! The lane code is generic over [`Lane`]. The types, and why each exists:
 //!
