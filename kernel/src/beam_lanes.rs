@@ -473,7 +473,7 @@ pub(crate) fn gathered<L: Lane, const WIDE: bool>(
 /// angle rules other than [`AngleRule::EndBending`]: their callers ask
 /// the scalar rule.
 #[inline(always)]
-pub(crate) fn holds<L: Lane>(l: &Lanes4<L>, eps_th: L, theta_th: L, p: &BreakingParams) -> Option<[bool; 4]> {
+pub(crate) fn holds<L: Lane>(l: &Lanes4<L>, eps_th: L, theta_th: L, p: &BreakingParams) -> Option<L::Mask> {
     if p.angle_rule != AngleRule::EndBending {
         return None;
     }
@@ -492,12 +492,9 @@ pub(crate) fn holds<L: Lane>(l: &Lanes4<L>, eps_th: L, theta_th: L, p: &Breaking
         }
     };
     let b = l.angle_i.max(l.angle_j) / theta;
-    let below = L::bools((a + b).lt(L::splat(1.0)));
+    let below = (a + b).lt(L::splat(1.0));
     Some(match p.compression {
-        CompressionRule::Holds => {
-            let compressed = L::bools(l.strain.lt(zero));
-            core::array::from_fn(|k| below[k] | compressed[k])
-        }
+        CompressionRule::Holds => L::or(below, l.strain.lt(zero)),
         _ => below,
     })
 }

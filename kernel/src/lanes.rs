@@ -60,6 +60,14 @@ pub(crate) trait Lane:
     fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask;
     /// The conditions as booleans.
     fn bools(m: Self::Mask) -> [bool; 4];
+    /// The conditions as the low four bits (bit k: lane k). Why: a test
+    /// of all four lanes is one comparison of this against `0b1111`,
+    /// where the booleans take a few instructions a lane.
+    #[inline(always)]
+    fn bits(m: Self::Mask) -> u8 {
+        let b = Self::bools(m);
+        b[0] as u8 | (b[1] as u8) << 1 | (b[2] as u8) << 2 | (b[3] as u8) << 3
+    }
     /// Lane-wise absolute value (the sign bit cleared, as `f64::abs`).
     fn abs(self) -> Self;
     /// `-self` (the sign bit flipped) in the lanes where `m` holds, `self`
@@ -339,6 +347,11 @@ mod sse {
         fn bools(m: [__m128d; 2]) -> [bool; 4] {
             let (lo, hi) = unsafe { (_mm_movemask_pd(m[0]), _mm_movemask_pd(m[1])) };
             [lo & 1 != 0, lo & 2 != 0, hi & 1 != 0, hi & 2 != 0]
+        }
+        #[inline(always)]
+        fn bits(m: [__m128d; 2]) -> u8 {
+            let (lo, hi) = unsafe { (_mm_movemask_pd(m[0]), _mm_movemask_pd(m[1])) };
+            (lo | hi << 2) as u8
         }
         #[inline(always)]
         fn abs(self) -> Self {
@@ -694,6 +707,10 @@ mod avx {
             [b & 1 != 0, b & 2 != 0, b & 4 != 0, b & 8 != 0]
         }
         #[inline(always)]
+        fn bits(m: __m256d) -> u8 {
+            unsafe { _mm256_movemask_pd(m) as u8 }
+        }
+        #[inline(always)]
         fn abs(self) -> Self {
             Y4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
         }
@@ -802,6 +819,10 @@ mod tests {
             assert_eq!(L::bools(l.lt(m)), A4::bools(a.lt(b)), "{x:?} < {y:?}");
             assert_eq!(L::bools(l.gt(m)), A4::bools(a.gt(b)), "{x:?} > {y:?}");
             assert_eq!(L::bools(l.le(m)), A4::bools(a.le(b)), "{x:?} <= {y:?}");
+            for mask in [l.lt(m), l.gt(m), l.le(m)] {
+                let b = L::bools(mask);
+                assert_eq!(L::bits(mask), (0..4).map(|k| (b[k] as u8) << k).sum::<u8>(), "{x:?}, {y:?}");
+            }
             let (lm, am) = (L::and(l.lt(L::splat(1.0)), l.gt(m)), A4::and(a.lt(A4::splat(1.0)), a.gt(b)));
             assert_eq!(L::bools(lm), A4::bools(am));
             let (lo, ao) = (L::or(l.lt(L::splat(1.0)), l.gt(m)), A4::or(a.lt(A4::splat(1.0)), a.gt(b)));

@@ -127,7 +127,7 @@ impl BeamTask<'_> {
         // each evaluation stored by its own copy of `store` so that the
         // common one keeps its results in registers.
         let l = beam_lanes::gathered::<L, false>(p.x, p.rot, i, j, block);
-        if L::bools(l.ok) == [true; 4] {
+        if L::bits(l.ok) == 0b1111 {
             self.store(o, &l, broken, p);
         } else {
             self.store(o, &beam_lanes::gathered::<L, true>(p.x, p.rot, i, j, block), broken, p);
@@ -140,17 +140,17 @@ impl BeamTask<'_> {
     #[inline(always)]
     fn store<L: Lane>(&mut self, o: usize, l: &Lanes4<L>, broken: &[u8; 4], p: &BeamInputs<'_>) {
         let m = self.start + o;
-        let intact = broken.map(|b| b == 0);
-        let ok = L::bools(l.ok);
+        // Bit k for lane k; all four, 0b1111.
+        const ALL: u8 = 0b1111;
         let keep = match (p.can_break, chunk(p.eps_th, m), chunk(p.theta_th, m)) {
-            (false, ..) => [true; 4],
+            (false, ..) => ALL,
             (true, Some(eps_th), Some(theta_th)) => {
-                beam_lanes::holds(l, L::from_array(*eps_th), L::from_array(*theta_th), &p.breaking)
-                    .unwrap_or([false; 4])
+                beam_lanes::holds(l, L::from_array(*eps_th), L::from_array(*theta_th), &p.breaking).map_or(0, L::bits)
             }
-            _ => [false; 4],
+            _ => 0,
         };
-        if (0..4).all(|k| intact[k] & ok[k] & keep[k])
+        if u32::from_ne_bytes(*broken) == 0
+            && L::bits(l.ok) & keep == ALL
             && let (Some(load), Some(u), Some(state), Some(last_u)) =
                 (chunk_mut(self.load, o), chunk_mut(self.u, o), chunk_mut(self.state, o), chunk_mut(self.last_u, o))
         {
@@ -163,7 +163,7 @@ impl BeamTask<'_> {
             }
             return;
         }
-        let r = l.responses();
+        let (intact, ok, r) = (broken.map(|b| b == 0), L::bools(l.ok), l.responses());
         for k in 0..4 {
             if !intact[k] {
                 self.zero(o + k);
@@ -328,13 +328,12 @@ fn contact_task<L: Lane>(start: usize, load: &mut [EndLoads], u: &mut [f64], p: 
         let a = Body4::<L>::gather(c.x, c.v, c.omega, c.r, c.m, ci.map(|i| i as usize));
         let b = Body4::<L>::gather(c.x, c.v, c.omega, c.r, c.m, cj.map(|j| j as usize));
         let l = contact_lanes::respond4(&a, &b, L::from_array(*xi0), c.e_star, c.mu, &c.damping);
-        let ok = L::bools(l.ok);
-        if ok == [true; 4] {
+        if L::bits(l.ok) == 0b1111 {
             end_loads4(load, &l.f_j, &l.t_i, &l.t_j);
             *u = l.energy.to_array();
             *p = l.power.to_array();
         } else {
-            let r = l.responses();
+            let (ok, r) = (L::bools(l.ok), l.responses());
             for q in 0..4 {
                 let r = if ok[q] { r[q] } else { c.scalar(k + q) };
                 load[q] = end_loads(r.f_j, r.t_i, r.t_j);
