@@ -258,9 +258,11 @@ fn filter_in<L: Lane>(
         let xi0 = L::from_array([c[0].xi0, c[1].xi0, c[2].xi0, c[3].xi0]);
         let d2 = (x_j - x_i).norm_squared();
         // touches: !(d2 >= reach^2 || (xi0 > 0 && reach - sqrt(d2) <= xi0)).
-        let apart = L::bools((reach * reach).le(d2));
-        let held = L::bools(L::and(xi0.gt(zero), (reach - d2.sqrt()).le(xi0)));
-        out.put4(&mut n, c, core::array::from_fn(|k| !(apart[k] || held[k])));
+        // The two tests joined in the lanes, then one mask of bits.
+        let apart = (reach * reach).le(d2);
+        let held = L::and(xi0.gt(zero), (reach - d2.sqrt()).le(xi0));
+        let miss = L::bits(L::or(apart, held));
+        out.put4(&mut n, c, [miss & 1 == 0, miss & 2 == 0, miss & 4 == 0, miss & 8 == 0]);
     }
     for c in rest {
         out.put(&mut n, c, contacts::touches(positions, radii, c));
