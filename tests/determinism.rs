@@ -6,7 +6,8 @@
 //! 4,356 beams with Weibull thresholds) hitting the plate at 150 m/s;
 //! about 2,600 of them break in the 240 steps. State hashes are compared
 //! every [`CHECK_EVERY`] steps so a failure names the first step that
-//! differs.
+//! differs. One test steps the block without its beams, as a specimen's
+//! compaction steps its gas.
 
 use shatter_host::parallel::Rayon;
 use shatter_host::simulation::Simulation;

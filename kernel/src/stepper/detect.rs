@@ -69,7 +69,7 @@ impl<S: Storage> Stepper<S> {
     }
 
     /// The constants of the live beams' law into their blocks (the axes
-    /// are [`Stepper::rebuild_beam_constants`]'): again whenever the beam
+    /// are [`Stepper::rebuild_beam_tables`]'): again whenever the beam
     /// parameters change (the stiffening ramps them every step, over its
     /// hundreds of thousands of beams, hence the tasks). Each block is
     /// formed alone, so the bits do not depend on the split.

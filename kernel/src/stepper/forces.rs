@@ -213,7 +213,7 @@ impl BeamTask<'_> {
 /// torques `t_i`, `t_j` \[N m\]. Each item's loads are 12 consecutive
 /// `f64`s, so three transposes of four component rows ([`Lane::transpose`])
 /// give them as three whole vectors an item, stored straight: on the paper
-/// bench 3.7 % fewer instructions in the beam phase than the lanes taken
+/// bench 3.4 % fewer instructions in the beam phase than the lanes taken
 /// apart into vectors (BENCHMARKS.md). Only data moves, so the bits are
 /// [`end_loads`]'.
 #[inline(always)]
@@ -361,9 +361,11 @@ fn contact_task_avx2(start: usize, load: &mut [EndLoads], u: &mut [f64], p: &mut
     contact_task::<crate::lanes::Y4>(start, load, u, p, c);
 }
 
-/// How many contacts cost about what one beam costs in its phase (callgrind
-/// on the 8 mm sphere at 200 m/s: some 255 instructions per beam on the
-/// AVX2 path, about half that per contact).
+/// How many contacts the incidence's placement counts as one beam's work.
+/// A beam costs some three contacts' instructions (callgrind on the paper
+/// bench, AVX2 path: 239 a beam, 73 a contact); two keeps the incidence
+/// beside the beams wherever they number at least half the contacts, and
+/// moves it only where the beams are few or none (a compaction's).
 const CONTACTS_PER_BEAM: usize = 2;
 
 /// Whether the contacts' incidence of a step with `live` beams and
