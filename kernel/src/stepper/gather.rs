@@ -180,15 +180,16 @@ impl Inputs<'_> {
         (f, tq, term, motion)
     }
 
-    /// The kinetic energies of the corrected particle `o` into `term` (then
-    /// stored in the task), and its index in `t.bad` if the first
-    /// non-finite one.
+    /// The kinetic energies of the corrected particle `o` into its energy
+    /// terms in the task (in place: the rest of them are stored already),
+    /// and its index in `t.bad` if the first non-finite one.
     #[inline(always)]
-    fn finish(&self, t: &mut Task<'_>, o: usize, [x0, x1]: [Vec3; 2], [q0, q1]: [Quat; 2], mut term: ParticleTerms) {
+    fn finish(&self, t: &mut Task<'_>, o: usize, [x0, x1]: [Vec3; 2], [q0, q1]: [Quat; 2]) {
         let i = t.start + o;
         let dt = self.dt;
         let v = x1 * (1.0 / dt);
         let w = 2.0 * ((q1 * (1.0 / dt)) * q0.conjugate()).imag();
+        let term = &mut t.terms[o];
         term.kinetic_translational = 0.5 * self.mass[i] * v.norm_squared();
         term.kinetic_rotational = 0.5 * self.inertia[i] * w.norm_squared();
         if t.bad.is_none()
@@ -196,7 +197,6 @@ impl Inputs<'_> {
         {
             t.bad = Some(i);
         }
-        t.terms[o] = term;
     }
 }
 
@@ -224,7 +224,8 @@ fn particle_task(t: &mut Task<'_>, c: &Inputs<'_>) {
         // A corrected step left q_0 a unit quaternion (or, for a fixed
         // rotation, q_1 = 0): no second normalisation.
         let q0 = if mode == Mode::Step { q[0] } else { normalized(&q[0]) };
-        c.finish(t, o, [x[0], x[1]], [q0, q[1]], term);
+        t.terms[o] = term;
+        c.finish(t, o, [x[0], x[1]], [q0, q[1]]);
         if mode == Mode::Probe {
             continue;
         }
@@ -290,8 +291,8 @@ fn step_task(t: &mut Task<'_>, c: &Inputs<'_>) {
                 let [q0, q1, ..] = &mut t.q;
                 renormalize(&mut q0[o], &mut q1[o]);
             }
-            let (x, q, term) = ([t.x[0][o], t.x[1][o]], [t.q[0][o], t.q[1][o]], t.terms[o]);
-            c.finish(t, o, x, q, term);
+            let (x, q) = ([t.x[0][o], t.x[1][o]], [t.q[0][o], t.q[1][o]]);
+            c.finish(t, o, x, q);
         }
         b = e;
     }
