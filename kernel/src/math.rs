@@ -209,34 +209,51 @@ pub fn normalized(q: &Quat) -> Quat {
     if n2 > 0.0 { *q * (1.0 / sqrt(n2)) } else { Quat::identity() }
 }
 
-/// A hint that `*p` will be read soon: on x86_64 a `prefetcht0` of its
-/// first cache line (and of the line of its last byte, when it spans two),
-/// elsewhere nothing. It changes no value, only when the line arrives: the
-/// force gather reads the beams' loads in particle order, scattered over
-/// 12.5 MB for the paper sphere, and each miss past L2 stalls the particle's
-/// sum (BENCHMARKS.md, "Prefetching").
+/// A hint that `items[k]` will be read soon: on x86_64 a `prefetcht0` of
+/// its first cache line (and of the line of its last byte, when it spans
+/// two), elsewhere nothing. It changes no value, only when the line
+/// arrives: the force gather reads the beams' loads in particle order,
+/// scattered over 12.5 MB for the paper sphere, and each miss past L2 stalls
+/// the particle's sum (BENCHMARKS.md, "Prefetching").
+///
+/// There is no bounds check: the address is formed by wrapping pointer
+/// arithmetic and only prefetched, never read, so an index past the end
+/// asks for a line that is not used (a prefetch cannot fault). Why: in the
+/// gather's prefetch loop a bounds check was two of each entry's eleven
+/// instructions.
 #[inline(always)]
-pub fn prefetch<T>(p: &T) {
+pub fn prefetch_at<T>(items: &[T], k: usize) {
     #[cfg(target_arch = "x86_64")]
     {
         use core::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let first = p as *const T as *const i8;
+        let first = items.as_ptr().wrapping_add(k) as *const i8;
         let last = first.wrapping_add(core::mem::size_of::<T>().saturating_sub(1));
         // SAFETY: SSE is part of the x86_64 baseline; a prefetch reads
-        // nothing architecturally and cannot fault (and both addresses lie
-        // inside `*p`).
+        // nothing architecturally and cannot fault, whatever the address.
         unsafe {
             _mm_prefetch::<_MM_HINT_T0>(first);
             _mm_prefetch::<_MM_HINT_T0>(last);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
+    let _ = (items, k);
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{Vec3, norm, sqrt};
+    use super::{Vec3, norm, prefetch_at, sqrt};
+
+    /// A prefetch past the end of its slice (or of an empty one) asks for
+    /// a line and reads nothing: no fault, the values unchanged.
+    #[test]
+    fn a_prefetch_past_the_end_reads_nothing() {
+        let v = [1.5f64, -2.0, 3.25];
+        for k in [0, 2, 3, 1 << 20, usize::MAX / 16] {
+            prefetch_at(&v, k);
+        }
+        prefetch_at::<Vec3>(&[], 7);
+        assert_eq!(v, [1.5, -2.0, 3.25]);
+    }
 
     /// Zeros of both signs, subnormals, the extremes, infinities, negative
     /// numbers and NaNs, and ordinary values.

@@ -21,7 +21,7 @@ use super::tasks::{PREFETCH_FROM, run_beside, split, split_in_blocks};
 use super::{Mode, Stepper};
 
 /// How many beams ahead of its block the beam phase asks for the j ends'
-/// positions and orientations ([`math::prefetch`]).
+/// positions and orientations ([`math::prefetch_at`]).
 const BEAM_PREFETCH_AHEAD: usize = 16;
 
 /// The loads of a beam that carries none.
@@ -189,10 +189,8 @@ impl BeamTask<'_> {
                 && let Some(ahead) = p.bj.get(m + BEAM_PREFETCH_AHEAD..m + BEAM_PREFETCH_AHEAD + 4)
             {
                 for &j in ahead {
-                    if let (Some(x), Some(r)) = (p.x.get(j as usize), p.rot.get(j as usize)) {
-                        math::prefetch(x);
-                        math::prefetch(r);
-                    }
+                    math::prefetch_at(p.x, j as usize);
+                    math::prefetch_at(p.rot, j as usize);
                 }
             }
             if p.broken[m..m + 4].iter().all(|&b| b != 0) {
@@ -313,11 +311,9 @@ fn contact_task<L: Lane>(start: usize, load: &mut [EndLoads], u: &mut [f64], p: 
         {
             for &j in ahead {
                 let j = j as usize;
-                if let (Some(x), Some(v), Some(w)) = (c.x.get(j), c.v.get(j), c.omega.get(j)) {
-                    math::prefetch(x);
-                    math::prefetch(v);
-                    math::prefetch(w);
-                }
+                math::prefetch_at(c.x, j);
+                math::prefetch_at(c.v, j);
+                math::prefetch_at(c.omega, j);
             }
         }
         let (Some(ci), Some(cj), Some(xi0), Some(load), Some(u), Some(p)) =

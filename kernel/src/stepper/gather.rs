@@ -8,6 +8,7 @@ use crate::contacts::Body;
 use crate::exec::{BeamPath, Executor};
 use crate::field;
 use crate::gear;
+use crate::lanes::{F4, Lane};
 use crate::math::{self, Quat, Vec3, flat, flat_mut, normalized};
 use crate::params::{Attraction, GroupMotion, Model, Tangential};
 use crate::plate::{self, PlateSpring};
@@ -89,11 +90,11 @@ impl<S: Storage> Stepper<S> {
             routed: Routed {
                 b_rows: beam_rows.as_ref(),
                 b_inc: beam_incidence.as_ref(),
-                b_load: beam_load.as_ref().as_flattened(),
+                b_load: math::flat(beam_load.as_ref().as_flattened().as_flattened()).as_chunks().0,
                 prefetch: n >= PREFETCH_FROM,
                 c_rows: contact_rows.as_ref(),
                 c_inc: contact_incidence.as_ref(),
-                c_load: contact_load.as_ref().as_flattened(),
+                c_load: math::flat(contact_load.as_ref().as_flattened().as_flattened()).as_chunks().0,
             },
             surroundings: Surroundings { model, plate, spring_ratio, advance, mode, field_on },
             radius: a.radius.as_ref(),
@@ -120,7 +121,7 @@ impl<S: Storage> Stepper<S> {
                 // SAFETY: an `Avx2` token exists only where the CPU has AVX2.
                 run_beside(exec, &mut tasks, &mut sums, &|t: &mut Task<'_>| unsafe { step_task_avx2(t, &c) }, job)
             }
-            (Mode::Step, _) => run_beside(exec, &mut tasks, &mut sums, &|t: &mut Task<'_>| step_task(t, &c), job),
+            (Mode::Step, _) => run_beside(exec, &mut tasks, &mut sums, &|t: &mut Task<'_>| step_task::<F4>(t, &c), job),
         }
         self.force_sums = sums.sums;
         tasks.iter().filter_map(|t| t.bad).min()
@@ -165,9 +166,9 @@ impl Inputs<'_> {
     /// contacts, surroundings, its group's load: stored in the task), its
     /// energy terms so far, and its group's motion.
     #[inline(always)]
-    fn load(&self, t: &mut Task<'_>, o: usize) -> (Vec3, Vec3, ParticleTerms, &GroupMotion) {
+    fn load<L: Lane>(&self, t: &mut Task<'_>, o: usize) -> (Vec3, Vec3, ParticleTerms, &GroupMotion) {
         let i = t.start + o;
-        let (mut f, mut tq) = self.routed.sum(i);
+        let (mut f, mut tq) = self.routed.sum::<L>(i);
         let body = Body { x: t.x[0][o], v: self.vel[i], omega: self.omega[i], r: self.radius[i], m: self.mass[i] };
         let spring = (&mut t.plate_spring[o], &mut t.plate_spring_energy[o]);
         let term = self.surroundings.add(&body, self.inertia[i], spring, &mut f, &mut tq);
@@ -207,7 +208,7 @@ fn particle_task(t: &mut Task<'_>, c: &Inputs<'_>) {
     let (dt, mode) = (c.dt, c.mode);
     for o in 0..t.force.len() {
         let i = t.start + o;
-        let (f, tq, mut term, motion) = c.load(t, o);
+        let (f, tq, mut term, motion) = c.load::<F4>(t, o);
         let m = c.mass[i];
         let x0 = t.x[0][o];
         let mut x: [Vec3; 6] = core::array::from_fn(|d| t.x[d][o]);
@@ -241,7 +242,7 @@ fn particle_task(t: &mut Task<'_>, c: &Inputs<'_>) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn step_task_avx2(t: &mut Task<'_>, c: &Inputs<'_>) {
-    step_task(t, c)
+    step_task::<crate::lanes::Y4>(t, c)
 }
 
 /// A step over a task's particles, block by block, with the operations of
@@ -250,7 +251,7 @@ fn step_task_avx2(t: &mut Task<'_>, c: &Inputs<'_>) {
 /// block's components; then each particle's prescribed axes, unit
 /// quaternion and energies.
 #[inline(always)]
-fn step_task(t: &mut Task<'_>, c: &Inputs<'_>) {
+fn step_task<L: Lane>(t: &mut Task<'_>, c: &Inputs<'_>) {
     let (dt, n) = (c.dt, t.force.len());
     let mut dx = [Vec3::zeros(); BLOCK];
     let mut dq = [QZERO; BLOCK];
@@ -261,7 +262,7 @@ fn step_task(t: &mut Task<'_>, c: &Inputs<'_>) {
         let e = (b + BLOCK).min(n);
         for o in b..e {
             let i = t.start + o;
-            let (f, tq, term, motion) = c.load(t, o);
+            let (f, tq, term, motion) = c.load::<L>(t, o);
             t.terms[o] = term;
             held_x[o - b] = t.x[0][o];
             dx[o - b] = (f / c.mass[i]) * (0.5 * dt * dt) - t.x[2][o];
@@ -299,7 +300,7 @@ fn step_task(t: &mut Task<'_>, c: &Inputs<'_>) {
 }
 
 /// How many particles ahead of its sum the gather asks for a particle's
-/// beam loads ([`math::prefetch`]).
+/// beam loads ([`math::prefetch_at`]).
 const PREFETCH_AHEAD: usize = 4;
 
 /// The beam and contact results of the step, routed to their particles.
@@ -307,12 +308,13 @@ struct Routed<'a> {
     b_rows: &'a [u32],
     b_inc: &'a [u32],
     /// The beams' [`super::EndLoads`] flattened: entry e of `b_inc` is
-    /// `b_load[e]`, \[N\], \[N m\].
-    b_load: &'a [[Vec3; 2]],
+    /// `b_load[e]`, a force \[N\] and a torque \[N m\] as six `f64`s (the
+    /// sum adds them as a lane vector of four and a pair).
+    b_load: &'a [[f64; 6]],
     c_rows: &'a [u32],
     c_inc: &'a [u32],
     /// The contacts' loads, as `b_load`.
-    c_load: &'a [[Vec3; 2]],
+    c_load: &'a [[f64; 6]],
     /// Whether to prefetch the loads ahead ([`PREFETCH_FROM`]).
     prefetch: bool,
 }
@@ -321,10 +323,11 @@ impl<'a> Routed<'a> {
     /// Particle `i`'s beam forces and torques, then its contacts', in
     /// incidence order (the fixed order of the sum) \[N\], \[N m\].
     #[inline(always)]
-    fn sum(&self, i: usize) -> (Vec3, Vec3) {
+    fn sum<L: Lane>(&self, i: usize) -> (Vec3, Vec3) {
         // The loads of the particle PREFETCH_AHEAD on, so that they have
         // arrived when its sum comes (`get`: past the last particle the
-        // rows hold no list).
+        // rows hold no list; an entry's address is not bounds-checked, as
+        // a prefetch reads nothing and cannot fault).
         if self.prefetch {
             let ahead = i + PREFETCH_AHEAD;
             let entries = |rows: &[u32], inc: &'a [u32]| {
@@ -332,30 +335,34 @@ impl<'a> Routed<'a> {
                 inc.get(r[0] as usize..r[1] as usize).unwrap_or(&[])
             };
             for &e in entries(self.b_rows, self.b_inc) {
-                if let Some(l) = self.b_load.get(e as usize) {
-                    math::prefetch(l);
-                }
+                math::prefetch_at(self.b_load, e as usize);
             }
             for &e in entries(self.c_rows, self.c_inc) {
-                if let Some(l) = self.c_load.get(e as usize) {
-                    math::prefetch(l);
-                }
+                math::prefetch_at(self.c_load, e as usize);
             }
         }
-        let mut f = Vec3::zeros();
-        let mut tq = Vec3::zeros();
+        // Component by component in incidence order, as a sum of `Vec3`s
+        // adds them (the same bits): the force and the torque's x as four
+        // lanes, the torque's y and z as a pair.
+        let (mut a, mut b) = (L::splat(0.0), [0.0; 2]);
         for &e in &self.b_inc[self.b_rows[i] as usize..self.b_rows[i + 1] as usize] {
-            let [fe, te] = self.b_load[e as usize];
-            f += fe;
-            tq += te;
+            add_load(&mut a, &mut b, &self.b_load[e as usize]);
         }
         for &e in &self.c_inc[self.c_rows[i] as usize..self.c_rows[i + 1] as usize] {
-            let [fe, te] = self.c_load[e as usize];
-            f += fe;
-            tq += te;
+            add_load(&mut a, &mut b, &self.c_load[e as usize]);
         }
-        (f, tq)
+        let a = a.to_array();
+        (Vec3::new(a[0], a[1], a[2]), Vec3::new(a[3], b[0], b[1]))
     }
+}
+
+/// Adds a load `l` (a force \[N\] and a torque \[N m\]) to the sums `a`
+/// (the force and the torque's x) and `b` (the torque's y and z).
+#[inline(always)]
+fn add_load<L: Lane>(a: &mut L, b: &mut [f64; 2], l: &[f64; 6]) {
+    let [l0, l1, l2, l3, l4, l5] = *l;
+    *a = *a + L::from_array([l0, l1, l2, l3]);
+    *b = [b[0] + l4, b[1] + l5];
 }
 
 /// What acts on a particle besides its beams and contacts: the plate

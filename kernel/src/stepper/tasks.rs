@@ -7,7 +7,7 @@ use core::ops::Range;
 use crate::exec::{Executor, MAX_TASKS, chunking};
 
 /// The fewest particles for which the phases prefetch what they read
-/// scattered ([`crate::math::prefetch`]). A step moves about 5.3 KB per
+/// scattered ([`crate::math::prefetch_at`]). A step moves about 5.3 KB per
 /// particle; below some 6,000 particles that fits a 32 MiB L3 from one
 /// step to the next, and the prefetches only cost their instructions: on
 /// the 8 mm sphere (2,420 particles) they made the impact's correct phase
