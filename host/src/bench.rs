@@ -135,16 +135,16 @@ impl RebuildLog {
 pub fn phase_bytes(particles: usize, beams: usize, contacts: usize, entries: usize) -> Vec<(&'static str, f64)> {
     use shatter_kernel::beam::BeamConstants;
     use shatter_kernel::contacts::Neighbour;
-    use shatter_kernel::math::{Quat, Rotation, Vec3};
+    use shatter_kernel::math::{Quat, Vec3};
     use shatter_kernel::stepper::ParticleTerms;
     use std::mem::size_of;
-    let (v, q, r) = (size_of::<Vec3>(), size_of::<Quat>(), size_of::<Rotation>());
+    let (v, q) = (size_of::<Vec3>(), size_of::<Quat>());
     let (f, u32s) = (size_of::<f64>(), size_of::<u32>());
     let gear = 6 * v + 6 * q;
     let (n, b, c, l) = (particles as f64, beams as f64, contacts as f64, entries as f64);
     // Particles that a contact reads: at most two per contact.
     let touched = (2.0 * c).min(n);
-    let predict = n * (2 * gear + 1 + v + q + r + 2 * v) as f64; // r, q in and out; group, x_ref; orientation, rotation, omega, velocity out
+    let predict = n * (2 * gear + 1 + v + q + 2 * v) as f64; // r, q in and out; group, x_ref; orientation, omega, velocity out
     let detect = l * size_of::<Neighbour>() as f64 // filter: the list, read once
         + n * (v + f) as f64 // positions and radii
         + c * (2 * u32s + f) as f64 // the contacts out: i, j, xi0
@@ -152,7 +152,7 @@ pub fn phase_bytes(particles: usize, beams: usize, contacts: usize, entries: usi
         + n * (2 * u32s) as f64; // incidence rows, counted and prefixed
     let beam_in = 2 * u32s + 4 * v + size_of::<BeamConstants>() + 2 * f + 1 + f; // ends, axes, constants, thresholds, broken, last energy
     let beam_out = 4 * v + f + 1 + f; // forces and torques on both ends, energy, break flag, last energy
-    let beams_b = b * (beam_in + beam_out) as f64 + n * (v + r) as f64;
+    let beams_b = b * (beam_in + beam_out) as f64 + n * (v + q) as f64; // positions and orientations read
     let contacts_b = c * (2 * u32s + f + 4 * v + 2 * f) as f64 + touched * (3 * v + 2 * f) as f64;
     let correct = n * (2 * u32s + gear + 3 * f + 1 + q + 2 * v) as f64 // rows, Gear vectors, radius, mass, inertia, group, orientation, omega, velocity
         + n * (gear + 2 * v + size_of::<ParticleTerms>()) as f64 // Gear vectors, force, torque, terms out

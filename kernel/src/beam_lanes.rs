@@ -36,7 +36,7 @@ use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse, BeamStiffness};
 use crate::breaking::Deformation;
 use crate::exec::BeamPath;
 use crate::lanes::{F4, Lane, V3};
-use crate::math::{Rotation, Vec3};
+use crate::math::{Quat, Rotation, Vec3};
 use crate::params::{AngleRule, BreakingParams, CompressionRule, StrainRule};
 
 /// The results of four beams, one per lane.
@@ -110,6 +110,38 @@ impl<L: Lane> Rot4<L> {
     pub fn gather(r: [&Rotation; 4]) -> Self {
         let col = |c: usize| V3::gather([&r[0].cols[c], &r[1].cols[c], &r[2].cols[c], &r[3].cols[c]]);
         Self { cols: [col(0), col(1), col(2)] }
+    }
+
+    /// R(q) of the unit quaternions `q[0]`..`q[3]`, by the operations of
+    /// [`Rotation::from_unit`] in each lane (the same bits). Each quaternion
+    /// is one vector load, the four turned into component lanes by a
+    /// transpose. Why: the step's beam law reads the ends' orientations
+    /// this way, 32 bytes an end where a formed matrix is 72, and the
+    /// predictor then forms no matrices.
+    #[inline(always)]
+    pub fn from_unit(q: [&Quat; 4]) -> Self {
+        let row = |q: &Quat| L::from_array([q.i, q.j, q.k, q.w]);
+        let [x, y, z, w] = L::transpose([row(q[0]), row(q[1]), row(q[2]), row(q[3])]);
+        let (x2, y2, z2) = (x + x, y + y, z + z);
+        let (xx, yy, zz) = (x * x2, y * y2, z * z2);
+        let (xy, xz, yz) = (x * y2, x * z2, y * z2);
+        let (wx, wy, wz) = (w * x2, w * y2, w * z2);
+        let one = L::splat(1.0);
+        Self {
+            cols: [
+                V3 { x: one - (yy + zz), y: xy + wz, z: xz - wy },
+                V3 { x: xy - wz, y: one - (xx + zz), z: yz + wx },
+                V3 { x: xz + wy, y: yz - wx, z: one - (xx + yy) },
+            ],
+        }
+    }
+
+    /// An end's body axes `b` and `c` in the lab frame, R b and R c. Why
+    /// here, before the law: the rotation is dead once both are formed, so
+    /// its nine lanes are not live through the law's ends.
+    #[inline(always)]
+    fn lab_axes(&self, b: &V3<L>, c: &V3<L>) -> [V3<L>; 2] {
+        [self.apply(b), self.apply(c)]
     }
 
     /// R v as [`Rotation::apply`]: `(c0 v.x + c1 v.y) + c2 v.z`.
@@ -375,18 +407,14 @@ pub(crate) fn atan_first_range<L: Lane>(t: L) -> (L, L::Mask) {
 /// [`beam::respond_rotated`] for four beams, one per lane: the same
 /// operations in the same order in every lane that [`Lanes4::ok`] marks;
 /// on the small-angle branches, and with `WIDE` on atan's first range as
-/// well ([`gathered`]'s callers choose).
-#[allow(clippy::too_many_arguments)]
+/// well ([`gathered`]'s callers choose). Each end comes as its two body
+/// axes in the lab frame ([`Rot4::lab_axes`]: R b, R c).
 #[inline(always)]
 pub(crate) fn respond4<L: Lane, const WIDE: bool>(
     x_i: &V3<L>,
     x_j: &V3<L>,
-    r_i: &Rot4<L>,
-    r_j: &Rot4<L>,
-    b_i: &V3<L>,
-    b_j: &V3<L>,
-    c_i: &V3<L>,
-    c_j: &V3<L>,
+    [m_i, a_i]: &[V3<L>; 2],
+    [m_j, a_j]: &[V3<L>; 2],
     k: &Constants4<L>,
 ) -> Lanes4<L> {
     let d = *x_j - *x_i;
@@ -394,12 +422,12 @@ pub(crate) fn respond4<L: Lane, const WIDE: bool>(
     let inv_len = L::splat(1.0) / len;
     let n = d.scale(inv_len);
 
-    let end_i = End4::new::<WIDE>(&n, &r_i.apply(b_i));
-    let end_j = End4::new::<WIDE>(&n, &r_j.apply(b_j));
+    let end_i = End4::new::<WIDE>(&n, m_i);
+    let end_j = End4::new::<WIDE>(&n, m_j);
     let (theta_i, theta_j) = (end_i.theta, end_j.theta);
 
-    let u_i = end_i.unbend(&r_i.apply(c_i));
-    let u_j = end_j.unbend(&r_j.apply(c_j));
+    let u_i = end_i.unbend(a_i);
+    let u_j = end_j.unbend(a_j);
     let (twist, ok_twist) = signed_angle4::<L, WIDE>(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
 
     let (k_own, k_cross) = (k.k_own, k.k_cross);
@@ -444,9 +472,9 @@ pub(crate) fn respond4<L: Lane, const WIDE: bool>(
 /// each evaluation by its own code, so that no result is copied: 1.2 %
 /// there.
 #[inline(always)]
-pub(crate) fn gathered<L: Lane, const WIDE: bool>(
+pub(crate) fn gathered<L: Lane, const WIDE: bool, O: Orientations + ?Sized>(
     x: &[Vec3],
-    r: &[Rotation],
+    r: &O,
     i: [usize; 4],
     j: [usize; 4],
     block: &BeamBlock,
@@ -454,14 +482,33 @@ pub(crate) fn gathered<L: Lane, const WIDE: bool>(
     respond4::<L, WIDE>(
         &V3::gather(i.map(|k| &x[k])),
         &V3::gather(j.map(|k| &x[k])),
-        &Rot4::gather(i.map(|k| &r[k])),
-        &Rot4::gather(j.map(|k| &r[k])),
-        &block.axis(0),
-        &block.axis(1),
-        &block.axis(2),
-        &block.axis(3),
+        &r.rot4(i).lab_axes(&block.axis(0), &block.axis(2)),
+        &r.rot4(j).lab_axes(&block.axis(1), &block.axis(3)),
         &Constants4::load(&block.constants),
     )
+}
+
+/// The particles' orientations as the lane law reads them: formed
+/// rotation matrices (the start-up check's products) or the unit
+/// quaternions the predictor leaves (the step, [`Rot4::from_unit`]); the
+/// same matrices, bit for bit, either way.
+pub(crate) trait Orientations {
+    /// The rotations of particles `k[0]`..`k[3]`, one per lane.
+    fn rot4<L: Lane>(&self, k: [usize; 4]) -> Rot4<L>;
+}
+
+impl Orientations for [Rotation] {
+    #[inline(always)]
+    fn rot4<L: Lane>(&self, k: [usize; 4]) -> Rot4<L> {
+        Rot4::gather([&self[k[0]], &self[k[1]], &self[k[2]], &self[k[3]]])
+    }
+}
+
+impl Orientations for [Quat] {
+    #[inline(always)]
+    fn rot4<L: Lane>(&self, k: [usize; 4]) -> Rot4<L> {
+        Rot4::from_unit([&self[k[0]], &self[k[1]], &self[k[2]], &self[k[3]]])
+    }
 }
 
 /// The lanes whose beams hold under the breaking rule `p` with
@@ -522,15 +569,13 @@ fn block<L: Lane>(b: &[BeamInput; 4]) -> ([BeamResponse; 4], [bool; 4]) {
     #[inline(always)]
     fn eval<L: Lane, const WIDE: bool>(b: &[BeamInput; 4]) -> Lanes4<L> {
         let v = |g: fn(&BeamInput) -> &Vec3| V3::<L>::gather([g(&b[0]), g(&b[1]), g(&b[2]), g(&b[3])]);
+        let r_i = Rot4::gather([&b[0].r_i, &b[1].r_i, &b[2].r_i, &b[3].r_i]);
+        let r_j = Rot4::gather([&b[0].r_j, &b[1].r_j, &b[2].r_j, &b[3].r_j]);
         respond4::<L, WIDE>(
             &v(|b| &b.x_i),
             &v(|b| &b.x_j),
-            &Rot4::gather([&b[0].r_i, &b[1].r_i, &b[2].r_i, &b[3].r_i]),
-            &Rot4::gather([&b[0].r_j, &b[1].r_j, &b[2].r_j, &b[3].r_j]),
-            &v(|b| &b.axes.b_i),
-            &v(|b| &b.axes.b_j),
-            &v(|b| &b.axes.c_i),
-            &v(|b| &b.axes.c_j),
+            &r_i.lab_axes(&v(|b| &b.axes.b_i), &v(|b| &b.axes.c_i)),
+            &r_j.lab_axes(&v(|b| &b.axes.b_j), &v(|b| &b.axes.c_j)),
             &Constants4::gather([&b[0].constants, &b[1].constants, &b[2].constants, &b[3].constants]),
         )
     }
@@ -570,8 +615,8 @@ pub fn respond_block(path: BeamPath, b: &[BeamInput; 4]) -> ([BeamResponse; 4], 
 
 #[inline(always)]
 fn blocked<L: Lane>(x: &[Vec3], r: &[Rotation], i: [usize; 4], j: [usize; 4], block: &BeamBlock) -> [[Vec3; 3]; 4] {
-    let l = gathered::<L, false>(x, r, i, j, block);
-    let l = if L::bools(l.ok) == [true; 4] { l } else { gathered::<L, true>(x, r, i, j, block) };
+    let l = gathered::<L, false, _>(x, r, i, j, block);
+    let l = if L::bools(l.ok) == [true; 4] { l } else { gathered::<L, true, _>(x, r, i, j, block) };
     let ok = L::bools(l.ok);
     let (f_j, t_i, t_j) = (l.f_j.lanes(), l.t_i.lanes(), l.t_j.lanes());
     core::array::from_fn(|k| {
@@ -618,10 +663,57 @@ pub fn loads_blocked(
 
 #[cfg(test)]
 mod tests {
-    use super::{ATAN_FIRST_RANGE, BeamBlock, Constants4, F4, V3, atan_first_range};
+    use super::{ATAN_FIRST_RANGE, BeamBlock, Constants4, F4, Rot4, V3, atan_first_range};
     use crate::beam::{BeamAxes, BeamConstants, BeamStiffness};
     use crate::lanes::{A4, Lane};
-    use crate::math::Vec3;
+    use crate::math::{Quat, Rotation, Vec3, normalized};
+
+    /// Each lane of [`Rot4::from_unit`] is [`Rotation::from_unit`] of its
+    /// quaternion, bit for bit, on every lane type: unit quaternions of
+    /// many directions and angles, the identity, a half turn and negative
+    /// zeros among them.
+    fn rotations_from_quaternions_match<L: Lane>() {
+        let mut qs: heapless::Vec<Quat, 64> = heapless::Vec::new();
+        for k in 0..60 {
+            let t = k as f64;
+            let q = Quat::new(libm::cos(0.37 * t), libm::sin(1.1 * t), -0.3 + 0.01 * t, libm::cos(2.3 * t) * 0.7);
+            qs.push(normalized(&q)).unwrap();
+        }
+        qs.push(Quat::identity()).unwrap();
+        qs.push(Quat::new(0.0, 0.0, 0.0, 1.0)).unwrap();
+        qs.push(Quat::new(-0.0, 1.0, -0.0, 0.0)).unwrap();
+        qs.push(Quat::new(1.0, -0.0, 0.0, -0.0)).unwrap();
+        for four in qs.chunks(4) {
+            let r = Rot4::<L>::from_unit([&four[0], &four[1], &four[2], &four[3]]);
+            let cols = r.cols.map(|c| c.lanes());
+            for (k, q) in four.iter().enumerate() {
+                let expected = Rotation::from_unit(q);
+                for (c, (got, want)) in cols.iter().map(|col| col[k]).zip(expected.cols).enumerate() {
+                    for (d, (g, w)) in got.iter().zip(want.iter()).enumerate() {
+                        assert_eq!(g.to_bits(), w.to_bits(), "lane {k}, column {c}, component {d} of {q:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_lanes_form_the_scalar_rotations() {
+        rotations_from_quaternions_match::<A4>();
+        rotations_from_quaternions_match::<F4>();
+        #[cfg(target_arch = "x86_64")]
+        {
+            extern crate std;
+            #[target_feature(enable = "avx2")]
+            fn avx2() {
+                rotations_from_quaternions_match::<crate::lanes::Y4>();
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (just detected).
+                unsafe { avx2() }
+            }
+        }
+    }
 
     /// The lanes' atan is libm's, bit for bit, over its first range, and
     /// the mask holds exactly there: at both ends, next to them, across

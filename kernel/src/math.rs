@@ -8,8 +8,9 @@ pub type Vec3 = nalgebra::Vector3<f64>;
 pub type Quat = nalgebra::Quaternion<f64>;
 
 /// The rotation matrix R(q) of a unit quaternion, by columns: formed once
-/// per particle and step, it rotates a body vector in 9 multiplies where
-/// [`rotate`] needs 18.
+/// per beam end (in the beam lanes, `beam_lanes::Rot4::from_unit`, four at a
+/// time with these operations), it rotates the end's two body axes in 9
+/// multiplies each where [`rotate`] needs 18.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rotation {
     /// The lab images of the body axes e_x, e_y, e_z.

@@ -10,7 +10,7 @@ use crate::error::KernelError;
 use crate::events::{BreakEvent, BreakMode};
 use crate::exec::{BeamPath, Executor};
 use crate::lanes::{F4, Lane, V3};
-use crate::math::{self, Rotation, Vec3};
+use crate::math::{self, Quat, Rotation, Vec3};
 use crate::params::{BondedContact, BreakingParams, Damping, Model, Tangential};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
@@ -47,7 +47,8 @@ struct BeamInputs<'a> {
     theta_th: &'a [f64],
     broken: &'a [u8],
     x: &'a [Vec3],
-    rot: &'a [Rotation],
+    /// The predicted unit orientations (the law forms their rotations).
+    qn: &'a [Quat],
     breaking: BreakingParams,
     can_break: bool,
     record: bool,
@@ -103,7 +104,8 @@ impl BeamTask<'_> {
         let (i, j) = (p.bi[m] as usize, p.bj[m] as usize);
         let block = &p.blocks[m / 4];
         let (axes, k) = (block.axes(m % 4), block.constants(m % 4));
-        let r = beam::respond_rotated(&p.x[i], &p.x[j], &p.rot[i], &p.rot[j], &axes, &k);
+        let (r_i, r_j) = (Rotation::from_unit(&p.qn[i]), Rotation::from_unit(&p.qn[j]));
+        let r = beam::respond_rotated(&p.x[i], &p.x[j], &r_i, &r_j, &axes, &k);
         self.finish(o, &r, p);
     }
 
@@ -126,11 +128,11 @@ impl BeamTask<'_> {
         // again with atan's first range (beam_lanes::gathered's reasons),
         // each evaluation stored by its own copy of `store` so that the
         // common one keeps its results in registers.
-        let l = beam_lanes::gathered::<L, false>(p.x, p.rot, i, j, block);
+        let l = beam_lanes::gathered::<L, false, _>(p.x, p.qn, i, j, block);
         if L::bits(l.ok) == 0b1111 {
             self.store(o, &l, broken, p);
         } else {
-            self.store(o, &beam_lanes::gathered::<L, true>(p.x, p.rot, i, j, block), broken, p);
+            self.store(o, &beam_lanes::gathered::<L, true, _>(p.x, p.qn, i, j, block), broken, p);
         }
     }
 
@@ -190,7 +192,7 @@ impl BeamTask<'_> {
             {
                 for &j in ahead {
                     math::prefetch_at(p.x, j as usize);
-                    math::prefetch_at(p.rot, j as usize);
+                    math::prefetch_at(p.qn, j as usize);
                 }
             }
             if p.broken[m..m + 4].iter().all(|&b| b != 0) {
@@ -413,7 +415,7 @@ impl<S: Storage> Stepper<S> {
             theta_th: b.theta_th.as_ref(),
             broken: b.broken.as_ref(),
             x: state.particles.arena.x[0].as_ref(),
-            rot: s.rotation.as_ref(),
+            qn: s.orientation.as_ref(),
             breaking: model.breaking,
             can_break: model.breaking.enabled && mode == Mode::Step,
             record: mode != Mode::Probe,

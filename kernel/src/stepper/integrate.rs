@@ -5,7 +5,7 @@
 use crate::error::KernelError;
 use crate::exec::Executor;
 use crate::gear;
-use crate::math::{Quat, Rotation, Vec3, flat_mut, normalized, rotate_inv};
+use crate::math::{Quat, Vec3, flat_mut, normalized, rotate_inv};
 use crate::params::{GroupMotion, Model};
 use crate::state::State;
 use crate::storage::{Splitter, Storage};
@@ -220,7 +220,6 @@ impl<S: Storage> Stepper<S> {
         let mut qs = a.q.each_mut().map(|b| Splitter::new(&mut b.as_mut()[..n]));
         let group = &a.group.as_ref()[..n];
         let mut qn = Splitter::new(&mut self.s.orientation.as_mut()[..n]);
-        let mut rs = Splitter::new(&mut self.s.rotation.as_mut()[..n]);
         let mut om = Splitter::new(&mut self.s.omega.as_mut()[..n]);
         let mut ve = Splitter::new(&mut self.s.velocity.as_mut()[..n]);
         let x_ref = &self.s.x_ref.as_ref()[..n];
@@ -230,17 +229,13 @@ impl<S: Storage> Stepper<S> {
             group: &group[r.clone()],
             x_ref: &x_ref[r.clone()],
             qn: qn.take(r.len()),
-            rot: rs.take(r.len()),
             omega: om.take(r.len()),
             vel: ve.take(r.len()),
             moved: 0.0,
             low: Vec3::repeat(f64::INFINITY),
             high: Vec3::repeat(f64::NEG_INFINITY),
         });
-        // Only the beam law reads the rotations: a step without beams (a
-        // compaction's) does not form them.
-        let rotations = state.beams.live() > 0;
-        let c = PredictInputs { dt: model.dt, groups: &model.groups, drift, mode, rotations };
+        let c = PredictInputs { dt: model.dt, groups: &model.groups, drift, mode };
         match exec.beam_path() {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: an `Avx2` token exists only where the CPU has AVX2.
@@ -268,7 +263,6 @@ struct PredictTask<'a> {
     group: &'a [u8],
     x_ref: &'a [Vec3],
     qn: &'a mut [Quat],
-    rot: &'a mut [Rotation],
     omega: &'a mut [Vec3],
     vel: &'a mut [Vec3],
     moved: f64,
@@ -284,8 +278,6 @@ struct PredictInputs<'a> {
     /// Particle 0's displacement since the list was built \[m\].
     drift: Vec3,
     mode: Mode,
-    /// Whether to form the rotation matrices (there are live beams).
-    rotations: bool,
 }
 
 /// [`predict_task`] compiled for AVX2 (the element-wise predictor in
@@ -334,9 +326,6 @@ fn predict_task(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
             let qu = normalized(&t.q[0][k]);
             let qd = t.q[1][k] * (1.0 / dt);
             t.qn[k] = qu;
-            if c.rotations {
-                t.rot[k] = Rotation::from_unit(&qu);
-            }
             t.omega[k] = 2.0 * (qd * qu.conjugate()).imag();
             t.vel[k] = t.x[1][k] * (1.0 / dt);
             let d = t.x[0][k] - t.x_ref[k];

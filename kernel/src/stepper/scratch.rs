@@ -4,7 +4,7 @@
 use crate::beam_lanes::BeamBlock;
 use crate::contacts::Neighbour;
 use crate::error::KernelError;
-use crate::math::{Quat, Rotation, Vec3};
+use crate::math::{Quat, Vec3};
 use crate::storage::{Allocate, Storage};
 
 use super::Capacity;
@@ -91,9 +91,6 @@ impl Saved {
 pub struct Scratch<S: Storage> {
     /// Unit orientation of the predicted state.
     pub orientation: S::Buf<Quat>,
-    /// Its rotation matrix, formed only in a step with live beams (the
-    /// beam law is its one reader; a compaction has none).
-    pub rotation: S::Buf<Rotation>,
     /// Lab angular velocity of the predicted state \[rad/s\].
     pub omega: S::Buf<Vec3>,
     /// Velocity of the predicted state \[m/s\].
@@ -170,7 +167,6 @@ impl<S: Allocate> Scratch<S> {
         let z = Vec3::zeros();
         Self {
             orientation: S::filled(n, Quat::identity()),
-            rotation: S::filled(n, Rotation::IDENTITY),
             omega: S::filled(n, z),
             velocity: S::filled(n, z),
             force: S::filled(n, z),
@@ -218,7 +214,6 @@ impl<S: Storage> Scratch<S> {
             return Err(KernelError::BadParameter { name: "grid buckets (power of two)", value: h as f64 });
         }
         for (what, expected, found) in [
-            ("scratch.rotation", n, self.rotation.as_ref().len()),
             ("scratch.omega", n, self.omega.as_ref().len()),
             ("scratch.velocity", n, self.velocity.as_ref().len()),
             ("scratch.force", n, self.force.as_ref().len()),
