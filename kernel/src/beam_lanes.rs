@@ -35,7 +35,7 @@
 use crate::beam::{self, BeamAxes, BeamConstants, BeamResponse, BeamStiffness};
 use crate::breaking::Deformation;
 use crate::exec::BeamPath;
-use crate::lanes::{F4, Lane, V3};
+use crate::lanes::{F4, Lane, Q4, V3};
 use crate::math::{Quat, Rotation, Vec3};
 use crate::params::{AngleRule, BreakingParams, CompressionRule, StrainRule};
 
@@ -120,8 +120,7 @@ impl<L: Lane> Rot4<L> {
     /// predictor then forms no matrices.
     #[inline(always)]
     pub fn from_unit(q: [&Quat; 4]) -> Self {
-        let row = |q: &Quat| L::from_array([q.i, q.j, q.k, q.w]);
-        let [x, y, z, w] = L::transpose([row(q[0]), row(q[1]), row(q[2]), row(q[3])]);
+        let [x, y, z, w] = Q4::<L>::gather(q).c;
         let (x2, y2, z2) = (x + x, y + y, z + z);
         let (xx, yy, zz) = (x * x2, y * y2, z * z2);
         let (xy, xz, yz) = (x * y2, x * z2, y * z2);

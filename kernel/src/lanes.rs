@@ -34,7 +34,7 @@
 
 use core::ops::{Add, Div, Mul, Neg, Sub};
 
-use crate::math::Vec3;
+use crate::math::{Quat, Vec3};
 
 /// Four `f64` lanes and their element-wise IEEE 754 operations.
 pub(crate) trait Lane:
@@ -614,6 +614,99 @@ impl<L: Lane> Neg for V3<L> {
     #[inline(always)]
     fn neg(self) -> Self {
         V3 { x: -self.x, y: -self.y, z: -self.z }
+    }
+}
+
+/// Four quaternions, one per lane, by components (nalgebra's `coords`
+/// order: i, j, k, w). Their operations are nalgebra's, operation for
+/// operation, so that each lane has the bits of the scalar `Quat` code.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Q4<L> {
+    /// The i, j, k and w components.
+    pub c: [L; 4],
+}
+
+impl<L: Lane> Q4<L> {
+    /// The lanes `q[0]`..`q[3]`: four vector loads and a transpose.
+    #[inline(always)]
+    pub fn gather(q: [&Quat; 4]) -> Self {
+        Self { c: L::transpose([Self::row(q[0]), Self::row(q[1]), Self::row(q[2]), Self::row(q[3])]) }
+    }
+
+    /// One quaternion's components as lanes (one vector load).
+    #[inline(always)]
+    fn row(q: &Quat) -> L {
+        L::from_array([q.i, q.j, q.k, q.w])
+    }
+
+    /// The quaternion of lane values `r` (i, j, k, w).
+    #[inline(always)]
+    fn quat(r: L) -> Quat {
+        let [i, j, k, w] = r.to_array();
+        Quat::new(w, i, j, k)
+    }
+
+    /// The four lanes as quaternions (a transpose).
+    #[inline(always)]
+    pub fn lanes(&self) -> [Quat; 4] {
+        let [r0, r1, r2, r3] = L::transpose(self.c);
+        [Self::quat(r0), Self::quat(r1), Self::quat(r2), Self::quat(r3)]
+    }
+
+    /// From a scalar (real) part `w` and a vector part `v`, as
+    /// `Quat::from_parts`.
+    #[inline(always)]
+    pub fn from_parts(w: L, v: V3<L>) -> Self {
+        Self { c: [v.x, v.y, v.z, w] }
+    }
+
+    /// The vector part.
+    #[inline(always)]
+    pub fn imag(&self) -> V3<L> {
+        V3 { x: self.c[0], y: self.c[1], z: self.c[2] }
+    }
+
+    /// The scalar part.
+    #[inline(always)]
+    pub fn w(&self) -> L {
+        self.c[3]
+    }
+
+    /// Each component times `s` (`Quat * f64`).
+    #[inline(always)]
+    pub fn scale(self, s: L) -> Self {
+        let [i, j, k, w] = self.c;
+        Self { c: [i * s, j * s, k * s, w * s] }
+    }
+
+    /// The squared norm in nalgebra's order for four components,
+    /// `0 + ((i i + k k) + (j j + w w))`.
+    #[inline(always)]
+    pub fn norm_squared(&self) -> L {
+        let [i, j, k, w] = self.c;
+        L::splat(0.0) + ((i * i + k * k) + (j * j + w * w))
+    }
+
+    /// The Hamilton product `self * o` in nalgebra's order.
+    #[inline(always)]
+    pub fn mul(&self, o: &Self) -> Self {
+        let [ai, aj, ak, aw] = self.c;
+        let [bi, bj, bk, bw] = o.c;
+        Self {
+            c: [
+                aw * bi + ai * bw + aj * bk - ak * bj,
+                aw * bj - ai * bk + aj * bw + ak * bi,
+                aw * bk + ai * bj - aj * bi + ak * bw,
+                aw * bw - ai * bi - aj * bj - ak * bk,
+            ],
+        }
+    }
+
+    /// Component by component `self - o`.
+    #[inline(always)]
+    pub fn sub(&self, o: &Self) -> Self {
+        let ([ai, aj, ak, aw], [bi, bj, bk, bw]) = (self.c, o.c);
+        Self { c: [ai - bi, aj - bj, ak - bk, aw - bw] }
     }
 }
 

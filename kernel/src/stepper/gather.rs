@@ -8,7 +8,7 @@ use crate::contacts::Body;
 use crate::exec::{BeamPath, Executor};
 use crate::field;
 use crate::gear;
-use crate::lanes::{F4, Lane};
+use crate::lanes::{F4, Lane, Q4, V3};
 use crate::math::{self, Quat, Vec3, flat, flat_mut, normalized};
 use crate::params::{Attraction, GroupMotion, Model, Tangential};
 use crate::plate::{self, PlateSpring};
@@ -16,7 +16,9 @@ use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
 use super::account::{ForceSums, SumJob};
-use super::integrate::{BLOCK, QZERO, correct_rotation, correct_translation, prescribe_axes, renormalize, rotation_r2};
+use super::integrate::{
+    BLOCK, QZERO, correct_rotation, correct_translation, prescribe_axes, renormalize, rotation_r2, rotation_r2_4,
+};
 use super::tasks::{PREFETCH_FROM, run_beside, split};
 use super::{Mode, ParticleTerms, Saved, Scratch, Stepper};
 
@@ -201,6 +203,65 @@ impl Inputs<'_> {
     }
 }
 
+impl Inputs<'_> {
+    /// The free particles `o..o + 4` of the task after the Gear corrector:
+    /// [`renormalize`] and [`Inputs::finish`] for four at once in lanes,
+    /// with their operations in nalgebra's order ([`Q4`], [`V3`]), so each
+    /// lane's bits; the first non-finite particle found in lane order, as
+    /// one at a time.
+    #[inline(always)]
+    fn finish4<L: Lane>(&self, t: &mut Task<'_>, o: usize) {
+        let i = t.start + o;
+        let (q0, q1) = (Q4::<L>::gather(four(t.q[0], o)), Q4::<L>::gather(four(t.q[1], o)));
+        // normalized(q0): q0 (1 / sqrt(|q0|^2)), the identity where the
+        // squared norm is not positive.
+        let n2 = q0.norm_squared();
+        let scaled = q0.scale(L::splat(1.0) / n2.sqrt());
+        let positive = n2.gt(L::splat(0.0));
+        let (zero, [si, sj, sk, sw]) = (L::splat(0.0), scaled.c);
+        let q0 = Q4 {
+            c: [
+                L::select(positive, si, zero),
+                L::select(positive, sj, zero),
+                L::select(positive, sk, zero),
+                L::select(positive, sw, L::splat(1.0)),
+            ],
+        };
+        // q1 - q0 (q0 . q1), the dot in nalgebra's four-component order.
+        let ([ai, aj, ak, aw], [bi, bj, bk, bw]) = (q0.c, q1.c);
+        let along = (ai * bi + ak * bk) + (aj * bj + aw * bw);
+        let q1 = q1.sub(&q0.scale(along));
+        let (l0, l1) = (q0.lanes(), q1.lanes());
+        t.q[0][o..o + 4].copy_from_slice(&l0);
+        t.q[1][o..o + 4].copy_from_slice(&l1);
+        // The energies: v = x_1 / dt, w = 2 ((q_1 / dt) q_0*)'s vector part.
+        let inv_dt = L::splat(1.0 / self.dt);
+        let v = V3::<L>::gather(four(t.x[1], o)).scale(inv_dt);
+        let [ci, cj, ck, cw] = q0.c;
+        let conj = Q4 { c: [-ci, -cj, -ck, cw] };
+        let w = q1.scale(inv_dt).mul(&conj).imag().scale(L::splat(2.0));
+        let m = L::from_array([self.mass[i], self.mass[i + 1], self.mass[i + 2], self.mass[i + 3]]);
+        let inertia = L::from_array([self.inertia[i], self.inertia[i + 1], self.inertia[i + 2], self.inertia[i + 3]]);
+        let half = L::splat(0.5);
+        let kt = (half * m * v.norm_squared()).to_array();
+        let kr = (half * inertia * w.norm_squared()).to_array();
+        for k in 0..4 {
+            let term = &mut t.terms[o + k];
+            term.kinetic_translational = kt[k];
+            term.kinetic_rotational = kr[k];
+        }
+        if t.bad.is_none() {
+            let x0 = V3::<L>::gather(four(t.x[0], o));
+            let all = finite(x0.x) & finite(x0.y) & finite(x0.z);
+            let all = all & finite(v.x) & finite(v.y) & finite(v.z);
+            let all = all & finite(w.x) & finite(w.y) & finite(w.z);
+            if all != 0b1111 {
+                t.bad = Some(i + (!all).trailing_zeros() as usize);
+            }
+        }
+    }
+}
+
 /// The phase over a task's particles one at a time, in any mode: the
 /// scalar path, priming and its probe.
 #[inline(always)]
@@ -260,26 +321,54 @@ fn step_task<L: Lane>(t: &mut Task<'_>, c: &Inputs<'_>) {
     let mut b = 0;
     while b < n {
         let e = (b + BLOCK).min(n);
+        let mut fixed = [false; BLOCK];
         for o in b..e {
             let i = t.start + o;
-            let (f, tq, term, motion) = c.load::<L>(t, o);
+            let (f, _, term, motion) = c.load::<L>(t, o);
             t.terms[o] = term;
             held_x[o - b] = t.x[0][o];
             dx[o - b] = (f / c.mass[i]) * (0.5 * dt * dt) - t.x[2][o];
-            dq[o - b] = if motion.fix_rotation {
+            fixed[o - b] = motion.fix_rotation;
+        }
+        // The quaternions' differences, four particles at a time in lanes
+        // (the torques just stored), the block's remainder one by one.
+        let mut o = b;
+        while o + 4 <= e {
+            let i = t.start + o;
+            let (q1, q2) = (Q4::<L>::gather(four(t.q[1], o)), Q4::gather(four(t.q[2], o)));
+            let qu = Q4::gather(four(c.qn, i));
+            let tq = V3::gather(four(t.torque, o));
+            let inertia = L::from_array([c.inertia[i], c.inertia[i + 1], c.inertia[i + 2], c.inertia[i + 3]]);
+            let d = rotation_r2_4(&q1, &qu, &tq, inertia, dt).sub(&q2).lanes();
+            dq[o - b..o - b + 4].copy_from_slice(&d);
+            o += 4;
+        }
+        for o in o..e {
+            let i = t.start + o;
+            dq[o - b] = rotation_r2(&t.q[1][o], &c.qn[i], &t.torque[o], c.inertia[i], dt) - t.q[2][o];
+        }
+        for (d, &fixed) in dq.iter_mut().zip(&fixed[..e - b]) {
+            if fixed {
                 // Not corrected: the predictor left q_1.. at +0 and q_0
                 // without a negative zero (q_0 + (+0)), so adding 0 c_k
                 // keeps every bit.
-                QZERO
-            } else {
-                rotation_r2(&t.q[1][o], &c.qn[i], &tq, c.inertia[i], dt) - t.q[2][o]
-            };
+                *d = QZERO;
+            }
         }
         let len = e - b;
         gear::correct_many(t.x.each_mut().map(|r| flat_mut(&mut r[b..e])), flat(&dx[..len]), c.c0);
         gear::correct_many(t.q.each_mut().map(|r| flat_mut(&mut r[b..e])), flat(&dq[..len]), c.c0);
-        for o in b..e {
-            let g = c.group[t.start + o] as usize;
+        let mut o = b;
+        while o < e {
+            // Four free particles: their unit quaternions and energies in
+            // lanes ([`Inputs::finish4`]).
+            let i = t.start + o;
+            if o + 4 <= e && c.group[i..i + 4] == [0; 4] {
+                c.finish4::<L>(t, o);
+                o += 4;
+                continue;
+            }
+            let g = c.group[i] as usize;
             let motion = if g == 0 { &GroupMotion::FREE } else { &c.groups[g] };
             if g != 0 {
                 let mut x: [Vec3; 6] = core::array::from_fn(|d| t.x[d][o]);
@@ -294,9 +383,23 @@ fn step_task<L: Lane>(t: &mut Task<'_>, c: &Inputs<'_>) {
             }
             let (x, q) = ([t.x[0][o], t.x[1][o]], [t.q[0][o], t.q[1][o]]);
             c.finish(t, o, x, q);
+            o += 1;
         }
         b = e;
     }
+}
+
+/// The lanes of `a` that are finite, as bits ([`Lane::bits`]).
+#[inline(always)]
+fn finite<L: Lane>(a: L) -> u8 {
+    L::bits(a.abs().lt(L::splat(f64::INFINITY)))
+}
+
+/// The four items of `s` from `k` (panics past the end, as indexing).
+#[inline(always)]
+fn four<T>(s: &[T], k: usize) -> [&T; 4] {
+    let s = &s[k..k + 4];
+    [&s[0], &s[1], &s[2], &s[3]]
 }
 
 /// How many particles ahead of its sum the gather asks for a particle's

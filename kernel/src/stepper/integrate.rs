@@ -5,6 +5,7 @@
 use crate::error::KernelError;
 use crate::exec::Executor;
 use crate::gear;
+use crate::lanes::{Lane, Q4, V3};
 use crate::math::{Quat, Vec3, flat_mut, normalized, rotate_inv};
 use crate::params::{GroupMotion, Model};
 use crate::state::State;
@@ -96,6 +97,20 @@ pub(super) fn rotation_r2(q1: &Quat, qu: &Quat, torque: &Vec3, inertia: f64, dt:
     let wdot_b = rotate_inv(qu, torque) / inertia;
     let qdd = qu * Quat::from_parts(-2.0 * qd.coords.norm_squared(), wdot_b) * 0.5;
     qdd * (0.5 * dt * dt)
+}
+
+/// [`rotation_r2`] of four particles, one per lane: the same operations
+/// in the same order (nalgebra's: [`Q4`], [`V3`]), so each lane's bits.
+#[inline(always)]
+pub(super) fn rotation_r2_4<L: Lane>(q1: &Q4<L>, qu: &Q4<L>, torque: &V3<L>, inertia: L, dt: f64) -> Q4<L> {
+    let qd = q1.scale(L::splat(1.0 / dt));
+    // rotate_inv(qu, torque): v + w t + u x t, with u = -imag, t = 2 u x v.
+    let u = -qu.imag();
+    let t = u.cross(torque).scale(L::splat(2.0));
+    let r = *torque + t.scale(qu.w()) + u.cross(&t);
+    let wdot_b = V3 { x: r.x / inertia, y: r.y / inertia, z: r.z / inertia };
+    let qdd = qu.mul(&Q4::from_parts(L::splat(-2.0) * qd.norm_squared(), wdot_b)).scale(L::splat(0.5));
+    qdd.scale(L::splat(0.5 * dt * dt))
 }
 
 /// A corrected unit q_0 and q_1 with its component along q_0 removed (the
@@ -334,5 +349,72 @@ fn predict_task(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
             t.high = t.high.sup(&d);
         }
         b = e;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{rotation_r2, rotation_r2_4};
+    use crate::lanes::{A4, F4, Lane, Q4, V3};
+    use crate::math::{Quat, Vec3, normalized};
+
+    /// Quaternions of many directions and sizes (unit ones and not), with
+    /// zeros of both signs among them.
+    fn quaternions() -> [Quat; 16] {
+        core::array::from_fn(|k| {
+            let t = k as f64;
+            let q = Quat::new(libm::cos(0.7 * t), libm::sin(1.3 * t) * 1e-3, -0.2 + 0.05 * t, libm::cos(2.9 * t));
+            match k {
+                0 => Quat::identity(),
+                1 => Quat::new(-0.0, 0.0, -0.0, 1.0),
+                _ if k % 3 == 0 => q * (1.0 + 1e-9 * t),
+                _ => normalized(&q),
+            }
+        })
+    }
+
+    fn four(s: &[Quat], o: usize) -> [&Quat; 4] {
+        [&s[o], &s[o + 1], &s[o + 2], &s[o + 3]]
+    }
+
+    /// The lanes' quaternion product, squared norm and [`rotation_r2_4`]
+    /// give, lane by lane, the bits of nalgebra's and [`rotation_r2`].
+    fn lanes_match<L: Lane>() {
+        let q = quaternions();
+        let torque: [Vec3; 16] = core::array::from_fn(|k| Vec3::new(1e-3 * k as f64, -2.5e-4, 7e-5 * (k as f64 - 7.5)));
+        let dt = 1e-8;
+        for b in (0..16).step_by(4) {
+            let (a, c) = (Q4::<L>::gather(four(&q, b)), Q4::<L>::gather(four(&q, (b + 5) % 13)));
+            let inertia = L::from_array([1.1e-13, 2.3e-13, 9.7e-14, 4.0e-13]);
+            let tq = V3::<L>::gather([&torque[b], &torque[b + 1], &torque[b + 2], &torque[b + 3]]);
+            let (product, n2, r2) =
+                (a.mul(&c).lanes(), a.norm_squared().to_array(), rotation_r2_4(&c, &a, &tq, inertia, dt));
+            let r2 = r2.lanes();
+            for k in 0..4 {
+                let (qa, qc) = (q[b + k], q[(b + 5) % 13 + k]);
+                assert_eq!(product[k].coords.map(f64::to_bits), (qa * qc).coords.map(f64::to_bits), "product {k}");
+                assert_eq!(n2[k].to_bits(), qa.coords.norm_squared().to_bits(), "norm {k}");
+                let want = rotation_r2(&qc, &qa, &torque[b + k], inertia.to_array()[k], dt);
+                assert_eq!(r2[k].coords.map(f64::to_bits), want.coords.map(f64::to_bits), "r2 {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_lanes_quaternions_give_the_scalar_bits() {
+        lanes_match::<A4>();
+        lanes_match::<F4>();
+        #[cfg(target_arch = "x86_64")]
+        {
+            extern crate std;
+            #[target_feature(enable = "avx2")]
+            fn avx2() {
+                lanes_match::<crate::lanes::Y4>();
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (just detected).
+                unsafe { avx2() }
+            }
+        }
     }
 }
