@@ -702,6 +702,30 @@ impl<L: Lane> Q4<L> {
         }
     }
 
+    /// Each lane divided by its norm, the identity where the squared norm
+    /// is not positive: `math::normalized`, `q (1 / sqrt(|q|^2))`.
+    #[inline(always)]
+    pub fn normalized(&self) -> Self {
+        let n2 = self.norm_squared();
+        let [si, sj, sk, sw] = self.scale(L::splat(1.0) / n2.sqrt()).c;
+        let (positive, zero) = (n2.gt(L::splat(0.0)), L::splat(0.0));
+        Self {
+            c: [
+                L::select(positive, si, zero),
+                L::select(positive, sj, zero),
+                L::select(positive, sk, zero),
+                L::select(positive, sw, L::splat(1.0)),
+            ],
+        }
+    }
+
+    /// The conjugate, the vector part negated (`Quat::conjugate`).
+    #[inline(always)]
+    pub fn conjugate(&self) -> Self {
+        let [i, j, k, w] = self.c;
+        Self { c: [-i, -j, -k, w] }
+    }
+
     /// Component by component `self - o`.
     #[inline(always)]
     pub fn sub(&self, o: &Self) -> Self {

@@ -213,20 +213,7 @@ impl Inputs<'_> {
     fn finish4<L: Lane>(&self, t: &mut Task<'_>, o: usize) {
         let i = t.start + o;
         let (q0, q1) = (Q4::<L>::gather(four(t.q[0], o)), Q4::<L>::gather(four(t.q[1], o)));
-        // normalized(q0): q0 (1 / sqrt(|q0|^2)), the identity where the
-        // squared norm is not positive.
-        let n2 = q0.norm_squared();
-        let scaled = q0.scale(L::splat(1.0) / n2.sqrt());
-        let positive = n2.gt(L::splat(0.0));
-        let (zero, [si, sj, sk, sw]) = (L::splat(0.0), scaled.c);
-        let q0 = Q4 {
-            c: [
-                L::select(positive, si, zero),
-                L::select(positive, sj, zero),
-                L::select(positive, sk, zero),
-                L::select(positive, sw, L::splat(1.0)),
-            ],
-        };
+        let q0 = q0.normalized();
         // q1 - q0 (q0 . q1), the dot in nalgebra's four-component order.
         let ([ai, aj, ak, aw], [bi, bj, bk, bw]) = (q0.c, q1.c);
         let along = (ai * bi + ak * bk) + (aj * bj + aw * bw);
@@ -237,9 +224,7 @@ impl Inputs<'_> {
         // The energies: v = x_1 / dt, w = 2 ((q_1 / dt) q_0*)'s vector part.
         let inv_dt = L::splat(1.0 / self.dt);
         let v = V3::<L>::gather(four(t.x[1], o)).scale(inv_dt);
-        let [ci, cj, ck, cw] = q0.c;
-        let conj = Q4 { c: [-ci, -cj, -ck, cw] };
-        let w = q1.scale(inv_dt).mul(&conj).imag().scale(L::splat(2.0));
+        let w = q1.scale(inv_dt).mul(&q0.conjugate()).imag().scale(L::splat(2.0));
         let m = L::from_array([self.mass[i], self.mass[i + 1], self.mass[i + 2], self.mass[i + 3]]);
         let inertia = L::from_array([self.inertia[i], self.inertia[i + 1], self.inertia[i + 2], self.inertia[i + 3]]);
         let half = L::splat(0.5);

@@ -257,7 +257,7 @@ impl<S: Storage> Stepper<S> {
             crate::exec::BeamPath::Avx2(_) => {
                 exec.run(&mut tasks, &|t: &mut PredictTask<'_>| unsafe { predict_task_avx2(t, &c) })
             }
-            _ => exec.run(&mut tasks, &|t: &mut PredictTask<'_>| predict_task(t, &c)),
+            _ => exec.run(&mut tasks, &|t: &mut PredictTask<'_>| predict_task::<crate::lanes::F4>(t, &c)),
         }
         let moved = tasks.iter().fold(0.0f64, |m, t| m.max(t.moved));
         let low = tasks.iter().fold(Vec3::repeat(f64::INFINITY), |m, t| m.inf(&t.low));
@@ -300,7 +300,7 @@ struct PredictInputs<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn predict_task_avx2(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
-    predict_task(t, c)
+    predict_task::<crate::lanes::Y4>(t, c)
 }
 
 /// The predictor over a task's particles, block by block: the prescribed
@@ -308,8 +308,13 @@ fn predict_task_avx2(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
 /// components, then each particle's orientation, rotation, velocities and
 /// displacement.
 #[inline(always)]
-fn predict_task(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
+fn predict_task<L: Lane>(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
     let (dt, n) = (c.dt, t.qn.len());
+    let inv_dt = L::splat(1.0 / dt);
+    let drift = V3 { x: L::splat(c.drift.x), y: L::splat(c.drift.y), z: L::splat(c.drift.z) };
+    let mut moved = L::splat(0.0);
+    let (inf, sup) = (L::splat(f64::INFINITY), L::splat(f64::NEG_INFINITY));
+    let (mut low, mut high) = (V3 { x: inf, y: inf, z: inf }, V3 { x: sup, y: sup, z: sup });
     let mut b = 0;
     while b < n {
         let e = (b + BLOCK).min(n);
@@ -337,7 +342,22 @@ fn predict_task(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
             gear::predict_many(t.x.each_mut().map(|r| flat_mut(&mut r[b..e])));
             gear::predict_many(t.q.each_mut().map(|r| flat_mut(&mut r[b..e])));
         }
-        for k in b..e {
+        // Four particles at a time in lanes, the block's remainder one by
+        // one: the same operations (nalgebra's orders, [`Q4`]).
+        let mut k = b;
+        while k + 4 <= e {
+            let qu = Q4::<L>::gather(four(t.q[0], k)).normalized();
+            let qd = Q4::<L>::gather(four(t.q[1], k)).scale(inv_dt);
+            t.qn[k..k + 4].copy_from_slice(&qu.lanes());
+            t.omega[k..k + 4].copy_from_slice(&qd.mul(&qu.conjugate()).imag().scale(L::splat(2.0)).lanes());
+            t.vel[k..k + 4].copy_from_slice(&V3::<L>::gather(four(t.x[1], k)).scale(inv_dt).lanes());
+            let d = V3::<L>::gather(four(t.x[0], k)) - V3::gather(four(t.x_ref, k));
+            moved = moved.max((d - drift).norm_squared());
+            low = V3 { x: low.x.min(d.x), y: low.y.min(d.y), z: low.z.min(d.z) };
+            high = V3 { x: high.x.max(d.x), y: high.y.max(d.y), z: high.z.max(d.z) };
+            k += 4;
+        }
+        for k in k..e {
             let qu = normalized(&t.q[0][k]);
             let qd = t.q[1][k] * (1.0 / dt);
             t.qn[k] = qu;
@@ -350,6 +370,22 @@ fn predict_task(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
         }
         b = e;
     }
+    // The lanes' bounds into the task's: maxima and minima in any order
+    // are the same values (a zero's sign aside, which the bound's squares
+    // drop: `Stepper::predict`).
+    let (moved, low, high) = (moved.to_array(), low.lanes(), high.lanes());
+    for k in 0..4 {
+        t.moved = t.moved.max(moved[k]);
+        t.low = t.low.inf(&low[k]);
+        t.high = t.high.sup(&high[k]);
+    }
+}
+
+/// The four items of `s` from `k` (panics past the end, as indexing).
+#[inline(always)]
+fn four<T>(s: &[T], k: usize) -> [&T; 4] {
+    let s = &s[k..k + 4];
+    [&s[0], &s[1], &s[2], &s[3]]
 }
 
 #[cfg(test)]
@@ -358,8 +394,8 @@ mod tests {
     use crate::lanes::{A4, F4, Lane, Q4, V3};
     use crate::math::{Quat, Vec3, normalized};
 
-    /// Quaternions of many directions and sizes (unit ones and not), with
-    /// zeros of both signs among them.
+    /// Quaternions of many directions and sizes (unit ones and not, and a
+    /// zero one), with zeros of both signs among their components.
     fn quaternions() -> [Quat; 16] {
         core::array::from_fn(|k| {
             let t = k as f64;
@@ -367,6 +403,7 @@ mod tests {
             match k {
                 0 => Quat::identity(),
                 1 => Quat::new(-0.0, 0.0, -0.0, 1.0),
+                2 => Quat::new(0.0, -0.0, 0.0, 0.0),
                 _ if k % 3 == 0 => q * (1.0 + 1e-9 * t),
                 _ => normalized(&q),
             }
@@ -377,8 +414,9 @@ mod tests {
         [&s[o], &s[o + 1], &s[o + 2], &s[o + 3]]
     }
 
-    /// The lanes' quaternion product, squared norm and [`rotation_r2_4`]
-    /// give, lane by lane, the bits of nalgebra's and [`rotation_r2`].
+    /// The lanes' quaternion product, squared norm, unit quaternion,
+    /// conjugate and [`rotation_r2_4`] give, lane by lane, the bits of
+    /// nalgebra's, `math::normalized` and [`rotation_r2`].
     fn lanes_match<L: Lane>() {
         let q = quaternions();
         let torque: [Vec3; 16] = core::array::from_fn(|k| Vec3::new(1e-3 * k as f64, -2.5e-4, 7e-5 * (k as f64 - 7.5)));
@@ -394,6 +432,9 @@ mod tests {
                 let (qa, qc) = (q[b + k], q[(b + 5) % 13 + k]);
                 assert_eq!(product[k].coords.map(f64::to_bits), (qa * qc).coords.map(f64::to_bits), "product {k}");
                 assert_eq!(n2[k].to_bits(), qa.coords.norm_squared().to_bits(), "norm {k}");
+                let (unit, conj) = (a.normalized().lanes()[k], a.conjugate().lanes()[k]);
+                assert_eq!(unit.coords.map(f64::to_bits), normalized(&qa).coords.map(f64::to_bits), "unit {k}");
+                assert_eq!(conj.coords.map(f64::to_bits), qa.conjugate().coords.map(f64::to_bits), "conjugate {k}");
                 let want = rotation_r2(&qc, &qa, &torque[b + k], inertia.to_array()[k], dt);
                 assert_eq!(r2[k].coords.map(f64::to_bits), want.coords.map(f64::to_bits), "r2 {k}");
             }
