@@ -512,7 +512,7 @@ impl Orientations for [Quat] {
 
 /// The lanes whose beams hold under the breaking rule `p` with
 /// thresholds `eps_th` \[-\] and `theta_th` \[rad\]: exactly the lanes for
-/// which [`breaking::check`] returns `None` on [`Lanes4::response`] (its
+/// which [`crate::breaking::check`] returns `None` on [`Lanes4::responses`] (its
 /// strain, its ratios and its sum are the same operations; the maximum of
 /// two end angles is `f64::max`'s, NaN rule included, and a signed zero,
 /// which `f64::max` leaves open, changes no comparison). `None` for the

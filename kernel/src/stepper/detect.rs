@@ -298,7 +298,7 @@ fn build_neighbours<E: Executor>(exec: &E, c: &Candidates<'_>, out: &mut [Neighb
     Ok(total)
 }
 
-/// [`contacts::filter`] over ranges of the list in one parallel pass: each
+/// [`crate::contacts::filter`] over ranges of the list in one parallel pass: each
 /// task writes the contacts of its range into its own share of the contact
 /// buffers, then the shares are moved together in task order, so the list
 /// comes out in the neighbour list's order whatever the tasks (as the list

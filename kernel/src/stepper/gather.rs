@@ -2,7 +2,9 @@
 //! order, adds the plate, the field and its group's load, and the corrector
 //! of [`super::integrate`] advances it: one particle at a time on the scalar
 //! path and while priming, block by block in a step (the Gear corrector
-//! element by element over a block's components, [`crate::gear::correct_many`]).
+//! element by element over a block's components, [`crate::gear::correct_many`];
+//! each particle's quaternion arithmetic four particles at a time in lanes,
+//! [`crate::lanes::Q4`], with the scalar code's operations and bits).
 
 use crate::contacts::Body;
 use crate::exec::{BeamPath, Executor};
@@ -293,9 +295,11 @@ fn step_task_avx2(t: &mut Task<'_>, c: &Inputs<'_>) {
 
 /// A step over a task's particles, block by block, with the operations of
 /// [`particle_task`] in another grouping: each particle's load and
-/// corrector differences; the Gear corrector element by element over the
-/// block's components; then each particle's prescribed axes, unit
-/// quaternion and energies.
+/// translation's corrector difference; the rotations' differences four
+/// particles at a time in lanes `L` ([`rotation_r2_4`]); the Gear corrector
+/// element by element over the block's components; then each particle's
+/// prescribed axes, unit quaternion and energies (four free particles at a
+/// time in lanes, [`Inputs::finish4`]).
 #[inline(always)]
 fn step_task<L: Lane>(t: &mut Task<'_>, c: &Inputs<'_>) {
     let (dt, n) = (c.dt, t.force.len());

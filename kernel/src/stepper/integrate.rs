@@ -305,8 +305,10 @@ fn predict_task_avx2(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
 
 /// The predictor over a task's particles, block by block: the prescribed
 /// motions, the Gear predictor element by element over the block's
-/// components, then each particle's orientation, rotation, velocities and
-/// displacement.
+/// components, then each particle's unit orientation, angular velocity,
+/// velocity and displacement, four particles at a time in lanes `L` (the
+/// scalar operations in nalgebra's orders, [`Q4`]; a block's remainder
+/// one by one).
 #[inline(always)]
 fn predict_task<L: Lane>(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
     let (dt, n) = (c.dt, t.qn.len());
