@@ -698,20 +698,7 @@ mod tests {
 
     #[test]
     fn the_lanes_form_the_scalar_rotations() {
-        rotations_from_quaternions_match::<A4>();
-        rotations_from_quaternions_match::<F4>();
-        #[cfg(target_arch = "x86_64")]
-        {
-            extern crate std;
-            #[target_feature(enable = "avx2")]
-            fn avx2() {
-                rotations_from_quaternions_match::<crate::lanes::Y4>();
-            }
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2 (just detected).
-                unsafe { avx2() }
-            }
-        }
+        crate::lanes::on_every_lane_type!(rotations_from_quaternions_match);
     }
 
     /// The lanes' atan is libm's, bit for bit, over its first range, and

@@ -679,12 +679,18 @@ impl<L: Lane> Q4<L> {
         Self { c: [i * s, j * s, k * s, w * s] }
     }
 
-    /// The squared norm in nalgebra's order for four components,
-    /// `0 + ((i i + k k) + (j j + w w))`.
+    /// The dot product of the components in nalgebra's order for four,
+    /// `(i i' + k k') + (j j' + w w')`.
+    #[inline(always)]
+    pub fn dot(&self, o: &Self) -> L {
+        let ([ai, aj, ak, aw], [bi, bj, bk, bw]) = (self.c, o.c);
+        (ai * bi + ak * bk) + (aj * bj + aw * bw)
+    }
+
+    /// The squared norm in nalgebra's order, `0 + self.dot(self)`.
     #[inline(always)]
     pub fn norm_squared(&self) -> L {
-        let [i, j, k, w] = self.c;
-        L::splat(0.0) + ((i * i + k * k) + (j * j + w * w))
+        L::splat(0.0) + self.dot(self)
     }
 
     /// The Hamilton product `self * o` in nalgebra's order.
@@ -733,6 +739,39 @@ impl<L: Lane> Q4<L> {
         Self { c: [ai - bi, aj - bj, ak - bk, aw - bw] }
     }
 }
+
+/// The four items of `s` from `k`, to gather into lanes (panics past the
+/// end, as indexing does).
+#[inline(always)]
+pub(crate) fn four<T>(s: &[T], k: usize) -> [&T; 4] {
+    let s = &s[k..k + 4];
+    [&s[0], &s[1], &s[2], &s[3]]
+}
+
+/// Runs the generic test function `$f::<L>()` for every lane type: the
+/// plain arrays, the baseline type and, where the CPU has it, AVX2 (inside
+/// a function compiled for it).
+#[cfg(test)]
+macro_rules! on_every_lane_type {
+    ($f:ident) => {{
+        $f::<crate::lanes::A4>();
+        $f::<crate::lanes::F4>();
+        #[cfg(target_arch = "x86_64")]
+        {
+            extern crate std;
+            #[target_feature(enable = "avx2")]
+            fn avx2() {
+                $f::<crate::lanes::Y4>();
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (just detected).
+                unsafe { avx2() }
+            }
+        }
+    }};
+}
+#[cfg(test)]
+pub(crate) use on_every_lane_type;
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) use avx::Y4;

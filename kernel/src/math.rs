@@ -244,8 +244,9 @@ pub fn prefetch_at<T>(items: &[T], k: usize) {
 mod tests {
     use super::{Vec3, norm, prefetch_at, sqrt};
 
-    /// A prefetch past the end of its slice (or of an empty one) asks for
-    /// a line and reads nothing: no fault, the values unchanged.
+    /// A prefetch past the end of its slice (or of an empty one) neither
+    /// panics nor faults: an indexed or bounds-checked address would panic
+    /// here, which is what the step's prefetch loops must not do.
     #[test]
     fn a_prefetch_past_the_end_reads_nothing() {
         let v = [1.5f64, -2.0, 3.25];

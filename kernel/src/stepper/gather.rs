@@ -10,7 +10,7 @@ use crate::contacts::Body;
 use crate::exec::{BeamPath, Executor};
 use crate::field;
 use crate::gear;
-use crate::lanes::{F4, Lane, Q4, V3};
+use crate::lanes::{F4, Lane, Q4, V3, four};
 use crate::math::{self, Quat, Vec3, flat, flat_mut, normalized};
 use crate::params::{Attraction, GroupMotion, Model, Tangential};
 use crate::plate::{self, PlateSpring};
@@ -19,7 +19,8 @@ use crate::storage::{Splitter, Storage};
 
 use super::account::{ForceSums, SumJob};
 use super::integrate::{
-    BLOCK, QZERO, correct_rotation, correct_translation, prescribe_axes, renormalize, rotation_r2, rotation_r2_4,
+    BLOCK, QZERO, correct_rotation, correct_translation, prescribe_axes, renormalize, renormalize4, rotation_r2,
+    rotation_r2_4,
 };
 use super::tasks::{PREFETCH_FROM, run_beside, split};
 use super::{Mode, ParticleTerms, Saved, Scratch, Stepper};
@@ -214,12 +215,7 @@ impl Inputs<'_> {
     #[inline(always)]
     fn finish4<L: Lane>(&self, t: &mut Task<'_>, o: usize) {
         let i = t.start + o;
-        let (q0, q1) = (Q4::<L>::gather(four(t.q[0], o)), Q4::<L>::gather(four(t.q[1], o)));
-        let q0 = q0.normalized();
-        // q1 - q0 (q0 . q1), the dot in nalgebra's four-component order.
-        let ([ai, aj, ak, aw], [bi, bj, bk, bw]) = (q0.c, q1.c);
-        let along = (ai * bi + ak * bk) + (aj * bj + aw * bw);
-        let q1 = q1.sub(&q0.scale(along));
+        let (q0, q1) = renormalize4(&Q4::<L>::gather(four(t.q[0], o)), &Q4::gather(four(t.q[1], o)));
         let (l0, l1) = (q0.lanes(), q1.lanes());
         t.q[0][o..o + 4].copy_from_slice(&l0);
         t.q[1][o..o + 4].copy_from_slice(&l1);
@@ -382,13 +378,6 @@ fn step_task<L: Lane>(t: &mut Task<'_>, c: &Inputs<'_>) {
 #[inline(always)]
 fn finite<L: Lane>(a: L) -> u8 {
     L::bits(a.abs().lt(L::splat(f64::INFINITY)))
-}
-
-/// The four items of `s` from `k` (panics past the end, as indexing).
-#[inline(always)]
-fn four<T>(s: &[T], k: usize) -> [&T; 4] {
-    let s = &s[k..k + 4];
-    [&s[0], &s[1], &s[2], &s[3]]
 }
 
 /// How many particles ahead of its sum the gather asks for a particle's

@@ -5,7 +5,7 @@
 use crate::error::KernelError;
 use crate::exec::Executor;
 use crate::gear;
-use crate::lanes::{Lane, Q4, V3};
+use crate::lanes::{Lane, Q4, V3, four};
 use crate::math::{Quat, Vec3, flat_mut, normalized, rotate_inv};
 use crate::params::{GroupMotion, Model};
 use crate::state::State;
@@ -120,6 +120,15 @@ pub(super) fn renormalize(q0: &mut Quat, q1: &mut Quat) {
     *q0 = normalized(q0);
     let along = q0.coords.dot(&q1.coords);
     *q1 -= *q0 * along;
+}
+
+/// [`renormalize`] of four particles' `q0` and `q1`, one per lane, with
+/// its operations in nalgebra's order ([`Q4::normalized`], [`Q4::dot`]).
+#[inline(always)]
+pub(super) fn renormalize4<L: Lane>(q0: &Q4<L>, q1: &Q4<L>) -> (Q4<L>, Q4<L>) {
+    let q0 = q0.normalized();
+    let along = q0.dot(q1);
+    (q0, q1.sub(&q0.scale(along)))
 }
 
 /// The corrector of one particle's quaternion vector `q` for lab torque
@@ -383,17 +392,10 @@ fn predict_task<L: Lane>(t: &mut PredictTask<'_>, c: &PredictInputs<'_>) {
     }
 }
 
-/// The four items of `s` from `k` (panics past the end, as indexing).
-#[inline(always)]
-fn four<T>(s: &[T], k: usize) -> [&T; 4] {
-    let s = &s[k..k + 4];
-    [&s[0], &s[1], &s[2], &s[3]]
-}
-
 #[cfg(test)]
 mod tests {
-    use super::{rotation_r2, rotation_r2_4};
-    use crate::lanes::{A4, F4, Lane, Q4, V3};
+    use super::{renormalize, renormalize4, rotation_r2, rotation_r2_4};
+    use crate::lanes::{Lane, Q4, V3, four, on_every_lane_type};
     use crate::math::{Quat, Vec3, normalized};
 
     /// Quaternions of many directions and sizes (unit ones and not, and a
@@ -412,13 +414,10 @@ mod tests {
         })
     }
 
-    fn four(s: &[Quat], o: usize) -> [&Quat; 4] {
-        [&s[o], &s[o + 1], &s[o + 2], &s[o + 3]]
-    }
-
     /// The lanes' quaternion product, squared norm, unit quaternion,
-    /// conjugate and [`rotation_r2_4`] give, lane by lane, the bits of
-    /// nalgebra's, `math::normalized` and [`rotation_r2`].
+    /// conjugate, [`rotation_r2_4`] and [`renormalize4`] give, lane by lane,
+    /// the bits of nalgebra's, `math::normalized`, [`rotation_r2`] and
+    /// [`renormalize`].
     fn lanes_match<L: Lane>() {
         let q = quaternions();
         let torque: [Vec3; 16] = core::array::from_fn(|k| Vec3::new(1e-3 * k as f64, -2.5e-4, 7e-5 * (k as f64 - 7.5)));
@@ -439,25 +438,17 @@ mod tests {
                 assert_eq!(conj.coords.map(f64::to_bits), qa.conjugate().coords.map(f64::to_bits), "conjugate {k}");
                 let want = rotation_r2(&qc, &qa, &torque[b + k], inertia.to_array()[k], dt);
                 assert_eq!(r2[k].coords.map(f64::to_bits), want.coords.map(f64::to_bits), "r2 {k}");
+                let (l0, l1) = renormalize4(&a, &c);
+                let (mut s0, mut s1) = (qa, qc);
+                renormalize(&mut s0, &mut s1);
+                assert_eq!(l0.lanes()[k].coords.map(f64::to_bits), s0.coords.map(f64::to_bits), "renormalized q0 {k}");
+                assert_eq!(l1.lanes()[k].coords.map(f64::to_bits), s1.coords.map(f64::to_bits), "renormalized q1 {k}");
             }
         }
     }
 
     #[test]
     fn the_lanes_quaternions_give_the_scalar_bits() {
-        lanes_match::<A4>();
-        lanes_match::<F4>();
-        #[cfg(target_arch = "x86_64")]
-        {
-            extern crate std;
-            #[target_feature(enable = "avx2")]
-            fn avx2() {
-                lanes_match::<crate::lanes::Y4>();
-            }
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2 (just detected).
-                unsafe { avx2() }
-            }
-        }
+        on_every_lane_type!(lanes_match);
     }
 }
