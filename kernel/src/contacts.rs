@@ -78,31 +78,86 @@ pub struct Candidates<'a> {
 }
 
 impl Candidates<'_> {
-    /// Lists every pair i < j with i in `rows` closer than R_i + R_j + skin
-    /// into `out`, in canonical order (the rows of `0..n` in turn are the
-    /// whole list). Returns the count, or `Err(needed)` when `out` is too
-    /// short.
-    pub fn list(&self, rows: core::ops::Range<usize>, out: &mut [Neighbour]) -> Result<usize, usize> {
+    /// Every pair closer than R_i + R_j + skin that the particles of `rows`
+    /// find in their half stencils ([`Grid::for_each_in_half_stencil`]),
+    /// as [`pair_word`]s into `out`, in no particular order ([`scatter`]
+    /// puts them in the list's): the rows of `0..n` in turn find each pair
+    /// once. Returns the count, or `Err(needed)` when `out` is too short.
+    /// Each candidate is written at the cursor and only a hit advances it
+    /// (no branch on the hit, which is as unpredictable as a coin).
+    pub fn pairs(&self, rows: core::ops::Range<usize>, out: &mut [u64]) -> Result<usize, usize> {
         let (positions, radii, grid) = (self.positions, self.radii, self.grid);
+        let cap = out.len();
         let mut n = 0;
         for i in rows {
-            let (x, r) = (&positions[i], radii[i]);
-            let first = n;
-            grid.for_each_near_above(grid.cells[i], i as u32, |j| {
+            let (x, r, me) = (&positions[i], radii[i], i as u32);
+            grid.for_each_in_half_stencil(grid.cells[i], me, |j| {
                 let j_us = j as usize;
+                // R_i + R_j is R_j + R_i in floating point too, and the
+                // squared distance does not depend on the sign: the pair's
+                // test is the same from either end.
                 let reach = r + radii[j_us] + self.skin;
-                if (positions[j_us] - x).norm_squared() < reach * reach {
-                    if n < out.len() {
-                        out[n] = Neighbour { i: i as u32, j, xi0: self.bonded.get(i, j) };
-                    }
-                    n += 1;
+                let hit = (positions[j_us] - x).norm_squared() < reach * reach;
+                if n < cap {
+                    out[n] = pair_word(me, j);
                 }
+                n += hit as usize;
             });
-            if n <= out.len() {
-                out[first..n].sort_unstable_by_key(|c| c.j);
-            }
         }
-        if n > out.len() { Err(n) } else { Ok(n) }
+        if n > cap { Err(n) } else { Ok(n) }
+    }
+}
+
+/// A pair as one word: the lower particle in the high half, so that the
+/// word's order is the list's canonical (i, j) order.
+#[inline(always)]
+pub fn pair_word(a: u32, b: u32) -> u64 {
+    (a.min(b) as u64) << 32 | a.max(b) as u64
+}
+
+/// The pairs `words` (the spans `(from, count)` of it, in any order) into
+/// `out` by a counting sort on their first particle: row i (its pairs
+/// (i, j), j > i) ends at `ends\[i\]`, and begins at the end of row i - 1.
+/// Within a row the order is still the spans'; [`Candidates::finish_rows`]
+/// sorts it. `ends` has one entry per particle, `out` room for every pair.
+pub fn scatter(words: &[u64], spans: &[(usize, usize)], ends: &mut [u32], out: &mut [Neighbour]) {
+    ends.fill(0);
+    for &(from, count) in spans {
+        for &w in &words[from..from + count] {
+            ends[(w >> 32) as usize] += 1;
+        }
+    }
+    let mut sum = 0;
+    for e in ends.iter_mut() {
+        (*e, sum) = (sum, sum + *e);
+    }
+    for &(from, count) in spans {
+        for &w in &words[from..from + count] {
+            let (i, j) = ((w >> 32) as u32, w as u32);
+            let at = &mut ends[i as usize];
+            out[*at as usize] = Neighbour { i, j, xi0: 0.0 };
+            *at += 1;
+        }
+    }
+}
+
+impl Candidates<'_> {
+    /// The rows `rows` of a [`scatter`]ed list, held in `out` (the list's
+    /// entries from the start of row `rows.start`): each row sorted by j
+    /// and its bonded pairs' initial overlaps filled in, so the list is in
+    /// canonical order (by i, then j) however its pairs were found.
+    pub fn finish_rows(&self, rows: core::ops::Range<usize>, ends: &[u32], out: &mut [Neighbour]) {
+        let base = if rows.start == 0 { 0 } else { ends[rows.start - 1] as usize };
+        let mut begin = 0;
+        for i in rows {
+            let end = ends[i] as usize - base;
+            let row = &mut out[begin..end];
+            row.sort_unstable_by_key(|c| c.j);
+            for c in row {
+                c.xi0 = self.bonded.get(i, c.j);
+            }
+            begin = end;
+        }
     }
 }
 

@@ -6,7 +6,7 @@
 use crate::beam::{BeamAxes, BeamConstants, BeamStiffness};
 use crate::beam_lanes::BeamBlock;
 use crate::contact_lanes;
-use crate::contacts::{Candidates, ContactList, Neighbour, OverlapTable};
+use crate::contacts::{self, Candidates, ContactList, Neighbour, OverlapTable};
 use crate::error::KernelError;
 use crate::exec::{BeamPath, Executor, MAX_TASKS};
 use crate::grid::{self, Grid};
@@ -186,10 +186,15 @@ impl ContactIncidence<'_> {
 const MAX_SKIN: f64 = 2.0;
 
 /// The cost of building the neighbour list, per particle, in units of the
-/// per-step cost of filtering one list entry (callgrind, issue 19, the
-/// default impact's first 200 steps on the plate: 62 instructions per entry
-/// and step, 4,200 per particle and build; 3,700 over the first 2,000
-/// steps since the build reads only the j > i half of each bucket).
+/// per-step cost of filtering one list entry. Measured first (callgrind,
+/// issue 19, the default impact's first 200 steps on the plate) as 62
+/// instructions per entry and step and 3,700-4,200 per particle and build;
+/// with the half stencil and the AVX2 filter the ratio is 47 (the default
+/// bench at 200 m/s, 1,000 steps from the first contact: 2,249 instructions
+/// per particle and build, 48 per entry and step), but 47 made that
+/// bench's detect phase dearer (2,395 M against 2,313 M instructions over
+/// 3,000 steps; the same bits), so 60 stays: the sum of the two costs is
+/// flat about its least, and the adaptation only approaches it.
 const BUILD_PER_ENTRY: f64 = 60.0;
 
 /// The skin for the next neighbour list \[m\], from the skin `old` of the
@@ -232,7 +237,7 @@ impl<S: Storage> Stepper<S> {
         grid::build(
             positions,
             inv_h,
-            &mut s.grid_key.as_mut()[..n],
+            &mut s.grid_bucket.as_mut()[..n],
             &mut s.grid_cell.as_mut()[..n],
             s.grid_start.as_mut(),
             &mut s.grid_sorted.as_mut()[..n],
@@ -250,51 +255,78 @@ impl<S: Storage> Stepper<S> {
             xi0: s.overlap_xi0.as_ref(),
         };
         let candidates = Candidates { positions, radii, skin, grid: &g, bonded: &table };
-        build_neighbours(exec, &candidates, s.neighbours.as_mut())
+        build_neighbours(
+            exec,
+            &candidates,
+            s.list_pairs.as_mut(),
+            &mut s.list_ends.as_mut()[..n],
+            s.neighbours.as_mut(),
+        )
     }
 }
 
-/// [`Candidates::list`] over particle ranges: each task lists the
-/// rows of its particles into its own share of the buffer, then the shares
-/// are moved together in task order, which is the serial list whatever the
-/// number of tasks. When a share overflows, the serial build runs instead
-/// (it reports the size needed if the whole buffer is short); on one thread
-/// it runs from the start, without the shares' copy.
-fn build_neighbours<E: Executor>(exec: &E, c: &Candidates<'_>, out: &mut [Neighbour]) -> Result<usize, usize> {
+/// The neighbour list in three passes. First the pairs
+/// ([`Candidates::pairs`], each particle's half stencil) over particle
+/// ranges, each task into its own share of `words`; when a share
+/// overflows, the serial pass runs instead (it reports the size needed if
+/// the whole buffer is short); on one thread it runs from the start. Then
+/// one serial counting sort of the pairs by their first particle into
+/// `out` ([`contacts::scatter`]; `ends` gets the rows' ends). Last, each
+/// row sorted and its overlaps filled ([`Candidates::finish_rows`]) over
+/// row ranges. The list is the same, in the same canonical order, whatever
+/// the tasks: a pair is found once whichever task finds it, and the rows
+/// are sorted.
+fn build_neighbours<E: Executor>(
+    exec: &E,
+    c: &Candidates<'_>,
+    words: &mut [u64],
+    ends: &mut [u32],
+    out: &mut [Neighbour],
+) -> Result<usize, usize> {
     let n = c.positions.len();
     let ranges = split(n, exec.threads(), |r| r);
+    let mut spans: heapless::Vec<(usize, usize), MAX_TASKS> = heapless::Vec::new();
     if ranges.len() <= 1 || exec.threads() <= 1 {
-        return c.list(0..n, out);
-    }
-    let share = out.len() / ranges.len();
-    struct Rows<'a> {
-        rows: core::ops::Range<usize>,
-        out: &'a mut [Neighbour],
-        found: Result<usize, usize>,
-    }
-    let mut counts: heapless::Vec<Result<usize, usize>, MAX_TASKS> = heapless::Vec::new();
-    {
-        let mut shares = Splitter::new(&mut *out);
-        let mut tasks: heapless::Vec<Rows<'_>, MAX_TASKS> = heapless::Vec::new();
+        let _ = spans.push((0, c.pairs(0..n, words)?));
+    } else {
+        let share = words.len() / ranges.len();
+        struct Part<'a> {
+            rows: core::ops::Range<usize>,
+            out: &'a mut [u64],
+            found: Result<usize, usize>,
+        }
+        let mut shares = Splitter::new(&mut *words);
+        let mut parts: heapless::Vec<Part<'_>, MAX_TASKS> = heapless::Vec::new();
         for r in &ranges {
-            let _ = tasks.push(Rows { rows: r.clone(), out: shares.take(share), found: Ok(0) });
+            let _ = parts.push(Part { rows: r.clone(), out: shares.take(share), found: Ok(0) });
         }
-        exec.run(&mut tasks, &|t: &mut Rows<'_>| {
-            t.found = c.list(t.rows.clone(), t.out);
-        });
-        for t in &tasks {
-            let _ = counts.push(t.found);
+        exec.run(&mut parts, &|t: &mut Part<'_>| t.found = c.pairs(t.rows.clone(), t.out));
+        for (t, part) in parts.iter().enumerate() {
+            if let Ok(k) = part.found {
+                let _ = spans.push((t * share, k));
+            }
+        }
+        if spans.len() < parts.len() {
+            drop(parts);
+            spans.clear();
+            let _ = spans.push((0, c.pairs(0..n, words)?));
         }
     }
-    if counts.iter().any(Result::is_err) {
-        return c.list(0..n, out);
+    let total: usize = spans.iter().map(|s| s.1).sum();
+    if total > out.len() {
+        return Err(total);
     }
-    let mut total = 0;
-    for (t, c) in counts.iter().enumerate() {
-        let c = c.unwrap_or(0);
-        out.copy_within(t * share..t * share + c, total);
-        total += c;
-    }
+    contacts::scatter(words, &spans, ends, out);
+    let ends = &*ends;
+    let mut rest = Splitter::new(&mut out[..total]);
+    let mut rows = split(n, exec.threads(), |r| {
+        let begin = if r.start == 0 { 0 } else { ends[r.start - 1] as usize };
+        let len = ends[r.end - 1] as usize - begin;
+        (r, rest.take(len))
+    });
+    exec.run(&mut rows, &|t: &mut (core::ops::Range<usize>, &mut [Neighbour])| {
+        c.finish_rows(t.0.clone(), ends, t.1);
+    });
     Ok(total)
 }
 
@@ -356,11 +388,135 @@ fn filter<E: Executor>(
 
 #[cfg(test)]
 mod tests {
-    use super::{MAX_SKIN, adapted_skin, filter};
-    use crate::contacts::{self, ContactList, Neighbour};
-    use crate::exec::BeamPath;
-    use crate::exec::TwoInTurn;
+    use super::{MAX_SKIN, adapted_skin, build_neighbours, filter};
+    use crate::contacts::{self, Candidates, ContactList, Neighbour, OverlapTable};
+    use crate::exec::{BeamPath, Executor, Serial, TwoInTurn};
+    use crate::grid::{self, Grid};
     use crate::math::Vec3;
+
+    const N: usize = 400;
+
+    /// 400 particles of radii 0.4-0.5 m: most in a jittered cubic cluster
+    /// (spacing 0.95 m: many close pairs, some in contact), some scattered
+    /// far out and some 15 * 2^20 m from the cluster, a multiple of 2^20
+    /// cells for the cell edges of the test's skins (1, 1.25 and 1.5 m),
+    /// where the cell keys alias the cluster's; every third pair (i, i + 1)
+    /// is bonded with an initial overlap.
+    fn particles() -> Particles {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let alias = 15.0 * (1u64 << 20) as f64;
+        let mut x = [Vec3::zeros(); N];
+        let mut r = [0.0; N];
+        for k in 0..N {
+            let site = Vec3::new((k % 7) as f64, (k / 7 % 7) as f64, (k / 49) as f64) * 0.95;
+            let jitter = Vec3::new(next(), next(), next()) * 0.3;
+            x[k] = match k % 10 {
+                3 => Vec3::new(next(), next(), next()) * 2000.0 - Vec3::repeat(1000.0),
+                7 => site + jitter + Vec3::new(alias, 0.0, -alias),
+                _ => site + jitter,
+            };
+            r[k] = 0.4 + 0.1 * next();
+        }
+        let (mut start, mut partner, mut xi0) = ([0u32; N + 1], [0u32; N], [0.0; N]);
+        let mut m = 0;
+        for i in 0..N {
+            if i % 3 == 0 && i + 1 < N {
+                (partner[m], xi0[m]) = ((i + 1) as u32, 1e-3 * (i + 1) as f64);
+                m += 1;
+            }
+            start[i + 1] = m as u32;
+        }
+        Particles { x, r, start, partner, xi0 }
+    }
+
+    /// [`particles`]: positions \[m\], radii \[m\] and the bonded-overlap
+    /// table's arrays.
+    struct Particles {
+        x: [Vec3; N],
+        r: [f64; N],
+        start: [u32; N + 1],
+        partner: [u32; N],
+        xi0: [f64; N],
+    }
+
+    impl Particles {
+        fn table(&self) -> OverlapTable<'_> {
+            OverlapTable { start: &self.start, partner: &self.partner, xi0: &self.xi0 }
+        }
+    }
+
+    /// The list by every pair, as the build must give it.
+    fn brute(x: &[Vec3], r: &[f64], skin: f64, table: &OverlapTable<'_>) -> ([Neighbour; 16 * N], usize) {
+        let mut out = [Neighbour::EMPTY; 16 * N];
+        let mut n = 0;
+        for i in 0..x.len() {
+            for j in i + 1..x.len() {
+                let reach = r[i] + r[j] + skin;
+                if (x[j] - x[i]).norm_squared() < reach * reach {
+                    out[n] = Neighbour { i: i as u32, j: j as u32, xi0: table.get(i, j as u32) };
+                    n += 1;
+                }
+            }
+        }
+        (out, n)
+    }
+
+    fn build<E: Executor>(
+        exec: &E,
+        buckets: usize,
+        skin: f64,
+        cap: usize,
+    ) -> (Result<usize, usize>, [Neighbour; 16 * N]) {
+        let p = particles();
+        let (x, r, table) = (&p.x, &p.r, p.table());
+        let inv_h = 1.0 / (2.0 * 0.5 + skin);
+        let (mut bucket, mut cells, mut sorted) = ([0u32; N], [0u64; N], [0u32; N]);
+        let mut table_start = [0u32; 1025];
+        let table_start = &mut table_start[..buckets + 1];
+        grid::build(x, inv_h, &mut bucket, &mut cells, table_start, &mut sorted);
+        let g = Grid { inv_h, mask: (buckets - 1) as u64, start: table_start, sorted: &sorted, cells: &cells };
+        let c = Candidates { positions: x, radii: r, skin, grid: &g, bonded: &table };
+        let (mut words, mut ends, mut out) = ([0u64; 16 * N], [0u32; N], [Neighbour::EMPTY; 16 * N]);
+        let found = build_neighbours(exec, &c, &mut words[..cap], &mut ends, &mut out[..cap]);
+        (found, out)
+    }
+
+    #[test]
+    fn the_list_is_every_close_pair_in_canonical_order() {
+        let p = particles();
+        let (x, r, table) = (&p.x, &p.r, p.table());
+        for skin in [0.0, 0.25, 0.5] {
+            // The far copies do alias: particle 7's key is the key of its
+            // place 15 * 2^20 m back, in the cluster.
+            let inv_h = 1.0 / (1.0 + skin);
+            let far = x[7] - Vec3::new(15.0 * (1u64 << 20) as f64, 0.0, -15.0 * (1u64 << 20) as f64);
+            assert_eq!(grid::key(grid::cell_of(&x[7], inv_h)), grid::key(grid::cell_of(&far, inv_h)), "skin {skin}");
+            let (want, count) = brute(x, r, skin, &table);
+            assert!(count > 150, "skin {skin}: {count} pairs");
+            assert!(want[..count].iter().any(|c| c.xi0 > 0.0));
+            // 1,024 buckets, and 4 (every bucket shared by many cells).
+            for buckets in [1024, 4] {
+                let cases = [build(&Serial, buckets, skin, 16 * N), build(&TwoInTurn, buckets, skin, 16 * N)];
+                for (k, (found, list)) in cases.iter().enumerate() {
+                    assert_eq!(*found, Ok(count), "skin {skin}, {buckets} buckets, executor {k}");
+                    assert_eq!(list[..count], want[..count], "skin {skin}, {buckets} buckets, executor {k}");
+                }
+                // A share too short for its task's pairs: the serial pass
+                // gives the same list; too short for all: the size needed.
+                let (found, list) = build(&TwoInTurn, buckets, skin, count + count / 4);
+                assert_eq!(found, Ok(count));
+                assert_eq!(list[..count], want[..count]);
+                assert_eq!(build(&TwoInTurn, buckets, skin, count - 1).0, Err(count));
+                assert_eq!(build(&Serial, buckets, skin, count - 1).0, Err(count));
+            }
+        }
+    }
 
     /// 1,025 particles on a line (radius 0.6 m), the gaps alternately 1 m
     /// (touching) and 2 m up to particle 512, then 2 m: 1,024 listed pairs,

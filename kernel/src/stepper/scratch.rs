@@ -144,15 +144,20 @@ pub struct Scratch<S: Storage> {
     /// That spring's energy \[J\].
     pub contact_spring_energy: S::Buf<f64>,
     /// Grid bucket of each particle.
-    pub grid_key: S::Buf<u32>,
+    pub grid_bucket: S::Buf<u32>,
     /// Grid bucket ends (buckets + 1 entries).
     pub grid_start: S::Buf<u32>,
     /// Particles sorted by bucket.
     pub grid_sorted: S::Buf<u32>,
-    /// Grid cell of each particle.
-    pub grid_cell: S::Buf<[i64; 3]>,
+    /// Grid cell key of each particle ([`crate::grid::key`]).
+    pub grid_cell: S::Buf<u64>,
     /// The contact neighbour list.
     pub neighbours: S::Buf<Neighbour>,
+    /// The list's pairs as a build finds them, before they are sorted into
+    /// `neighbours` ([`crate::contacts::pair_word`]; as long as it).
+    pub list_pairs: S::Buf<u64>,
+    /// The end of each particle's row in `neighbours`, while it is built.
+    pub list_ends: S::Buf<u32>,
     /// Positions when the neighbour list was built \[m\].
     pub x_ref: S::Buf<Vec3>,
     /// State saved while priming probes one step ahead.
@@ -191,11 +196,13 @@ impl<S: Allocate> Scratch<S> {
             contact_power: S::filled(c, 0.0),
             contact_spring: S::filled(c, z),
             contact_spring_energy: S::filled(c, 0.0),
-            grid_key: S::filled(n, 0),
+            grid_bucket: S::filled(n, 0),
             grid_start: S::filled(h + 1, 0),
             grid_sorted: S::filled(n, 0),
-            grid_cell: S::filled(n, [0; 3]),
+            grid_cell: S::filled(n, 0),
             neighbours: S::filled(cap.neighbours, Neighbour::EMPTY),
+            list_pairs: S::filled(cap.neighbours, 0),
+            list_ends: S::filled(n, 0),
             x_ref: S::filled(n, z),
             save: S::filled(n, Saved::ZERO),
         }
@@ -236,9 +243,11 @@ impl<S: Storage> Scratch<S> {
             ("scratch.contact_power", c, self.contact_power.as_ref().len()),
             ("scratch.contact_spring", c, self.contact_spring.as_ref().len()),
             ("scratch.contact_spring_energy", c, self.contact_spring_energy.as_ref().len()),
-            ("scratch.grid_key", n, self.grid_key.as_ref().len()),
+            ("scratch.grid_bucket", n, self.grid_bucket.as_ref().len()),
             ("scratch.grid_sorted", n, self.grid_sorted.as_ref().len()),
             ("scratch.grid_cell", n, self.grid_cell.as_ref().len()),
+            ("scratch.list_pairs", self.neighbours.as_ref().len(), self.list_pairs.as_ref().len()),
+            ("scratch.list_ends", n, self.list_ends.as_ref().len()),
             ("scratch.x_ref", n, self.x_ref.as_ref().len()),
             ("scratch.save", n, self.save.as_ref().len()),
         ] {
