@@ -241,6 +241,8 @@ fn filter_in<L: Lane>(
     list: &[Neighbour],
     out: &mut ContactList<'_>,
 ) -> Result<usize, usize> {
+    // The three buffers at one length, so that a block's room is one test.
+    let mut out = out.at_one_length();
     let cap = out.i.len();
     let mut n = 0;
     let zero = L::splat(0.0);
@@ -262,7 +264,7 @@ fn filter_in<L: Lane>(
         let apart = (reach * reach).le(d2);
         let held = L::and(xi0.gt(zero), (reach - d2.sqrt()).le(xi0));
         let miss = L::bits(L::or(apart, held));
-        out.put4(&mut n, c, [miss & 1 == 0, miss & 2 == 0, miss & 4 == 0, miss & 8 == 0]);
+        out.put4(&mut n, c, xi0, !miss & 15);
     }
     for c in rest {
         out.put(&mut n, c, contacts::touches(positions, radii, c));

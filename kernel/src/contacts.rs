@@ -17,6 +17,7 @@
 
 use crate::grid::Grid;
 use crate::hertz::{self, ContactKinematics};
+use crate::lanes::Lane;
 use crate::math::{self, Vec3};
 use crate::params::Damping;
 
@@ -172,6 +173,12 @@ pub struct ContactList<'a> {
 }
 
 impl ContactList<'_> {
+    /// The same buffers cut to the shortest one's length.
+    pub(crate) fn at_one_length(&mut self) -> ContactList<'_> {
+        let len = self.i.len().min(self.j.len()).min(self.xi0.len());
+        ContactList { i: &mut self.i[..len], j: &mut self.j[..len], xi0: &mut self.xi0[..len] }
+    }
+
     /// Writes `c` at the cursor `n` (if there is room) and advances the
     /// cursor when `hit`: no branch on the hit, whose outcome a dense list
     /// makes unpredictable (the slots past the count hold whatever was
@@ -186,29 +193,29 @@ impl ContactList<'_> {
         *n += hit as usize;
     }
 
-    /// Four [`ContactList::put`]s, the same writes and the same cursor, with
-    /// one check of the room for all four: a hit moves the write position
-    /// on within the block (it is at most 3 before the last write).
+    /// Four [`ContactList::put`]s: the entries of `c` whose bit is set in
+    /// `keep` (bit k: entry k; `xi0` their initial overlaps in lanes) at
+    /// the cursor, in order, with one check of the room for all four and
+    /// each array packed by one permutation ([`Lane::compress_into`]); the
+    /// slots past the count hold whatever was written last, as there.
     #[inline(always)]
-    pub(crate) fn put4(&mut self, n: &mut usize, c: &[Neighbour; 4], hit: [bool; 4]) {
+    pub(crate) fn put4<L: Lane>(&mut self, n: &mut usize, c: &[Neighbour; 4], xi0: L, keep: u8) {
+        /// Set bits of a four-bit mask (no `popcnt` in the AVX2 feature set).
+        const COUNT: [u8; 16] = [0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4];
         let at = *n;
         let window = (
             self.i.get_mut(at..).and_then(|s| s.first_chunk_mut::<4>()),
             self.j.get_mut(at..).and_then(|s| s.first_chunk_mut::<4>()),
             self.xi0.get_mut(at..).and_then(|s| s.first_chunk_mut::<4>()),
         );
-        if let (Some(i), Some(j), Some(xi0)) = window {
-            let mut o = 0;
-            for k in 0..4 {
-                i[o & 3] = c[k].i;
-                j[o & 3] = c[k].j;
-                xi0[o & 3] = c[k].xi0;
-                o += hit[k] as usize;
-            }
-            *n = at + o;
+        if let (Some(i), Some(j), Some(x)) = window {
+            L::compress_u32_into([c[0].i, c[1].i, c[2].i, c[3].i], keep, i);
+            L::compress_u32_into([c[0].j, c[1].j, c[2].j, c[3].j], keep, j);
+            xi0.compress_into(keep, x);
+            *n = at + COUNT[(keep & 15) as usize] as usize;
         } else {
-            for k in 0..4 {
-                self.put(n, &c[k], hit[k]);
+            for (k, c) in c.iter().enumerate() {
+                self.put(n, c, keep >> k & 1 != 0);
             }
         }
     }

@@ -96,6 +96,30 @@ pub(crate) trait Lane:
         let col = |k: usize| Self::from_array([a[0][k], a[1][k], a[2][k], a[3][k]]);
         [col(0), col(1), col(2), col(3)]
     }
+    /// The lanes whose bit is set in `keep` (bit k: lane k), in lane
+    /// order, written to the front of `out`; the slots after them get
+    /// lanes of `self` in no defined order. Only data moves, so no bit
+    /// changes; why: the contact filter packs its hits at its cursor with
+    /// one permutation and one store instead of a store per lane.
+    #[inline(always)]
+    fn compress_into(self, keep: u8, out: &mut [f64; 4]) {
+        let a = self.to_array();
+        let mut o = 0;
+        for (k, &v) in a.iter().enumerate() {
+            out[o & 3] = v;
+            o += (keep >> k & 1) as usize;
+        }
+    }
+    /// [`Lane::compress_into`] for four `u32`s (the filter's particle
+    /// indices).
+    #[inline(always)]
+    fn compress_u32_into(a: [u32; 4], keep: u8, out: &mut [u32; 4]) {
+        let mut o = 0;
+        for (k, &v) in a.iter().enumerate() {
+            out[o & 3] = v;
+            o += (keep >> k & 1) as usize;
+        }
+    }
 }
 
 /// The target's baseline lane type, that of
@@ -792,6 +816,45 @@ mod avx {
     #[derive(Clone, Copy, Debug)]
     pub(crate) struct Y4(__m256d);
 
+    /// The lanes [`Lane::compress_into`] keeps for each `keep`, first the
+    /// kept ones in order, then lane 0 in the slots after them.
+    const fn compress_lanes() -> [[u32; 4]; 16] {
+        let mut t = [[0; 4]; 16];
+        let mut keep = 0;
+        while keep < 16 {
+            let (mut k, mut o) = (0, 0);
+            while k < 4 {
+                if keep >> k & 1 != 0 {
+                    t[keep][o] = k as u32;
+                    o += 1;
+                }
+                k += 1;
+            }
+            keep += 1;
+        }
+        t
+    }
+
+    /// [`compress_lanes`] as `vpermilps` controls (one `u32` a lane).
+    const COMPRESS_U32: [[u32; 4]; 16] = compress_lanes();
+
+    /// [`compress_lanes`] as `vpermps` controls: an `f64` lane is two
+    /// 32-bit halves.
+    const COMPRESS_F64: [[u32; 8]; 16] = {
+        let mut t = [[0; 8]; 16];
+        let mut keep = 0;
+        while keep < 16 {
+            let mut o = 0;
+            while o < 4 {
+                t[keep][2 * o] = 2 * COMPRESS_U32[keep][o];
+                t[keep][2 * o + 1] = 2 * COMPRESS_U32[keep][o] + 1;
+                o += 1;
+            }
+            keep += 1;
+        }
+        t
+    };
+
     macro_rules! y4_op {
         ($trait:ident, $f:ident, $intr:ident) => {
             impl $trait for Y4 {
@@ -911,6 +974,24 @@ mod avx {
                 ]
             }
         }
+        #[inline(always)]
+        fn compress_into(self, keep: u8, out: &mut [f64; 4]) {
+            let control = &COMPRESS_F64[(keep & 15) as usize];
+            unsafe {
+                let c = _mm256_loadu_si256(control.as_ptr().cast());
+                let packed = _mm256_permutevar8x32_ps(_mm256_castpd_ps(self.0), c);
+                _mm256_storeu_ps(out.as_mut_ptr().cast(), packed);
+            }
+        }
+        #[inline(always)]
+        fn compress_u32_into(a: [u32; 4], keep: u8, out: &mut [u32; 4]) {
+            let control = &COMPRESS_U32[(keep & 15) as usize];
+            unsafe {
+                let v = _mm_castsi128_ps(_mm_set_epi32(a[3] as i32, a[2] as i32, a[1] as i32, a[0] as i32));
+                let c = _mm_loadu_si128(control.as_ptr().cast());
+                _mm_storeu_ps(out.as_mut_ptr().cast(), _mm_permutevar_ps(v, c));
+            }
+        }
     }
 }
 
@@ -991,6 +1072,29 @@ mod tests {
                 assert_eq!(value_bits(r.to_array()), value_bits(w.0), "transpose of {x:?}, {y:?}");
             }
         }
+    }
+
+    /// Every mask on every lane type: the kept lanes at the front of the
+    /// output in lane order, their bits unchanged (NaN payloads, signed
+    /// zeros, indices with the top bit set).
+    fn compress_keeps_the_marked_lanes_in_order<L: Lane>() {
+        let values = [f64::from_bits(0x7ff8_dead_beef_0001), -0.0, 5e-324, -1e300];
+        let indices = [u32::MAX, 0, 0x8000_0001, 7];
+        for keep in 0..16u8 {
+            let (mut f, mut u) = ([f64::NAN; 4], [1u32; 4]);
+            L::from_array(values).compress_into(keep, &mut f);
+            L::compress_u32_into(indices, keep, &mut u);
+            let kept: [usize; 4] = core::array::from_fn(|o| (0..4).filter(|&k| keep >> k & 1 != 0).nth(o).unwrap_or(9));
+            for (o, &k) in kept.iter().enumerate().take(keep.count_ones() as usize) {
+                assert_eq!(f[o].to_bits(), values[k].to_bits(), "keep {keep:04b}, slot {o}");
+                assert_eq!(u[o], indices[k], "keep {keep:04b}, slot {o}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_lane_type_compresses_as_the_arrays_do() {
+        crate::lanes::on_every_lane_type!(compress_keeps_the_marked_lanes_in_order);
     }
 
     #[test]
