@@ -31,23 +31,19 @@ pub fn cell_of(x: &Vec3, inv_h: f64) -> [i64; 3] {
     [libm::floor(x.x * inv_h) as i64, libm::floor(x.y * inv_h) as i64, libm::floor(x.z * inv_h) as i64]
 }
 
-/// The key of the cell with coordinates `c` (each modulo 2^20).
+/// The key of the cell with coordinates `c` (each modulo 2^20); of an
+/// offset `d` (each -1, 0 or 1), what [`neighbour_key`] adds to reach the
+/// cell `d` away.
 #[inline(always)]
-pub fn key(c: [i64; 3]) -> u64 {
+pub const fn key(c: [i64; 3]) -> u64 {
     (c[0] as u64 & FIELD_MASK) | (c[1] as u64 & FIELD_MASK) << STRIDE | (c[2] as u64 & FIELD_MASK) << (2 * STRIDE)
 }
 
-/// The key of the cell `d` away: `offset(d)` added to a key, each field's
+/// The key of the cell `d` away: `key(d)` added to a key, each field's
 /// carry into its spare bit masked off.
 #[inline(always)]
 pub fn neighbour_key(key: u64, offset: u64) -> u64 {
     key.wrapping_add(offset) & KEY_MASK
-}
-
-/// What [`neighbour_key`] adds for the cell `d` cells away (each
-/// coordinate modulo 2^20, as in a key).
-pub const fn offset(d: [i64; 3]) -> u64 {
-    (d[0] as u64 & FIELD_MASK) | (d[1] as u64 & FIELD_MASK) << STRIDE | (d[2] as u64 & FIELD_MASK) << (2 * STRIDE)
 }
 
 /// The table bucket of a cell key (`mask` = table size - 1, a power of two):
@@ -78,12 +74,12 @@ pub const HALF_STENCIL: [[i64; 3]; 13] = [
     [1, 1, 1],
 ];
 
-/// [`HALF_STENCIL`] as [`neighbour_key`] offsets.
+/// [`HALF_STENCIL`] as [`neighbour_key`] offsets ([`key`]s of the offsets).
 const HALF_STENCIL_OFFSETS: [u64; 13] = {
     let mut o = [0; 13];
     let mut k = 0;
     while k < 13 {
-        o[k] = offset(HALF_STENCIL[k]);
+        o[k] = key(HALF_STENCIL[k]);
         k += 1;
     }
     o
@@ -172,7 +168,7 @@ impl Grid<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::{HALF_STENCIL, key, neighbour_key, offset};
+    use super::{HALF_STENCIL, key, neighbour_key};
 
     #[test]
     fn the_half_stencil_holds_one_of_each_pair_of_opposite_offsets() {
@@ -203,7 +199,7 @@ mod tests {
                 for dy in -1..=1i64 {
                     for dz in -1..=1i64 {
                         let n = [c[0].wrapping_add(dx), c[1].wrapping_add(dy), c[2].wrapping_add(dz)];
-                        assert_eq!(neighbour_key(key(c), offset([dx, dy, dz])), key(n), "{c:?} + {:?}", [dx, dy, dz]);
+                        assert_eq!(neighbour_key(key(c), key([dx, dy, dz])), key(n), "{c:?} + {:?}", [dx, dy, dz]);
                     }
                 }
             }
@@ -211,8 +207,8 @@ mod tests {
         // Neighbouring cells have distinct keys.
         let k = key([3, -4, 5]);
         for d in HALF_STENCIL {
-            assert_ne!(neighbour_key(k, offset(d)), k);
-            assert_ne!(neighbour_key(k, offset(d)), neighbour_key(k, offset([-d[0], -d[1], -d[2]])));
+            assert_ne!(neighbour_key(k, key(d)), k);
+            assert_ne!(neighbour_key(k, key(d)), neighbour_key(k, key([-d[0], -d[1], -d[2]])));
         }
     }
 }

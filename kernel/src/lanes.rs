@@ -103,22 +103,24 @@ pub(crate) trait Lane:
     /// one permutation and one store instead of a store per lane.
     #[inline(always)]
     fn compress_into(self, keep: u8, out: &mut [f64; 4]) {
-        let a = self.to_array();
-        let mut o = 0;
-        for (k, &v) in a.iter().enumerate() {
-            out[o & 3] = v;
-            o += (keep >> k & 1) as usize;
-        }
+        compress_by_stores(self.to_array(), keep, out);
     }
     /// [`Lane::compress_into`] for four `u32`s (the filter's particle
     /// indices).
     #[inline(always)]
     fn compress_u32_into(a: [u32; 4], keep: u8, out: &mut [u32; 4]) {
-        let mut o = 0;
-        for (k, &v) in a.iter().enumerate() {
-            out[o & 3] = v;
-            o += (keep >> k & 1) as usize;
-        }
+        compress_by_stores(a, keep, out);
+    }
+}
+
+/// [`Lane::compress_into`] one store a lane: each lane written at the
+/// cursor, which only a kept lane advances.
+#[inline(always)]
+fn compress_by_stores<T: Copy>(a: [T; 4], keep: u8, out: &mut [T; 4]) {
+    let mut o = 0;
+    for (k, &v) in a.iter().enumerate() {
+        out[o & 3] = v;
+        o += (keep >> k & 1) as usize;
     }
 }
 
