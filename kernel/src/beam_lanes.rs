@@ -412,23 +412,28 @@ pub(crate) fn atan_first_range<L: Lane>(t: L) -> (L, L::Mask) {
 pub(crate) fn respond4<L: Lane, const WIDE: bool>(
     x_i: &V3<L>,
     x_j: &V3<L>,
-    [m_i, a_i]: &[V3<L>; 2],
-    [m_j, a_j]: &[V3<L>; 2],
-    k: &Constants4<L>,
+    axes_i: impl FnOnce() -> [V3<L>; 2],
+    axes_j: impl FnOnce() -> [V3<L>; 2],
+    constants: impl FnOnce() -> Constants4<L>,
 ) -> Lanes4<L> {
     let d = *x_j - *x_i;
     let len = d.norm();
     let inv_len = L::splat(1.0) / len;
     let n = d.scale(inv_len);
 
-    let end_i = End4::new::<WIDE>(&n, m_i);
-    let end_j = End4::new::<WIDE>(&n, m_j);
+    // One end after the other, each from its axes: what an end leaves
+    // for the rest of the law is its angle and its unbent axis, so fewer
+    // lanes are live at once than with both ends' axes formed first.
+    let [m_i, a_i] = axes_i();
+    let end_i = End4::new::<WIDE>(&n, &m_i);
+    let u_i = end_i.unbend(&a_i);
+    let [m_j, a_j] = axes_j();
+    let end_j = End4::new::<WIDE>(&n, &m_j);
+    let u_j = end_j.unbend(&a_j);
     let (theta_i, theta_j) = (end_i.theta, end_j.theta);
-
-    let u_i = end_i.unbend(a_i);
-    let u_j = end_j.unbend(a_j);
     let (twist, ok_twist) = signed_angle4::<L, WIDE>(n.dot(&u_i.cross(&u_j)), u_i.dot(&u_j));
 
+    let k = constants();
     let (k_own, k_cross) = (k.k_own, k.k_cross);
     let half = L::splat(0.5);
     let stretch = len - k.l0;
@@ -467,9 +472,11 @@ pub(crate) fn respond4<L: Lane, const WIDE: bool>(
 /// the paper bench's blocks all have small angles only. Taken inside the
 /// first evaluation it made that bench's beam phase 6.7 % dearer in
 /// instructions (callgrind), with the gathered inputs kept for a second
-/// evaluation 4.7 %. The step's beam task (`stepper/forces.rs`) also stores
-/// each evaluation by its own code, so that no result is copied: 1.2 %
-/// there.
+/// evaluation 4.7 %. The step's beam task (`stepper/forces.rs`) stores
+/// either evaluation by one copy of its code: a copy for each, which
+/// saved 1.2 % once, cost 2.0 % of the paper bench's beam phase once the
+/// task took its inputs as arrays of four (233.8 M against 238.5 M
+/// instructions over 8 steps).
 #[inline(always)]
 pub(crate) fn gathered<L: Lane, const WIDE: bool, O: Orientations + ?Sized>(
     x: &[Vec3],
@@ -481,9 +488,9 @@ pub(crate) fn gathered<L: Lane, const WIDE: bool, O: Orientations + ?Sized>(
     respond4::<L, WIDE>(
         &V3::gather(i.map(|k| &x[k])),
         &V3::gather(j.map(|k| &x[k])),
-        &r.rot4(i).lab_axes(&block.axis(0), &block.axis(2)),
-        &r.rot4(j).lab_axes(&block.axis(1), &block.axis(3)),
-        &Constants4::load(&block.constants),
+        || r.rot4(i).lab_axes(&block.axis(0), &block.axis(2)),
+        || r.rot4(j).lab_axes(&block.axis(1), &block.axis(3)),
+        || Constants4::load(&block.constants),
     )
 }
 
@@ -573,9 +580,9 @@ fn block<L: Lane>(b: &[BeamInput; 4]) -> ([BeamResponse; 4], [bool; 4]) {
         respond4::<L, WIDE>(
             &v(|b| &b.x_i),
             &v(|b| &b.x_j),
-            &r_i.lab_axes(&v(|b| &b.axes.b_i), &v(|b| &b.axes.c_i)),
-            &r_j.lab_axes(&v(|b| &b.axes.b_j), &v(|b| &b.axes.c_j)),
-            &Constants4::gather([&b[0].constants, &b[1].constants, &b[2].constants, &b[3].constants]),
+            || r_i.lab_axes(&v(|b| &b.axes.b_i), &v(|b| &b.axes.c_i)),
+            || r_j.lab_axes(&v(|b| &b.axes.b_j), &v(|b| &b.axes.c_j)),
+            || Constants4::gather([&b[0].constants, &b[1].constants, &b[2].constants, &b[3].constants]),
         )
     }
     let l = eval::<L, false>(b);

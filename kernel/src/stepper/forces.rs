@@ -56,49 +56,55 @@ struct BeamInputs<'a> {
     prefetch: bool,
 }
 
-impl BeamTask<'_> {
+/// One beam's outputs, in its task's arrays.
+struct Out<'a> {
+    load: &'a mut EndLoads,
+    u: &'a mut f64,
+    state: &'a mut u8,
+    last_u: &'a mut f64,
+}
+
+impl Out<'_> {
     /// The outputs of a beam that is (already) broken.
     #[inline(always)]
-    fn zero(&mut self, o: usize) {
-        self.load[o] = NO_LOAD;
-        self.u[o] = 0.0;
-        self.state[o] = 0;
+    fn zero(self) {
+        *self.load = NO_LOAD;
+        *self.u = 0.0;
+        *self.state = 0;
     }
 
-    /// Beam `o` of the task from its response `r`: the breaking rule and
-    /// the outputs.
+    /// Beam `m` from its response `r`: the breaking rule and the outputs;
+    /// a break counts in `breaks`.
     #[inline(always)]
-    fn finish(&mut self, o: usize, r: &BeamResponse, p: &BeamInputs<'_>) {
-        let m = self.start + o;
-        self.u[o] = r.energy;
+    fn finish(self, m: usize, r: &BeamResponse, p: &BeamInputs<'_>, breaks: &mut usize) {
+        *self.u = r.energy;
         let mode =
             if p.can_break { breaking::check(&r.deformation, p.eps_th[m], p.theta_th[m], &p.breaking) } else { None };
         match mode {
             None => {
-                self.load[o] = end_loads(r.f_j, r.t_i, r.t_j);
-                self.state[o] = 0;
+                *self.load = end_loads(r.f_j, r.t_i, r.t_j);
+                *self.state = 0;
                 if p.record {
-                    self.last_u[o] = r.energy;
+                    *self.last_u = r.energy;
                 }
             }
             Some(bm) => {
-                self.load[o] = NO_LOAD;
-                self.state[o] = bm as u8;
+                *self.load = NO_LOAD;
+                *self.state = bm as u8;
                 // The force acted at the last evaluation, not at this
                 // one: release the trapezoidal mean of the two energies.
-                self.u[o] = 0.5 * (self.last_u[o] + r.energy);
-                self.last_u[o] = 0.0;
-                self.breaks += 1;
+                *self.u = 0.5 * (*self.last_u + r.energy);
+                *self.last_u = 0.0;
+                *breaks += 1;
             }
         }
     }
 
-    /// Beam `o` of the task by the scalar law.
+    /// Beam `m` by the scalar law.
     #[inline(always)]
-    fn scalar(&mut self, o: usize, p: &BeamInputs<'_>) {
-        let m = self.start + o;
+    fn scalar(self, m: usize, p: &BeamInputs<'_>, breaks: &mut usize) {
         if p.broken[m] != 0 {
-            self.zero(o);
+            self.zero();
             return;
         }
         let (i, j) = (p.bi[m] as usize, p.bj[m] as usize);
@@ -106,85 +112,133 @@ impl BeamTask<'_> {
         let (axes, k) = (block.axes(m % 4), block.constants(m % 4));
         let (r_i, r_j) = (Rotation::from_unit(&p.qn[i]), Rotation::from_unit(&p.qn[j]));
         let r = beam::respond_rotated(&p.x[i], &p.x[j], &r_i, &r_j, &axes, &k);
-        self.finish(o, &r, p);
+        self.finish(m, &r, p, breaks);
+    }
+}
+
+/// One block's outputs: four beams' [`Out`]s.
+struct Out4<'a> {
+    load: &'a mut [EndLoads; 4],
+    u: &'a mut [f64; 4],
+    state: &'a mut [u8; 4],
+    last_u: &'a mut [f64; 4],
+}
+
+impl Out4<'_> {
+    /// Lane `k`'s beam.
+    #[inline(always)]
+    fn lane(&mut self, k: usize) -> Out<'_> {
+        Out { load: &mut self.load[k], u: &mut self.u[k], state: &mut self.state[k], last_u: &mut self.last_u[k] }
     }
 
-    /// Beams `o..o + 4` of the task in lanes. A lane whose beam is intact,
-    /// took the lanes' branches and does not break is stored straight
-    /// from the lanes; a broken beam is zeroed, a breaking one goes through
-    /// [`BeamTask::finish`] (the scalar rule decides its mode), and a lane
+    /// Beams `m..m + 4` in lanes `L` (their end particles `i`, `j`, the
+    /// block's data `block`, their broken flags `broken` and thresholds
+    /// `eps_th` \[-\], `theta_th` \[rad\]). A lane whose beam is intact,
+    /// took the lanes' branches and does not break is stored straight from
+    /// the lanes; a broken beam is zeroed, a breaking one goes through
+    /// [`Out::finish`] (the scalar rule decides its mode), and a lane
     /// outside those branches is redone by the scalar law.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn block<L: Lane>(&mut self, o: usize, p: &BeamInputs<'_>) {
-        let m = self.start + o;
-        let (Some(bi), Some(bj), Some(block), Some(broken), 0) =
-            (chunk(p.bi, m), chunk(p.bj, m), p.blocks.get(m / 4), chunk(p.broken, m), m % 4)
-        else {
-            (o..o + 4).for_each(|o| self.scalar(o, p));
-            return;
-        };
-        let (i, j) = (bi.map(|i| i as usize), bj.map(|j| j as usize));
+    fn block<L: Lane>(
+        mut self,
+        m: usize,
+        (i, j): ([usize; 4], [usize; 4]),
+        block: &BeamBlock,
+        broken: &[u8; 4],
+        (eps_th, theta_th): (&[f64; 4], &[f64; 4]),
+        p: &BeamInputs<'_>,
+        breaks: &mut usize,
+    ) {
         // The small-angle branches first; a block with a lane outside them
-        // again with atan's first range (beam_lanes::gathered's reasons),
-        // each evaluation stored by its own copy of `store` so that the
-        // common one keeps its results in registers.
+        // again with atan's first range (beam_lanes::gathered's reasons).
         let l = beam_lanes::gathered::<L, false, _>(p.x, p.qn, i, j, block);
-        if L::bits(l.ok) == 0b1111 {
-            self.store(o, &l, broken, p);
-        } else {
-            self.store(o, &beam_lanes::gathered::<L, true, _>(p.x, p.qn, i, j, block), broken, p);
-        }
-    }
-
-    /// The beams `o..o + 4` of the task from their lanes `l` (`broken`
-    /// their flags): straight from the lanes where all four are intact,
-    /// taken by the lanes and hold; else lane by lane.
-    #[inline(always)]
-    fn store<L: Lane>(&mut self, o: usize, l: &Lanes4<L>, broken: &[u8; 4], p: &BeamInputs<'_>) {
-        let m = self.start + o;
+        let l = if L::bits(l.ok) == 0b1111 { l } else { beam_lanes::gathered::<L, true, _>(p.x, p.qn, i, j, block) };
         // Bit k for lane k; all four, 0b1111.
         const ALL: u8 = 0b1111;
-        let keep = match (p.can_break, chunk(p.eps_th, m), chunk(p.theta_th, m)) {
-            (false, ..) => ALL,
-            (true, Some(eps_th), Some(theta_th)) => {
-                beam_lanes::holds(l, L::from_array(*eps_th), L::from_array(*theta_th), &p.breaking).map_or(0, L::bits)
-            }
-            _ => 0,
+        let keep = if p.can_break {
+            beam_lanes::holds(&l, L::from_array(*eps_th), L::from_array(*theta_th), &p.breaking).map_or(0, L::bits)
+        } else {
+            ALL
         };
-        if u32::from_ne_bytes(*broken) == 0
-            && L::bits(l.ok) & keep == ALL
-            && let (Some(load), Some(u), Some(state), Some(last_u)) =
-                (chunk_mut(self.load, o), chunk_mut(self.u, o), chunk_mut(self.state, o), chunk_mut(self.last_u, o))
-        {
-            end_loads4(load, &l.f_j, &l.t_i, &l.t_j);
+        if u32::from_ne_bytes(*broken) == 0 && L::bits(l.ok) & keep == ALL {
+            end_loads4(self.load, &l.f_j, &l.t_i, &l.t_j);
             let energy = l.energy.to_array();
-            *u = energy;
-            *state = [0; 4];
+            *self.u = energy;
+            *self.state = [0; 4];
             if p.record {
-                *last_u = energy;
+                *self.last_u = energy;
             }
             return;
         }
-        let (intact, ok, r) = (broken.map(|b| b == 0), L::bools(l.ok), l.responses());
+        self.by_lane(m, &l, broken, p, breaks);
+    }
+
+    /// [`Out4::block`]'s lanes one by one, from their lanes `l`. Kept out
+    /// of line: a block that breaks or leaves the lanes is rare, and its
+    /// code would crowd the common one's registers.
+    #[inline(never)]
+    fn by_lane<L: Lane>(&mut self, m: usize, l: &Lanes4<L>, broken: &[u8; 4], p: &BeamInputs<'_>, breaks: &mut usize) {
+        let (ok, r) = (L::bools(l.ok), l.responses());
         for k in 0..4 {
-            if !intact[k] {
-                self.zero(o + k);
+            if broken[k] != 0 {
+                self.lane(k).zero();
             } else if ok[k] {
-                self.finish(o + k, &r[k], p);
+                self.lane(k).finish(m + k, &r[k], p, breaks);
             } else {
-                self.scalar(o + k, p);
+                self.lane(k).scalar(m + k, p, breaks);
             }
+        }
+    }
+}
+
+impl BeamTask<'_> {
+    /// Beams `o` of the task, for `o` in `range`, by the scalar law.
+    #[inline(always)]
+    fn scalar(&mut self, range: core::ops::Range<usize>, p: &BeamInputs<'_>) {
+        for o in range {
+            let out = Out {
+                load: &mut self.load[o],
+                u: &mut self.u[o],
+                state: &mut self.state[o],
+                last_u: &mut self.last_u[o],
+            };
+            out.scalar(self.start + o, p, &mut self.breaks);
         }
     }
 
     /// All beams of the task in blocks of four lanes `L`, the remainder
-    /// by the scalar law.
+    /// by the scalar law. The inputs and outputs are cut to the task's
+    /// whole blocks first and taken as arrays of four, one per block, so
+    /// a block reads and writes them without a bounds check.
     #[inline(always)]
     fn run<L: Lane>(&mut self, p: &BeamInputs<'_>) {
-        let n = self.u.len();
-        let mut o = 0;
-        while o + 4 <= n {
-            let m = self.start + o;
+        let (start, n) = (self.start, self.u.len());
+        // Whole blocks from the task's start, if it starts on a block.
+        let nb = if start % 4 == 0 { n / 4 } else { 0 };
+        let (m0, m1) = (start, start + 4 * nb);
+        let ins = (
+            p.bi.get(m0..m1),
+            p.bj.get(m0..m1),
+            p.broken.get(m0..m1),
+            p.eps_th.get(m0..m1),
+            p.theta_th.get(m0..m1),
+            p.blocks.get(m0 / 4..m0 / 4 + nb),
+        );
+        let (Some(bi), Some(bj), Some(broken), Some(eps_th), Some(theta_th), Some(blocks)) = ins else {
+            self.scalar(0..n, p);
+            return;
+        };
+        let ((bi, _), (bj, _), (broken, _)) = (bi.as_chunks::<4>(), bj.as_chunks::<4>(), broken.as_chunks::<4>());
+        let ((eps_th, _), (theta_th, _)) = (eps_th.as_chunks::<4>(), theta_th.as_chunks::<4>());
+        let (load, _) = self.load[..4 * nb].as_chunks_mut::<4>();
+        let (u, _) = self.u[..4 * nb].as_chunks_mut::<4>();
+        let (state, _) = self.state[..4 * nb].as_chunks_mut::<4>();
+        let (last_u, _) = self.last_u[..4 * nb].as_chunks_mut::<4>();
+        let (bi, bj, broken, eps_th, theta_th) = (&bi[..nb], &bj[..nb], &broken[..nb], &eps_th[..nb], &theta_th[..nb]);
+        let (load, u, state, last_u) = (&mut load[..nb], &mut u[..nb], &mut state[..nb], &mut last_u[..nb]);
+        for b in 0..nb {
+            let m = m0 + 4 * b;
             // The j ends' particles BEAM_PREFETCH_AHEAD beams on (the i
             // ends come in order, the hardware's prefetcher finds them).
             if p.prefetch
@@ -195,16 +249,15 @@ impl BeamTask<'_> {
                     math::prefetch_at(p.qn, j as usize);
                 }
             }
-            if p.broken[m..m + 4].iter().all(|&b| b != 0) {
-                (o..o + 4).for_each(|o| self.zero(o));
-            } else {
-                self.block::<L>(o, p);
+            let mut out = Out4 { load: &mut load[b], u: &mut u[b], state: &mut state[b], last_u: &mut last_u[b] };
+            if broken[b].iter().all(|&x| x != 0) {
+                (0..4).for_each(|k| out.lane(k).zero());
+                continue;
             }
-            o += 4;
+            let ends = (bi[b].map(|i| i as usize), bj[b].map(|j| j as usize));
+            out.block::<L>(m, ends, &blocks[b], &broken[b], (&eps_th[b], &theta_th[b]), p, &mut self.breaks);
         }
-        for o in o..n {
-            self.scalar(o, p);
-        }
+        self.scalar(4 * nb..n, p);
     }
 }
 
@@ -247,7 +300,7 @@ fn chunk_mut<T>(a: &mut [T], m: usize) -> Option<&mut [T; 4]> {
 
 /// [`BeamTask::run`] by the scalar law.
 fn beam_task_scalar(t: &mut BeamTask<'_>, p: &BeamInputs<'_>) {
-    (0..t.u.len()).for_each(|o| t.scalar(o, p));
+    t.scalar(0..t.u.len(), p);
 }
 
 /// [`BeamTask::run`] in lanes, compiled for the target's baseline.
