@@ -174,10 +174,9 @@ impl Out4<'_> {
         self.by_lane(m, &l, broken, p, breaks);
     }
 
-    /// [`Out4::block`]'s lanes one by one, from their lanes `l`. Kept out
-    /// of line: a block that breaks or leaves the lanes is rare, and its
-    /// code would crowd the common one's registers.
-    #[inline(never)]
+    /// [`Out4::block`]'s lanes one by one, from their lanes `l`: a block
+    /// that breaks or leaves the lanes.
+    #[inline(always)]
     fn by_lane<L: Lane>(&mut self, m: usize, l: &Lanes4<L>, broken: &[u8; 4], p: &BeamInputs<'_>, breaks: &mut usize) {
         let (ok, r) = (L::bools(l.ok), l.responses());
         for k in 0..4 {
