@@ -224,11 +224,18 @@ pub fn normalized(q: &Quat) -> Quat {
 /// instructions.
 #[inline(always)]
 pub fn prefetch_at<T>(items: &[T], k: usize) {
+    prefetch_items_at(items, k, 1);
+}
+
+/// [`prefetch_at`] for the `n` items from `k` on (`n` at least 1): the
+/// lines of their first and of their last byte.
+#[inline(always)]
+pub fn prefetch_items_at<T>(items: &[T], k: usize, n: usize) {
     #[cfg(target_arch = "x86_64")]
     {
         use core::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
         let first = items.as_ptr().wrapping_add(k) as *const i8;
-        let last = first.wrapping_add(core::mem::size_of::<T>().saturating_sub(1));
+        let last = first.wrapping_add((n * core::mem::size_of::<T>()).saturating_sub(1));
         // SAFETY: SSE is part of the x86_64 baseline; a prefetch reads
         // nothing architecturally and cannot fault, whatever the address.
         unsafe {
@@ -237,7 +244,7 @@ pub fn prefetch_at<T>(items: &[T], k: usize) {
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (items, k);
+    let _ = (items, k, n);
 }
 
 #[cfg(test)]

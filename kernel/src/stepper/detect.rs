@@ -16,6 +16,7 @@ use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
 use super::Stepper;
+use super::scratch::incidence_entry;
 use super::tasks::{incidence, split};
 
 impl<S: Storage> Stepper<S> {
@@ -37,7 +38,7 @@ impl<S: Storage> Stepper<S> {
             &mut s.beam_rows.as_mut()[..n + 1],
             beams.live(),
             |k| [Some(bi[k]), Some(bj[k])],
-            |slot, k, end| entries[slot] = (k as u32) << 1 | end as u32,
+            |slot, k, end| entries[slot] = incidence_entry(k, end),
         );
         // The axes of the live beams into their blocks, zeros past the
         // last; the constants follow at the next step.
@@ -165,7 +166,7 @@ pub(super) struct ContactIncidence<'a> {
     pub cj: &'a [u32],
     /// The table's `n + 1` row starts.
     pub rows: &'a mut [u32],
-    /// Its entries, `contact << 1 | side`.
+    /// Its entries ([`incidence_entry`] of the contact and side).
     pub entries: &'a mut [u32],
 }
 
@@ -176,7 +177,7 @@ impl ContactIncidence<'_> {
             self.rows,
             ci.len().min(cj.len()),
             |c| [Some(ci[c]), Some(cj[c])],
-            |slot, c, side| entries[slot] = (c as u32) << 1 | side as u32,
+            |slot, c, side| entries[slot] = incidence_entry(c, side),
         );
     }
 }

@@ -16,7 +16,7 @@ use crate::state::State;
 use crate::storage::{Splitter, Storage};
 
 use super::detect::ContactIncidence;
-use super::scratch::{EndLoads, end_loads};
+use super::scratch::{EndLoads, end_loads, incidence_item};
 use super::tasks::{PREFETCH_FROM, run_beside, split, split_in_blocks};
 use super::{Mode, Stepper};
 
@@ -581,8 +581,8 @@ impl<S: Storage> Stepper<S> {
         // step's breaks.
         let bonded = |i: usize, j: u32| {
             b_inc[b_rows[i] as usize..b_rows[i + 1] as usize].iter().any(|&e| {
-                let k = (e >> 1) as usize;
-                let other = if e & 1 == 0 { bj[k] } else { bi[k] };
+                let (k, end) = incidence_item(e);
+                let other = if end == 0 { bj[k] } else { bi[k] };
                 other == j && broken[k] == 0 && breaking[k] == 0
             })
         };

@@ -22,6 +22,7 @@ use super::integrate::{
     BLOCK, QZERO, correct_rotation, correct_translation, prescribe_axes, renormalize, renormalize4, rotation_r2,
     rotation_r2_4,
 };
+use super::scratch::END_WORDS;
 use super::tasks::{PREFETCH_FROM, run_beside, split};
 use super::{Mode, ParticleTerms, Saved, Scratch, Stepper};
 
@@ -95,11 +96,11 @@ impl<S: Storage> Stepper<S> {
             routed: Routed {
                 b_rows: beam_rows.as_ref(),
                 b_inc: beam_incidence.as_ref(),
-                b_load: math::flat(beam_load.as_ref().as_flattened().as_flattened()).as_chunks().0,
+                b_load: math::flat(beam_load.as_ref().as_flattened().as_flattened()),
                 prefetch: n >= PREFETCH_FROM,
                 c_rows: contact_rows.as_ref(),
                 c_inc: contact_incidence.as_ref(),
-                c_load: math::flat(contact_load.as_ref().as_flattened().as_flattened()).as_chunks().0,
+                c_load: math::flat(contact_load.as_ref().as_flattened().as_flattened()),
             },
             surroundings: Surroundings { model, plate, spring_ratio, advance, mode, field_on },
             radius: a.radius.as_ref(),
@@ -388,14 +389,15 @@ const PREFETCH_AHEAD: usize = 4;
 struct Routed<'a> {
     b_rows: &'a [u32],
     b_inc: &'a [u32],
-    /// The beams' [`super::EndLoads`] flattened: entry e of `b_inc` is
-    /// `b_load[e]`, a force \[N\] and a torque \[N m\] as six `f64`s (the
-    /// sum adds them as a lane vector of four and a pair).
-    b_load: &'a [[f64; 6]],
+    /// The beams' [`super::EndLoads`] flattened to `f64`s: entry e of
+    /// `b_inc` is the offset of an end's force \[N\] and torque \[N m\],
+    /// six `f64`s from `b_load[e]` on (the sum adds them as a lane vector
+    /// of four and a pair).
+    b_load: &'a [f64],
     c_rows: &'a [u32],
     c_inc: &'a [u32],
     /// The contacts' loads, as `b_load`.
-    c_load: &'a [[f64; 6]],
+    c_load: &'a [f64],
     /// Whether to prefetch the loads ahead ([`PREFETCH_FROM`]).
     prefetch: bool,
 }
@@ -416,10 +418,10 @@ impl<'a> Routed<'a> {
                 inc.get(r[0] as usize..r[1] as usize).unwrap_or(&[])
             };
             for &e in entries(self.b_rows, self.b_inc) {
-                math::prefetch_at(self.b_load, e as usize);
+                math::prefetch_items_at(self.b_load, e as usize, END_WORDS);
             }
             for &e in entries(self.c_rows, self.c_inc) {
-                math::prefetch_at(self.c_load, e as usize);
+                math::prefetch_items_at(self.c_load, e as usize, END_WORDS);
             }
         }
         // Component by component in incidence order, as a sum of `Vec3`s
@@ -427,14 +429,25 @@ impl<'a> Routed<'a> {
         // lanes, the torque's y and z as a pair.
         let (mut a, mut b) = (L::splat(0.0), [0.0; 2]);
         for &e in &self.b_inc[self.b_rows[i] as usize..self.b_rows[i + 1] as usize] {
-            add_load(&mut a, &mut b, &self.b_load[e as usize]);
+            add_load(&mut a, &mut b, end_load(self.b_load, e));
         }
         for &e in &self.c_inc[self.c_rows[i] as usize..self.c_rows[i + 1] as usize] {
-            add_load(&mut a, &mut b, &self.c_load[e as usize]);
+            add_load(&mut a, &mut b, end_load(self.c_load, e));
         }
         let a = a.to_array();
         (Vec3::new(a[0], a[1], a[2]), Vec3::new(a[3], b[0], b[1]))
     }
+}
+
+/// The end's load at incidence entry `e` of the flattened `loads`
+/// ([`super::scratch::incidence_entry`]; indexed as an array is, the
+/// entries being the kernel's own).
+#[inline(always)]
+fn end_load(loads: &[f64], e: u32) -> &[f64; END_WORDS] {
+    let e = e as usize;
+    // Exactly six words, so `first_chunk` is never `None`.
+    let words = &loads[e..e + END_WORDS];
+    words.first_chunk().unwrap_or(&[0.0; END_WORDS])
 }
 
 /// Adds a load `l` (a force \[N\] and a torque \[N m\]) to the sums `a`

@@ -46,10 +46,35 @@ impl ParticleTerms {
 
 /// The loads a beam puts on its two ends, or a contact on its two
 /// particles: `[[force on i, torque on i], [force on j, torque on j]]`
-/// \[N\], \[N m\]. Entry `e` of an incidence table (item * 2 + end) is
-/// `[force, torque]` number `e` of the flattened array, so a particle's sum
-/// reads two vectors per entry and no sign.
+/// \[N\], \[N m\]. An incidence table's entry for an end is where that
+/// end's `[force, torque]` starts in the flattened array, in `f64`s, so a
+/// particle's sum reads two vectors per entry and no sign.
 pub type EndLoads = [[Vec3; 2]; 2];
+
+/// The `f64`s of one end's load, a force and a torque.
+pub(crate) const END_WORDS: usize = 6;
+
+/// The incidence entry of end `end` (0: i, 1: j) of item `k` (a beam or a
+/// contact): the offset of its load in the flattened [`EndLoads`], in
+/// `f64`s. Why an offset and not `2 k + end`: the corrector's sum then
+/// addresses a load with no arithmetic (x86's scaled index), two
+/// instructions fewer per entry in the sum and in its prefetch. It fits a
+/// `u32` for up to [`MAX_ITEMS`] items ([`Scratch::capacity`] checks).
+#[inline(always)]
+pub(crate) fn incidence_entry(k: usize, end: usize) -> u32 {
+    ((2 * k + end) * END_WORDS) as u32
+}
+
+/// The item and end of an incidence entry ([`incidence_entry`]).
+#[inline(always)]
+pub(crate) fn incidence_item(e: u32) -> (usize, usize) {
+    let w = e as usize / END_WORDS;
+    (w >> 1, w & 1)
+}
+
+/// The most beams or contacts an incidence table can address
+/// ([`incidence_entry`]): their ends' loads must start below 2^32 `f64`s.
+pub const MAX_ITEMS: usize = u32::MAX as usize / (2 * END_WORDS);
 
 /// The [`EndLoads`] of a force `f_j` \[N\] on j (its negative on i) and
 /// torques `t_i`, `t_j` \[N m\]. The force on i is formed as `f_j * -1`, the
@@ -220,6 +245,12 @@ impl<S: Storage> Scratch<S> {
         if !h.is_power_of_two() {
             return Err(KernelError::BadParameter { name: "grid buckets (power of two)", value: h as f64 });
         }
+        if b > MAX_ITEMS || c > MAX_ITEMS {
+            return Err(KernelError::BadParameter {
+                name: "beam or contact capacity (at most 357,913,941)",
+                value: b.max(c) as f64,
+            });
+        }
         for (what, expected, found) in [
             ("scratch.omega", n, self.omega.as_ref().len()),
             ("scratch.velocity", n, self.velocity.as_ref().len()),
@@ -261,5 +292,24 @@ impl<S: Storage> Scratch<S> {
             events,
             grid_buckets: h,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{END_WORDS, MAX_ITEMS, incidence_entry, incidence_item};
+
+    /// An entry gives back its item and end, and is where that end's load
+    /// starts in the flattened loads, up to the last item that fits.
+    #[test]
+    fn an_incidence_entry_is_its_ends_load_offset_and_gives_it_back() {
+        for k in [0, 1, 2, 1000, MAX_ITEMS - 1] {
+            for end in [0, 1] {
+                let e = incidence_entry(k, end);
+                assert_eq!(e as usize, (2 * k + end) * END_WORDS);
+                assert_eq!(incidence_item(e), (k, end));
+            }
+        }
+        assert!(((2 * MAX_ITEMS - 1) * END_WORDS) as u64 + END_WORDS as u64 <= 1 << 32);
     }
 }
