@@ -57,8 +57,9 @@ pub(crate) const END_WORDS: usize = 6;
 /// The incidence entry of end `end` (0: i, 1: j) of item `k` (a beam or a
 /// contact): the offset of its load in the flattened [`EndLoads`], in
 /// `f64`s. Why an offset and not `2 k + end`: the corrector's sum then
-/// addresses a load with no arithmetic (x86's scaled index), two
-/// instructions fewer per entry in the sum and in its prefetch. It fits a
+/// addresses a load with no arithmetic (x86's scaled index): one
+/// instruction fewer per entry in the sum (its bounds check keeps one of
+/// the multiply's two) and two in its prefetch. It fits a
 /// `u32` for up to [`MAX_ITEMS`] items ([`Scratch::capacity`] checks).
 #[inline(always)]
 pub(crate) fn incidence_entry(k: usize, end: usize) -> u32 {
@@ -311,5 +312,7 @@ mod tests {
             }
         }
         assert!(((2 * MAX_ITEMS - 1) * END_WORDS) as u64 + END_WORDS as u64 <= 1 << 32);
+        // The figure `Scratch::capacity`'s error names.
+        assert_eq!(MAX_ITEMS, 357_913_941);
     }
 }
